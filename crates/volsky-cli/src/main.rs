@@ -1,0 +1,404 @@
+//! `volsky`: render, probe and compare from the command line.
+//!
+//! Exit codes: 0 success, 1 runtime failure (no GPU, I/O), 2 bad input
+//! (flags, scene file, images), each with a message naming what to fix.
+
+use clap::{Args, Parser, Subcommand};
+use serde_json::json;
+use std::path::PathBuf;
+use std::process::ExitCode;
+use volsky::composite::{image_io, metrics};
+use volsky::params::check_range;
+use volsky::reference::atmosphere::{
+    compute_optical_depth_to_top_atmosphere_boundary, transmittance_from_optical_depth,
+    ExactTransmittance,
+};
+use volsky::reference::ray::get_ray_segment;
+use volsky::reference::single_scattering::integrate_single_scattering;
+use volsky::{Context, Error, Method, ParamError, RenderOptions, Renderer, Scene};
+
+#[derive(Parser)]
+#[command(
+    name = "volsky",
+    version,
+    about = "Atmospheric scattering and volumetric light on the GPU"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a scene (the embedded default scene unless --scene is given).
+    Render(RenderArgs),
+    /// Evaluate the atmosphere model at one point, on the GPU and the CPU.
+    #[command(subcommand)]
+    Probe(ProbeCommand),
+    /// Compare two PNG or EXR images (A is the reference).
+    Compare(CompareArgs),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// Scene file (TOML); see crates/volsky/src/params/default_scene.toml.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    /// Volumetric method.
+    #[arg(long, default_value = "brute")]
+    method: String,
+    /// Image width in pixels (output.width).
+    #[arg(long)]
+    width: Option<u32>,
+    /// Image height in pixels (output.height).
+    #[arg(long)]
+    height: Option<u32>,
+    /// Sun elevation above the horizon, degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    sun_elevation_deg: Option<f64>,
+    /// Sun compass azimuth (clockwise from north), degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    sun_azimuth_deg: Option<f64>,
+    /// Camera position X,Y,Z in metres (east, north, up).
+    #[arg(long, allow_negative_numbers = true)]
+    camera_pos: Option<String>,
+    /// Camera heading (clockwise from north), degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    camera_yaw_deg: Option<f64>,
+    /// Camera pitch above the horizontal, degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    camera_pitch_deg: Option<f64>,
+    /// Vertical field of view, degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    fov_deg: Option<f64>,
+    /// Ray-march steps per pixel (quality.steps).
+    #[arg(long)]
+    steps: Option<u32>,
+    /// Exposure (output.exposure).
+    #[arg(long, allow_negative_numbers = true)]
+    exposure: Option<f64>,
+    /// sRGB PNG output.
+    #[arg(short = 'o', long = "output", default_value = "out/default.png")]
+    output: PathBuf,
+    /// Linear radiance (W m^-2 sr^-1 nm^-1) as OpenEXR.
+    #[arg(long)]
+    exr: Option<PathBuf>,
+    /// Per-pass GPU timings and frame facts as JSON.
+    #[arg(long)]
+    stats_json: Option<PathBuf>,
+}
+
+#[derive(Subcommand)]
+enum ProbeCommand {
+    /// Transmittance from a point to the top of the atmosphere.
+    Transmittance {
+        /// Altitude above the ground, metres.
+        #[arg(long, allow_negative_numbers = true)]
+        altitude_m: f64,
+        /// Cosine of the view zenith angle.
+        #[arg(long, allow_negative_numbers = true)]
+        mu: f64,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Sky radiance of the default atmosphere (no sun disk), W m^-2 sr^-1 nm^-1.
+    Sky {
+        /// Altitude above the ground, metres.
+        #[arg(long, allow_negative_numbers = true)]
+        altitude_m: f64,
+        /// Sun zenith angle, degrees (90 is on the horizon).
+        #[arg(long, allow_negative_numbers = true)]
+        sun_zenith_deg: f64,
+        /// View zenith angle, degrees (0 looks straight up).
+        #[arg(long, allow_negative_numbers = true)]
+        view_zenith_deg: f64,
+        /// View azimuth measured from the sun's azimuth, degrees.
+        #[arg(long, allow_negative_numbers = true)]
+        view_azimuth_deg: f64,
+        /// Single scattering only (the only order implemented so far).
+        #[arg(long)]
+        single_scattering: bool,
+        /// Ray-march steps.
+        #[arg(long, default_value_t = 256)]
+        steps: u32,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// Reference image (PNG or EXR).
+    a: PathBuf,
+    /// Test image (PNG or EXR).
+    b: PathBuf,
+    /// Exposure applied to EXR radiance before FLIP and PSNR.
+    #[arg(long, default_value_t = 12.0, allow_negative_numbers = true)]
+    exposure: f64,
+    /// Print one JSON object instead of text (psnr_db is null for identical images).
+    #[arg(long)]
+    json: bool,
+}
+
+fn param(field: &str, value: impl ToString, allowed: &str) -> Error {
+    Error::Param(ParamError {
+        field: field.into(),
+        value: value.to_string(),
+        allowed: allowed.into(),
+    })
+}
+
+fn parse_camera_pos(s: &str) -> Result<[f64; 3], Error> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let bad = || {
+        param(
+            "--camera-pos",
+            s,
+            "three comma-separated numbers in metres, e.g. 0,-16000,1800",
+        )
+    };
+    if parts.len() != 3 {
+        return Err(bad());
+    }
+    let mut v = [0.0; 3];
+    for (slot, p) in v.iter_mut().zip(parts) {
+        *slot = p.parse::<f64>().map_err(|_| bad())?;
+    }
+    Ok(v)
+}
+
+fn write_json(path: &std::path::Path, value: &serde_json::Value) -> Result<(), Error> {
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::Output {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+    }
+    std::fs::write(
+        path,
+        serde_json::to_string_pretty(value).expect("JSON serialises"),
+    )
+    .map_err(|e| Error::Output {
+        path: path.display().to_string(),
+        message: e.to_string(),
+    })
+}
+
+fn render(args: RenderArgs) -> Result<(), Error> {
+    let mut scene = match &args.scene {
+        Some(path) => Scene::load(path)?,
+        None => Scene::default_scene(),
+    };
+    let method = Method::parse(&args.method)?;
+    if let Some(w) = args.width {
+        scene.output.width = w;
+    }
+    if let Some(h) = args.height {
+        scene.output.height = h;
+    }
+    if let Some(e) = args.sun_elevation_deg {
+        scene.sun.elevation_deg = e;
+    }
+    if let Some(a) = args.sun_azimuth_deg {
+        scene.sun.azimuth_deg = a;
+    }
+    if let Some(p) = &args.camera_pos {
+        scene.camera.position_m = parse_camera_pos(p)?;
+    }
+    if let Some(y) = args.camera_yaw_deg {
+        scene.camera.yaw_deg = y;
+    }
+    if let Some(p) = args.camera_pitch_deg {
+        scene.camera.pitch_deg = p;
+    }
+    if let Some(f) = args.fov_deg {
+        scene.camera.fov_y_deg = f;
+    }
+    if let Some(s) = args.steps {
+        scene.quality.steps = s;
+    }
+    if let Some(e) = args.exposure {
+        scene.output.exposure = e;
+    }
+    // Validate before touching the GPU so bad input fails fast with exit 2.
+    scene.validate()?;
+    let ctx = Context::new()?;
+    let mut renderer = Renderer::new(&ctx);
+    let frame = renderer.render(&scene, method, &RenderOptions::default())?;
+    image_io::write_png(&args.output, frame.width, frame.height, &frame.ldr)?;
+    if let Some(exr) = &args.exr {
+        image_io::write_exr(exr, frame.width, frame.height, &frame.hdr)?;
+    }
+    let s = &frame.stats;
+    if let Some(path) = &args.stats_json {
+        let passes: serde_json::Map<String, serde_json::Value> = s
+            .passes
+            .iter()
+            .map(|(n, ms)| (n.clone(), json!(ms)))
+            .collect();
+        write_json(
+            path,
+            &json!({
+                "adapter": s.adapter,
+                "width": s.width,
+                "height": s.height,
+                "method": s.method,
+                "passes": passes,
+                "total_ms": s.total_ms,
+                "timing": s.timing,
+                "steps": scene.quality.steps,
+                "shadow_map_size": scene.quality.shadow_map_size,
+            }),
+        )?;
+    }
+    eprintln!(
+        "volsky: {}x{} {} on {} in {:.2} ms ({}) -> {}",
+        s.width,
+        s.height,
+        s.method,
+        s.adapter,
+        s.total_ms,
+        s.timing,
+        args.output.display()
+    );
+    Ok(())
+}
+
+fn print_rgb(
+    label: &str,
+    gpu: [f64; 3],
+    cpu: [f64; 3],
+    units: &str,
+    json_out: bool,
+    extra: serde_json::Value,
+) {
+    if json_out {
+        let mut v =
+            json!({ "wavelengths_nm": [680, 550, 440], "units": units, "gpu": gpu, "cpu": cpu });
+        if let (Some(obj), Some(extra)) = (v.as_object_mut(), extra.as_object()) {
+            obj.extend(extra.clone());
+        }
+        println!("{v}");
+    } else {
+        println!("{label} ({units}) at 680/550/440 nm");
+        println!("  gpu: {:.6e} {:.6e} {:.6e}", gpu[0], gpu[1], gpu[2]);
+        println!("  cpu: {:.6e} {:.6e} {:.6e}", cpu[0], cpu[1], cpu[2]);
+    }
+}
+
+fn probe(cmd: ProbeCommand) -> Result<(), Error> {
+    let atm = volsky::params::Atmosphere::default();
+    let thickness = atm.top_radius_m - atm.bottom_radius_m;
+    match cmd {
+        ProbeCommand::Transmittance {
+            altitude_m,
+            mu,
+            json,
+        } => {
+            check_range("--altitude-m", altitude_m, 0.0, thickness)?;
+            check_range("--mu", mu, -1.0, 1.0)?;
+            let ctx = Context::new()?;
+            let probe = volsky::probe::Probe::new(&ctx, &atm)?;
+            let r = atm.bottom_radius_m + altitude_m;
+            let out = probe.functions(&[[r as f32, mu as f32, 1.0, 1.0]])?[0];
+            let gpu = [out[15], out[16], out[17]].map(|v| v as f64);
+            let column = compute_optical_depth_to_top_atmosphere_boundary(&atm, r, mu, 20_000);
+            let cpu = transmittance_from_optical_depth(&atm, column).to_array();
+            print_rgb(
+                "transmittance to the top of the atmosphere",
+                gpu,
+                cpu,
+                "1",
+                json,
+                json!({}),
+            );
+        }
+        ProbeCommand::Sky {
+            altitude_m,
+            sun_zenith_deg,
+            view_zenith_deg,
+            view_azimuth_deg,
+            single_scattering: _,
+            steps,
+            json,
+        } => {
+            check_range("--altitude-m", altitude_m, 0.0, 1.0e6)?;
+            check_range("--sun-zenith-deg", sun_zenith_deg, 0.0, 180.0)?;
+            check_range("--view-zenith-deg", view_zenith_deg, 0.0, 180.0)?;
+            check_range("--view-azimuth-deg", view_azimuth_deg, -360.0, 360.0)?;
+            check_range("--steps", steps as f64, 1.0, 100_000.0)?;
+            let ctx = Context::new()?;
+            let probe = volsky::probe::Probe::new(&ctx, &atm)?;
+            let (vz, va, sz) = (
+                view_zenith_deg.to_radians(),
+                view_azimuth_deg.to_radians(),
+                sun_zenith_deg.to_radians(),
+            );
+            let gpu = probe.sky(
+                &[[altitude_m as f32, vz as f32, va as f32, sz as f32]],
+                steps,
+            )?[0]
+                .map(|v| v as f64);
+            let planet_center = glam::DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + altitude_m));
+            let dir = glam::DVec3::new(vz.sin() * va.sin(), vz.sin() * va.cos(), vz.cos());
+            let sun = glam::DVec3::new(0.0, sz.sin(), sz.cos());
+            let seg = get_ray_segment(&atm, planet_center, glam::DVec3::ZERO, dir);
+            let exact = ExactTransmittance { steps: 1000 };
+            let s = integrate_single_scattering(
+                &atm,
+                &exact,
+                planet_center,
+                sun,
+                glam::DVec3::ZERO,
+                dir,
+                seg.t_start,
+                seg.t_end,
+                steps,
+                &|_| 1.0,
+            );
+            print_rgb(
+                "sky radiance",
+                gpu,
+                s.inscatter.to_array(),
+                "W m^-2 sr^-1 nm^-1",
+                json,
+                json!({ "scattering": "single", "steps": steps }),
+            );
+        }
+    }
+    Ok(())
+}
+
+fn compare(args: CompareArgs) -> Result<(), Error> {
+    check_range("--exposure", args.exposure, 1e-6, 1e6)?;
+    let a = image_io::load_image(&args.a)?;
+    let b = image_io::load_image(&args.b)?;
+    let m = metrics::compare(&a, &b, args.exposure)?;
+    if args.json {
+        println!("{}", serde_json::to_string(&m).expect("metrics serialise"));
+    } else {
+        println!(
+            "FLIP mean {:.5}  p99 {:.5}  PSNR {:.2} dB  max |diff| {:.4e}  NaN/Inf pixels {}",
+            m.flip_mean, m.flip_p99, m.psnr_db, m.max_abs_diff, m.nan_inf_pixels
+        );
+    }
+    Ok(())
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => render(a),
+        Command::Probe(p) => probe(p),
+        Command::Compare(c) => compare(c),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("volsky: error: {e}");
+            ExitCode::from(if e.is_user_input() { 2 } else { 1 })
+        }
+    }
+}

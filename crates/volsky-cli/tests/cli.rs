@@ -1,0 +1,293 @@
+//! The `volsky` binary as users and scripts see it: exit codes, messages,
+//! JSON shapes. Tests that need a GPU fail in CI without one (see gpu()).
+
+use std::path::PathBuf;
+use std::process::{Command, Output};
+
+fn volsky(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_volsky"))
+        .args(args)
+        .output()
+        .expect("volsky runs")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn tmp(name: &str) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("cli");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir.join(name)
+}
+
+/// True when a GPU test may run; false (skip) only off CI without an adapter.
+fn gpu() -> bool {
+    let ok = volsky::Context::new().is_ok();
+    if !ok {
+        if std::env::var_os("CI").is_some() || std::env::var_os("VOLSKY_REQUIRE_GPU").is_some() {
+            panic!("no GPU adapter, and CI/VOLSKY_REQUIRE_GPU forbids skipping");
+        }
+        eprintln!("SKIPPED: no GPU adapter");
+    }
+    ok
+}
+
+/// Exit code 2 and a message naming the field, its value and the allowed range.
+fn assert_bad_input(args: &[&str], field: &str) {
+    let o = volsky(args);
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{args:?}: {msg}");
+    assert!(
+        msg.contains(field),
+        "{args:?}: message should name {field}: {msg}"
+    );
+    assert!(!msg.contains("panicked"), "{msg}");
+}
+
+#[test]
+fn bad_flags_exit_2_naming_the_field() {
+    assert_bad_input(&["render", "--width", "0"], "output.width");
+    assert_bad_input(&["render", "--width", "99999"], "output.width");
+    assert_bad_input(
+        &["render", "--sun-elevation-deg", "95"],
+        "sun.elevation_deg",
+    );
+    assert_bad_input(&["render", "--sun-azimuth-deg", "nan"], "sun.azimuth_deg");
+    assert_bad_input(&["render", "--camera-pos", "1,2"], "--camera-pos");
+    assert_bad_input(&["render", "--camera-pos", "0,0,-50"], "camera.position_m");
+    assert_bad_input(
+        &["render", "--camera-pitch-deg", "-100"],
+        "camera.pitch_deg",
+    );
+    assert_bad_input(&["render", "--fov-deg", "180"], "camera.fov_y_deg");
+    assert_bad_input(&["render", "--steps", "0"], "quality.steps");
+    assert_bad_input(&["render", "--exposure", "-1"], "output.exposure");
+    assert_bad_input(&["render", "--method", "magic"], "--method");
+    assert_bad_input(&["render", "--width", "wide"], "--width");
+    assert_bad_input(
+        &[
+            "probe",
+            "transmittance",
+            "--altitude-m",
+            "-5",
+            "--mu",
+            "0.5",
+        ],
+        "--altitude-m",
+    );
+    assert_bad_input(
+        &["probe", "transmittance", "--altitude-m", "5", "--mu", "1.5"],
+        "--mu",
+    );
+    assert_bad_input(
+        &[
+            "probe",
+            "sky",
+            "--altitude-m",
+            "0",
+            "--sun-zenith-deg",
+            "200",
+            "--view-zenith-deg",
+            "0",
+            "--view-azimuth-deg",
+            "0",
+        ],
+        "--sun-zenith-deg",
+    );
+    let o = volsky(&["render", "--sun-elevation-deg", "95"]);
+    let msg = stderr(&o);
+    assert!(
+        msg.contains("95") && msg.contains("-90 ..= 90"),
+        "value and range: {msg}"
+    );
+}
+
+#[test]
+fn bad_scene_files_exit_2() {
+    let unknown = tmp("unknown.toml");
+    std::fs::write(&unknown, "[camera]\nzoom = 2\n").unwrap();
+    assert_bad_input(&["render", "--scene", unknown.to_str().unwrap()], "zoom");
+    let malformed = tmp("malformed.toml");
+    std::fs::write(&malformed, "[sun\nelevation_deg = 3\n").unwrap();
+    assert_bad_input(
+        &["render", "--scene", malformed.to_str().unwrap()],
+        "malformed.toml",
+    );
+    let out_of_range = tmp("range.toml");
+    std::fs::write(&out_of_range, "[atmosphere]\nmie_g = 1.2\n").unwrap();
+    assert_bad_input(
+        &["render", "--scene", out_of_range.to_str().unwrap()],
+        "atmosphere.mie_g",
+    );
+    assert_bad_input(
+        &["render", "--scene", "/nonexistent/scene.toml"],
+        "/nonexistent/scene.toml",
+    );
+}
+
+#[test]
+fn compare_rejects_missing_and_mismatched_images() {
+    assert_bad_input(
+        &["compare", "/nonexistent/a.png", "/nonexistent/b.png"],
+        "/nonexistent/a.png",
+    );
+    let a = tmp("a.png");
+    let b = tmp("b.png");
+    image::RgbImage::new(8, 8).save(&a).unwrap();
+    image::RgbImage::new(9, 8).save(&b).unwrap();
+    assert_bad_input(
+        &["compare", a.to_str().unwrap(), b.to_str().unwrap()],
+        "9x8",
+    );
+    let not_image = tmp("not_image.png");
+    std::fs::write(&not_image, "hello").unwrap();
+    assert_bad_input(
+        &["compare", not_image.to_str().unwrap(), a.to_str().unwrap()],
+        "not_image.png",
+    );
+}
+
+#[test]
+fn render_writes_images_and_stats() {
+    if !gpu() {
+        return;
+    }
+    let png = tmp("r.png");
+    let exr = tmp("r.exr");
+    let stats = tmp("r.json");
+    let o = volsky(&[
+        "render",
+        "--width",
+        "160",
+        "--height",
+        "90",
+        "--steps",
+        "32",
+        "-o",
+        png.to_str().unwrap(),
+        "--exr",
+        exr.to_str().unwrap(),
+        "--stats-json",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let img = image::open(&png).unwrap();
+    assert_eq!((img.width(), img.height()), (160, 90));
+    let hdr = image::open(&exr).unwrap().to_rgb32f();
+    assert!(hdr
+        .pixels()
+        .all(|p| p.0.iter().all(|c| c.is_finite() && *c >= 0.0)));
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    for key in ["adapter", "width", "height", "method", "passes", "total_ms"] {
+        assert!(v.get(key).is_some(), "stats JSON lacks {key}: {v}");
+    }
+    assert_eq!(v["width"], 160);
+    assert_eq!(v["method"], "brute");
+    assert!(v["total_ms"].as_f64().unwrap() > 0.0);
+
+    // compare: an image against itself, and against a different render.
+    let o = volsky(&[
+        "compare",
+        png.to_str().unwrap(),
+        png.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(m["flip_mean"], 0.0);
+    assert_eq!(m["nan_inf_pixels"], 0);
+    let other = tmp("r2.png");
+    let o = volsky(&[
+        "render",
+        "--width",
+        "160",
+        "--height",
+        "90",
+        "--steps",
+        "32",
+        "--sun-elevation-deg",
+        "40",
+        "-o",
+        other.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = volsky(&[
+        "compare",
+        png.to_str().unwrap(),
+        other.to_str().unwrap(),
+        "--json",
+    ]);
+    let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for key in [
+        "flip_mean",
+        "flip_p99",
+        "psnr_db",
+        "max_abs_diff",
+        "nan_inf_pixels",
+    ] {
+        assert!(m.get(key).is_some(), "compare JSON lacks {key}: {m}");
+    }
+    assert!(m["flip_mean"].as_f64().unwrap() > 0.01, "{m}");
+    let o = volsky(&[
+        "compare",
+        exr.to_str().unwrap(),
+        exr.to_str().unwrap(),
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
+#[test]
+fn probes_print_gpu_and_cpu_in_the_documented_shape() {
+    if !gpu() {
+        return;
+    }
+    let o = volsky(&[
+        "probe",
+        "sky",
+        "--altitude-m",
+        "0",
+        "--sun-zenith-deg",
+        "30",
+        "--view-zenith-deg",
+        "60",
+        "--view-azimuth-deg",
+        "90",
+        "--single-scattering",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["wavelengths_nm"], serde_json::json!([680, 550, 440]));
+    assert_eq!(v["units"], "W m^-2 sr^-1 nm^-1");
+    let gpu: Vec<f64> = serde_json::from_value(v["gpu"].clone()).unwrap();
+    let cpu: Vec<f64> = serde_json::from_value(v["cpu"].clone()).unwrap();
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert!((g - c).abs() <= 5e-3 * c, "gpu {gpu:?} cpu {cpu:?}");
+    }
+    // A clear daytime sky is blue: more radiance at 440 nm than at 680 nm.
+    assert!(cpu[2] > cpu[0]);
+
+    let o = volsky(&[
+        "probe",
+        "transmittance",
+        "--altitude-m",
+        "0",
+        "--mu",
+        "1",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let gpu: Vec<f64> = serde_json::from_value(v["gpu"].clone()).unwrap();
+    let cpu: Vec<f64> = serde_json::from_value(v["cpu"].clone()).unwrap();
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert!((g - c).abs() <= 5e-3 * c, "gpu {gpu:?} cpu {cpu:?}");
+    }
+    assert!(
+        cpu[0] > cpu[1] && cpu[1] > cpu[2],
+        "red passes best: {cpu:?}"
+    );
+}

@@ -1,0 +1,39 @@
+// Compute pass: brute-force volumetric light. Per pixel, march from the
+// camera to the scene surface (or out of the atmosphere) in frame.steps equal
+// steps, testing the shadow map at every step. Writes in-scattered radiance
+// and transmittance for the composite. Rust: baselines::brute.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::bindings
+#import common::shadow
+#import common::ray
+#import common::single_scattering
+
+@group(1) @binding(0) var scene_distance: texture_2d<f32>;
+@group(1) @binding(1) var inscatter: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(2) var transmittance: texture_storage_2d<rgba32float, write>;
+
+fn light_visibility(p: vec3<f32>) -> f32 {
+    return shadow_map_visibility(shadow_map, frame, p);
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = vec2<u32>(frame.viewport_size);
+    if id.x >= size.x || id.y >= size.y {
+        return;
+    }
+    let dir = camera_ray_direction(frame, vec2<f32>(id.xy) + 0.5);
+    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
+    let surface = textureLoad(scene_distance, id.xy, 0).x;
+    var t_end = seg.t_end;
+    if surface > 0.0 {
+        t_end = surface;
+    }
+    let s = integrate_single_scattering(atmosphere, optical_depth_lut, frame.planet_center,
+        frame.sun_direction, vec3<f32>(0.0), dir, seg.t_start, t_end, frame.steps);
+    textureStore(inscatter, id.xy, vec4<f32>(s.inscatter, 1.0));
+    textureStore(transmittance, id.xy, vec4<f32>(s.transmittance, 1.0));
+}

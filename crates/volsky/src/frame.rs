@@ -1,0 +1,375 @@
+//! One frame, top to bottom: tables, shadow map, scene, volumetric light,
+//! composite, readback. `Renderer` keeps the state that survives frames
+//! (pipelines, the optical depth table, terrain, targets).
+
+use crate::atmosphere::OpticalDepthLut;
+use crate::baselines::brute::Brute;
+use crate::composite::{Composite, OutputTargets};
+use crate::error::{Error, ParamError, Result};
+use crate::gpu::{Context, Readback, Timer};
+use crate::params::gpu::{GpuAtmosphere, GpuFrame};
+use crate::params::{Atmosphere, Scene, Terrain};
+use crate::scene::{FrameSetup, Heightfield, ScenePass, SceneTargets, ShadowMap, TerrainBuffer};
+
+/// The volumetric method that fills in-scattering and transmittance.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Method {
+    /// Per-pixel ray march with a shadow-map test at every step.
+    Brute,
+}
+
+impl Method {
+    pub const ALL: &'static [Method] = &[Method::Brute];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Brute => "brute",
+        }
+    }
+
+    pub fn parse(s: &str) -> std::result::Result<Method, ParamError> {
+        Method::ALL
+            .iter()
+            .copied()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| ParamError {
+                field: "--method".into(),
+                value: s.into(),
+                allowed: Method::ALL
+                    .iter()
+                    .map(|m| m.name())
+                    .collect::<Vec<_>>()
+                    .join(", "),
+            })
+    }
+}
+
+/// The group-0 resources every pass may bind (shaders/common/bindings.wgsl),
+/// in binding order.
+pub struct FrameBindings<'a> {
+    pub atmosphere: &'a wgpu::Buffer,
+    pub frame: &'a wgpu::Buffer,
+    pub optical_depth_lut: &'a wgpu::TextureView,
+    pub shadow_map: &'a wgpu::TextureView,
+    pub terrain_heights: &'a wgpu::Buffer,
+}
+
+impl FrameBindings<'_> {
+    /// A bind group with exactly the bindings a pipeline's derived layout uses.
+    pub fn group(
+        &self,
+        ctx: &Context,
+        label: &str,
+        layout: &wgpu::BindGroupLayout,
+        bindings: &[u32],
+    ) -> wgpu::BindGroup {
+        let entries: Vec<(u32, wgpu::BindingResource<'_>)> = bindings
+            .iter()
+            .map(|&b| {
+                let resource = match b {
+                    0 => self.atmosphere.as_entire_binding(),
+                    1 => self.frame.as_entire_binding(),
+                    2 => wgpu::BindingResource::TextureView(self.optical_depth_lut),
+                    3 => wgpu::BindingResource::TextureView(self.shadow_map),
+                    4 => self.terrain_heights.as_entire_binding(),
+                    _ => panic!("group 0 has no binding {b}"),
+                };
+                (b, resource)
+            })
+            .collect();
+        crate::gpu::bind_group(&ctx.device, label, layout, &entries)
+    }
+}
+
+/// In-scattered radiance L and transmittance T per pixel.
+pub struct VolumeTargets {
+    pub width: u32,
+    pub height: u32,
+    pub inscatter_view: wgpu::TextureView,
+    pub transmittance_view: wgpu::TextureView,
+}
+
+impl VolumeTargets {
+    fn new(ctx: &Context, width: u32, height: u32) -> Self {
+        let make = |label: &str| {
+            ctx.device
+                .create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size: wgpu::Extent3d {
+                        width,
+                        height,
+                        depth_or_array_layers: 1,
+                    },
+                    mip_level_count: 1,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format: wgpu::TextureFormat::Rgba32Float,
+                    usage: wgpu::TextureUsages::STORAGE_BINDING
+                        | wgpu::TextureUsages::TEXTURE_BINDING,
+                    view_formats: &[],
+                })
+                .create_view(&Default::default())
+        };
+        Self {
+            width,
+            height,
+            inscatter_view: make("inscatter"),
+            transmittance_view: make("transmittance"),
+        }
+    }
+}
+
+struct SizedTargets {
+    scene: SceneTargets,
+    volume: VolumeTargets,
+    output: OutputTargets,
+    hdr_readback: Readback,
+    ldr_readback: Readback,
+}
+
+#[derive(Debug, Clone, Default)]
+pub struct RenderOptions {
+    /// Also read the shadow map back (for the CPU reference).
+    pub read_shadow_map: bool,
+}
+
+/// Per-frame measurements for `--stats-json` and benchmarks.
+#[derive(Debug, Clone)]
+pub struct FrameStats {
+    pub adapter: String,
+    pub width: u32,
+    pub height: u32,
+    pub method: String,
+    /// (pass, GPU ms) from timestamp queries; empty if the adapter has none.
+    pub passes: Vec<(String, f64)>,
+    /// Sum of `passes`, or the CPU wall-clock time of the frame without timestamps.
+    pub total_ms: f64,
+    pub timing: &'static str,
+}
+
+/// A rendered frame, read back.
+pub struct Frame {
+    pub width: u32,
+    pub height: u32,
+    /// Linear radiance, RGBA f32 per pixel, row-major. units: W m^-2 sr^-1 nm^-1
+    pub hdr: Vec<f32>,
+    /// Display image, sRGB RGBA8, row-major.
+    pub ldr: Vec<u8>,
+    pub setup: FrameSetup,
+    /// Shadow-map depths, row-major, if asked for.
+    pub shadow_map: Option<Vec<f32>>,
+    pub stats: FrameStats,
+}
+
+pub struct Renderer {
+    ctx: Context,
+    lut: OpticalDepthLut,
+    lut_atmosphere: Option<Atmosphere>,
+    scene_pass: ScenePass,
+    brute: Brute,
+    composite: Composite,
+    terrain: Option<(Terrain, f64, TerrainBuffer)>,
+    shadow_map: Option<ShadowMap>,
+    targets: Option<((u32, u32), SizedTargets)>,
+    timer: Timer,
+}
+
+impl Renderer {
+    pub fn new(ctx: &Context) -> Self {
+        Self {
+            ctx: ctx.clone(),
+            lut: OpticalDepthLut::new(ctx),
+            lut_atmosphere: None,
+            scene_pass: ScenePass::new(ctx),
+            brute: Brute::new(ctx),
+            composite: Composite::new(ctx),
+            terrain: None,
+            shadow_map: None,
+            targets: None,
+            timer: Timer::new(ctx, 8),
+        }
+    }
+
+    pub fn context(&self) -> &Context {
+        &self.ctx
+    }
+
+    /// The terrain of the last frame (for the CPU reference).
+    pub fn heightfield(&self) -> Option<&Heightfield> {
+        self.terrain.as_ref().map(|(_, _, t)| &t.heightfield)
+    }
+
+    fn check_limits(&self, scene: &Scene) -> Result<()> {
+        let max = self.ctx.device.limits().max_texture_dimension_2d;
+        for (field, v) in [
+            ("output.width", scene.output.width),
+            ("output.height", scene.output.height),
+            ("quality.shadow_map_size", scene.quality.shadow_map_size),
+        ] {
+            if v > max {
+                return Err(Error::Param(ParamError {
+                    field: field.into(),
+                    value: v.to_string(),
+                    allowed: format!("at most {max} on adapter {}", self.ctx.info.name),
+                }));
+            }
+        }
+        Ok(())
+    }
+
+    pub fn render(
+        &mut self,
+        scene: &Scene,
+        method: Method,
+        options: &RenderOptions,
+    ) -> Result<Frame> {
+        scene.validate()?;
+        self.check_limits(scene)?;
+        let started = std::time::Instant::now();
+        let ctx = self.ctx.clone();
+        let (width, height) = (scene.output.width, scene.output.height);
+
+        // State that survives frames: terrain, shadow map, targets.
+        let bottom = scene.atmosphere.bottom_radius_m;
+        if !matches!(&self.terrain, Some((t, r, _)) if *t == scene.terrain && *r == bottom) {
+            let hf = Heightfield::generate(&scene.terrain, bottom);
+            self.terrain = Some((scene.terrain.clone(), bottom, TerrainBuffer::new(&ctx, hf)));
+        }
+        if self.shadow_map.as_ref().map(|s| s.size) != Some(scene.quality.shadow_map_size) {
+            self.shadow_map = Some(ShadowMap::new(&ctx, scene.quality.shadow_map_size));
+        }
+        if self.targets.as_ref().map(|(s, _)| *s) != Some((width, height)) {
+            let t = SizedTargets {
+                scene: SceneTargets::new(&ctx, width, height),
+                volume: VolumeTargets::new(&ctx, width, height),
+                output: OutputTargets::new(&ctx, width, height),
+                hdr_readback: Readback::new(&ctx.device, "hdr readback", width, height, 16),
+                ldr_readback: Readback::new(&ctx.device, "ldr readback", width, height, 4),
+            };
+            self.targets = Some(((width, height), t));
+        }
+        let (_, _, terrain) = self.terrain.as_ref().expect("terrain was just built");
+        let shadow_map = self.shadow_map.as_ref().expect("shadow map was just built");
+        let (_, targets) = self.targets.as_ref().expect("targets were just built");
+
+        let setup = FrameSetup::new(scene, &terrain.heightfield);
+        let atmosphere = ctx.uniform_buffer("atmosphere", &GpuAtmosphere::from(&scene.atmosphere));
+        let frame = ctx.uniform_buffer("frame", &GpuFrame::from(&setup));
+        let bindings = FrameBindings {
+            atmosphere: &atmosphere,
+            frame: &frame,
+            optical_depth_lut: &self.lut.view,
+            shadow_map: &shadow_map.view,
+            terrain_heights: &terrain.buffer,
+        };
+
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame"),
+            });
+        self.timer.begin_frame();
+        // 1. Tables, when the atmosphere changed.
+        if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {
+            self.lut.encode(
+                &ctx,
+                &mut encoder,
+                &atmosphere,
+                self.timer.compute("optical_depth_lut"),
+            );
+            self.lut_atmosphere = Some(scene.atmosphere.clone());
+        }
+        // 2. Sun shadow map.
+        shadow_map.encode(
+            &ctx,
+            &mut encoder,
+            &frame,
+            terrain,
+            self.timer.render("shadow_map"),
+        );
+        // 3. Scene: colour and distance.
+        self.scene_pass.encode(
+            &ctx,
+            &mut encoder,
+            &bindings,
+            terrain,
+            &targets.scene,
+            self.timer.render("scene"),
+        );
+        // 4. Volumetric light.
+        match method {
+            Method::Brute => self.brute.encode(
+                &ctx,
+                &mut encoder,
+                &bindings,
+                &targets.scene.distance_view,
+                &targets.volume,
+                self.timer.compute("brute"),
+            ),
+        }
+        // 5. Composite and tone map.
+        self.composite.encode(
+            &ctx,
+            &mut encoder,
+            &bindings,
+            &targets.scene,
+            &targets.volume,
+            &targets.output,
+            self.timer.compute("composite"),
+        );
+        // 6. Readback.
+        targets
+            .hdr_readback
+            .copy_from(&mut encoder, &targets.output.hdr, wgpu::TextureAspect::All);
+        targets
+            .ldr_readback
+            .copy_from(&mut encoder, &targets.output.ldr, wgpu::TextureAspect::All);
+        let shadow_readback = options.read_shadow_map.then(|| {
+            let r = Readback::new(
+                &ctx.device,
+                "shadow_map readback",
+                shadow_map.size,
+                shadow_map.size,
+                4,
+            );
+            r.copy_from(
+                &mut encoder,
+                &shadow_map.texture,
+                wgpu::TextureAspect::DepthOnly,
+            );
+            r
+        });
+        self.timer.resolve(&mut encoder);
+        ctx.queue.submit([encoder.finish()]);
+
+        let hdr: Vec<f32> = bytemuck::cast_slice(&targets.hdr_readback.read(&ctx)?).to_vec();
+        let ldr = targets.ldr_readback.read(&ctx)?;
+        let shadow_map = match shadow_readback {
+            Some(r) => Some(bytemuck::cast_slice(&r.read(&ctx)?).to_vec()),
+            None => None,
+        };
+        let passes = self.timer.read(&ctx)?;
+        let (total_ms, timing) = if passes.is_empty() {
+            (started.elapsed().as_secs_f64() * 1e3, "cpu_wall_clock")
+        } else {
+            (passes.iter().map(|(_, ms)| ms).sum(), "gpu_timestamps")
+        };
+        Ok(Frame {
+            width,
+            height,
+            hdr,
+            ldr,
+            setup,
+            shadow_map,
+            stats: FrameStats {
+                adapter: ctx.adapter_name(),
+                width,
+                height,
+                method: method.name().to_string(),
+                passes,
+                total_ms,
+                timing,
+            },
+        })
+    }
+}

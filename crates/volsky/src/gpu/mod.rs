@@ -1,0 +1,410 @@
+//! GPU context: headless adapter selection, capability checks up front,
+//! timestamp queries and texture readback.
+
+use crate::error::{Error, Result};
+
+/// Set to a substring of an adapter's name to pick it (case-insensitive).
+pub const ADAPTER_ENV: &str = "VOLSKY_ADAPTER";
+
+/// The fix printed with every "no adapter" error.
+pub const NO_ADAPTER_HELP: &str =
+    "volsky needs a Vulkan (or GL/Metal/DX12) adapter. On Debian or Ubuntu without a GPU, \
+install Mesa's software Vulkan driver: `sudo apt-get install -y mesa-vulkan-drivers libvulkan1` \
+(scripts/setup does this when run as root).";
+
+#[derive(Clone)]
+pub struct Context {
+    pub adapter: wgpu::Adapter,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub info: wgpu::AdapterInfo,
+    /// Whether per-pass GPU timing through timestamp queries is available.
+    pub timestamps: bool,
+}
+
+fn device_type_rank(t: wgpu::DeviceType) -> u32 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+impl Context {
+    /// Picks an adapter: the one named by VOLSKY_ADAPTER, else a discrete GPU,
+    /// else the best other kind; then checks what volsky needs.
+    pub fn new() -> Result<Context> {
+        let instance =
+            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
+        if adapters.is_empty() {
+            return Err(Error::Gpu(format!(
+                "no GPU adapter found. {NO_ADAPTER_HELP}"
+            )));
+        }
+        let names: Vec<String> = adapters
+            .iter()
+            .map(|a| {
+                let i = a.get_info();
+                format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
+            })
+            .collect();
+        let wanted = std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty());
+        let adapter = match &wanted {
+            Some(w) => {
+                let w = w.to_lowercase();
+                adapters
+                    .into_iter()
+                    .find(|a| a.get_info().name.to_lowercase().contains(&w))
+                    .ok_or_else(|| {
+                        Error::Gpu(format!(
+                            "{ADAPTER_ENV}={wanted:?} matches no adapter; available: {}",
+                            names.join("; ")
+                        ))
+                    })?
+            }
+            None => adapters
+                .into_iter()
+                .min_by_key(|a| {
+                    let i = a.get_info();
+                    // Prefer Vulkan among equals: it is what CI tests.
+                    (
+                        device_type_rank(i.device_type),
+                        (i.backend != wgpu::Backend::Vulkan) as u32,
+                    )
+                })
+                .expect("non-empty"),
+        };
+        Self::from_adapter(adapter)
+    }
+
+    pub fn from_adapter(adapter: wgpu::Adapter) -> Result<Context> {
+        let info = adapter.get_info();
+        let limits = adapter.limits();
+        let needed: &[(&str, u32, u32)] = &[
+            (
+                "max_texture_dimension_2d",
+                limits.max_texture_dimension_2d,
+                4096,
+            ),
+            (
+                "max_storage_textures_per_shader_stage",
+                limits.max_storage_textures_per_shader_stage,
+                4,
+            ),
+            ("max_color_attachments", limits.max_color_attachments, 2),
+            (
+                "max_compute_invocations_per_workgroup",
+                limits.max_compute_invocations_per_workgroup,
+                64,
+            ),
+        ];
+        for (name, have, need) in needed {
+            if have < need {
+                return Err(Error::Gpu(format!(
+                    "adapter {} has {name} = {have}, volsky needs at least {need}",
+                    info.name
+                )));
+            }
+        }
+        let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        let required_features = if timestamps {
+            wgpu::Features::TIMESTAMP_QUERY
+        } else {
+            wgpu::Features::empty()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("volsky"),
+            required_features,
+            required_limits: limits,
+            ..Default::default()
+        }))
+        .map_err(|e| {
+            Error::Gpu(format!(
+                "cannot open a device on adapter {}: {e}",
+                info.name
+            ))
+        })?;
+        Ok(Context {
+            adapter,
+            device,
+            queue,
+            info,
+            timestamps,
+        })
+    }
+
+    /// "name (backend)" for reports.
+    pub fn adapter_name(&self) -> String {
+        format!("{} ({:?})", self.info.name, self.info.backend)
+    }
+
+    pub fn uniform_buffer<T: bytemuck::Pod>(&self, label: &str, value: &T) -> wgpu::Buffer {
+        use wgpu::util::DeviceExt;
+        self.device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(label),
+                contents: bytemuck::bytes_of(value),
+                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            })
+    }
+
+    /// Blocks until `buffer` is mapped and returns a copy of its contents.
+    pub fn read_buffer(&self, buffer: &wgpu::Buffer) -> Result<Vec<u8>> {
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                timeout: None,
+            })
+            .map_err(|e| Error::Gpu(format!("waiting for the GPU failed: {e}")))?;
+        rx.recv()
+            .map_err(|e| Error::Gpu(format!("readback channel closed: {e}")))?
+            .map_err(|e| Error::Gpu(format!("mapping a readback buffer failed: {e}")))?;
+        let data = slice
+            .get_mapped_range()
+            .map_err(|e| Error::Gpu(format!("reading a mapped buffer failed: {e:?}")))?
+            .to_vec();
+        buffer.unmap();
+        Ok(data)
+    }
+}
+
+/// Creates a bind group for `layout` from (binding, resource) pairs.
+pub fn bind_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    entries: &[(u32, wgpu::BindingResource<'_>)],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry> = entries
+        .iter()
+        .map(|(binding, resource)| wgpu::BindGroupEntry {
+            binding: *binding,
+            resource: resource.clone(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}
+
+/// A compute pipeline with the layout derived from the shader.
+pub fn compute_pipeline(device: &wgpu::Device, label: &str) -> wgpu::ComputePipeline {
+    let module = crate::shaders::module(device, label);
+    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        module: &module,
+        entry_point: Some("main"),
+        compilation_options: Default::default(),
+        cache: None,
+    })
+}
+
+pub fn workgroups(width: u32, height: u32) -> (u32, u32) {
+    let (x, y) = crate::shaders::WORKGROUP_SIZE;
+    (width.div_ceil(x), height.div_ceil(y))
+}
+
+/// A 2D texture readable back to the CPU: the staging buffer with rows padded
+/// to wgpu's 256-byte alignment.
+pub struct Readback {
+    pub buffer: wgpu::Buffer,
+    pub width: u32,
+    pub height: u32,
+    pub bytes_per_pixel: u32,
+    pub padded_row: u32,
+}
+
+impl Readback {
+    pub fn new(
+        device: &wgpu::Device,
+        label: &str,
+        width: u32,
+        height: u32,
+        bytes_per_pixel: u32,
+    ) -> Self {
+        let padded_row = (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size: (padded_row * height) as u64,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self {
+            buffer,
+            width,
+            height,
+            bytes_per_pixel,
+            padded_row,
+        }
+    }
+
+    pub fn copy_from(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        texture: &wgpu::Texture,
+        aspect: wgpu::TextureAspect,
+    ) {
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect,
+            },
+            wgpu::TexelCopyBufferInfo {
+                buffer: &self.buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(self.padded_row),
+                    rows_per_image: Some(self.height),
+                },
+            },
+            wgpu::Extent3d {
+                width: self.width,
+                height: self.height,
+                depth_or_array_layers: 1,
+            },
+        );
+    }
+
+    /// Tightly packed rows.
+    pub fn read(&self, ctx: &Context) -> Result<Vec<u8>> {
+        let data = ctx.read_buffer(&self.buffer)?;
+        let row = (self.width * self.bytes_per_pixel) as usize;
+        let mut out = Vec::with_capacity(row * self.height as usize);
+        for y in 0..self.height as usize {
+            let start = y * self.padded_row as usize;
+            out.extend_from_slice(&data[start..start + row]);
+        }
+        Ok(out)
+    }
+}
+
+/// Per-pass GPU timing: two timestamps around each pass.
+pub struct Timer {
+    query_set: Option<wgpu::QuerySet>,
+    resolve: Option<wgpu::Buffer>,
+    staging: Option<wgpu::Buffer>,
+    names: Vec<&'static str>,
+    capacity: u32,
+}
+
+impl Timer {
+    pub fn new(ctx: &Context, capacity: u32) -> Self {
+        if !ctx.timestamps {
+            return Self {
+                query_set: None,
+                resolve: None,
+                staging: None,
+                names: Vec::new(),
+                capacity,
+            };
+        }
+        let count = capacity * 2;
+        let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
+            label: Some("pass timestamps"),
+            ty: wgpu::QueryType::Timestamp,
+            count,
+        });
+        let size = count as u64 * 8;
+        let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamp resolve"),
+            size,
+            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+            mapped_at_creation: false,
+        });
+        let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("timestamp staging"),
+            size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self {
+            query_set: Some(query_set),
+            resolve: Some(resolve),
+            staging: Some(staging),
+            names: Vec::new(),
+            capacity,
+        }
+    }
+
+    pub fn begin_frame(&mut self) {
+        self.names.clear();
+    }
+
+    fn next(&mut self, name: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
+        let qs = self.query_set.as_ref()?;
+        let i = self.names.len() as u32;
+        assert!(
+            i < self.capacity,
+            "Timer capacity {} exceeded",
+            self.capacity
+        );
+        self.names.push(name);
+        Some((qs, i * 2))
+    }
+
+    pub fn compute(&mut self, name: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        self.next(name)
+            .map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(i),
+                end_of_pass_write_index: Some(i + 1),
+            })
+    }
+
+    pub fn render(&mut self, name: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
+        self.next(name)
+            .map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: Some(i),
+                end_of_pass_write_index: Some(i + 1),
+            })
+    }
+
+    pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
+        if let (Some(qs), Some(resolve), Some(staging)) =
+            (&self.query_set, &self.resolve, &self.staging)
+        {
+            let n = self.names.len() as u32 * 2;
+            if n > 0 {
+                encoder.resolve_query_set(qs, 0..n, resolve, 0);
+                encoder.copy_buffer_to_buffer(resolve, 0, staging, 0, n as u64 * 8);
+            }
+        }
+    }
+
+    /// (pass name, GPU milliseconds) in submission order; empty without timestamps.
+    pub fn read(&self, ctx: &Context) -> Result<Vec<(String, f64)>> {
+        let Some(staging) = &self.staging else {
+            return Ok(Vec::new());
+        };
+        if self.names.is_empty() {
+            return Ok(Vec::new());
+        }
+        let data = ctx.read_buffer(staging)?;
+        let ticks: &[u64] = bytemuck::cast_slice(&data);
+        let period_ns = ctx.queue.get_timestamp_period() as f64;
+        Ok(self
+            .names
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let dt = ticks[2 * i + 1].saturating_sub(ticks[2 * i]);
+                (name.to_string(), dt as f64 * period_ns * 1e-6)
+            })
+            .collect())
+    }
+}

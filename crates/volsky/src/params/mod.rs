@@ -1,0 +1,580 @@
+//! The three tiers of parameters (DESIGN.md): physical data, quality, and the
+//! GPU structs built from them. This module holds tiers 1 and 2 and the scene
+//! file; `gpu` holds tier 3.
+//!
+//! Conventions: SI units (m, s, rad) except where a field name ends in `_deg`.
+//! World frame: east-north-up tangent frame at the scene origin, +z up, planet
+//! centre at (0, 0, -R). Headings (camera yaw, sun azimuth) are compass
+//! bearings: clockwise from north (+y) towards east (+x).
+
+pub mod gpu;
+
+use crate::error::{Error, ParamError, Result};
+use serde::{Deserialize, Serialize};
+
+/// The embedded default scene, so `volsky render` needs no file.
+pub const DEFAULT_SCENE_TOML: &str = include_str!("default_scene.toml");
+
+/// Physical description of the atmosphere. Defaults: Bruneton 2017 Earth.
+/// RGB channels are the wavelengths 680, 550 and 440 nm.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Atmosphere {
+    /// Planet radius. units: m
+    pub bottom_radius_m: f64,
+    /// Radius of the top of the atmosphere. units: m
+    pub top_radius_m: f64,
+    /// Rayleigh scattering coefficient at sea level. units: m^-1
+    pub rayleigh_scattering: [f64; 3],
+    /// Rayleigh density scale height. units: m
+    pub rayleigh_scale_height_m: f64,
+    /// Mie scattering coefficient at sea level. units: m^-1
+    pub mie_scattering: [f64; 3],
+    /// Mie extinction coefficient at sea level (scattering + absorption). units: m^-1
+    pub mie_extinction: [f64; 3],
+    /// Mie density scale height. units: m
+    pub mie_scale_height_m: f64,
+    /// Cornette-Shanks asymmetry parameter. units: 1
+    pub mie_g: f64,
+    /// Ozone absorption coefficient at the peak of the tent layer. units: m^-1
+    pub ozone_absorption: [f64; 3],
+    /// Altitude of the ozone tent's peak. units: m
+    pub ozone_center_altitude_m: f64,
+    /// Half width of the ozone tent (density reaches 0 this far from the peak). units: m
+    pub ozone_half_width_m: f64,
+    /// Solar irradiance at the top of the atmosphere. units: W m^-2 nm^-1
+    pub solar_irradiance: [f64; 3],
+    /// Angular radius of the sun disk. units: rad
+    pub sun_angular_radius_rad: f64,
+}
+
+impl Default for Atmosphere {
+    fn default() -> Self {
+        Self {
+            bottom_radius_m: 6_360_000.0,
+            top_radius_m: 6_420_000.0,
+            rayleigh_scattering: [5.802e-6, 13.558e-6, 33.1e-6],
+            rayleigh_scale_height_m: 8_000.0,
+            mie_scattering: [3.996e-6; 3],
+            mie_extinction: [4.44e-6; 3],
+            mie_scale_height_m: 1_200.0,
+            mie_g: 0.8,
+            ozone_absorption: [0.650e-6, 1.881e-6, 0.085e-6],
+            ozone_center_altitude_m: 25_000.0,
+            ozone_half_width_m: 15_000.0,
+            solar_irradiance: [1.474, 1.8504, 1.91198],
+            sun_angular_radius_rad: 0.004675,
+        }
+    }
+}
+
+/// Camera pose and lens.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Camera {
+    /// Position in the world frame. units: m
+    pub position_m: [f64; 3],
+    /// Heading of the view direction, clockwise from north. units: deg
+    pub yaw_deg: f64,
+    /// Elevation of the view direction above the local horizontal. units: deg
+    pub pitch_deg: f64,
+    /// Roll about the view direction, positive clockwise as seen by the camera. units: deg
+    pub roll_deg: f64,
+    /// Vertical field of view. units: deg
+    pub fov_y_deg: f64,
+}
+
+impl Default for Camera {
+    fn default() -> Self {
+        Self {
+            position_m: [0.0, -17_000.0, 1_200.0],
+            yaw_deg: 0.0,
+            pitch_deg: 3.0,
+            roll_deg: 0.0,
+            fov_y_deg: 60.0,
+        }
+    }
+}
+
+/// Sun direction, given as the sun's position in the sky at the scene origin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Sun {
+    /// Elevation above the horizon; negative is below it. units: deg
+    pub elevation_deg: f64,
+    /// Compass bearing of the sun, clockwise from north. units: deg
+    pub azimuth_deg: f64,
+}
+
+impl Default for Sun {
+    fn default() -> Self {
+        Self {
+            elevation_deg: 6.0,
+            azimuth_deg: 10.0,
+        }
+    }
+}
+
+/// Seeded procedural heightfield centred on the scene origin.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Terrain {
+    pub seed: u32,
+    /// Side of the square tile. units: m
+    pub size_m: f64,
+    /// Vertices per side of the heightfield grid.
+    pub resolution: u32,
+    /// Height of the highest peak above sea level. units: m
+    pub max_height_m: f64,
+}
+
+impl Default for Terrain {
+    fn default() -> Self {
+        Self {
+            seed: 7,
+            size_m: 40_960.0,
+            resolution: 512,
+            max_height_m: 2_600.0,
+        }
+    }
+}
+
+/// Tier 2: quality knobs with tuned defaults.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Quality {
+    /// Ray-march steps per pixel of the brute-force volumetric pass.
+    pub steps: u32,
+    /// Side of the square sun shadow map. units: texels
+    pub shadow_map_size: u32,
+    /// Farthest view distance the shadow map is fitted to. units: m
+    pub shadow_distance_m: f64,
+}
+
+impl Default for Quality {
+    fn default() -> Self {
+        Self {
+            steps: 128,
+            shadow_map_size: 2048,
+            shadow_distance_m: 60_000.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Tonemap {
+    /// Narkowicz's fit of the ACES filmic curve.
+    Aces,
+    /// Exposure and clamp only.
+    Clamp,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Output {
+    pub width: u32,
+    pub height: u32,
+    /// Multiplies radiance (W m^-2 sr^-1 nm^-1) before the tone curve. units: sr nm m^2 W^-1
+    pub exposure: f64,
+    pub tonemap: Tonemap,
+}
+
+impl Default for Output {
+    fn default() -> Self {
+        Self {
+            width: 1280,
+            height: 720,
+            exposure: 12.0,
+            tonemap: Tonemap::Aces,
+        }
+    }
+}
+
+/// A whole scene file: tiers 1 and 2 plus camera, sun and terrain.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Scene {
+    pub atmosphere: Atmosphere,
+    pub camera: Camera,
+    pub sun: Sun,
+    pub terrain: Terrain,
+    pub quality: Quality,
+    pub output: Output,
+}
+
+fn err(field: &str, value: impl std::fmt::Display, allowed: &str) -> ParamError {
+    ParamError {
+        field: field.to_string(),
+        value: value.to_string(),
+        allowed: allowed.to_string(),
+    }
+}
+
+/// Checks `lo <= value <= hi` and finiteness.
+pub fn check_range(
+    field: &str,
+    value: f64,
+    lo: f64,
+    hi: f64,
+) -> std::result::Result<(), ParamError> {
+    if value.is_finite() && value >= lo && value <= hi {
+        Ok(())
+    } else {
+        Err(err(field, value, &format!("{lo} ..= {hi}")))
+    }
+}
+
+fn check_range_u32(
+    field: &str,
+    value: u32,
+    lo: u32,
+    hi: u32,
+) -> std::result::Result<(), ParamError> {
+    if (lo..=hi).contains(&value) {
+        Ok(())
+    } else {
+        Err(err(field, value, &format!("{lo} ..= {hi}")))
+    }
+}
+
+fn check_rgb(
+    field: &str,
+    value: [f64; 3],
+    lo: f64,
+    hi: f64,
+) -> std::result::Result<(), ParamError> {
+    for (c, v) in ["r", "g", "b"].iter().zip(value) {
+        check_range(&format!("{field}.{c}"), v, lo, hi)?;
+    }
+    Ok(())
+}
+
+impl Atmosphere {
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
+        check_range(
+            "atmosphere.bottom_radius_m",
+            self.bottom_radius_m,
+            1.0e5,
+            1.0e10,
+        )?;
+        let thickness = self.top_radius_m - self.bottom_radius_m;
+        if !(thickness.is_finite() && (1.0e3..=1.0e6).contains(&thickness)) {
+            return Err(err(
+                "atmosphere.top_radius_m",
+                self.top_radius_m,
+                &format!(
+                    "bottom_radius_m + 1000 ..= bottom_radius_m + 1e6 (that is {} ..= {})",
+                    self.bottom_radius_m + 1.0e3,
+                    self.bottom_radius_m + 1.0e6
+                ),
+            ));
+        }
+        check_rgb(
+            "atmosphere.rayleigh_scattering",
+            self.rayleigh_scattering,
+            0.0,
+            1.0e-2,
+        )?;
+        check_range(
+            "atmosphere.rayleigh_scale_height_m",
+            self.rayleigh_scale_height_m,
+            10.0,
+            1.0e5,
+        )?;
+        check_rgb(
+            "atmosphere.mie_scattering",
+            self.mie_scattering,
+            0.0,
+            1.0e-2,
+        )?;
+        check_rgb(
+            "atmosphere.mie_extinction",
+            self.mie_extinction,
+            0.0,
+            1.0e-2,
+        )?;
+        for (c, (s, e)) in ["r", "g", "b"]
+            .iter()
+            .zip(self.mie_scattering.iter().zip(self.mie_extinction))
+        {
+            if e < *s {
+                return Err(err(
+                    &format!("atmosphere.mie_extinction.{c}"),
+                    e,
+                    &format!(
+                        ">= atmosphere.mie_scattering.{c} ({s}); extinction includes scattering"
+                    ),
+                ));
+            }
+        }
+        check_range(
+            "atmosphere.mie_scale_height_m",
+            self.mie_scale_height_m,
+            10.0,
+            1.0e5,
+        )?;
+        check_range("atmosphere.mie_g", self.mie_g, -0.999, 0.999)?;
+        check_rgb(
+            "atmosphere.ozone_absorption",
+            self.ozone_absorption,
+            0.0,
+            1.0e-2,
+        )?;
+        check_range(
+            "atmosphere.ozone_center_altitude_m",
+            self.ozone_center_altitude_m,
+            0.0,
+            thickness,
+        )?;
+        check_range(
+            "atmosphere.ozone_half_width_m",
+            self.ozone_half_width_m,
+            1.0,
+            1.0e5,
+        )?;
+        check_rgb(
+            "atmosphere.solar_irradiance",
+            self.solar_irradiance,
+            0.0,
+            1.0e3,
+        )?;
+        check_range(
+            "atmosphere.sun_angular_radius_rad",
+            self.sun_angular_radius_rad,
+            1.0e-4,
+            0.1,
+        )?;
+        Ok(())
+    }
+}
+
+/// Highest camera altitude accepted. units: m
+pub const MAX_CAMERA_ALTITUDE_M: f64 = 1.0e6;
+/// Lowest camera altitude above the planet's sphere accepted. units: m
+pub const MIN_CAMERA_ALTITUDE_M: f64 = 0.5;
+
+impl Scene {
+    /// Parses a scene file's text; `path` only labels errors.
+    pub fn from_toml(text: &str, path: &str) -> Result<Scene> {
+        let scene: Scene = toml::from_str(text).map_err(|e| Error::SceneParse {
+            path: path.to_string(),
+            message: e.to_string(),
+        })?;
+        Ok(scene)
+    }
+
+    pub fn load(path: &std::path::Path) -> Result<Scene> {
+        let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
+            path: path.display().to_string(),
+            message: e.to_string(),
+        })?;
+        Self::from_toml(&text, &path.display().to_string())
+    }
+
+    pub fn default_scene() -> Scene {
+        Self::from_toml(DEFAULT_SCENE_TOML, "<embedded default scene>")
+            .expect("the embedded default scene parses")
+    }
+
+    /// Altitude of the camera above the planet's sphere. units: m
+    pub fn camera_altitude_m(&self) -> f64 {
+        let [x, y, z] = self.camera.position_m;
+        let r = self.atmosphere.bottom_radius_m;
+        (x * x + y * y + (z + r) * (z + r)).sqrt() - r
+    }
+
+    pub fn validate(&self) -> std::result::Result<(), ParamError> {
+        self.atmosphere.validate()?;
+        let c = &self.camera;
+        for (axis, v) in ["x", "y", "z"].iter().zip(c.position_m) {
+            check_range(&format!("camera.position_m.{axis}"), v, -1.0e7, 1.0e7)?;
+        }
+        let alt = self.camera_altitude_m();
+        if !(MIN_CAMERA_ALTITUDE_M..=MAX_CAMERA_ALTITUDE_M).contains(&alt) {
+            return Err(err(
+                "camera.position_m",
+                format!("{:?} (altitude {alt:.1} m)", c.position_m),
+                &format!(
+                    "positions whose altitude above the planet is {MIN_CAMERA_ALTITUDE_M} ..= {MAX_CAMERA_ALTITUDE_M} m"
+                ),
+            ));
+        }
+        check_range("camera.yaw_deg", c.yaw_deg, -360.0, 360.0)?;
+        check_range("camera.pitch_deg", c.pitch_deg, -90.0, 90.0)?;
+        check_range("camera.roll_deg", c.roll_deg, -180.0, 180.0)?;
+        check_range("camera.fov_y_deg", c.fov_y_deg, 1.0, 170.0)?;
+        check_range("sun.elevation_deg", self.sun.elevation_deg, -90.0, 90.0)?;
+        check_range("sun.azimuth_deg", self.sun.azimuth_deg, -360.0, 360.0)?;
+        let t = &self.terrain;
+        check_range("terrain.size_m", t.size_m, 1.0e3, 2.0e5)?;
+        check_range_u32("terrain.resolution", t.resolution, 16, 2048)?;
+        check_range("terrain.max_height_m", t.max_height_m, 0.0, 9_000.0)?;
+        let q = &self.quality;
+        check_range_u32("quality.steps", q.steps, 1, 4096)?;
+        check_range_u32("quality.shadow_map_size", q.shadow_map_size, 64, 8192)?;
+        check_range(
+            "quality.shadow_distance_m",
+            q.shadow_distance_m,
+            100.0,
+            1.0e6,
+        )?;
+        let o = &self.output;
+        check_range_u32("output.width", o.width, 16, 8192)?;
+        check_range_u32("output.height", o.height, 16, 8192)?;
+        check_range("output.exposure", o.exposure, 1.0e-6, 1.0e6)?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_scene_is_valid_and_matches_defaults() {
+        let s = Scene::default_scene();
+        s.validate().unwrap();
+        assert_eq!(s.atmosphere, Atmosphere::default());
+    }
+
+    #[test]
+    fn unknown_field_is_rejected_with_its_name() {
+        let e = Scene::from_toml("[camera]\nfov = 3\n", "t.toml").unwrap_err();
+        let msg = e.to_string();
+        assert!(msg.contains("fov"), "{msg}");
+        assert!(e.is_user_input());
+    }
+
+    #[test]
+    fn malformed_toml_is_a_parse_error() {
+        let e = Scene::from_toml("[camera\n", "bad.toml").unwrap_err();
+        assert!(matches!(e, Error::SceneParse { .. }), "{e}");
+        assert!(e.to_string().contains("bad.toml"));
+    }
+
+    #[test]
+    fn wrong_type_is_a_parse_error() {
+        let e = Scene::from_toml("[quality]\nsteps = \"many\"\n", "t.toml").unwrap_err();
+        assert!(e.to_string().contains("steps"), "{e}");
+    }
+
+    /// Every validation path: each case breaks exactly one field and expects
+    /// that field in the error.
+    #[test]
+    fn every_out_of_range_field_is_named() {
+        type Breaker = Box<dyn Fn(&mut Scene)>;
+        let cases: Vec<(&str, Breaker)> = vec![
+            (
+                "atmosphere.bottom_radius_m",
+                Box::new(|s| s.atmosphere.bottom_radius_m = 10.0),
+            ),
+            (
+                "atmosphere.top_radius_m",
+                Box::new(|s| s.atmosphere.top_radius_m = s.atmosphere.bottom_radius_m),
+            ),
+            (
+                "atmosphere.rayleigh_scattering.g",
+                Box::new(|s| s.atmosphere.rayleigh_scattering[1] = -1.0),
+            ),
+            (
+                "atmosphere.rayleigh_scale_height_m",
+                Box::new(|s| s.atmosphere.rayleigh_scale_height_m = 0.0),
+            ),
+            (
+                "atmosphere.mie_scattering.b",
+                Box::new(|s| s.atmosphere.mie_scattering[2] = f64::NAN),
+            ),
+            (
+                "atmosphere.mie_extinction.r",
+                Box::new(|s| s.atmosphere.mie_extinction[0] = 1.0),
+            ),
+            (
+                "atmosphere.mie_extinction.g",
+                Box::new(|s| s.atmosphere.mie_extinction[1] = 1.0e-6),
+            ),
+            (
+                "atmosphere.mie_scale_height_m",
+                Box::new(|s| s.atmosphere.mie_scale_height_m = 1.0e9),
+            ),
+            ("atmosphere.mie_g", Box::new(|s| s.atmosphere.mie_g = 1.0)),
+            (
+                "atmosphere.ozone_absorption.r",
+                Box::new(|s| s.atmosphere.ozone_absorption[0] = f64::INFINITY),
+            ),
+            (
+                "atmosphere.ozone_center_altitude_m",
+                Box::new(|s| s.atmosphere.ozone_center_altitude_m = 1.0e6),
+            ),
+            (
+                "atmosphere.ozone_half_width_m",
+                Box::new(|s| s.atmosphere.ozone_half_width_m = 0.0),
+            ),
+            (
+                "atmosphere.solar_irradiance.b",
+                Box::new(|s| s.atmosphere.solar_irradiance[2] = -2.0),
+            ),
+            (
+                "atmosphere.sun_angular_radius_rad",
+                Box::new(|s| s.atmosphere.sun_angular_radius_rad = 1.0),
+            ),
+            (
+                "camera.position_m.x",
+                Box::new(|s| s.camera.position_m[0] = f64::NAN),
+            ),
+            (
+                "camera.position_m",
+                Box::new(|s| s.camera.position_m[2] = -100.0),
+            ),
+            (
+                "camera.position_m",
+                Box::new(|s| s.camera.position_m[2] = 2.0e6),
+            ),
+            ("camera.yaw_deg", Box::new(|s| s.camera.yaw_deg = 400.0)),
+            ("camera.pitch_deg", Box::new(|s| s.camera.pitch_deg = 91.0)),
+            ("camera.roll_deg", Box::new(|s| s.camera.roll_deg = -181.0)),
+            ("camera.fov_y_deg", Box::new(|s| s.camera.fov_y_deg = 0.0)),
+            (
+                "sun.elevation_deg",
+                Box::new(|s| s.sun.elevation_deg = 95.0),
+            ),
+            (
+                "sun.azimuth_deg",
+                Box::new(|s| s.sun.azimuth_deg = f64::NAN),
+            ),
+            ("terrain.size_m", Box::new(|s| s.terrain.size_m = 10.0)),
+            ("terrain.resolution", Box::new(|s| s.terrain.resolution = 4)),
+            (
+                "terrain.max_height_m",
+                Box::new(|s| s.terrain.max_height_m = 20_000.0),
+            ),
+            ("quality.steps", Box::new(|s| s.quality.steps = 0)),
+            (
+                "quality.shadow_map_size",
+                Box::new(|s| s.quality.shadow_map_size = 100_000),
+            ),
+            (
+                "quality.shadow_distance_m",
+                Box::new(|s| s.quality.shadow_distance_m = 1.0),
+            ),
+            ("output.width", Box::new(|s| s.output.width = 1)),
+            ("output.height", Box::new(|s| s.output.height = 9000)),
+            ("output.exposure", Box::new(|s| s.output.exposure = 0.0)),
+        ];
+        for (field, break_it) in cases {
+            let mut s = Scene::default_scene();
+            break_it(&mut s);
+            let e = s.validate().expect_err(field);
+            assert_eq!(e.field, field, "{e}");
+            let msg = e.to_string();
+            assert!(msg.contains("allowed"), "{msg}");
+        }
+    }
+
+    #[test]
+    fn tonemap_names_parse() {
+        let s = Scene::from_toml("[output]\ntonemap = \"clamp\"\n", "t").unwrap();
+        assert_eq!(s.output.tonemap, Tonemap::Clamp);
+        assert!(Scene::from_toml("[output]\ntonemap = \"filmic\"\n", "t").is_err());
+    }
+}

@@ -1,0 +1,46 @@
+// Compute pass for tests and `volsky probe`: evaluates shared WGSL functions
+// at a list of inputs so that tests can compare them with their Rust twins.
+// Rust: probe::probe_functions. Each input is (r, mu, mu_s, nu); each output
+// row holds PROBE_OUTPUTS floats in the order documented there.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::bindings
+
+@group(1) @binding(0) var<storage, read> inputs: array<vec4<f32>>;
+@group(1) @binding(1) var<storage, read_write> outputs: array<f32>;
+
+@compute @workgroup_size(64, 1, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let i = id.x;
+    if i >= arrayLength(&inputs) {
+        return;
+    }
+    let input = inputs[i];
+    let r = input.x;
+    let mu = input.y;
+    let mu_s = input.z;
+    let nu = input.w;
+    let h = r - atmosphere.bottom_radius;
+    let densities = get_layer_densities(atmosphere, h);
+    let uv = optical_depth_lut_uv_from_r_mu(atmosphere, r, mu);
+    let r_mu = get_r_mu_from_optical_depth_lut_uv(atmosphere, uv);
+    let column = get_optical_depth_to_top_atmosphere_boundary(atmosphere, optical_depth_lut, r, mu);
+    let t_sun = get_transmittance_to_sun(atmosphere, optical_depth_lut, r, mu_s);
+    let t_top = get_transmittance_to_top_atmosphere_boundary(atmosphere, optical_depth_lut, r, mu);
+    let values = array<f32, PROBE_OUTPUTS>(
+        densities.x, densities.y, densities.z,
+        rayleigh_phase_function(nu), mie_phase_function(atmosphere.mie_g, nu),
+        uv.x, uv.y, r_mu.x, r_mu.y,
+        column.x, column.y, column.z,
+        t_sun.x, t_sun.y, t_sun.z,
+        t_top.x, t_top.y, t_top.z,
+        distance_to_top_atmosphere_boundary(atmosphere, r, mu),
+        distance_to_bottom_atmosphere_boundary(atmosphere, r, mu),
+        select(0.0, 1.0, ray_intersects_ground(atmosphere, r, mu)),
+    );
+    for (var k = 0u; k < PROBE_OUTPUTS; k += 1u) {
+        outputs[i * PROBE_OUTPUTS + k] = values[k];
+    }
+}

@@ -1,0 +1,13 @@
+//! The CPU reference: an f64 twin of every WGSL function (same names, same
+//! argument order), and a brute-force renderer of the same integral with
+//! shadow-map or exact (ray-cast) visibility. This is the ground truth that
+//! tests and benchmarks compare GPU images with.
+
+pub mod atmosphere;
+pub mod math;
+pub mod ray;
+pub mod render;
+pub mod shadow;
+pub mod single_scattering;
+pub mod surface;
+pub mod tonemap;

@@ -1,0 +1,145 @@
+//! Twin of shaders/common/single_scattering.wgsl.
+
+use super::atmosphere::*;
+use crate::params::Atmosphere;
+use glam::DVec3;
+
+#[derive(Debug, Clone, Copy)]
+pub struct Scattering {
+    pub inscatter: DVec3,
+    pub transmittance: DVec3,
+}
+
+pub fn segment_integral(sigma_t: DVec3, dt: f64) -> DVec3 {
+    let f = |s: f64| {
+        let x = s * dt;
+        if x < 1e-3 {
+            dt * (1.0 - 0.5 * x)
+        } else {
+            (1.0 - (-x).exp()) / s
+        }
+    };
+    DVec3::new(f(sigma_t.x), f(sigma_t.y), f(sigma_t.z))
+}
+
+/// `lut` supplies sun transmittance (table twin or exact integration);
+/// `light_visibility` is the entry file's visibility function.
+pub fn integrate_single_scattering(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    planet_center: DVec3,
+    sun_direction: DVec3,
+    origin: DVec3,
+    dir: DVec3,
+    t_start: f64,
+    t_end: f64,
+    steps: u32,
+    light_visibility: &dyn Fn(DVec3) -> f64,
+) -> Scattering {
+    let mut result = Scattering {
+        inscatter: DVec3::ZERO,
+        transmittance: DVec3::ONE,
+    };
+    if t_end <= t_start {
+        return result;
+    }
+    let nu = dir.dot(sun_direction);
+    let phase_r = rayleigh_phase_function(nu);
+    let phase_m = mie_phase_function(atm.mie_g, nu);
+    let dt = (t_end - t_start) / steps as f64;
+    for i in 0..steps {
+        let t = t_start + (i as f64 + 0.5) * dt;
+        let p = origin + dir * t;
+        let to_p = p - planet_center;
+        let r = to_p.length();
+        let mu_s = to_p.dot(sun_direction) / r;
+        let densities = get_layer_densities(atm, r - atm.bottom_radius_m);
+        let sigma_t = get_extinction(atm, densities);
+        let sun = rgb(atm.solar_irradiance)
+            * lut.get_transmittance_to_sun(atm, r, mu_s)
+            * light_visibility(p);
+        let j = sun
+            * (rgb(atm.rayleigh_scattering) * densities.x * phase_r
+                + rgb(atm.mie_scattering) * densities.y * phase_m);
+        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+        let seg_t = -sigma_t * dt;
+        result.transmittance *= DVec3::new(seg_t.x.exp(), seg_t.y.exp(), seg_t.z.exp());
+    }
+    result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Plane-parallel limit: with a huge planet and Rayleigh only, a zenith
+    /// view from the ground sees
+    /// L = E0 P_R(nu) mu0 / (mu0 - mu) (exp(-tau/mu0) - exp(-tau/mu)), mu = 1.
+    #[test]
+    fn plane_parallel_rayleigh_zenith_view() {
+        let mut atm = Atmosphere {
+            bottom_radius_m: 6.36e9,
+            mie_scattering: [0.0; 3],
+            mie_extinction: [0.0; 3],
+            ozone_absorption: [0.0; 3],
+            ..Atmosphere::default()
+        };
+        atm.top_radius_m = atm.bottom_radius_m + 60_000.0;
+        let planet_center = DVec3::new(0.0, 0.0, -atm.bottom_radius_m);
+        let exact = ExactTransmittance { steps: 2000 };
+        for sun_zenith_deg in [0.0f64, 30.0, 60.0, 75.0] {
+            let mu0 = sun_zenith_deg.to_radians().cos();
+            let sun = DVec3::new(0.0, sun_zenith_deg.to_radians().sin(), mu0);
+            let dir = DVec3::Z;
+            let thickness = atm.top_radius_m - atm.bottom_radius_m;
+            let s = integrate_single_scattering(
+                &atm,
+                &exact,
+                planet_center,
+                sun,
+                DVec3::ZERO,
+                dir,
+                0.0,
+                thickness,
+                2000,
+                &|_| 1.0,
+            );
+            let nu = dir.dot(sun);
+            let column = atm.rayleigh_scale_height_m
+                * (1.0 - (-thickness / atm.rayleigh_scale_height_m).exp());
+            for c in 0..3 {
+                let tau = atm.rayleigh_scattering[c] * column;
+                let e0 = atm.solar_irradiance[c];
+                let expected = if (mu0 - 1.0).abs() < 1e-12 {
+                    // Limit mu0 -> mu: E0 P tau exp(-tau).
+                    e0 * rayleigh_phase_function(nu) * tau * (-tau).exp()
+                } else {
+                    e0 * rayleigh_phase_function(nu) * mu0 / (mu0 - 1.0)
+                        * ((-tau / mu0).exp() - (-tau).exp())
+                };
+                let rel = (s.inscatter[c] - expected).abs() / expected;
+                assert!(
+                    rel < 5e-3,
+                    "sun zenith {sun_zenith_deg}, channel {c}: {} vs {expected} ({rel})",
+                    s.inscatter[c]
+                );
+            }
+        }
+    }
+
+    /// A homogeneous, non-absorbing medium lit with T_sun = 1: L = J (1 - exp(-sigma_t d)) / sigma_t.
+    #[test]
+    fn homogeneous_segment_closed_form() {
+        let sigma = DVec3::new(1e-4, 2e-4, 4e-4);
+        let d = 5_000.0;
+        let exact = (DVec3::ONE - (-sigma * d).exp()) / sigma;
+        let mut numeric = DVec3::ZERO;
+        let mut t = DVec3::ONE;
+        let steps = 7;
+        for _ in 0..steps {
+            numeric += t * segment_integral(sigma, d / steps as f64);
+            t *= (-sigma * d / steps as f64).exp();
+        }
+        assert!((numeric - exact).abs().max_element() < 1e-9 * d);
+    }
+}

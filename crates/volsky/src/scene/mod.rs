@@ -1,0 +1,571 @@
+//! The scene: terrain, camera, sun shadow map, and the raster pass that turns
+//! them into camera colour + distance.
+
+pub mod terrain;
+
+use crate::gpu::Context;
+use crate::params::{Scene, Tonemap};
+use glam::{DMat4, DVec2, DVec3, DVec4};
+pub use terrain::Heightfield;
+
+/// Near plane of the camera's reverse-Z infinite projection. units: m
+pub const CAMERA_NEAR_M: f64 = 0.25;
+pub const SCENE_COLOR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba16Float;
+pub const SCENE_DISTANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32Float;
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+/// Shadow-map depth bias and surface normal offset, in shadow-map texels.
+const SHADOW_BIAS_TEXELS: f64 = 1.5;
+
+/// Unit vector towards the sun from its elevation and compass azimuth.
+pub fn sun_direction(elevation_deg: f64, azimuth_deg: f64) -> DVec3 {
+    let (e, a) = (elevation_deg.to_radians(), azimuth_deg.to_radians());
+    DVec3::new(a.sin() * e.cos(), a.cos() * e.cos(), e.sin())
+}
+
+/// Camera basis (right, up, forward) from compass yaw, pitch and roll.
+pub fn camera_basis(yaw_deg: f64, pitch_deg: f64, roll_deg: f64) -> (DVec3, DVec3, DVec3) {
+    let (y, p, r) = (
+        yaw_deg.to_radians(),
+        pitch_deg.to_radians(),
+        roll_deg.to_radians(),
+    );
+    let forward = DVec3::new(y.sin() * p.cos(), y.cos() * p.cos(), p.sin());
+    let right0 = DVec3::new(y.cos(), -y.sin(), 0.0);
+    let up0 = right0.cross(forward);
+    // Positive roll turns the camera clockwise as seen from behind it.
+    let right = right0 * r.cos() - up0 * r.sin();
+    let up = up0 * r.cos() + right0 * r.sin();
+    (right, up, forward)
+}
+
+/// Right-handed perspective projection (the camera looks down -z) with an
+/// infinite far plane and reversed depth: depth 1 at `near`, 0 at infinity,
+/// which spends f32 depth precision evenly from 1 m to the horizon.
+pub fn perspective_infinite_reverse(fov_y: f64, aspect: f64, near: f64) -> DMat4 {
+    let f = 1.0 / (0.5 * fov_y).tan();
+    DMat4::from_cols(
+        DVec4::new(f / aspect, 0.0, 0.0, 0.0),
+        DVec4::new(0.0, f, 0.0, 0.0),
+        DVec4::new(0.0, 0.0, 0.0, -1.0),
+        DVec4::new(0.0, 0.0, near, 0.0),
+    )
+}
+
+/// Everything about one frame that the CPU computes in f64: camera and light
+/// matrices, sun, terrain placement. The GPU gets it as `GpuFrame`; the CPU
+/// reference uses it directly.
+#[derive(Debug, Clone)]
+pub struct FrameSetup {
+    pub width: u32,
+    pub height: u32,
+    /// World position of the camera. units: m
+    pub camera_position: DVec3,
+    /// Camera-relative position -> reverse-Z clip space.
+    pub clip_from_camera: DMat4,
+    pub camera_from_clip: DMat4,
+    /// Camera-relative position -> shadow-map clip space (x, y in [-1, 1], depth in [0, 1]).
+    pub light_from_camera: DMat4,
+    /// Camera-relative planet centre. units: m
+    pub planet_center: DVec3,
+    pub sun_direction: DVec3,
+    /// units: shadow-map depth (0..1)
+    pub shadow_bias: f64,
+    /// units: m
+    pub shadow_normal_offset: f64,
+    pub shadow_map_size: u32,
+    /// Camera-relative xy of terrain vertex (0, 0). units: m
+    pub terrain_origin: DVec2,
+    pub terrain_cell_size: f64,
+    pub terrain_resolution: u32,
+    pub steps: u32,
+    pub exposure: f64,
+    pub tonemap: Tonemap,
+}
+
+impl FrameSetup {
+    pub fn new(scene: &Scene, hf: &Heightfield) -> FrameSetup {
+        let cam = &scene.camera;
+        let (width, height) = (scene.output.width, scene.output.height);
+        let camera_position = DVec3::from_array(cam.position_m);
+        let (right, up, forward) = camera_basis(cam.yaw_deg, cam.pitch_deg, cam.roll_deg);
+        let view = DMat4::from_cols(
+            DVec4::new(right.x, up.x, -forward.x, 0.0),
+            DVec4::new(right.y, up.y, -forward.y, 0.0),
+            DVec4::new(right.z, up.z, -forward.z, 0.0),
+            DVec4::W,
+        );
+        let aspect = width as f64 / height as f64;
+        let proj = perspective_infinite_reverse(cam.fov_y_deg.to_radians(), aspect, CAMERA_NEAR_M);
+        let clip_from_camera = proj * view;
+        let camera_from_clip = clip_from_camera.inverse();
+        let sun = sun_direction(scene.sun.elevation_deg, scene.sun.azimuth_deg);
+        let size = scene.quality.shadow_map_size;
+        let (light_from_world, texel_m, depth_range_m) = fit_shadow_map(
+            hf,
+            camera_position,
+            &camera_from_clip,
+            sun,
+            scene.quality.shadow_distance_m,
+            size,
+        );
+        let half = 0.5 * hf.size_m;
+        FrameSetup {
+            width,
+            height,
+            camera_position,
+            clip_from_camera,
+            camera_from_clip,
+            light_from_camera: light_from_world * DMat4::from_translation(camera_position),
+            planet_center: DVec3::new(0.0, 0.0, -scene.atmosphere.bottom_radius_m)
+                - camera_position,
+            sun_direction: sun,
+            shadow_bias: SHADOW_BIAS_TEXELS * texel_m / depth_range_m,
+            shadow_normal_offset: SHADOW_BIAS_TEXELS * texel_m,
+            shadow_map_size: size,
+            terrain_origin: DVec2::new(-half - camera_position.x, -half - camera_position.y),
+            terrain_cell_size: hf.cell_m,
+            terrain_resolution: hf.resolution,
+            steps: scene.quality.steps,
+            exposure: scene.output.exposure,
+            tonemap: scene.output.tonemap,
+        }
+    }
+
+    /// Unit ray direction through pixel coordinates (x, y) (pixel centres at
+    /// +0.5). Twin: WGSL camera_ray_direction.
+    pub fn camera_ray_direction(&self, pixel: DVec2) -> DVec3 {
+        let ndc = DVec2::new(
+            pixel.x / self.width as f64 * 2.0 - 1.0,
+            1.0 - pixel.y / self.height as f64 * 2.0,
+        );
+        let p = self.camera_from_clip * DVec4::new(ndc.x, ndc.y, 1.0, 1.0);
+        (p.truncate() / p.w).normalize()
+    }
+}
+
+/// Fits the orthographic sun projection to the part of the terrain that the
+/// view can see within `distance` metres, keeping every possible caster
+/// between the sun and that region. Returns (light_clip_from_world, world size
+/// of one texel, depth range) in metres.
+fn fit_shadow_map(
+    hf: &Heightfield,
+    camera: DVec3,
+    camera_from_clip: &DMat4,
+    sun: DVec3,
+    distance: f64,
+    size: u32,
+) -> (DMat4, f64, f64) {
+    let half = 0.5 * hf.size_m;
+    // The view frustum's footprint: camera plus the four far corners.
+    let mut lo = DVec2::new(camera.x, camera.y);
+    let mut hi = lo;
+    for (x, y) in [(-1.0, -1.0), (1.0, -1.0), (-1.0, 1.0), (1.0, 1.0)] {
+        let p = *camera_from_clip * DVec4::new(x, y, 1.0, 1.0);
+        let dir = (p.truncate() / p.w).normalize();
+        let far = camera + dir * distance;
+        lo = lo.min(DVec2::new(far.x, far.y));
+        hi = hi.max(DVec2::new(far.x, far.y));
+    }
+    lo = lo.max(DVec2::splat(-half));
+    hi = hi.min(DVec2::splat(half));
+    if lo.x >= hi.x || lo.y >= hi.y {
+        lo = DVec2::splat(-half);
+        hi = DVec2::splat(half);
+    }
+    let forward = -sun;
+    let right = if forward.cross(DVec3::Z).length() > 1e-6 {
+        forward.cross(DVec3::Z).normalize()
+    } else {
+        DVec3::X
+    };
+    let up = right.cross(forward);
+    let box_corners = |lo: DVec2, hi: DVec2| {
+        let mut c = Vec::with_capacity(8);
+        for x in [lo.x, hi.x] {
+            for y in [lo.y, hi.y] {
+                for z in [hf.z_min, hf.z_max] {
+                    c.push(DVec3::new(x, y, z));
+                }
+            }
+        }
+        c
+    };
+    let fitted = box_corners(lo, hi);
+    let all = box_corners(DVec2::splat(-half), DVec2::splat(half));
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    let mut far = f64::MIN;
+    for p in &fitted {
+        x0 = x0.min(p.dot(right));
+        x1 = x1.max(p.dot(right));
+        y0 = y0.min(p.dot(up));
+        y1 = y1.max(p.dot(up));
+        far = far.max(p.dot(forward));
+    }
+    let near = all.iter().map(|p| p.dot(forward)).fold(f64::MAX, f64::min) - 1.0;
+    let far = far + 1.0;
+    let (sx, sy, sz) = (2.0 / (x1 - x0), 2.0 / (y1 - y0), 1.0 / (far - near));
+    // Rows: x' = sx (p.right - x0) - 1, y' = sy (p.up - y0) - 1, z' = sz (p.forward - near).
+    let m = DMat4::from_cols(
+        DVec4::new(sx * right.x, sy * up.x, sz * forward.x, 0.0),
+        DVec4::new(sx * right.y, sy * up.y, sz * forward.y, 0.0),
+        DVec4::new(sx * right.z, sy * up.z, sz * forward.z, 0.0),
+        DVec4::new(-sx * x0 - 1.0, -sy * y0 - 1.0, -sz * near, 1.0),
+    );
+    let texel = (x1 - x0).max(y1 - y0) / size as f64;
+    (m, texel, far - near)
+}
+
+/// Terrain heights on the GPU, rebuilt when the terrain parameters change.
+pub struct TerrainBuffer {
+    pub heightfield: Heightfield,
+    pub buffer: wgpu::Buffer,
+}
+
+impl TerrainBuffer {
+    pub fn new(ctx: &Context, heightfield: Heightfield) -> Self {
+        use wgpu::util::DeviceExt;
+        let buffer = ctx
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("terrain_heights"),
+                contents: bytemuck::cast_slice(&heightfield.z),
+                usage: wgpu::BufferUsages::STORAGE,
+            });
+        Self {
+            heightfield,
+            buffer,
+        }
+    }
+
+    pub fn vertex_count(&self) -> u32 {
+        let cells = self.heightfield.resolution - 1;
+        cells * cells * 6
+    }
+}
+
+fn render_pipeline(
+    device: &wgpu::Device,
+    module: &wgpu::ShaderModule,
+    label: &str,
+    vs: &str,
+    fs: Option<&str>,
+    targets: &[Option<wgpu::ColorTargetState>],
+    depth_compare: wgpu::CompareFunction,
+    depth_write: bool,
+) -> wgpu::RenderPipeline {
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(label),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some(vs),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState::default(),
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(depth_write),
+            depth_compare: Some(depth_compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: Default::default(),
+        fragment: fs.map(|fs| wgpu::FragmentState {
+            module,
+            entry_point: Some(fs),
+            compilation_options: Default::default(),
+            targets,
+        }),
+        multiview_mask: None,
+        cache: None,
+    })
+}
+
+/// The sun's shadow map: the terrain's depth seen from the sun.
+pub struct ShadowMap {
+    pipeline: wgpu::RenderPipeline,
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub size: u32,
+}
+
+impl ShadowMap {
+    pub fn new(ctx: &Context, size: u32) -> Self {
+        let module = crate::shaders::module(&ctx.device, "shadow_map");
+        let pipeline = render_pipeline(
+            &ctx.device,
+            &module,
+            "shadow_map",
+            "vs_main",
+            None,
+            &[],
+            wgpu::CompareFunction::Less,
+            true,
+        );
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("shadow_map"),
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: DEPTH_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Self {
+            pipeline,
+            texture,
+            view,
+            size,
+        }
+    }
+
+    pub fn encode(
+        &self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        frame: &wgpu::Buffer,
+        terrain: &TerrainBuffer,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let group = crate::gpu::bind_group(
+            &ctx.device,
+            "shadow_map",
+            &self.pipeline.get_bind_group_layout(0),
+            &[
+                (1, frame.as_entire_binding()),
+                (4, terrain.buffer.as_entire_binding()),
+            ],
+        );
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("shadow_map"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &self.view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, &group, &[]);
+        pass.draw(0..terrain.vertex_count(), 0..1);
+    }
+}
+
+/// Camera-resolution targets of the scene pass.
+pub struct SceneTargets {
+    pub color: wgpu::Texture,
+    pub color_view: wgpu::TextureView,
+    pub distance: wgpu::Texture,
+    pub distance_view: wgpu::TextureView,
+    pub depth_view: wgpu::TextureView,
+}
+
+impl SceneTargets {
+    pub fn new(ctx: &Context, width: u32, height: u32) -> Self {
+        let make = |label: &str, format| {
+            ctx.device.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d {
+                    width,
+                    height,
+                    depth_or_array_layers: 1,
+                },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D2,
+                format,
+                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                    | wgpu::TextureUsages::TEXTURE_BINDING
+                    | wgpu::TextureUsages::COPY_SRC,
+                view_formats: &[],
+            })
+        };
+        let color = make("scene_color", SCENE_COLOR_FORMAT);
+        let distance = make("scene_distance", SCENE_DISTANCE_FORMAT);
+        let depth = make("scene_depth", DEPTH_FORMAT);
+        Self {
+            color_view: color.create_view(&Default::default()),
+            distance_view: distance.create_view(&Default::default()),
+            depth_view: depth.create_view(&Default::default()),
+            color,
+            distance,
+        }
+    }
+}
+
+/// Raster pass: terrain, then the planet's sphere where the terrain left sky.
+pub struct ScenePass {
+    terrain: wgpu::RenderPipeline,
+    ground: wgpu::RenderPipeline,
+}
+
+impl ScenePass {
+    pub fn new(ctx: &Context) -> Self {
+        let module = crate::shaders::module(&ctx.device, "scene_pass");
+        let targets = [
+            Some(SCENE_COLOR_FORMAT.into()),
+            Some(SCENE_DISTANCE_FORMAT.into()),
+        ];
+        // Reverse Z: nearer is greater. The ground triangle sits at depth 0 and
+        // passes only where nothing was drawn (depth still at its clear value 0).
+        let terrain = render_pipeline(
+            &ctx.device,
+            &module,
+            "scene_pass terrain",
+            "vs_terrain",
+            Some("fs_terrain"),
+            &targets,
+            wgpu::CompareFunction::Greater,
+            true,
+        );
+        let ground = render_pipeline(
+            &ctx.device,
+            &module,
+            "scene_pass ground",
+            "vs_ground",
+            Some("fs_ground"),
+            &targets,
+            wgpu::CompareFunction::GreaterEqual,
+            false,
+        );
+        Self { terrain, ground }
+    }
+
+    pub fn encode(
+        &self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        frame_bindings: &crate::frame::FrameBindings<'_>,
+        terrain: &TerrainBuffer,
+        targets: &SceneTargets,
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let terrain_group = frame_bindings.group(
+            ctx,
+            "scene_pass terrain",
+            &self.terrain.get_bind_group_layout(0),
+            &[0, 1, 2, 3, 4],
+        );
+        let ground_group = frame_bindings.group(
+            ctx,
+            "scene_pass ground",
+            &self.ground.get_bind_group_layout(0),
+            &[0, 1, 2, 3],
+        );
+        let clear = wgpu::Operations {
+            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+            store: wgpu::StoreOp::Store,
+        };
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("scene_pass"),
+            color_attachments: &[
+                Some(wgpu::RenderPassColorAttachment {
+                    view: &targets.color_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: clear,
+                }),
+                Some(wgpu::RenderPassColorAttachment {
+                    view: &targets.distance_view,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: clear,
+                }),
+            ],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &targets.depth_view,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(0.0),
+                    store: wgpu::StoreOp::Store,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.terrain);
+        pass.set_bind_group(0, &terrain_group, &[]);
+        pass.draw(0..terrain.vertex_count(), 0..1);
+        pass.set_pipeline(&self.ground);
+        pass.set_bind_group(0, &ground_group, &[]);
+        pass.draw(0..3, 0..1);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn sun_and_camera_conventions() {
+        let s = sun_direction(0.0, 90.0);
+        assert!((s - DVec3::X).length() < 1e-12, "azimuth 90 is east");
+        let (r, u, f) = camera_basis(0.0, 0.0, 0.0);
+        assert!(
+            (f - DVec3::Y).length() < 1e-12
+                && (r - DVec3::X).length() < 1e-12
+                && (u - DVec3::Z).length() < 1e-12
+        );
+        let (_, _, f) = camera_basis(0.0, 90.0, 0.0);
+        assert!(
+            (f - DVec3::Z).length() < 1e-12,
+            "straight up is well defined"
+        );
+    }
+
+    #[test]
+    fn centre_pixel_looks_forward_and_corners_span_the_fov() {
+        let mut scene = Scene::default_scene();
+        scene.terrain.resolution = 32;
+        scene.output.width = 160;
+        scene.output.height = 90;
+        let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
+        let setup = FrameSetup::new(&scene, &hf);
+        let (_, _, f) = camera_basis(scene.camera.yaw_deg, scene.camera.pitch_deg, 0.0);
+        let centre = setup.camera_ray_direction(DVec2::new(80.0, 45.0));
+        assert!((centre - f).length() < 1e-9);
+        let top = setup.camera_ray_direction(DVec2::new(80.0, 0.0));
+        let half_fov = top.dot(f).acos().to_degrees();
+        assert!(
+            (half_fov - scene.camera.fov_y_deg / 2.0).abs() < 1e-6,
+            "{half_fov}"
+        );
+    }
+
+    #[test]
+    fn shadow_map_covers_the_visible_terrain() {
+        let scene = Scene::default_scene();
+        let hf = Heightfield::generate(
+            &Terrain {
+                resolution: 64,
+                ..scene.terrain.clone()
+            },
+            6.36e6,
+        );
+        let setup = FrameSetup::new(&scene, &hf);
+        // A terrain point in front of the camera lands inside the map.
+        let p = DVec3::new(0.0, 0.0, hf.surface_at(0.0, 0.0).unwrap().0) - setup.camera_position;
+        let c = setup.light_from_camera * p.extend(1.0);
+        assert!(
+            c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z),
+            "{c}"
+        );
+    }
+    use crate::params::Terrain;
+}

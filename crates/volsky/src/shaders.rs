@@ -1,0 +1,203 @@
+//! WGSL assembly. Entry files pull shared code with `#import common::NAME`
+//! lines; each library is pasted once, in first-import order. Rust owns every
+//! size and count and injects them as WGSL `const`s in a prelude, so no
+//! literal appears twice.
+
+use crate::atmosphere::{
+    OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH,
+};
+use crate::probe::PROBE_OUTPUTS;
+
+/// Workgroup size of the per-pixel compute passes.
+pub const WORKGROUP_SIZE: (u32, u32) = (8, 8);
+
+/// Shared WGSL libraries by import name.
+const LIBRARIES: &[(&str, &str)] = &[
+    ("common::types", include_str!("shaders/common/types.wgsl")),
+    ("common::math", include_str!("shaders/common/math.wgsl")),
+    (
+        "common::bindings",
+        include_str!("shaders/common/bindings.wgsl"),
+    ),
+    (
+        "common::atmosphere",
+        include_str!("shaders/common/atmosphere.wgsl"),
+    ),
+    ("common::ray", include_str!("shaders/common/ray.wgsl")),
+    ("common::shadow", include_str!("shaders/common/shadow.wgsl")),
+    (
+        "common::single_scattering",
+        include_str!("shaders/common/single_scattering.wgsl"),
+    ),
+    (
+        "common::surface",
+        include_str!("shaders/common/surface.wgsl"),
+    ),
+    (
+        "common::terrain",
+        include_str!("shaders/common/terrain.wgsl"),
+    ),
+    (
+        "common::tonemap",
+        include_str!("shaders/common/tonemap.wgsl"),
+    ),
+];
+
+/// Every entry file: (pipeline label, source). File, label and Rust field share a name.
+pub const ENTRIES: &[(&str, &str)] = &[
+    (
+        "optical_depth_lut",
+        include_str!("atmosphere/optical_depth_lut.wgsl"),
+    ),
+    ("shadow_map", include_str!("scene/shadow_map.wgsl")),
+    ("scene_pass", include_str!("scene/scene_pass.wgsl")),
+    ("brute", include_str!("baselines/brute.wgsl")),
+    ("composite", include_str!("composite/composite.wgsl")),
+    (
+        "probe_functions",
+        include_str!("probe/probe_functions.wgsl"),
+    ),
+    ("probe_sky", include_str!("probe/probe_sky.wgsl")),
+];
+
+/// The constants every module sees.
+fn prelude() -> String {
+    let consts: &[(&str, u32)] = &[
+        ("OPTICAL_DEPTH_LUT_WIDTH", OPTICAL_DEPTH_LUT_WIDTH),
+        ("OPTICAL_DEPTH_LUT_HEIGHT", OPTICAL_DEPTH_LUT_HEIGHT),
+        ("OPTICAL_DEPTH_LUT_STEPS", OPTICAL_DEPTH_LUT_STEPS),
+        ("WORKGROUP_SIZE_X", WORKGROUP_SIZE.0),
+        ("WORKGROUP_SIZE_Y", WORKGROUP_SIZE.1),
+        ("PROBE_OUTPUTS", PROBE_OUTPUTS as u32),
+    ];
+    let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
+    for (name, value) in consts {
+        s.push_str(&format!("const {name}: u32 = {value}u;\n"));
+    }
+    s
+}
+
+fn library(name: &str) -> &'static str {
+    LIBRARIES
+        .iter()
+        .find(|(n, _)| *n == name)
+        .map(|(_, src)| *src)
+        .unwrap_or_else(|| panic!("unknown WGSL import `{name}`"))
+}
+
+fn expand(src: &str, out: &mut String, seen: &mut Vec<String>) {
+    for line in src.lines() {
+        if let Some(name) = line.trim().strip_prefix("#import ") {
+            let name = name.trim().to_string();
+            if !seen.contains(&name) {
+                seen.push(name.clone());
+                out.push_str(&format!("// ---- {name}\n"));
+                expand(library(&name), out, seen);
+            }
+        } else {
+            out.push_str(line);
+            out.push('\n');
+        }
+    }
+}
+
+/// The complete WGSL of the entry file with the given label.
+pub fn compose(label: &str) -> String {
+    let src = ENTRIES
+        .iter()
+        .find(|(n, _)| *n == label)
+        .map(|(_, s)| *s)
+        .unwrap_or_else(|| panic!("unknown WGSL entry `{label}`"));
+    let mut out = prelude();
+    expand(src, &mut out, &mut Vec::new());
+    out
+}
+
+/// Compiles the entry file `label` into a shader module of the same label.
+pub fn module(device: &wgpu::Device, label: &str) -> wgpu::ShaderModule {
+    device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(label),
+        source: wgpu::ShaderSource::Wgsl(compose(label).into()),
+    })
+}
+
+#[cfg(test)]
+pub(crate) use tests::assert_layout;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(label: &str) -> naga::Module {
+        let src = compose(label);
+        naga::front::wgsl::parse_str(&src)
+            .unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)))
+    }
+
+    /// naga parses and validates every entry file, with no GPU.
+    #[test]
+    fn every_wgsl_entry_validates() {
+        for (label, _) in ENTRIES {
+            let module = parse(label);
+            let mut validator = naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::default(),
+            );
+            if let Err(e) = validator.validate(&module) {
+                panic!("{label}: {}", e.emit_to_string(&compose(label)));
+            }
+        }
+    }
+
+    #[test]
+    fn every_library_is_imported_somewhere() {
+        let all: String = ENTRIES
+            .iter()
+            .map(|(_, s)| *s)
+            .collect::<Vec<_>>()
+            .join("\n")
+            + &LIBRARIES
+                .iter()
+                .map(|(_, s)| *s)
+                .collect::<Vec<_>>()
+                .join("\n");
+        for (name, _) in LIBRARIES {
+            assert!(
+                all.contains(&format!("#import {name}")),
+                "{name} is never imported"
+            );
+        }
+    }
+
+    /// Checks a WGSL struct against its Rust twin: same member names in the
+    /// same order, same offsets, same size.
+    pub(crate) fn assert_layout(
+        label: &str,
+        wgsl_name: &str,
+        rust: &[(&str, usize)],
+        rust_size: usize,
+    ) {
+        let module = parse(label);
+        let mut layouter = naga::proc::Layouter::default();
+        layouter.update(module.to_ctx()).unwrap();
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(wgsl_name))
+            .unwrap_or_else(|| panic!("{wgsl_name} not in {label}"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{wgsl_name} is not a struct");
+        };
+        let wgsl: Vec<(String, usize)> = members
+            .iter()
+            .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
+            .collect();
+        let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();
+        assert_eq!(
+            wgsl, rust,
+            "{wgsl_name} members differ from the Rust struct"
+        );
+        assert_eq!(*span as usize, rust_size, "{wgsl_name} size");
+        assert_eq!(layouter[handle].size as usize, rust_size);
+    }
+}

@@ -1,0 +1,9 @@
+// Frame-level bindings of group 0. An entry file that imports this gets only the
+// ones it uses in its (automatic) pipeline layout; Rust builds the bind group
+// from that layout. Twin: gpu::FrameBindings, fields in binding order.
+
+@group(0) @binding(0) var<uniform> atmosphere: AtmosphereParams;
+@group(0) @binding(1) var<uniform> frame: FrameParams;
+@group(0) @binding(2) var optical_depth_lut: texture_2d<f32>;
+@group(0) @binding(3) var shadow_map: texture_depth_2d;
+@group(0) @binding(4) var<storage, read> terrain_heights: array<f32>;

@@ -1,0 +1,51 @@
+// Camera rays and the part of a ray inside the atmosphere. Twins: reference::ray.
+//
+// Depends on: types, math, atmosphere.
+
+// Unit direction (camera-relative world frame) through the centre of a pixel.
+fn camera_ray_direction(frame: FrameParams, pixel: vec2<f32>) -> vec3<f32> {
+    let ndc = vec2<f32>(
+        pixel.x / frame.viewport_size.x * 2.0 - 1.0,
+        1.0 - pixel.y / frame.viewport_size.y * 2.0
+    );
+    // Reverse Z: depth 1 is the near plane.
+    let p = frame.camera_from_clip * vec4<f32>(ndc, 1.0, 1.0);
+    return normalize(p.xyz / p.w);
+}
+
+struct RaySegment {
+    t_start: f32,     // m, where the ray enters the atmosphere (0 inside it)
+    t_end: f32,       // m, where it hits the ground or leaves the atmosphere
+    hits_ground: bool,
+    r: f32,           // m, radius at the ray origin
+    mu: f32,          // cos of the ray's zenith angle at its origin
+}
+
+// The interval of the ray origin + t dir (origin camera-relative) that lies
+// inside the atmosphere. An empty interval has t_end <= t_start.
+fn get_ray_segment(atm: AtmosphereParams, planet_center: vec3<f32>, origin: vec3<f32>, dir: vec3<f32>) -> RaySegment {
+    let to_origin = origin - planet_center;
+    let r = length(to_origin);
+    let mu = dot(to_origin, dir) / r;
+    var seg: RaySegment;
+    seg.r = r;
+    seg.mu = mu;
+    seg.t_start = 0.0;
+    seg.hits_ground = ray_intersects_ground(atm, r, mu);
+    if r > atm.top_radius {
+        // Outside: enter at the near root of the top sphere, if any.
+        let discriminant = (atm.top_radius - r) * (atm.top_radius + r) + r * r * mu * mu;
+        if mu >= 0.0 || discriminant < 0.0 {
+            seg.t_end = 0.0;
+            seg.hits_ground = false;
+            return seg;
+        }
+        seg.t_start = -r * mu - sqrt(discriminant);
+    }
+    if seg.hits_ground {
+        seg.t_end = distance_to_bottom_atmosphere_boundary(atm, r, mu);
+    } else {
+        seg.t_end = distance_to_top_atmosphere_boundary(atm, r, mu);
+    }
+    return seg;
+}

@@ -1,0 +1,27 @@
+// Sun shadow-map visibility. Twin: reference::shadow.
+//
+// Depends on: types.
+
+// Fraction of the sun visible at camera-relative point p according to the
+// orthographic shadow map: 2x2 percentage-closer filtering with bilinear
+// weights. Points outside the map are lit (nothing casts shadow there).
+fn shadow_map_visibility(shadow_map: texture_depth_2d, frame: FrameParams, p: vec3<f32>) -> f32 {
+    let clip = frame.light_from_camera * vec4<f32>(p, 1.0);
+    let uv = vec2<f32>(clip.x * 0.5 + 0.5, 0.5 - clip.y * 0.5);
+    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
+        return 1.0;
+    }
+    let depth = clamp(clip.z, 0.0, 1.0) - frame.shadow_bias;
+    let n = frame.shadow_map_size;
+    let x = uv * f32(n) - 0.5;
+    let f = x - floor(x);
+    let i0 = vec2<i32>(floor(x));
+    let hi = i32(n) - 1;
+    let a = vec2<u32>(clamp(i0, vec2<i32>(0), vec2<i32>(hi)));
+    let b = vec2<u32>(clamp(i0 + 1, vec2<i32>(0), vec2<i32>(hi)));
+    let l00 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(a.x, a.y), 0));
+    let l10 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(b.x, a.y), 0));
+    let l01 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(a.x, b.y), 0));
+    let l11 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(b.x, b.y), 0));
+    return mix(mix(l00, l10, f.x), mix(l01, l11, f.x), f.y);
+}

@@ -1,0 +1,62 @@
+// Brute-force single scattering of sunlight along a ray. Twin:
+// reference::single_scattering.
+//
+// Depends on: types, math, atmosphere. The entry file defines
+//   fn light_visibility(p: vec3<f32>) -> f32
+// (shadow map, or 1 for probes): WGSL has no function pointers.
+
+struct Scattering {
+    inscatter: vec3<f32>,      // W m^-2 sr^-1 nm^-1
+    transmittance: vec3<f32>,
+}
+
+// (1 - exp(-sigma_t dt)) / sigma_t, the exact integral of the transmittance
+// over a homogeneous segment, with its limit dt where sigma_t dt is tiny.
+fn segment_integral(sigma_t: vec3<f32>, dt: f32) -> vec3<f32> {
+    let x = sigma_t * dt;
+    let series = dt * (1.0 - 0.5 * x);
+    let exact = (1.0 - exp(-x)) / max(sigma_t, vec3<f32>(1e-30));
+    return select(exact, series, x < vec3<f32>(1e-3));
+}
+
+// L = sum_i T(0, t_i) J(t_i) (1 - exp(-sigma_t dt)) / sigma_t with
+// J = E_sun T_sun V (sigma_s_R P_R + sigma_s_M P_M): midpoint sampling of
+// `steps` equal segments between t_start and t_end, each treated as
+// homogeneous. Sun transmittance comes from the optical depth table.
+fn integrate_single_scattering(
+    atm: AtmosphereParams,
+    lut: texture_2d<f32>,
+    planet_center: vec3<f32>,
+    sun_direction: vec3<f32>,
+    origin: vec3<f32>,
+    dir: vec3<f32>,
+    t_start: f32,
+    t_end: f32,
+    steps: u32,
+) -> Scattering {
+    var result: Scattering;
+    result.inscatter = vec3<f32>(0.0);
+    result.transmittance = vec3<f32>(1.0);
+    if t_end <= t_start {
+        return result;
+    }
+    let nu = dot(dir, sun_direction);
+    let phase_r = rayleigh_phase_function(nu);
+    let phase_m = mie_phase_function(atm.mie_g, nu);
+    let dt = (t_end - t_start) / f32(steps);
+    for (var i = 0u; i < steps; i += 1u) {
+        let t = t_start + (f32(i) + 0.5) * dt;
+        let p = origin + dir * t;
+        let to_p = p - planet_center;
+        let r = length(to_p);
+        let mu_s = dot(to_p, sun_direction) / r;
+        let densities = get_layer_densities(atm, r - atm.bottom_radius);
+        let sigma_t = get_extinction(atm, densities);
+        let sun = atm.solar_irradiance * get_transmittance_to_sun(atm, lut, r, mu_s) * light_visibility(p);
+        let j = sun * (atm.rayleigh_scattering * densities.x * phase_r
+            + atm.mie_scattering * densities.y * phase_m);
+        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+        result.transmittance *= exp(-sigma_t * dt);
+    }
+    return result;
+}

@@ -1,0 +1,44 @@
+// The terrain heightfield as a triangle mesh pulled from a storage buffer.
+// Twin: scene::terrain::Heightfield (vertex positions, normals, triangulation).
+//
+// Depends on: types, bindings (terrain_heights, frame).
+
+// Grid cell corners of the two triangles of a cell, split along the (0,0)-(1,1)
+// diagonal, counter-clockwise seen from above.
+const TERRAIN_CORNERS = array<vec2<u32>, 6>(
+    vec2<u32>(0u, 0u), vec2<u32>(1u, 0u), vec2<u32>(1u, 1u),
+    vec2<u32>(0u, 0u), vec2<u32>(1u, 1u), vec2<u32>(0u, 1u),
+);
+
+fn terrain_grid_index(vertex_index: u32) -> vec2<u32> {
+    let cells = frame.terrain_resolution - 1u;
+    let cell = vertex_index / 6u;
+    return vec2<u32>(cell % cells, cell / cells) + TERRAIN_CORNERS[vertex_index % 6u];
+}
+
+fn terrain_height(i: vec2<u32>) -> f32 {
+    let n = frame.terrain_resolution;
+    let c = min(i, vec2<u32>(n - 1u));
+    return terrain_heights[c.y * n + c.x];
+}
+
+// Camera-relative position of grid vertex i (heights are world z, with the
+// planet's curvature already applied).
+fn terrain_position(i: vec2<u32>) -> vec3<f32> {
+    let xy = frame.terrain_origin + vec2<f32>(i) * frame.terrain_cell_size;
+    return vec3<f32>(xy, terrain_height(i) - frame.camera_position.z);
+}
+
+// Vertex normal by central differences (one-sided at the border).
+fn terrain_normal(i: vec2<u32>) -> vec3<f32> {
+    let n = frame.terrain_resolution;
+    let x0 = select(i.x - 1u, 0u, i.x == 0u);
+    let x1 = min(i.x + 1u, n - 1u);
+    let y0 = select(i.y - 1u, 0u, i.y == 0u);
+    let y1 = min(i.y + 1u, n - 1u);
+    let dzdx = (terrain_height(vec2<u32>(x1, i.y)) - terrain_height(vec2<u32>(x0, i.y)))
+        / (f32(x1 - x0) * frame.terrain_cell_size);
+    let dzdy = (terrain_height(vec2<u32>(i.x, y1)) - terrain_height(vec2<u32>(i.x, y0)))
+        / (f32(y1 - y0) * frame.terrain_cell_size);
+    return normalize(vec3<f32>(-dzdx, -dzdy, 1.0));
+}

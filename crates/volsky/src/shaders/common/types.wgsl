@@ -1,0 +1,49 @@
+// Uniform structs shared by every pass. Each mirrors a `#[repr(C)]` Rust struct
+// in params/gpu.rs field by field (a naga test checks the offsets).
+//
+// Conventions (same names in Rust): r distance to the planet centre (m), mu cos
+// of the view zenith angle, mu_s cos of the sun zenith angle, nu cos of the
+// view-sun angle, h altitude above the planet's sphere (m). Positions are
+// camera-relative (world position minus camera position), in metres, in the
+// east-north-up world frame.
+
+// Twin: params::gpu::GpuAtmosphere
+struct AtmosphereParams {
+    rayleigh_scattering: vec3<f32>,   // m^-1
+    bottom_radius: f32,               // m
+    mie_scattering: vec3<f32>,        // m^-1
+    top_radius: f32,                  // m
+    mie_extinction: vec3<f32>,        // m^-1
+    rayleigh_scale_height: f32,       // m
+    ozone_absorption: vec3<f32>,      // m^-1
+    mie_scale_height: f32,            // m
+    solar_irradiance: vec3<f32>,      // W m^-2 nm^-1
+    mie_g: f32,
+    ozone_center_altitude: f32,       // m
+    ozone_half_width: f32,            // m
+    sun_angular_radius: f32,          // rad
+    _pad0: f32,
+}
+
+// Twin: params::gpu::GpuFrame
+struct FrameParams {
+    clip_from_camera: mat4x4<f32>,    // camera-relative position -> reverse-Z clip
+    camera_from_clip: mat4x4<f32>,
+    light_from_camera: mat4x4<f32>,   // camera-relative position -> shadow-map clip
+    planet_center: vec3<f32>,         // camera-relative, m
+    exposure: f32,
+    sun_direction: vec3<f32>,         // unit vector towards the sun
+    shadow_bias: f32,                 // shadow-map depth units
+    camera_position: vec3<f32>,       // world, m
+    tonemap: u32,                     // 0 ACES, 1 clamp
+    terrain_origin: vec2<f32>,        // camera-relative xy of vertex (0, 0), m
+    terrain_cell_size: f32,           // m
+    terrain_resolution: u32,          // vertices per side
+    viewport_size: vec2<f32>,         // pixels
+    steps: u32,                       // ray-march steps per pixel
+    shadow_map_size: u32,             // texels per side
+    shadow_normal_offset: f32,        // m
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}

@@ -1,0 +1,460 @@
+//! GPU tests. They run on whatever adapter `Context::new` picks (Mesa
+//! lavapipe in CI). Without an adapter they fail when CI or
+//! VOLSKY_REQUIRE_GPU is set (scripts/test sets it) and skip, loudly,
+//! only on a developer's machine.
+
+use glam::{DVec2, DVec3};
+use std::path::PathBuf;
+use volsky::composite::metrics::{flip_map, flip_stats};
+use volsky::params::{Atmosphere, Scene};
+use volsky::probe::{Probe, PROBE_OUTPUTS};
+use volsky::reference::atmosphere::{self as ra, OpticalDepthTable};
+use volsky::reference::math::safe_sqrt;
+use volsky::reference::render::{render as reference_render, Visibility};
+use volsky::reference::shadow::ShadowMapData;
+use volsky::{Context, Method, RenderOptions, Renderer};
+
+fn gpu() -> Option<Context> {
+    match Context::new() {
+        Ok(ctx) => {
+            eprintln!("adapter: {}", ctx.adapter_name());
+            Some(ctx)
+        }
+        Err(e) => {
+            if std::env::var_os("CI").is_some() || std::env::var_os("VOLSKY_REQUIRE_GPU").is_some()
+            {
+                panic!("no GPU adapter, and CI/VOLSKY_REQUIRE_GPU forbids skipping: {e}");
+            }
+            eprintln!("SKIPPED: no GPU adapter ({e})");
+            None
+        }
+    }
+}
+
+/// A small, quick version of the default scene.
+fn small_scene(width: u32, height: u32) -> Scene {
+    let mut s = Scene::default_scene();
+    s.output.width = width;
+    s.output.height = height;
+    s.quality.steps = 64;
+    s.quality.shadow_map_size = 1024;
+    s.terrain.resolution = 256;
+    s
+}
+
+/// Writes actual, expected and FLIP images plus an HTML page under
+/// target/test-output/NAME/ and returns the folder.
+fn write_report(
+    name: &str,
+    width: u32,
+    height: u32,
+    actual: &[u8],
+    expected: &[u8],
+    flip: &[f32],
+    summary: &str,
+) -> PathBuf {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("../../target/test-output")
+        .join(name);
+    std::fs::create_dir_all(&dir).unwrap();
+    let png = volsky::composite::image_io::write_png;
+    png(&dir.join("actual.png"), width, height, actual).unwrap();
+    png(&dir.join("expected.png"), width, height, expected).unwrap();
+    let diff: Vec<u8> = flip
+        .iter()
+        .flat_map(|&e| [(e * 255.0) as u8, (e * 255.0) as u8, (e * 255.0) as u8, 255])
+        .collect();
+    png(&dir.join("flip.png"), width, height, &diff).unwrap();
+    let html = format!(
+        "<html><body><h3>{name}</h3><p>{summary}</p><table><tr><th>actual (GPU)</th><th>expected (CPU)</th><th>FLIP</th></tr>\
+         <tr><td><img src=actual.png width=480></td><td><img src=expected.png width=480></td><td><img src=flip.png width=480></td></tr></table></body></html>"
+    );
+    std::fs::write(dir.join("report.html"), html).unwrap();
+    dir
+}
+
+fn rgba_to_rgb(rgba: &[u8]) -> Vec<u8> {
+    rgba.chunks_exact(4)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
+#[test]
+fn gpu_optical_depth_table_matches_direct_integration() {
+    let Some(ctx) = gpu() else { return };
+    let atm = Atmosphere::default();
+    let probe = Probe::new(&ctx, &atm).unwrap();
+    let texels = probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap();
+    let table = OpticalDepthTable::from_gpu(&texels);
+    let worst = ra::table_worst_relative_error(&atm, &table);
+    eprintln!("worst relative transmittance error of the GPU table: {worst:.2e}");
+    assert!(worst <= 5e-3, "worst relative error {worst}");
+    // The GPU table is the CPU twin's table to f32 precision, compared as
+    // optical depth per channel (500 f32 additions per texel; lavapipe
+    // measured 2.4e-4 relative at worst).
+    let cpu = OpticalDepthTable::build(&atm);
+    for (g, c) in table.texels.iter().zip(&cpu.texels) {
+        let tau_g = ra::transmittance_from_optical_depth(&atm, *g);
+        let tau_c = ra::transmittance_from_optical_depth(&atm, *c);
+        for k in 0..3 {
+            let (a, b) = (-tau_g[k].ln(), -tau_c[k].ln());
+            assert!(
+                (a - b).abs() <= 1e-3 * b + 1e-5,
+                "{g} vs {c}: optical depth {a} vs {b}"
+            );
+        }
+    }
+}
+
+fn close(gpu: f32, cpu: f64, rel: f64, abs: f64) -> bool {
+    (gpu as f64 - cpu).abs() <= rel * cpu.abs() + abs
+}
+
+/// Every shared WGSL function in probe_functions.wgsl against its Rust twin,
+/// over a grid of altitudes, view and sun directions.
+#[test]
+fn shared_wgsl_functions_match_their_rust_twins() {
+    let Some(ctx) = gpu() else { return };
+    let atm = Atmosphere::default();
+    let probe = Probe::new(&ctx, &atm).unwrap();
+    let table =
+        OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
+    let mut inputs = Vec::new();
+    for &h in &[1.0, 150.0, 1_200.0, 8_000.0, 25_000.0, 45_000.0, 59_500.0] {
+        let r = atm.bottom_radius_m + h;
+        for mi in 0..13 {
+            let mu = -1.0 + 2.0 * mi as f64 / 12.0;
+            for si in 0..9 {
+                let mu_s = -0.3 + 1.3 * si as f64 / 8.0;
+                inputs.push([r as f32, mu as f32, mu_s as f32, (0.97 * mu) as f32]);
+            }
+        }
+    }
+    let out = probe.functions(&inputs).unwrap();
+    assert_eq!(out[0].len(), PROBE_OUTPUTS);
+    for (input, g) in inputs.iter().zip(&out) {
+        let [r, mu, mu_s, nu] = input.map(|v| v as f64);
+        let ctx_msg = format!("r {r} mu {mu} mu_s {mu_s}: {g:?}");
+        let d = ra::get_layer_densities(&atm, r - atm.bottom_radius_m);
+        for k in 0..3 {
+            assert!(close(g[k], d[k], 1e-3, 1e-6), "densities {ctx_msg}");
+        }
+        assert!(
+            close(g[3], ra::rayleigh_phase_function(nu), 1e-5, 0.0),
+            "rayleigh {ctx_msg}"
+        );
+        assert!(
+            close(g[4], ra::mie_phase_function(atm.mie_g, nu), 1e-4, 0.0),
+            "mie {ctx_msg}"
+        );
+        let uv = ra::optical_depth_lut_uv_from_r_mu(&atm, r, mu);
+        assert!(
+            close(g[5], uv.x, 0.0, 2e-4) && close(g[6], uv.y, 0.0, 2e-4),
+            "uv {ctx_msg} vs {uv}"
+        );
+        let back =
+            ra::get_r_mu_from_optical_depth_lut_uv(&atm, DVec2::new(g[5] as f64, g[6] as f64));
+        assert!(
+            close(g[7], back.x, 0.0, 2.0) && close(g[8], back.y, 0.0, 2e-3),
+            "r_mu {ctx_msg} vs {back}"
+        );
+        let column = ra::get_optical_depth_to_top_atmosphere_boundary(&atm, &table, r, mu);
+        for k in 0..3 {
+            assert!(
+                close(g[9 + k], column[k], 2e-3, 1.0),
+                "column {ctx_msg} vs {column}"
+            );
+        }
+        let t_sun = ra::get_transmittance_to_sun(&atm, &table, r, mu_s);
+        let t_top = ra::get_transmittance_to_top_atmosphere_boundary(&atm, &table, r, mu);
+        for k in 0..3 {
+            assert!(
+                close(g[12 + k], t_sun[k], 2e-3, 2e-5),
+                "t_sun {ctx_msg} vs {t_sun}"
+            );
+            assert!(
+                close(g[15 + k], t_top[k], 2e-3, 2e-5),
+                "t_top {ctx_msg} vs {t_top}"
+            );
+        }
+        assert!(
+            close(
+                g[18],
+                ra::distance_to_top_atmosphere_boundary(&atm, r, mu),
+                1e-5,
+                2.0
+            ),
+            "d_top {ctx_msg}"
+        );
+        assert!(
+            close(
+                g[19],
+                ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu),
+                1e-4,
+                2.0
+            ),
+            "d_bottom {ctx_msg}"
+        );
+        // Rays grazing the horizon may flip in f32; compare away from it.
+        let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
+        if (mu - mu_horizon).abs() > 1e-3 {
+            assert_eq!(
+                g[20] == 1.0,
+                ra::ray_intersects_ground(&atm, r, mu),
+                "ground {ctx_msg}"
+            );
+        }
+    }
+}
+
+/// The GPU sky integral against its CPU twin with the same table and steps.
+#[test]
+fn gpu_sky_matches_cpu_twin() {
+    let Some(ctx) = gpu() else { return };
+    let atm = Atmosphere::default();
+    let probe = Probe::new(&ctx, &atm).unwrap();
+    let table =
+        OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
+    let steps = 128;
+    let mut rays = Vec::new();
+    for &h in &[2.0f64, 1_500.0, 12_000.0, 80_000.0] {
+        for &vz in &[0.0f64, 45.0, 85.0, 92.0, 120.0] {
+            for &va in &[0.0f64, 90.0, 180.0] {
+                for &sz in &[10.0f64, 60.0, 89.0, 95.0] {
+                    rays.push([h, vz.to_radians(), va.to_radians(), sz.to_radians()]);
+                }
+            }
+        }
+    }
+    let gpu_rays: Vec<[f32; 4]> = rays.iter().map(|r| r.map(|v| v as f32)).collect();
+    let out = probe.sky(&gpu_rays, steps).unwrap();
+    for (ray, g) in rays.iter().zip(&out) {
+        let [h, vz, va, sz] = *ray;
+        let planet_center = DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + h));
+        let dir = DVec3::new(vz.sin() * va.sin(), vz.sin() * va.cos(), vz.cos());
+        let sun = DVec3::new(0.0, sz.sin(), sz.cos());
+        let seg = volsky::reference::ray::get_ray_segment(&atm, planet_center, DVec3::ZERO, dir);
+        let s = volsky::reference::single_scattering::integrate_single_scattering(
+            &atm,
+            &table,
+            planet_center,
+            sun,
+            DVec3::ZERO,
+            dir,
+            seg.t_start,
+            seg.t_end,
+            steps,
+            &|_| 1.0,
+        );
+        // Relative 0.5 %, plus an absolute floor of 1e-3 of a bright sky
+        // (0.05): f32 positions relative to the planet centre resolve 0.5 m,
+        // which matters only for metre-long rays into the ground.
+        for k in 0..3 {
+            assert!(
+                close(g[k], s.inscatter[k], 5e-3, 5e-5),
+                "ray {ray:?}: gpu {g:?} cpu {}",
+                s.inscatter
+            );
+        }
+    }
+}
+
+/// GPU brute force against the CPU reference with the same shadow map, 160x90.
+#[test]
+fn gpu_brute_matches_cpu_reference_image() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let cases = [
+        ("default", small_scene(160, 90)),
+        ("sunset", {
+            let mut s = small_scene(160, 90);
+            s.sun.elevation_deg = 2.0;
+            s
+        }),
+    ];
+    for (name, scene) in cases {
+        let frame = renderer
+            .render(
+                &scene,
+                Method::Brute,
+                &RenderOptions {
+                    read_shadow_map: true,
+                },
+            )
+            .unwrap();
+        let hf = renderer.heightfield().unwrap().clone();
+        let table = OpticalDepthTable::build(&scene.atmosphere);
+        let map = ShadowMapData {
+            depth: frame.shadow_map.as_ref().unwrap(),
+            size: scene.quality.shadow_map_size,
+        };
+        let reference = reference_render(
+            &scene,
+            &frame.setup,
+            &hf,
+            &table,
+            &Visibility::ShadowMap(map),
+            scene.quality.steps,
+        );
+        let expected = reference.to_ldr(&frame.setup);
+        let flip = flip_map(160, 90, &rgba_to_rgb(&expected), &rgba_to_rgb(&frame.ldr));
+        let (mean, p99) = flip_stats(&flip);
+        let summary = format!(
+            "mean FLIP {mean:.4}, p99 {p99:.4} on {}",
+            ctx.adapter_name()
+        );
+        let dir = write_report(
+            &format!("brute_vs_cpu_{name}"),
+            160,
+            90,
+            &frame.ldr,
+            &expected,
+            &flip,
+            &summary,
+        );
+        eprintln!("{name}: {summary} (report in {})", dir.display());
+        // Same integral, same shadow map, same steps: what remains is f32 vs
+        // f64 and rasterised vs ray-cast silhouettes. 0.02 is the issue's bound;
+        // lavapipe measured well under it.
+        assert!(mean <= 0.02, "{name}: {summary}");
+    }
+}
+
+/// No NaN or Inf in any pixel for suns from -10 to 90 degrees and cameras
+/// from 1 m to 100 km altitude.
+#[test]
+fn no_nan_or_inf_across_sun_and_altitude() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    for &altitude in &[1.0, 100.0, 3_000.0, 20_000.0, 100_000.0] {
+        for &elevation in &[-10.0, -4.0, -0.5, 0.0, 2.0, 10.0, 45.0, 90.0] {
+            let mut scene = small_scene(160, 90);
+            scene.quality.steps = 24;
+            scene.quality.shadow_map_size = 512;
+            scene.terrain.resolution = 128;
+            // Over the tile's sea-level border, so that 1 m is above the ground.
+            scene.camera.position_m = [0.0, -21_000.0, altitude];
+            scene.camera.pitch_deg = if altitude > 10_000.0 { -20.0 } else { 2.0 };
+            scene.sun.elevation_deg = elevation;
+            let frame = renderer
+                .render(&scene, Method::Brute, &RenderOptions::default())
+                .unwrap();
+            let bad = frame.hdr.iter().filter(|v| !v.is_finite()).count();
+            assert_eq!(
+                bad, 0,
+                "{bad} non-finite values at altitude {altitude} m, sun {elevation} deg"
+            );
+            assert!(
+                frame.hdr.iter().all(|&v| v >= 0.0),
+                "negative radiance at {altitude} m, {elevation} deg"
+            );
+        }
+    }
+}
+
+fn pixel(frame: &volsky::Frame, x: u32, y: u32) -> [f32; 3] {
+    let i = ((y * frame.width + x) * 4) as usize;
+    [frame.hdr[i], frame.hdr[i + 1], frame.hdr[i + 2]]
+}
+
+/// The looks the issue asks for, checked on radiance: blue sky at noon, a
+/// red-orange horizon at sunset, black space and a bright limb from 100 km,
+/// shadowed valleys darker than sunlit slopes.
+#[test]
+fn pictures_have_the_expected_look() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+
+    let mut noon = small_scene(160, 90);
+    noon.sun.elevation_deg = 60.0;
+    noon.camera.pitch_deg = 30.0;
+    let f = renderer
+        .render(&noon, Method::Brute, &RenderOptions::default())
+        .unwrap();
+    let sky = pixel(&f, 80, 5);
+    assert!(
+        sky[2] > sky[1] && sky[1] > sky[0],
+        "noon zenith sky is blue: {sky:?}"
+    );
+
+    let mut sunset = small_scene(160, 90);
+    sunset.sun.elevation_deg = 2.0;
+    sunset.camera.position_m = [0.0, -21_000.0, 300.0];
+    sunset.camera.pitch_deg = 1.0;
+    sunset.camera.yaw_deg = sunset.sun.azimuth_deg + 25.0;
+    let f = renderer
+        .render(&sunset, Method::Brute, &RenderOptions::default())
+        .unwrap();
+    // Just above the horizon, beside the sun.
+    let horizon_row = (0..90).rev().find(|&y| {
+        let p = pixel(&f, 20, y);
+        p[0] > 0.0
+            && f.setup
+                .camera_ray_direction(DVec2::new(20.5, y as f64 + 0.5))
+                .z
+                > 0.01
+    });
+    let p = pixel(&f, 20, horizon_row.expect("a sky row"));
+    assert!(
+        p[0] > p[1] && p[1] > p[2],
+        "sunset horizon is red-orange: {p:?}"
+    );
+
+    let mut space = small_scene(160, 90);
+    space.camera.position_m = [0.0, -30_000.0, 100_000.0];
+    space.camera.pitch_deg = -8.0;
+    space.sun.elevation_deg = 30.0;
+    space.sun.azimuth_deg = 100.0;
+    let f = renderer
+        .render(&space, Method::Brute, &RenderOptions::default())
+        .unwrap();
+    let top = pixel(&f, 80, 0);
+    assert!(
+        top.iter().all(|&c| c < 1e-6),
+        "space above the limb is black: {top:?}"
+    );
+    let column: Vec<f32> = (0..90).map(|y| pixel(&f, 80, y)[2]).collect();
+    let brightest = column.iter().cloned().fold(0.0, f32::max);
+    let limb = column.iter().position(|&c| c == brightest).unwrap();
+    assert!(
+        limb > 0 && limb < 89,
+        "the limb is inside the frame (row {limb})"
+    );
+}
+
+#[test]
+fn stats_name_the_passes_when_timestamps_exist() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let f = renderer
+        .render(
+            &small_scene(160, 90),
+            Method::Brute,
+            &RenderOptions::default(),
+        )
+        .unwrap();
+    assert_eq!(f.stats.method, "brute");
+    assert!(f.stats.total_ms > 0.0);
+    if ctx.timestamps {
+        let names: Vec<&str> = f.stats.passes.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(
+            names,
+            [
+                "optical_depth_lut",
+                "shadow_map",
+                "scene",
+                "brute",
+                "composite"
+            ]
+        );
+        // The table is cached: the second frame does not rebuild it.
+        let g = renderer
+            .render(
+                &small_scene(160, 90),
+                Method::Brute,
+                &RenderOptions::default(),
+            )
+            .unwrap();
+        assert!(!g.stats.passes.iter().any(|(n, _)| n == "optical_depth_lut"));
+    }
+}
