@@ -6,7 +6,7 @@ use crate::atmosphere::OpticalDepthLut;
 use crate::baselines::brute::Brute;
 use crate::composite::{Composite, OutputTargets};
 use crate::error::{Error, ParamError, Result};
-use crate::gpu::{Context, Readback, Timer};
+use crate::gpu::{texture_2d, Context, Readback, Timer};
 use crate::params::gpu::{GpuAtmosphere, GpuFrame};
 use crate::params::{Atmosphere, Scene, Terrain};
 use crate::scene::{FrameSetup, Heightfield, ScenePass, SceneTargets, ShadowMap, TerrainBuffer};
@@ -91,24 +91,16 @@ pub struct VolumeTargets {
 
 impl VolumeTargets {
     fn new(ctx: &Context, width: u32, height: u32) -> Self {
+        let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
         let make = |label: &str| {
-            ctx.device
-                .create_texture(&wgpu::TextureDescriptor {
-                    label: Some(label),
-                    size: wgpu::Extent3d {
-                        width,
-                        height,
-                        depth_or_array_layers: 1,
-                    },
-                    mip_level_count: 1,
-                    sample_count: 1,
-                    dimension: wgpu::TextureDimension::D2,
-                    format: wgpu::TextureFormat::Rgba32Float,
-                    usage: wgpu::TextureUsages::STORAGE_BINDING
-                        | wgpu::TextureUsages::TEXTURE_BINDING,
-                    view_formats: &[],
-                })
-                .create_view(&Default::default())
+            texture_2d(
+                &ctx.device,
+                label,
+                (width, height),
+                wgpu::TextureFormat::Rgba32Float,
+                usage,
+            )
+            .create_view(&Default::default())
         };
         Self {
             width,

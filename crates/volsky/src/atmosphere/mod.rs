@@ -2,7 +2,7 @@
 //! 2020 eq. 3). The model's functions live in shaders/common/atmosphere.wgsl
 //! with their f64 twins in reference::atmosphere.
 
-use crate::gpu::{bind_group, compute_pipeline, workgroups, Context};
+use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Context};
 use crate::params::gpu::GpuAtmosphere;
 
 /// Texels along x_mu (the view direction) of the optical depth table.
@@ -24,22 +24,15 @@ pub struct OpticalDepthLut {
 
 impl OpticalDepthLut {
     pub fn new(ctx: &Context) -> Self {
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("optical_depth_lut"),
-            size: wgpu::Extent3d {
-                width: OPTICAL_DEPTH_LUT_WIDTH,
-                height: OPTICAL_DEPTH_LUT_HEIGHT,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: OPTICAL_DEPTH_LUT_FORMAT,
-            usage: wgpu::TextureUsages::STORAGE_BINDING
+        let texture = texture_2d(
+            &ctx.device,
+            "optical_depth_lut",
+            (OPTICAL_DEPTH_LUT_WIDTH, OPTICAL_DEPTH_LUT_HEIGHT),
+            OPTICAL_DEPTH_LUT_FORMAT,
+            wgpu::TextureUsages::STORAGE_BINDING
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let view = texture.create_view(&Default::default());
         Self {
             pipeline: compute_pipeline(&ctx.device, "optical_depth_lut"),

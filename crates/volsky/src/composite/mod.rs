@@ -5,7 +5,7 @@ pub mod image_io;
 pub mod metrics;
 
 use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{compute_pipeline, workgroups, Context};
+use crate::gpu::{compute_pipeline, texture_2d, workgroups, Context};
 use crate::scene::SceneTargets;
 
 pub const HDR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
@@ -21,22 +21,9 @@ pub struct OutputTargets {
 
 impl OutputTargets {
     pub fn new(ctx: &Context, width: u32, height: u32) -> Self {
-        let make = |label: &str, format| {
-            ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
-        };
+        let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        let make =
+            |label: &str, format| texture_2d(&ctx.device, label, (width, height), format, usage);
         let hdr = make("hdr", HDR_FORMAT);
         let ldr = make("ldr", LDR_FORMAT);
         Self {

@@ -3,7 +3,7 @@
 
 pub mod terrain;
 
-use crate::gpu::Context;
+use crate::gpu::{texture_2d, Context};
 use crate::params::{Scene, Tonemap};
 use glam::{DMat4, DVec2, DVec3, DVec4};
 pub use terrain::Heightfield;
@@ -303,22 +303,15 @@ impl ShadowMap {
             wgpu::CompareFunction::Less,
             true,
         );
-        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("shadow_map"),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: DEPTH_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+        let texture = texture_2d(
+            &ctx.device,
+            "shadow_map",
+            (size, size),
+            DEPTH_FORMAT,
+            wgpu::TextureUsages::RENDER_ATTACHMENT
                 | wgpu::TextureUsages::TEXTURE_BINDING
                 | wgpu::TextureUsages::COPY_SRC,
-            view_formats: &[],
-        });
+        );
         let view = texture.create_view(&Default::default());
         Self {
             pipeline,
@@ -377,24 +370,11 @@ pub struct SceneTargets {
 
 impl SceneTargets {
     pub fn new(ctx: &Context, width: u32, height: u32) -> Self {
-        let make = |label: &str, format| {
-            ctx.device.create_texture(&wgpu::TextureDescriptor {
-                label: Some(label),
-                size: wgpu::Extent3d {
-                    width,
-                    height,
-                    depth_or_array_layers: 1,
-                },
-                mip_level_count: 1,
-                sample_count: 1,
-                dimension: wgpu::TextureDimension::D2,
-                format,
-                usage: wgpu::TextureUsages::RENDER_ATTACHMENT
-                    | wgpu::TextureUsages::TEXTURE_BINDING
-                    | wgpu::TextureUsages::COPY_SRC,
-                view_formats: &[],
-            })
-        };
+        let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
+            | wgpu::TextureUsages::TEXTURE_BINDING
+            | wgpu::TextureUsages::COPY_SRC;
+        let make =
+            |label: &str, format| texture_2d(&ctx.device, label, (width, height), format, usage);
         let color = make("scene_color", SCENE_COLOR_FORMAT);
         let distance = make("scene_distance", SCENE_DISTANCE_FORMAT);
         let depth = make("scene_depth", DEPTH_FORMAT);
