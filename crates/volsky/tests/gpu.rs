@@ -458,3 +458,67 @@ fn stats_name_the_passes_when_timestamps_exist() {
         assert!(!g.stats.passes.iter().any(|(n, _)| n == "optical_depth_lut"));
     }
 }
+
+/// The CPU reference's exact visibility (a ray cast towards the sun) against
+/// its shadow-map visibility: the two differ only by the shadow map's
+/// resolution and bias, so at a tiny size they agree closely.
+#[test]
+fn cpu_exact_visibility_agrees_with_the_shadow_map() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let (w, h) = (64, 36);
+    let mut scene = small_scene(w, h);
+    scene.quality.steps = 16;
+    scene.quality.shadow_map_size = 2048;
+    let frame = renderer
+        .render(
+            &scene,
+            Method::Brute,
+            &RenderOptions {
+                read_shadow_map: true,
+            },
+        )
+        .unwrap();
+    let hf = renderer.heightfield().unwrap().clone();
+    let table = OpticalDepthTable::build(&scene.atmosphere);
+    let map = ShadowMapData {
+        depth: frame.shadow_map.as_ref().unwrap(),
+        size: scene.quality.shadow_map_size,
+    };
+    let with_map = reference_render(
+        &scene,
+        &frame.setup,
+        &hf,
+        &table,
+        &Visibility::ShadowMap(map),
+        16,
+    );
+    let exact = reference_render(&scene, &frame.setup, &hf, &table, &Visibility::Exact, 16);
+    assert!(exact.radiance.iter().all(|p| p.is_finite()));
+    let (a, b) = (
+        rgba_to_rgb(&with_map.to_ldr(&frame.setup)),
+        rgba_to_rgb(&exact.to_ldr(&frame.setup)),
+    );
+    let (mean, p99) = flip_stats(&flip_map(w, h, &a, &b));
+    eprintln!("exact vs shadow-map visibility: mean FLIP {mean:.4}, p99 {p99:.4}");
+    // Shadow edges move by about a texel (20 m) plus the 1.5-texel bias.
+    assert!(mean <= 0.03, "mean FLIP {mean}");
+    // Exact visibility shadows something: the image is not the unshadowed one.
+    let unshadowed = reference_render(
+        &scene,
+        &frame.setup,
+        &hf,
+        &table,
+        &Visibility::ShadowMap(ShadowMapData {
+            depth: &vec![1.0; 4],
+            size: 2,
+        }),
+        16,
+    );
+    let c = rgba_to_rgb(&unshadowed.to_ldr(&frame.setup));
+    let (mean_unshadowed, _) = flip_stats(&flip_map(w, h, &c, &b));
+    assert!(
+        mean_unshadowed > 2.0 * mean,
+        "shadows matter: {mean_unshadowed} vs {mean}"
+    );
+}
