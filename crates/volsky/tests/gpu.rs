@@ -12,7 +12,8 @@ use volsky::reference::atmosphere::{self as ra, OpticalDepthTable};
 use volsky::reference::math::safe_sqrt;
 use volsky::reference::render::{render as reference_render, Visibility};
 use volsky::reference::shadow::ShadowMapData;
-use volsky::{Context, Method, RenderOptions, Renderer};
+use volsky::scene::Heightfield;
+use volsky::{Context, Frame, Method, RenderOptions, Renderer};
 
 fn gpu() -> Option<Context> {
     match Context::new() {
@@ -71,6 +72,27 @@ fn write_report(
     );
     std::fs::write(dir.join("report.html"), html).unwrap();
     dir
+}
+
+/// Renders `scene` by brute force on the GPU, reading the shadow map back,
+/// and returns what the CPU reference needs to render the same view.
+fn render_for_reference(
+    renderer: &mut Renderer,
+    scene: &Scene,
+) -> (Frame, Heightfield, OpticalDepthTable) {
+    let options = RenderOptions {
+        read_shadow_map: true,
+    };
+    let frame = renderer.render(scene, Method::Brute, &options).unwrap();
+    let hf = renderer.heightfield().unwrap().clone();
+    (frame, hf, OpticalDepthTable::build(&scene.atmosphere))
+}
+
+fn shadow_map_of<'a>(frame: &'a Frame, scene: &Scene) -> ShadowMapData<'a> {
+    ShadowMapData {
+        depth: frame.shadow_map.as_ref().unwrap(),
+        size: scene.quality.shadow_map_size,
+    }
 }
 
 fn rgba_to_rgb(rgba: &[u8]) -> Vec<u8> {
@@ -273,27 +295,13 @@ fn gpu_brute_matches_cpu_reference_image() {
         }),
     ];
     for (name, scene) in cases {
-        let frame = renderer
-            .render(
-                &scene,
-                Method::Brute,
-                &RenderOptions {
-                    read_shadow_map: true,
-                },
-            )
-            .unwrap();
-        let hf = renderer.heightfield().unwrap().clone();
-        let table = OpticalDepthTable::build(&scene.atmosphere);
-        let map = ShadowMapData {
-            depth: frame.shadow_map.as_ref().unwrap(),
-            size: scene.quality.shadow_map_size,
-        };
+        let (frame, hf, table) = render_for_reference(&mut renderer, &scene);
         let reference = reference_render(
             &scene,
             &frame.setup,
             &hf,
             &table,
-            &Visibility::ShadowMap(map),
+            &Visibility::ShadowMap(shadow_map_of(&frame, &scene)),
             scene.quality.steps,
         );
         let expected = reference.to_ldr(&frame.setup);
@@ -470,27 +478,13 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
     let mut scene = small_scene(w, h);
     scene.quality.steps = 16;
     scene.quality.shadow_map_size = 2048;
-    let frame = renderer
-        .render(
-            &scene,
-            Method::Brute,
-            &RenderOptions {
-                read_shadow_map: true,
-            },
-        )
-        .unwrap();
-    let hf = renderer.heightfield().unwrap().clone();
-    let table = OpticalDepthTable::build(&scene.atmosphere);
-    let map = ShadowMapData {
-        depth: frame.shadow_map.as_ref().unwrap(),
-        size: scene.quality.shadow_map_size,
-    };
+    let (frame, hf, table) = render_for_reference(&mut renderer, &scene);
     let with_map = reference_render(
         &scene,
         &frame.setup,
         &hf,
         &table,
-        &Visibility::ShadowMap(map),
+        &Visibility::ShadowMap(shadow_map_of(&frame, &scene)),
         16,
     );
     let exact = reference_render(&scene, &frame.setup, &hf, &table, &Visibility::Exact, 16);
@@ -510,7 +504,7 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
         &hf,
         &table,
         &Visibility::ShadowMap(ShadowMapData {
-            depth: &vec![1.0; 4],
+            depth: &[1.0; 4],
             size: 2,
         }),
         16,
