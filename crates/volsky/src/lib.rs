@@ -11,6 +11,7 @@ pub mod atmosphere;
 pub mod baselines;
 pub mod composite;
 pub mod error;
+pub mod far;
 pub mod frame;
 pub mod gpu;
 pub mod params;

@@ -12,8 +12,14 @@ fn shadow_map_visibility(shadow_map: texture_depth_2d, frame: FrameParams, p: ve
         return 1.0;
     }
     let depth = clamp(clip.z, 0.0, 1.0) - frame.shadow_bias;
-    let n = frame.shadow_map_size;
-    let x = uv * f32(n) - 0.5;
+    return shadow_map_pcf(shadow_map, frame.shadow_map_size, uv * f32(frame.shadow_map_size), depth);
+}
+
+// 2x2 percentage-closer filter at texel coordinates x (uv times the map size)
+// for a biased light-space depth: bilinear weights over the four lit/shadowed
+// verdicts. Twin: reference::shadow::shadow_map_pcf.
+fn shadow_map_pcf(shadow_map: texture_depth_2d, n: u32, texel: vec2<f32>, depth: f32) -> f32 {
+    let x = texel - 0.5;
     let f = x - floor(x);
     let i0 = vec2<i32>(floor(x));
     let hi = i32(n) - 1;

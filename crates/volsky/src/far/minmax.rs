@@ -1,0 +1,244 @@
+//! Visible factor culling (VFC): per epipolar slice, a 1D min-max binary tree
+//! over the shadow-map depths along the line that all of the slice's camera
+//! rays project onto. No rectification: the line is simply sampled in
+//! shadow-map space from the camera's projection O_uv along D_uv.
+//! Twin of shaders/common/minmax.wgsl and far/minmax_tree.wgsl.
+//!
+//! Exactness: a leaf holds the min and max of every texel that any 2x2 PCF
+//! lookup on its stretch of the line can touch (with a small margin for
+//! rounding), and a node those of its leaves. A sample whose biased depth is
+//! at most a node's min is lit by every tap, and one beyond its max is
+//! shadowed by every tap; otherwise the finest level falls back to the PCF
+//! itself. So the tree's visibility equals the per-step shadow-map test,
+//! sample for sample.
+
+use crate::reference::shadow::{shadow_map_pcf, ShadowMapData};
+use glam::DVec2;
+
+/// Slack (texels) added around each leaf's stretch of line.
+pub const LEAF_MARGIN_TEXELS: f64 = 0.01;
+
+/// The line of one slice in shadow-map texel coordinates: leaf k covers
+/// origin + [k, k + 1] * step.
+#[derive(Debug, Clone, Copy)]
+pub struct ShadowLine {
+    pub origin: DVec2,
+    pub step: DVec2,
+    pub valid: bool,
+}
+
+/// Clips the line from the camera's projection `camera` through `far` (both
+/// texel coordinates) to the map and divides it into `leaves` steps.
+pub fn slice_shadow_line(camera: DVec2, far: DVec2, size: u32, leaves: u32) -> ShadowLine {
+    let mut dir = far - camera;
+    if dir.length() < 1e-6 {
+        dir = DVec2::X;
+    }
+    let dir = dir.normalize();
+    let n = size as f64;
+    let (t_near, t_far) = crate::far::epipolar::screen_ray_interval(DVec2::splat(n), camera, dir);
+    let t0 = t_near.max(0.0);
+    if t_far <= t0 {
+        return ShadowLine { origin: camera, step: dir, valid: false };
+    }
+    ShadowLine { origin: camera + dir * t0, step: dir * ((t_far - t0) / leaves as f64), valid: true }
+}
+
+/// Level offsets in the flattened tree: level l starts at 2n - 2n / 2^l.
+pub fn level_offset(leaves: u32, level: u32) -> u32 {
+    2 * leaves - ((2 * leaves) >> level)
+}
+
+/// All levels of one slice's tree, [min, max] per node, leaves first.
+pub fn build_tree(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32) -> Vec<[f32; 2]> {
+    let mut tree = vec![[1.0f32, 1.0f32]; (2 * leaves - 1) as usize];
+    let hi = map.size as i64 - 1;
+    for k in 0..leaves {
+        let a = line.origin + line.step * k as f64;
+        let b = a + line.step;
+        let lo = (a.min(b) - 0.5 - LEAF_MARGIN_TEXELS).floor();
+        let up = (a.max(b) - 0.5 + LEAF_MARGIN_TEXELS).floor() + 1.0;
+        let (x0, x1) = ((lo.x as i64).clamp(0, hi), (up.x as i64).clamp(0, hi));
+        let (y0, y1) = ((lo.y as i64).clamp(0, hi), (up.y as i64).clamp(0, hi));
+        let mut node = [f32::INFINITY, f32::NEG_INFINITY];
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let d = map.depth[(y * map.size as i64 + x) as usize];
+                node = [node[0].min(d), node[1].max(d)];
+            }
+        }
+        tree[k as usize] = node;
+    }
+    let levels = leaves.trailing_zeros();
+    for l in 1..=levels {
+        let (src, dst) = (level_offset(leaves, l - 1), level_offset(leaves, l));
+        for j in 0..(leaves >> l) {
+            let a = tree[(src + 2 * j) as usize];
+            let b = tree[(src + 2 * j + 1) as usize];
+            tree[(dst + j) as usize] = [a[0].min(b[0]), a[1].max(b[1])];
+        }
+    }
+    tree
+}
+
+/// Counters of one traversal.
+#[derive(Debug, Default, Clone, Copy, PartialEq, Eq)]
+pub struct TreeStats {
+    pub nodes_visited: u64,
+    pub shadow_map_fetches: u64,
+}
+
+/// The last decisive node, reused while samples stay inside it.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct NodeCache {
+    pub level: u32,
+    pub index: u32,
+    pub min: f32,
+    pub max: f32,
+    pub valid: bool,
+}
+
+/// Visibility of the sun at texel coordinates `texel` with biased depth
+/// `depth` (both as the per-step test computes them), from the tree: 1 or 0
+/// where a node decides, else the PCF at the finest level. Returns the value
+/// and the level that decided (levels + 1 for the PCF, 0 outside the map).
+pub fn tree_visibility(
+    map: &ShadowMapData<'_>,
+    tree: &[[f32; 2]],
+    line: &ShadowLine,
+    leaves: u32,
+    texel: DVec2,
+    depth: f64,
+    cache: &mut NodeCache,
+    stats: &mut TreeStats,
+) -> (f64, u32) {
+    let n = map.size as f64;
+    if texel.x < 0.0 || texel.y < 0.0 || texel.x > n || texel.y > n {
+        return (1.0, 0);
+    }
+    let levels = leaves.trailing_zeros();
+    let s = (texel - line.origin).dot(line.step) / line.step.length_squared();
+    let leaf = s.floor();
+    if line.valid && leaf >= 0.0 && leaf < leaves as f64 {
+        let leaf = leaf as u32;
+        let decide = |min: f32, max: f32| -> Option<f64> {
+            if depth <= min as f64 {
+                Some(1.0)
+            } else if depth > max as f64 {
+                Some(0.0)
+            } else {
+                None
+            }
+        };
+        if cache.valid && (leaf >> cache.level) == cache.index {
+            if let Some(v) = decide(cache.min, cache.max) {
+                return (v, cache.level + 1);
+            }
+        }
+        for l in (0..=levels).rev() {
+            let index = leaf >> l;
+            let [min, max] = tree[(level_offset(leaves, l) + index) as usize];
+            stats.nodes_visited += 1;
+            if let Some(v) = decide(min, max) {
+                *cache = NodeCache { level: l, index, min, max, valid: true };
+                return (v, l + 1);
+            }
+        }
+    }
+    stats.shadow_map_fetches += 4;
+    (shadow_map_pcf(map, texel, depth), levels + 2)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    /// A random shadow map with structure: a few raised blocks over a floor.
+    fn shadow_map(size: u32, seed: u64) -> Vec<f32> {
+        let mut state = seed | 1;
+        let mut rand = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let mut depth = vec![0.8f32; (size * size) as usize];
+        for _ in 0..6 {
+            let (cx, cy, r) = (rand() * size as f64, rand() * size as f64, 1.0 + rand() * size as f64 / 4.0);
+            let top = (0.2 + 0.5 * rand()) as f32;
+            for y in 0..size {
+                for x in 0..size {
+                    if (x as f64 - cx).abs() < r && (y as f64 - cy).abs() < r {
+                        let i = (y * size + x) as usize;
+                        depth[i] = depth[i].min(top + 0.05 * rand() as f32);
+                    }
+                }
+            }
+        }
+        depth
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(300))]
+
+        /// For random rays over random shadow maps, the tree's visibility
+        /// equals the per-step PCF test at every sample (32 per ray, with
+        /// growing steps as the far level marches them).
+        #[test]
+        fn tree_verdict_equals_per_step_test(
+            seed in any::<u64>(),
+            size_log2 in 3u32..7,
+            camera in (-0.5f64..1.5, -0.5f64..1.5),
+            angle in 0.0f64..std::f64::consts::TAU,
+            z0 in 0.0f64..1.0,
+            dz in -1.0f64..1.0,
+            reach in 0.1f64..2.0,
+            wobble in -0.004f64..0.004,
+        ) {
+            let size = 1u32 << size_log2;
+            let depth = shadow_map(size, seed);
+            let map = ShadowMapData { depth: &depth, size };
+            let n = size as f64;
+            let cam = DVec2::new(camera.0, camera.1) * n;
+            let dir = DVec2::new(angle.cos(), angle.sin());
+            let leaves = size;
+            let line = slice_shadow_line(cam, cam + dir * n, size, leaves);
+            let tree = build_tree(&map, &line, leaves);
+            let mut cache = NodeCache::default();
+            let mut stats = TreeStats::default();
+            let steps = 32;
+            for i in 0..steps {
+                // Midpoints of growing steps: t_i = i (i + 1) / (T (T + 1)).
+                let t = (i as f64 + 0.5) * (i as f64 + 1.5) / (steps as f64 * (steps as f64 + 1.0));
+                let perpendicular = DVec2::new(-dir.y, dir.x) * wobble;
+                let texel = cam + dir * (t * reach * n * 1.5) + perpendicular;
+                let z = (z0 + dz * t).clamp(0.0, 1.0) - 0.002;
+                let (v, _) = tree_visibility(&map, &tree, &line, leaves, texel, z, &mut cache, &mut stats);
+                let inside = texel.x >= 0.0 && texel.y >= 0.0 && texel.x <= n && texel.y <= n;
+                let expected = if inside { shadow_map_pcf(&map, texel, z) } else { 1.0 };
+                prop_assert_eq!(v, expected, "sample {} at {} depth {}", i, texel, z);
+            }
+        }
+    }
+
+    #[test]
+    fn the_tree_saves_fetches_on_a_simple_map() {
+        let size = 256;
+        let depth = shadow_map(size, 42);
+        let map = ShadowMapData { depth: &depth, size };
+        let cam = DVec2::new(10.0, 20.0);
+        let dir = DVec2::new(1.0, 0.6).normalize();
+        let line = slice_shadow_line(cam, cam + dir * 100.0, size, size);
+        let tree = build_tree(&map, &line, size);
+        let (mut cache, mut stats) = (NodeCache::default(), TreeStats::default());
+        for i in 0..256 {
+            let texel = cam + dir * (i as f64);
+            tree_visibility(&map, &tree, &line, size, texel, 0.05, &mut cache, &mut stats);
+        }
+        // Depth 0.05 is in front of everything: the root decides once and the
+        // cache answers the rest without fetching.
+        assert_eq!(stats.shadow_map_fetches, 0);
+        assert!(stats.nodes_visited <= 4, "{stats:?}");
+    }
+}
