@@ -10,19 +10,14 @@ use std::process::ExitCode;
 use volsky::composite::{image_io, metrics};
 use volsky::params::check_range;
 use volsky::reference::atmosphere::{
-    compute_optical_depth_to_top_atmosphere_boundary, transmittance_from_optical_depth,
-    ExactTransmittance,
+    compute_optical_depth_to_top_atmosphere_boundary, transmittance_from_optical_depth, ExactTransmittance,
 };
 use volsky::reference::ray::get_ray_segment;
 use volsky::reference::single_scattering::integrate_single_scattering;
 use volsky::{Context, Error, Method, ParamError, RenderOptions, Renderer, Scene};
 
 #[derive(Parser)]
-#[command(
-    name = "volsky",
-    version,
-    about = "Atmospheric scattering and volumetric light on the GPU"
-)]
+#[command(name = "volsky", version, about = "Atmospheric scattering and volumetric light on the GPU")]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -44,8 +39,8 @@ struct RenderArgs {
     /// Scene file (TOML); see crates/volsky/src/params/default_scene.toml.
     #[arg(long)]
     scene: Option<PathBuf>,
-    /// Volumetric method.
-    #[arg(long, default_value = "brute")]
+    /// Volumetric method: volsky (epipolar sampling with min-max trees) or brute.
+    #[arg(long, default_value = "volsky")]
     method: String,
     /// Image width in pixels (output.width).
     #[arg(long)]
@@ -143,22 +138,12 @@ struct CompareArgs {
 }
 
 fn param(field: &str, value: impl ToString, allowed: &str) -> Error {
-    Error::Param(ParamError {
-        field: field.into(),
-        value: value.to_string(),
-        allowed: allowed.into(),
-    })
+    Error::Param(ParamError { field: field.into(), value: value.to_string(), allowed: allowed.into() })
 }
 
 fn parse_camera_pos(s: &str) -> Result<[f64; 3], Error> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    let bad = || {
-        param(
-            "--camera-pos",
-            s,
-            "three comma-separated numbers in metres, e.g. 0,-16000,1800",
-        )
-    };
+    let bad = || param("--camera-pos", s, "three comma-separated numbers in metres, e.g. 0,-16000,1800");
     if parts.len() != 3 {
         return Err(bad());
     }
@@ -171,19 +156,11 @@ fn parse_camera_pos(s: &str) -> Result<[f64; 3], Error> {
 
 fn write_json(path: &std::path::Path, value: &serde_json::Value) -> Result<(), Error> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::Output {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        std::fs::create_dir_all(dir)
+            .map_err(|e| Error::Output { path: path.display().to_string(), message: e.to_string() })?;
     }
-    std::fs::write(
-        path,
-        serde_json::to_string_pretty(value).expect("JSON serialises"),
-    )
-    .map_err(|e| Error::Output {
-        path: path.display().to_string(),
-        message: e.to_string(),
-    })
+    std::fs::write(path, serde_json::to_string_pretty(value).expect("JSON serialises"))
+        .map_err(|e| Error::Output { path: path.display().to_string(), message: e.to_string() })
 }
 
 fn render(args: RenderArgs) -> Result<(), Error> {
@@ -233,11 +210,8 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     }
     let s = &frame.stats;
     if let Some(path) = &args.stats_json {
-        let passes: serde_json::Map<String, serde_json::Value> = s
-            .passes
-            .iter()
-            .map(|(n, ms)| (n.clone(), json!(ms)))
-            .collect();
+        let passes: serde_json::Map<String, serde_json::Value> =
+            s.passes.iter().map(|(n, ms)| (n.clone(), json!(ms))).collect();
         write_json(
             path,
             &json!({
@@ -250,6 +224,7 @@ fn render(args: RenderArgs) -> Result<(), Error> {
                 "timing": s.timing,
                 "steps": scene.quality.steps,
                 "shadow_map_size": scene.quality.shadow_map_size,
+                "samples": s.samples,
             }),
         )?;
     }
@@ -266,17 +241,9 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     Ok(())
 }
 
-fn print_rgb(
-    label: &str,
-    gpu: [f64; 3],
-    cpu: [f64; 3],
-    units: &str,
-    json_out: bool,
-    extra: serde_json::Value,
-) {
+fn print_rgb(label: &str, gpu: [f64; 3], cpu: [f64; 3], units: &str, json_out: bool, extra: serde_json::Value) {
     if json_out {
-        let mut v =
-            json!({ "wavelengths_nm": [680, 550, 440], "units": units, "gpu": gpu, "cpu": cpu });
+        let mut v = json!({ "wavelengths_nm": [680, 550, 440], "units": units, "gpu": gpu, "cpu": cpu });
         if let (Some(obj), Some(extra)) = (v.as_object_mut(), extra.as_object()) {
             obj.extend(extra.clone());
         }
@@ -292,11 +259,7 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
     let atm = volsky::params::Atmosphere::default();
     let thickness = atm.top_radius_m - atm.bottom_radius_m;
     match cmd {
-        ProbeCommand::Transmittance {
-            altitude_m,
-            mu,
-            json,
-        } => {
+        ProbeCommand::Transmittance { altitude_m, mu, json } => {
             check_range("--altitude-m", altitude_m, 0.0, thickness)?;
             check_range("--mu", mu, -1.0, 1.0)?;
             let ctx = Context::new()?;
@@ -306,14 +269,7 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
             let gpu = [out[15], out[16], out[17]].map(|v| v as f64);
             let column = compute_optical_depth_to_top_atmosphere_boundary(&atm, r, mu, 20_000);
             let cpu = transmittance_from_optical_depth(&atm, column).to_array();
-            print_rgb(
-                "transmittance to the top of the atmosphere",
-                gpu,
-                cpu,
-                "1",
-                json,
-                json!({}),
-            );
+            print_rgb("transmittance to the top of the atmosphere", gpu, cpu, "1", json, json!({}));
         }
         ProbeCommand::Sky {
             altitude_m,
@@ -331,16 +287,9 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
             check_range("--steps", steps as f64, 1.0, 100_000.0)?;
             let ctx = Context::new()?;
             let probe = volsky::probe::Probe::new(&ctx, &atm)?;
-            let (vz, va, sz) = (
-                view_zenith_deg.to_radians(),
-                view_azimuth_deg.to_radians(),
-                sun_zenith_deg.to_radians(),
-            );
-            let gpu = probe.sky(
-                &[[altitude_m as f32, vz as f32, va as f32, sz as f32]],
-                steps,
-            )?[0]
-                .map(|v| v as f64);
+            let (vz, va, sz) =
+                (view_zenith_deg.to_radians(), view_azimuth_deg.to_radians(), sun_zenith_deg.to_radians());
+            let gpu = probe.sky(&[[altitude_m as f32, vz as f32, va as f32, sz as f32]], steps)?[0].map(|v| v as f64);
             let planet_center = glam::DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + altitude_m));
             let dir = glam::DVec3::new(vz.sin() * va.sin(), vz.sin() * va.cos(), vz.cos());
             let sun = glam::DVec3::new(0.0, sz.sin(), sz.cos());

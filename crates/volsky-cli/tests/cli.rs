@@ -5,10 +5,7 @@ use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn volsky(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_volsky"))
-        .args(args)
-        .output()
-        .expect("volsky runs")
+    Command::new(env!("CARGO_BIN_EXE_volsky")).args(args).output().expect("volsky runs")
 }
 
 fn stderr(o: &Output) -> String {
@@ -38,10 +35,7 @@ fn assert_bad_input(args: &[&str], field: &str) {
     let o = volsky(args);
     let msg = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{args:?}: {msg}");
-    assert!(
-        msg.contains(field),
-        "{args:?}: message should name {field}: {msg}"
-    );
+    assert!(msg.contains(field), "{args:?}: message should name {field}: {msg}");
     assert!(!msg.contains("panicked"), "{msg}");
 }
 
@@ -49,37 +43,18 @@ fn assert_bad_input(args: &[&str], field: &str) {
 fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--width", "0"], "output.width");
     assert_bad_input(&["render", "--width", "99999"], "output.width");
-    assert_bad_input(
-        &["render", "--sun-elevation-deg", "95"],
-        "sun.elevation_deg",
-    );
+    assert_bad_input(&["render", "--sun-elevation-deg", "95"], "sun.elevation_deg");
     assert_bad_input(&["render", "--sun-azimuth-deg", "nan"], "sun.azimuth_deg");
     assert_bad_input(&["render", "--camera-pos", "1,2"], "--camera-pos");
     assert_bad_input(&["render", "--camera-pos", "0,0,-50"], "camera.position_m");
-    assert_bad_input(
-        &["render", "--camera-pitch-deg", "-100"],
-        "camera.pitch_deg",
-    );
+    assert_bad_input(&["render", "--camera-pitch-deg", "-100"], "camera.pitch_deg");
     assert_bad_input(&["render", "--fov-deg", "180"], "camera.fov_y_deg");
     assert_bad_input(&["render", "--steps", "0"], "quality.steps");
     assert_bad_input(&["render", "--exposure", "-1"], "output.exposure");
     assert_bad_input(&["render", "--method", "magic"], "--method");
     assert_bad_input(&["render", "--width", "wide"], "--width");
-    assert_bad_input(
-        &[
-            "probe",
-            "transmittance",
-            "--altitude-m",
-            "-5",
-            "--mu",
-            "0.5",
-        ],
-        "--altitude-m",
-    );
-    assert_bad_input(
-        &["probe", "transmittance", "--altitude-m", "5", "--mu", "1.5"],
-        "--mu",
-    );
+    assert_bad_input(&["probe", "transmittance", "--altitude-m", "-5", "--mu", "0.5"], "--altitude-m");
+    assert_bad_input(&["probe", "transmittance", "--altitude-m", "5", "--mu", "1.5"], "--mu");
     assert_bad_input(
         &[
             "probe",
@@ -97,10 +72,7 @@ fn bad_flags_exit_2_naming_the_field() {
     );
     let o = volsky(&["render", "--sun-elevation-deg", "95"]);
     let msg = stderr(&o);
-    assert!(
-        msg.contains("95") && msg.contains("-90 ..= 90"),
-        "value and range: {msg}"
-    );
+    assert!(msg.contains("95") && msg.contains("-90 ..= 90"), "value and range: {msg}");
 }
 
 #[test]
@@ -110,42 +82,24 @@ fn bad_scene_files_exit_2() {
     assert_bad_input(&["render", "--scene", unknown.to_str().unwrap()], "zoom");
     let malformed = tmp("malformed.toml");
     std::fs::write(&malformed, "[sun\nelevation_deg = 3\n").unwrap();
-    assert_bad_input(
-        &["render", "--scene", malformed.to_str().unwrap()],
-        "malformed.toml",
-    );
+    assert_bad_input(&["render", "--scene", malformed.to_str().unwrap()], "malformed.toml");
     let out_of_range = tmp("range.toml");
     std::fs::write(&out_of_range, "[atmosphere]\nmie_g = 1.2\n").unwrap();
-    assert_bad_input(
-        &["render", "--scene", out_of_range.to_str().unwrap()],
-        "atmosphere.mie_g",
-    );
-    assert_bad_input(
-        &["render", "--scene", "/nonexistent/scene.toml"],
-        "/nonexistent/scene.toml",
-    );
+    assert_bad_input(&["render", "--scene", out_of_range.to_str().unwrap()], "atmosphere.mie_g");
+    assert_bad_input(&["render", "--scene", "/nonexistent/scene.toml"], "/nonexistent/scene.toml");
 }
 
 #[test]
 fn compare_rejects_missing_and_mismatched_images() {
-    assert_bad_input(
-        &["compare", "/nonexistent/a.png", "/nonexistent/b.png"],
-        "/nonexistent/a.png",
-    );
+    assert_bad_input(&["compare", "/nonexistent/a.png", "/nonexistent/b.png"], "/nonexistent/a.png");
     let a = tmp("a.png");
     let b = tmp("b.png");
     image::RgbImage::new(8, 8).save(&a).unwrap();
     image::RgbImage::new(9, 8).save(&b).unwrap();
-    assert_bad_input(
-        &["compare", a.to_str().unwrap(), b.to_str().unwrap()],
-        "9x8",
-    );
+    assert_bad_input(&["compare", a.to_str().unwrap(), b.to_str().unwrap()], "9x8");
     let not_image = tmp("not_image.png");
     std::fs::write(&not_image, "hello").unwrap();
-    assert_bad_input(
-        &["compare", not_image.to_str().unwrap(), a.to_str().unwrap()],
-        "not_image.png",
-    );
+    assert_bad_input(&["compare", not_image.to_str().unwrap(), a.to_str().unwrap()], "not_image.png");
 }
 
 #[test]
@@ -175,25 +129,27 @@ fn render_writes_images_and_stats() {
     let img = image::open(&png).unwrap();
     assert_eq!((img.width(), img.height()), (160, 90));
     let hdr = image::open(&exr).unwrap().to_rgb32f();
-    assert!(hdr
-        .pixels()
-        .all(|p| p.0.iter().all(|c| c.is_finite() && *c >= 0.0)));
-    let v: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    assert!(hdr.pixels().all(|p| p.0.iter().all(|c| c.is_finite() && *c >= 0.0)));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     for key in ["adapter", "width", "height", "method", "passes", "total_ms"] {
         assert!(v.get(key).is_some(), "stats JSON lacks {key}: {v}");
     }
     assert_eq!(v["width"], 160);
-    assert_eq!(v["method"], "brute");
+    assert_eq!(v["method"], "volsky", "volsky is the default method");
+    for key in [
+        "ray_marched",
+        "interpolated",
+        "fallback_pixels",
+        "tree_nodes_visited",
+        "shadow_map_fetches",
+        "brute_force_shadow_map_fetches",
+    ] {
+        assert!(v["samples"].get(key).is_some(), "stats JSON lacks samples.{key}: {v}");
+    }
     assert!(v["total_ms"].as_f64().unwrap() > 0.0);
 
     // compare: an image against itself, and against a different render.
-    let o = volsky(&[
-        "compare",
-        png.to_str().unwrap(),
-        png.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = volsky(&["compare", png.to_str().unwrap(), png.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(m["flip_mean"], 0.0);
@@ -213,29 +169,13 @@ fn render_writes_images_and_stats() {
         other.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    let o = volsky(&[
-        "compare",
-        png.to_str().unwrap(),
-        other.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = volsky(&["compare", png.to_str().unwrap(), other.to_str().unwrap(), "--json"]);
     let m: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    for key in [
-        "flip_mean",
-        "flip_p99",
-        "psnr_db",
-        "max_abs_diff",
-        "nan_inf_pixels",
-    ] {
+    for key in ["flip_mean", "flip_p99", "psnr_db", "max_abs_diff", "nan_inf_pixels"] {
         assert!(m.get(key).is_some(), "compare JSON lacks {key}: {m}");
     }
     assert!(m["flip_mean"].as_f64().unwrap() > 0.01, "{m}");
-    let o = volsky(&[
-        "compare",
-        exr.to_str().unwrap(),
-        exr.to_str().unwrap(),
-        "--json",
-    ]);
+    let o = volsky(&["compare", exr.to_str().unwrap(), exr.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
@@ -270,15 +210,7 @@ fn probes_print_gpu_and_cpu_in_the_documented_shape() {
     // A clear daytime sky is blue: more radiance at 440 nm than at 680 nm.
     assert!(cpu[2] > cpu[0]);
 
-    let o = volsky(&[
-        "probe",
-        "transmittance",
-        "--altitude-m",
-        "0",
-        "--mu",
-        "1",
-        "--json",
-    ]);
+    let o = volsky(&["probe", "transmittance", "--altitude-m", "0", "--mu", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let gpu: Vec<f64> = serde_json::from_value(v["gpu"].clone()).unwrap();
@@ -286,8 +218,5 @@ fn probes_print_gpu_and_cpu_in_the_documented_shape() {
     for (g, c) in gpu.iter().zip(&cpu) {
         assert!((g - c).abs() <= 5e-3 * c, "gpu {gpu:?} cpu {cpu:?}");
     }
-    assert!(
-        cpu[0] > cpu[1] && cpu[1] > cpu[2],
-        "red passes best: {cpu:?}"
-    );
+    assert!(cpu[0] > cpu[1] && cpu[1] > cpu[2], "red passes best: {cpu:?}");
 }

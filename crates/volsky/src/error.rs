@@ -13,11 +13,7 @@ pub struct ParamError {
 
 impl fmt::Display for ParamError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(
-            f,
-            "invalid value for `{}`: {} (allowed: {})",
-            self.field, self.value, self.allowed
-        )
+        write!(f, "invalid value for `{}`: {} (allowed: {})", self.field, self.value, self.allowed)
     }
 }
 
@@ -42,10 +38,7 @@ pub enum Error {
 impl Error {
     /// True for errors the user caused with their input (exit code 2).
     pub fn is_user_input(&self) -> bool {
-        matches!(
-            self,
-            Error::Param(_) | Error::SceneParse { .. } | Error::Input { .. }
-        )
+        matches!(self, Error::Param(_) | Error::SceneParse { .. } | Error::Input { .. })
     }
 }
 

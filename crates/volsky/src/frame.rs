@@ -6,6 +6,7 @@ use crate::atmosphere::OpticalDepthLut;
 use crate::baselines::brute::Brute;
 use crate::composite::{Composite, OutputTargets};
 use crate::error::{Error, ParamError, Result};
+use crate::far::{Far, FarSetup, SampleStats};
 use crate::gpu::{texture_2d, Context, Readback, Timer};
 use crate::params::gpu::{GpuAtmosphere, GpuFrame};
 use crate::params::{Atmosphere, Scene, Terrain};
@@ -16,31 +17,26 @@ use crate::scene::{FrameSetup, Heightfield, ScenePass, SceneTargets, ShadowMap, 
 pub enum Method {
     /// Per-pixel ray march with a shadow-map test at every step.
     Brute,
+    /// The far level: epipolar sampling with 1D min-max trees (ES + VFC).
+    Volsky,
 }
 
 impl Method {
-    pub const ALL: &'static [Method] = &[Method::Brute];
+    pub const ALL: &'static [Method] = &[Method::Brute, Method::Volsky];
 
     pub fn name(self) -> &'static str {
         match self {
             Method::Brute => "brute",
+            Method::Volsky => "volsky",
         }
     }
 
     pub fn parse(s: &str) -> std::result::Result<Method, ParamError> {
-        Method::ALL
-            .iter()
-            .copied()
-            .find(|m| m.name() == s)
-            .ok_or_else(|| ParamError {
-                field: "--method".into(),
-                value: s.into(),
-                allowed: Method::ALL
-                    .iter()
-                    .map(|m| m.name())
-                    .collect::<Vec<_>>()
-                    .join(", "),
-            })
+        Method::ALL.iter().copied().find(|m| m.name() == s).ok_or_else(|| ParamError {
+            field: "--method".into(),
+            value: s.into(),
+            allowed: Method::ALL.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
+        })
     }
 }
 
@@ -93,21 +89,10 @@ impl VolumeTargets {
     fn new(ctx: &Context, width: u32, height: u32) -> Self {
         let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
         let make = |label: &str| {
-            texture_2d(
-                &ctx.device,
-                label,
-                (width, height),
-                wgpu::TextureFormat::Rgba32Float,
-                usage,
-            )
-            .create_view(&Default::default())
+            texture_2d(&ctx.device, label, (width, height), wgpu::TextureFormat::Rgba32Float, usage)
+                .create_view(&Default::default())
         };
-        Self {
-            width,
-            height,
-            inscatter_view: make("inscatter"),
-            transmittance_view: make("transmittance"),
-        }
+        Self { width, height, inscatter_view: make("inscatter"), transmittance_view: make("transmittance") }
     }
 }
 
@@ -137,6 +122,8 @@ pub struct FrameStats {
     /// Sum of `passes`, or the CPU wall-clock time of the frame without timestamps.
     pub total_ms: f64,
     pub timing: &'static str,
+    /// The far level's sample counts (method volsky only).
+    pub samples: Option<SampleStats>,
 }
 
 /// A rendered frame, read back.
@@ -159,6 +146,7 @@ pub struct Renderer {
     lut_atmosphere: Option<Atmosphere>,
     scene_pass: ScenePass,
     brute: Brute,
+    far: Far,
     composite: Composite,
     terrain: Option<(Terrain, f64, TerrainBuffer)>,
     shadow_map: Option<ShadowMap>,
@@ -174,11 +162,12 @@ impl Renderer {
             lut_atmosphere: None,
             scene_pass: ScenePass::new(ctx),
             brute: Brute::new(ctx),
+            far: Far::new(ctx),
             composite: Composite::new(ctx),
             terrain: None,
             shadow_map: None,
             targets: None,
-            timer: Timer::new(ctx, 8),
+            timer: Timer::new(ctx, 16),
         }
     }
 
@@ -192,7 +181,20 @@ impl Renderer {
     }
 
     fn check_limits(&self, scene: &Scene) -> Result<()> {
-        let max = self.ctx.device.limits().max_texture_dimension_2d;
+        let limits = self.ctx.device.limits();
+        let (slices, _) = scene.quality.epipolar_resolution(scene.output.width, scene.output.height);
+        let tree = Far::tree_bytes(slices, crate::far::tree_leaves(scene.quality.shadow_map_size));
+        if tree > limits.max_storage_buffer_binding_size {
+            return Err(Error::Param(ParamError {
+                field: "quality.slices".into(),
+                value: format!("{slices} (with quality.shadow_map_size {})", scene.quality.shadow_map_size),
+                allowed: format!(
+                    "slices x shadow_map_size x 16 bytes of min-max trees within {} bytes on adapter {}",
+                    limits.max_storage_buffer_binding_size, self.ctx.info.name
+                ),
+            }));
+        }
+        let max = limits.max_texture_dimension_2d;
         for (field, v) in [
             ("output.width", scene.output.width),
             ("output.height", scene.output.height),
@@ -209,12 +211,7 @@ impl Renderer {
         Ok(())
     }
 
-    pub fn render(
-        &mut self,
-        scene: &Scene,
-        method: Method,
-        options: &RenderOptions,
-    ) -> Result<Frame> {
+    pub fn render(&mut self, scene: &Scene, method: Method, options: &RenderOptions) -> Result<Frame> {
         scene.validate()?;
         self.check_limits(scene)?;
         let started = std::time::Instant::now();
@@ -255,40 +252,19 @@ impl Renderer {
             terrain_heights: &terrain.buffer,
         };
 
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("frame"),
-            });
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         self.timer.begin_frame();
         // 1. Tables, when the atmosphere changed.
         if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {
-            self.lut.encode(
-                &ctx,
-                &mut encoder,
-                &atmosphere,
-                self.timer.compute("optical_depth_lut"),
-            );
+            self.lut.encode(&ctx, &mut encoder, &atmosphere, self.timer.compute("optical_depth_lut"));
             self.lut_atmosphere = Some(scene.atmosphere.clone());
         }
         // 2. Sun shadow map.
-        shadow_map.encode(
-            &ctx,
-            &mut encoder,
-            &frame,
-            terrain,
-            self.timer.render("shadow_map"),
-        );
+        shadow_map.encode(&ctx, &mut encoder, &frame, terrain, self.timer.render("shadow_map"));
         // 3. Scene: colour and distance.
-        self.scene_pass.encode(
-            &ctx,
-            &mut encoder,
-            &bindings,
-            terrain,
-            &targets.scene,
-            self.timer.render("scene"),
-        );
+        self.scene_pass.encode(&ctx, &mut encoder, &bindings, terrain, &targets.scene, self.timer.render("scene"));
         // 4. Volumetric light.
+        let far_setup = (method == Method::Volsky).then(|| FarSetup::new(scene, &setup));
         match method {
             Method::Brute => self.brute.encode(
                 &ctx,
@@ -297,6 +273,15 @@ impl Renderer {
                 &targets.scene.distance_view,
                 &targets.volume,
                 self.timer.compute("brute"),
+            ),
+            Method::Volsky => self.far.encode(
+                &ctx,
+                &mut encoder,
+                &bindings,
+                far_setup.as_ref().expect("volsky has a far setup"),
+                &targets.scene,
+                &targets.volume,
+                &mut self.timer,
             ),
         }
         // 5. Composite and tone map.
@@ -310,25 +295,11 @@ impl Renderer {
             self.timer.compute("composite"),
         );
         // 6. Readback.
-        targets
-            .hdr_readback
-            .copy_from(&mut encoder, &targets.output.hdr, wgpu::TextureAspect::All);
-        targets
-            .ldr_readback
-            .copy_from(&mut encoder, &targets.output.ldr, wgpu::TextureAspect::All);
+        targets.hdr_readback.copy_from(&mut encoder, &targets.output.hdr, wgpu::TextureAspect::All);
+        targets.ldr_readback.copy_from(&mut encoder, &targets.output.ldr, wgpu::TextureAspect::All);
         let shadow_readback = options.read_shadow_map.then(|| {
-            let r = Readback::new(
-                &ctx.device,
-                "shadow_map readback",
-                shadow_map.size,
-                shadow_map.size,
-                4,
-            );
-            r.copy_from(
-                &mut encoder,
-                &shadow_map.texture,
-                wgpu::TextureAspect::DepthOnly,
-            );
+            let r = Readback::new(&ctx.device, "shadow_map readback", shadow_map.size, shadow_map.size, 4);
+            r.copy_from(&mut encoder, &shadow_map.texture, wgpu::TextureAspect::DepthOnly);
             r
         });
         self.timer.resolve(&mut encoder);
@@ -341,6 +312,10 @@ impl Renderer {
             None => None,
         };
         let passes = self.timer.read(&ctx)?;
+        let samples = match &far_setup {
+            Some(f) => Some(self.far.read_stats(&ctx, f, scene.quality.steps)?),
+            None => None,
+        };
         let (total_ms, timing) = if passes.is_empty() {
             (started.elapsed().as_secs_f64() * 1e3, "cpu_wall_clock")
         } else {
@@ -361,6 +336,7 @@ impl Renderer {
                 passes,
                 total_ms,
                 timing,
+                samples,
             },
         })
     }

@@ -3,9 +3,8 @@
 //! size and count and injects them as WGSL `const`s in a prelude, so no
 //! literal appears twice.
 
-use crate::atmosphere::{
-    OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH,
-};
+use crate::atmosphere::{OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH};
+use crate::far;
 use crate::probe::PROBE_OUTPUTS;
 
 /// Workgroup size of the per-pixel compute passes.
@@ -15,48 +14,35 @@ pub const WORKGROUP_SIZE: (u32, u32) = (8, 8);
 const LIBRARIES: &[(&str, &str)] = &[
     ("common::types", include_str!("shaders/common/types.wgsl")),
     ("common::math", include_str!("shaders/common/math.wgsl")),
-    (
-        "common::bindings",
-        include_str!("shaders/common/bindings.wgsl"),
-    ),
-    (
-        "common::atmosphere",
-        include_str!("shaders/common/atmosphere.wgsl"),
-    ),
+    ("common::bindings", include_str!("shaders/common/bindings.wgsl")),
+    ("common::atmosphere", include_str!("shaders/common/atmosphere.wgsl")),
     ("common::ray", include_str!("shaders/common/ray.wgsl")),
     ("common::shadow", include_str!("shaders/common/shadow.wgsl")),
-    (
-        "common::single_scattering",
-        include_str!("shaders/common/single_scattering.wgsl"),
-    ),
-    (
-        "common::surface",
-        include_str!("shaders/common/surface.wgsl"),
-    ),
-    (
-        "common::terrain",
-        include_str!("shaders/common/terrain.wgsl"),
-    ),
-    (
-        "common::tonemap",
-        include_str!("shaders/common/tonemap.wgsl"),
-    ),
+    ("common::scattering", include_str!("shaders/common/scattering.wgsl")),
+    ("common::single_scattering", include_str!("shaders/common/single_scattering.wgsl")),
+    ("common::surface", include_str!("shaders/common/surface.wgsl")),
+    ("common::terrain", include_str!("shaders/common/terrain.wgsl")),
+    ("common::tonemap", include_str!("shaders/common/tonemap.wgsl")),
+    ("common::epipolar", include_str!("shaders/common/epipolar.wgsl")),
+    ("common::minmax", include_str!("shaders/common/minmax.wgsl")),
+    ("common::far_march", include_str!("shaders/common/far_march.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.
 pub const ENTRIES: &[(&str, &str)] = &[
-    (
-        "optical_depth_lut",
-        include_str!("atmosphere/optical_depth_lut.wgsl"),
-    ),
+    ("optical_depth_lut", include_str!("atmosphere/optical_depth_lut.wgsl")),
     ("shadow_map", include_str!("scene/shadow_map.wgsl")),
     ("scene_pass", include_str!("scene/scene_pass.wgsl")),
     ("brute", include_str!("baselines/brute.wgsl")),
     ("composite", include_str!("composite/composite.wgsl")),
-    (
-        "probe_functions",
-        include_str!("probe/probe_functions.wgsl"),
-    ),
+    ("epipolar_coords", include_str!("far/epipolar_coords.wgsl")),
+    ("refine", include_str!("far/refine.wgsl")),
+    ("march_args", include_str!("far/march_args.wgsl")),
+    ("minmax_tree", include_str!("far/minmax_tree.wgsl")),
+    ("march", include_str!("far/march.wgsl")),
+    ("interpolate", include_str!("far/interpolate.wgsl")),
+    ("unwarp", include_str!("far/unwarp.wgsl")),
+    ("probe_functions", include_str!("probe/probe_functions.wgsl")),
     ("probe_sky", include_str!("probe/probe_sky.wgsl")),
 ];
 
@@ -69,6 +55,16 @@ fn prelude() -> String {
         ("WORKGROUP_SIZE_X", WORKGROUP_SIZE.0),
         ("WORKGROUP_SIZE_Y", WORKGROUP_SIZE.1),
         ("PROBE_OUTPUTS", PROBE_OUTPUTS as u32),
+        ("MAX_SAMPLES_PER_SLICE", crate::params::MAX_SAMPLES_PER_SLICE),
+        ("REFINE_WORKGROUP_SIZE", far::REFINE_WORKGROUP_SIZE),
+        ("MINMAX_WORKGROUP_SIZE", far::MINMAX_WORKGROUP_SIZE),
+        ("MARCH_WORKGROUP_SIZE", far::MARCH_WORKGROUP_SIZE),
+        ("FAR_COUNTERS", far::FAR_COUNTERS),
+        ("COUNTER_RAY_MARCHED", far::Counter::RayMarched as u32),
+        ("COUNTER_INTERPOLATED", far::Counter::Interpolated as u32),
+        ("COUNTER_FALLBACK_PIXELS", far::Counter::FallbackPixels as u32),
+        ("COUNTER_TREE_NODES_VISITED", far::Counter::TreeNodesVisited as u32),
+        ("COUNTER_SHADOW_MAP_FETCHES", far::Counter::ShadowMapFetches as u32),
     ];
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {
@@ -130,8 +126,7 @@ mod tests {
 
     fn parse(label: &str) -> naga::Module {
         let src = compose(label);
-        naga::front::wgsl::parse_str(&src)
-            .unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)))
+        naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)))
     }
 
     /// naga parses and validates every entry file, with no GPU.
@@ -139,10 +134,8 @@ mod tests {
     fn every_wgsl_entry_validates() {
         for (label, _) in ENTRIES {
             let module = parse(label);
-            let mut validator = naga::valid::Validator::new(
-                naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::default(),
-            );
+            let mut validator =
+                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
             if let Err(e) = validator.validate(&module) {
                 panic!("{label}: {}", e.emit_to_string(&compose(label)));
             }
@@ -151,32 +144,16 @@ mod tests {
 
     #[test]
     fn every_library_is_imported_somewhere() {
-        let all: String = ENTRIES
-            .iter()
-            .map(|(_, s)| *s)
-            .collect::<Vec<_>>()
-            .join("\n")
-            + &LIBRARIES
-                .iter()
-                .map(|(_, s)| *s)
-                .collect::<Vec<_>>()
-                .join("\n");
+        let all: String = ENTRIES.iter().map(|(_, s)| *s).collect::<Vec<_>>().join("\n")
+            + &LIBRARIES.iter().map(|(_, s)| *s).collect::<Vec<_>>().join("\n");
         for (name, _) in LIBRARIES {
-            assert!(
-                all.contains(&format!("#import {name}")),
-                "{name} is never imported"
-            );
+            assert!(all.contains(&format!("#import {name}")), "{name} is never imported");
         }
     }
 
     /// Checks a WGSL struct against its Rust twin: same member names in the
     /// same order, same offsets, same size.
-    pub(crate) fn assert_layout(
-        label: &str,
-        wgsl_name: &str,
-        rust: &[(&str, usize)],
-        rust_size: usize,
-    ) {
+    pub(crate) fn assert_layout(label: &str, wgsl_name: &str, rust: &[(&str, usize)], rust_size: usize) {
         let module = parse(label);
         let mut layouter = naga::proc::Layouter::default();
         layouter.update(module.to_ctx()).unwrap();
@@ -188,15 +165,10 @@ mod tests {
         let naga::TypeInner::Struct { members, span } = &ty.inner else {
             panic!("{wgsl_name} is not a struct");
         };
-        let wgsl: Vec<(String, usize)> = members
-            .iter()
-            .map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize))
-            .collect();
+        let wgsl: Vec<(String, usize)> =
+            members.iter().map(|m| (m.name.clone().unwrap_or_default(), m.offset as usize)).collect();
         let rust: Vec<(String, usize)> = rust.iter().map(|(n, o)| (n.to_string(), *o)).collect();
-        assert_eq!(
-            wgsl, rust,
-            "{wgsl_name} members differ from the Rust struct"
-        );
+        assert_eq!(wgsl, rust, "{wgsl_name} members differ from the Rust struct");
         assert_eq!(*span as usize, rust_size, "{wgsl_name} size");
         assert_eq!(layouter[handle].size as usize, rust_size);
     }

@@ -22,8 +22,7 @@ fn gpu() -> Option<Context> {
             Some(ctx)
         }
         Err(e) => {
-            if std::env::var_os("CI").is_some() || std::env::var_os("VOLSKY_REQUIRE_GPU").is_some()
-            {
+            if std::env::var_os("CI").is_some() || std::env::var_os("VOLSKY_REQUIRE_GPU").is_some() {
                 panic!("no GPU adapter, and CI/VOLSKY_REQUIRE_GPU forbids skipping: {e}");
             }
             eprintln!("SKIPPED: no GPU adapter ({e})");
@@ -54,17 +53,13 @@ fn write_report(
     flip: &[f32],
     summary: &str,
 ) -> PathBuf {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("../../target/test-output")
-        .join(name);
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../target/test-output").join(name);
     std::fs::create_dir_all(&dir).unwrap();
     let png = volsky::composite::image_io::write_png;
     png(&dir.join("actual.png"), width, height, actual).unwrap();
     png(&dir.join("expected.png"), width, height, expected).unwrap();
-    let diff: Vec<u8> = flip
-        .iter()
-        .flat_map(|&e| [(e * 255.0) as u8, (e * 255.0) as u8, (e * 255.0) as u8, 255])
-        .collect();
+    let diff: Vec<u8> =
+        flip.iter().flat_map(|&e| [(e * 255.0) as u8, (e * 255.0) as u8, (e * 255.0) as u8, 255]).collect();
     png(&dir.join("flip.png"), width, height, &diff).unwrap();
     let html = format!(
         "<html><body><h3>{name}</h3><p>{summary}</p><table><tr><th>actual (GPU)</th><th>expected (CPU)</th><th>FLIP</th></tr>\
@@ -76,29 +71,19 @@ fn write_report(
 
 /// Renders `scene` by brute force on the GPU, reading the shadow map back,
 /// and returns what the CPU reference needs to render the same view.
-fn render_for_reference(
-    renderer: &mut Renderer,
-    scene: &Scene,
-) -> (Frame, Heightfield, OpticalDepthTable) {
-    let options = RenderOptions {
-        read_shadow_map: true,
-    };
+fn render_for_reference(renderer: &mut Renderer, scene: &Scene) -> (Frame, Heightfield, OpticalDepthTable) {
+    let options = RenderOptions { read_shadow_map: true };
     let frame = renderer.render(scene, Method::Brute, &options).unwrap();
     let hf = renderer.heightfield().unwrap().clone();
     (frame, hf, OpticalDepthTable::build(&scene.atmosphere))
 }
 
 fn shadow_map_of<'a>(frame: &'a Frame, scene: &Scene) -> ShadowMapData<'a> {
-    ShadowMapData {
-        depth: frame.shadow_map.as_ref().unwrap(),
-        size: scene.quality.shadow_map_size,
-    }
+    ShadowMapData { depth: frame.shadow_map.as_ref().unwrap(), size: scene.quality.shadow_map_size }
 }
 
 fn rgba_to_rgb(rgba: &[u8]) -> Vec<u8> {
-    rgba.chunks_exact(4)
-        .flat_map(|p| [p[0], p[1], p[2]])
-        .collect()
+    rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
 }
 
 #[test]
@@ -120,10 +105,7 @@ fn gpu_optical_depth_table_matches_direct_integration() {
         let tau_c = ra::transmittance_from_optical_depth(&atm, *c);
         for k in 0..3 {
             let (a, b) = (-tau_g[k].ln(), -tau_c[k].ln());
-            assert!(
-                (a - b).abs() <= 1e-3 * b + 1e-5,
-                "{g} vs {c}: optical depth {a} vs {b}"
-            );
+            assert!((a - b).abs() <= 1e-3 * b + 1e-5, "{g} vs {c}: optical depth {a} vs {b}");
         }
     }
 }
@@ -139,8 +121,7 @@ fn shared_wgsl_functions_match_their_rust_twins() {
     let Some(ctx) = gpu() else { return };
     let atm = Atmosphere::default();
     let probe = Probe::new(&ctx, &atm).unwrap();
-    let table =
-        OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
+    let table = OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
     let mut inputs = Vec::new();
     for &h in &[1.0, 150.0, 1_200.0, 8_000.0, 25_000.0, 45_000.0, 59_500.0] {
         let r = atm.bottom_radius_m + h;
@@ -161,70 +142,28 @@ fn shared_wgsl_functions_match_their_rust_twins() {
         for k in 0..3 {
             assert!(close(g[k], d[k], 1e-3, 1e-6), "densities {ctx_msg}");
         }
-        assert!(
-            close(g[3], ra::rayleigh_phase_function(nu), 1e-5, 0.0),
-            "rayleigh {ctx_msg}"
-        );
-        assert!(
-            close(g[4], ra::mie_phase_function(atm.mie_g, nu), 1e-4, 0.0),
-            "mie {ctx_msg}"
-        );
+        assert!(close(g[3], ra::rayleigh_phase_function(nu), 1e-5, 0.0), "rayleigh {ctx_msg}");
+        assert!(close(g[4], ra::mie_phase_function(atm.mie_g, nu), 1e-4, 0.0), "mie {ctx_msg}");
         let uv = ra::optical_depth_lut_uv_from_r_mu(&atm, r, mu);
-        assert!(
-            close(g[5], uv.x, 0.0, 2e-4) && close(g[6], uv.y, 0.0, 2e-4),
-            "uv {ctx_msg} vs {uv}"
-        );
-        let back =
-            ra::get_r_mu_from_optical_depth_lut_uv(&atm, DVec2::new(g[5] as f64, g[6] as f64));
-        assert!(
-            close(g[7], back.x, 0.0, 2.0) && close(g[8], back.y, 0.0, 2e-3),
-            "r_mu {ctx_msg} vs {back}"
-        );
+        assert!(close(g[5], uv.x, 0.0, 2e-4) && close(g[6], uv.y, 0.0, 2e-4), "uv {ctx_msg} vs {uv}");
+        let back = ra::get_r_mu_from_optical_depth_lut_uv(&atm, DVec2::new(g[5] as f64, g[6] as f64));
+        assert!(close(g[7], back.x, 0.0, 2.0) && close(g[8], back.y, 0.0, 2e-3), "r_mu {ctx_msg} vs {back}");
         let column = ra::get_optical_depth_to_top_atmosphere_boundary(&atm, &table, r, mu);
         for k in 0..3 {
-            assert!(
-                close(g[9 + k], column[k], 2e-3, 1.0),
-                "column {ctx_msg} vs {column}"
-            );
+            assert!(close(g[9 + k], column[k], 2e-3, 1.0), "column {ctx_msg} vs {column}");
         }
         let t_sun = ra::get_transmittance_to_sun(&atm, &table, r, mu_s);
         let t_top = ra::get_transmittance_to_top_atmosphere_boundary(&atm, &table, r, mu);
         for k in 0..3 {
-            assert!(
-                close(g[12 + k], t_sun[k], 2e-3, 2e-5),
-                "t_sun {ctx_msg} vs {t_sun}"
-            );
-            assert!(
-                close(g[15 + k], t_top[k], 2e-3, 2e-5),
-                "t_top {ctx_msg} vs {t_top}"
-            );
+            assert!(close(g[12 + k], t_sun[k], 2e-3, 2e-5), "t_sun {ctx_msg} vs {t_sun}");
+            assert!(close(g[15 + k], t_top[k], 2e-3, 2e-5), "t_top {ctx_msg} vs {t_top}");
         }
-        assert!(
-            close(
-                g[18],
-                ra::distance_to_top_atmosphere_boundary(&atm, r, mu),
-                1e-5,
-                2.0
-            ),
-            "d_top {ctx_msg}"
-        );
-        assert!(
-            close(
-                g[19],
-                ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu),
-                1e-4,
-                2.0
-            ),
-            "d_bottom {ctx_msg}"
-        );
+        assert!(close(g[18], ra::distance_to_top_atmosphere_boundary(&atm, r, mu), 1e-5, 2.0), "d_top {ctx_msg}");
+        assert!(close(g[19], ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu), 1e-4, 2.0), "d_bottom {ctx_msg}");
         // Rays grazing the horizon may flip in f32; compare away from it.
         let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
         if (mu - mu_horizon).abs() > 1e-3 {
-            assert_eq!(
-                g[20] == 1.0,
-                ra::ray_intersects_ground(&atm, r, mu),
-                "ground {ctx_msg}"
-            );
+            assert_eq!(g[20] == 1.0, ra::ray_intersects_ground(&atm, r, mu), "ground {ctx_msg}");
         }
     }
 }
@@ -235,8 +174,7 @@ fn gpu_sky_matches_cpu_twin() {
     let Some(ctx) = gpu() else { return };
     let atm = Atmosphere::default();
     let probe = Probe::new(&ctx, &atm).unwrap();
-    let table =
-        OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
+    let table = OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
     let steps = 128;
     let mut rays = Vec::new();
     for &h in &[2.0f64, 1_500.0, 12_000.0, 80_000.0] {
@@ -272,11 +210,7 @@ fn gpu_sky_matches_cpu_twin() {
         // (0.05): f32 positions relative to the planet centre resolve 0.5 m,
         // which matters only for metre-long rays into the ground.
         for k in 0..3 {
-            assert!(
-                close(g[k], s.inscatter[k], 5e-3, 5e-5),
-                "ray {ray:?}: gpu {g:?} cpu {}",
-                s.inscatter
-            );
+            assert!(close(g[k], s.inscatter[k], 5e-3, 5e-5), "ray {ray:?}: gpu {g:?} cpu {}", s.inscatter);
         }
     }
 }
@@ -307,19 +241,8 @@ fn gpu_brute_matches_cpu_reference_image() {
         let expected = reference.to_ldr(&frame.setup);
         let flip = flip_map(160, 90, &rgba_to_rgb(&expected), &rgba_to_rgb(&frame.ldr));
         let (mean, p99) = flip_stats(&flip);
-        let summary = format!(
-            "mean FLIP {mean:.4}, p99 {p99:.4} on {}",
-            ctx.adapter_name()
-        );
-        let dir = write_report(
-            &format!("brute_vs_cpu_{name}"),
-            160,
-            90,
-            &frame.ldr,
-            &expected,
-            &flip,
-            &summary,
-        );
+        let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}", ctx.adapter_name());
+        let dir = write_report(&format!("brute_vs_cpu_{name}"), 160, 90, &frame.ldr, &expected, &flip, &summary);
         eprintln!("{name}: {summary} (report in {})", dir.display());
         // Same integral, same shadow map, same steps: what remains is f32 vs
         // f64 and rasterised vs ray-cast silhouettes. 0.02 is the issue's bound;
@@ -344,18 +267,10 @@ fn no_nan_or_inf_across_sun_and_altitude() {
             scene.camera.position_m = [0.0, -21_000.0, altitude];
             scene.camera.pitch_deg = if altitude > 10_000.0 { -20.0 } else { 2.0 };
             scene.sun.elevation_deg = elevation;
-            let frame = renderer
-                .render(&scene, Method::Brute, &RenderOptions::default())
-                .unwrap();
+            let frame = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
             let bad = frame.hdr.iter().filter(|v| !v.is_finite()).count();
-            assert_eq!(
-                bad, 0,
-                "{bad} non-finite values at altitude {altitude} m, sun {elevation} deg"
-            );
-            assert!(
-                frame.hdr.iter().all(|&v| v >= 0.0),
-                "negative radiance at {altitude} m, {elevation} deg"
-            );
+            assert_eq!(bad, 0, "{bad} non-finite values at altitude {altitude} m, sun {elevation} deg");
+            assert!(frame.hdr.iter().all(|&v| v >= 0.0), "negative radiance at {altitude} m, {elevation} deg");
         }
     }
 }
@@ -376,93 +291,50 @@ fn pictures_have_the_expected_look() {
     let mut noon = small_scene(160, 90);
     noon.sun.elevation_deg = 60.0;
     noon.camera.pitch_deg = 30.0;
-    let f = renderer
-        .render(&noon, Method::Brute, &RenderOptions::default())
-        .unwrap();
+    let f = renderer.render(&noon, Method::Brute, &RenderOptions::default()).unwrap();
     let sky = pixel(&f, 80, 5);
-    assert!(
-        sky[2] > sky[1] && sky[1] > sky[0],
-        "noon zenith sky is blue: {sky:?}"
-    );
+    assert!(sky[2] > sky[1] && sky[1] > sky[0], "noon zenith sky is blue: {sky:?}");
 
     let mut sunset = small_scene(160, 90);
     sunset.sun.elevation_deg = 2.0;
     sunset.camera.position_m = [0.0, -21_000.0, 300.0];
     sunset.camera.pitch_deg = 1.0;
     sunset.camera.yaw_deg = sunset.sun.azimuth_deg + 25.0;
-    let f = renderer
-        .render(&sunset, Method::Brute, &RenderOptions::default())
-        .unwrap();
+    let f = renderer.render(&sunset, Method::Brute, &RenderOptions::default()).unwrap();
     // Just above the horizon, beside the sun.
     let horizon_row = (0..90).rev().find(|&y| {
         let p = pixel(&f, 20, y);
-        p[0] > 0.0
-            && f.setup
-                .camera_ray_direction(DVec2::new(20.5, y as f64 + 0.5))
-                .z
-                > 0.01
+        p[0] > 0.0 && f.setup.camera_ray_direction(DVec2::new(20.5, y as f64 + 0.5)).z > 0.01
     });
     let p = pixel(&f, 20, horizon_row.expect("a sky row"));
-    assert!(
-        p[0] > p[1] && p[1] > p[2],
-        "sunset horizon is red-orange: {p:?}"
-    );
+    assert!(p[0] > p[1] && p[1] > p[2], "sunset horizon is red-orange: {p:?}");
 
     let mut space = small_scene(160, 90);
     space.camera.position_m = [0.0, -30_000.0, 100_000.0];
     space.camera.pitch_deg = -8.0;
     space.sun.elevation_deg = 30.0;
     space.sun.azimuth_deg = 100.0;
-    let f = renderer
-        .render(&space, Method::Brute, &RenderOptions::default())
-        .unwrap();
+    let f = renderer.render(&space, Method::Brute, &RenderOptions::default()).unwrap();
     let top = pixel(&f, 80, 0);
-    assert!(
-        top.iter().all(|&c| c < 1e-6),
-        "space above the limb is black: {top:?}"
-    );
+    assert!(top.iter().all(|&c| c < 1e-6), "space above the limb is black: {top:?}");
     let column: Vec<f32> = (0..90).map(|y| pixel(&f, 80, y)[2]).collect();
     let brightest = column.iter().cloned().fold(0.0, f32::max);
     let limb = column.iter().position(|&c| c == brightest).unwrap();
-    assert!(
-        limb > 0 && limb < 89,
-        "the limb is inside the frame (row {limb})"
-    );
+    assert!(limb > 0 && limb < 89, "the limb is inside the frame (row {limb})");
 }
 
 #[test]
 fn stats_name_the_passes_when_timestamps_exist() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
-    let f = renderer
-        .render(
-            &small_scene(160, 90),
-            Method::Brute,
-            &RenderOptions::default(),
-        )
-        .unwrap();
+    let f = renderer.render(&small_scene(160, 90), Method::Brute, &RenderOptions::default()).unwrap();
     assert_eq!(f.stats.method, "brute");
     assert!(f.stats.total_ms > 0.0);
     if ctx.timestamps {
         let names: Vec<&str> = f.stats.passes.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(
-            names,
-            [
-                "optical_depth_lut",
-                "shadow_map",
-                "scene",
-                "brute",
-                "composite"
-            ]
-        );
+        assert_eq!(names, ["optical_depth_lut", "shadow_map", "scene", "brute", "composite"]);
         // The table is cached: the second frame does not rebuild it.
-        let g = renderer
-            .render(
-                &small_scene(160, 90),
-                Method::Brute,
-                &RenderOptions::default(),
-            )
-            .unwrap();
+        let g = renderer.render(&small_scene(160, 90), Method::Brute, &RenderOptions::default()).unwrap();
         assert!(!g.stats.passes.iter().any(|(n, _)| n == "optical_depth_lut"));
     }
 }
@@ -479,20 +351,11 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
     scene.quality.steps = 16;
     scene.quality.shadow_map_size = 2048;
     let (frame, hf, table) = render_for_reference(&mut renderer, &scene);
-    let with_map = reference_render(
-        &scene,
-        &frame.setup,
-        &hf,
-        &table,
-        &Visibility::ShadowMap(shadow_map_of(&frame, &scene)),
-        16,
-    );
+    let with_map =
+        reference_render(&scene, &frame.setup, &hf, &table, &Visibility::ShadowMap(shadow_map_of(&frame, &scene)), 16);
     let exact = reference_render(&scene, &frame.setup, &hf, &table, &Visibility::Exact, 16);
     assert!(exact.radiance.iter().all(|p| p.is_finite()));
-    let (a, b) = (
-        rgba_to_rgb(&with_map.to_ldr(&frame.setup)),
-        rgba_to_rgb(&exact.to_ldr(&frame.setup)),
-    );
+    let (a, b) = (rgba_to_rgb(&with_map.to_ldr(&frame.setup)), rgba_to_rgb(&exact.to_ldr(&frame.setup)));
     let (mean, p99) = flip_stats(&flip_map(w, h, &a, &b));
     eprintln!("exact vs shadow-map visibility: mean FLIP {mean:.4}, p99 {p99:.4}");
     // Shadow edges move by about a texel (20 m) plus the 1.5-texel bias.
@@ -503,16 +366,10 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
         &frame.setup,
         &hf,
         &table,
-        &Visibility::ShadowMap(ShadowMapData {
-            depth: &[1.0; 4],
-            size: 2,
-        }),
+        &Visibility::ShadowMap(ShadowMapData { depth: &[1.0; 4], size: 2 }),
         16,
     );
     let c = rgba_to_rgb(&unshadowed.to_ldr(&frame.setup));
     let (mean_unshadowed, _) = flip_stats(&flip_map(w, h, &c, &b));
-    assert!(
-        mean_unshadowed > 2.0 * mean,
-        "shadows matter: {mean_unshadowed} vs {mean}"
-    );
+    assert!(mean_unshadowed > 2.0 * mean, "shadows matter: {mean_unshadowed} vs {mean}");
 }

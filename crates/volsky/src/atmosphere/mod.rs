@@ -29,16 +29,10 @@ impl OpticalDepthLut {
             "optical_depth_lut",
             (OPTICAL_DEPTH_LUT_WIDTH, OPTICAL_DEPTH_LUT_HEIGHT),
             OPTICAL_DEPTH_LUT_FORMAT,
-            wgpu::TextureUsages::STORAGE_BINDING
-                | wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_SRC,
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
         );
         let view = texture.create_view(&Default::default());
-        Self {
-            pipeline: compute_pipeline(&ctx.device, "optical_depth_lut"),
-            texture,
-            view,
-        }
+        Self { pipeline: compute_pipeline(&ctx.device, "optical_depth_lut"), texture, view }
     }
 
     /// Records the pass that fills the table for `atmosphere`.
@@ -53,15 +47,10 @@ impl OpticalDepthLut {
             &ctx.device,
             "optical_depth_lut",
             &self.pipeline.get_bind_group_layout(0),
-            &[
-                (0, atmosphere.as_entire_binding()),
-                (1, wgpu::BindingResource::TextureView(&self.view)),
-            ],
+            &[(0, atmosphere.as_entire_binding()), (1, wgpu::BindingResource::TextureView(&self.view))],
         );
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("optical_depth_lut"),
-            timestamp_writes,
-        });
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("optical_depth_lut"), timestamp_writes });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &group, &[]);
         let (x, y) = workgroups(OPTICAL_DEPTH_LUT_WIDTH, OPTICAL_DEPTH_LUT_HEIGHT);
@@ -70,11 +59,7 @@ impl OpticalDepthLut {
 
     /// Builds the table for `atmosphere` and returns it as row-major
     /// [column_R, column_M, column_O, 0] texels (for tests and the CPU twin).
-    pub fn build_and_read(
-        &self,
-        ctx: &Context,
-        atmosphere: &GpuAtmosphere,
-    ) -> crate::Result<Vec<[f32; 4]>> {
+    pub fn build_and_read(&self, ctx: &Context, atmosphere: &GpuAtmosphere) -> crate::Result<Vec<[f32; 4]>> {
         let buffer = ctx.uniform_buffer("atmosphere", atmosphere);
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         self.encode(ctx, &mut encoder, &buffer, None);

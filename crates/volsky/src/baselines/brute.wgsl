@@ -9,6 +9,7 @@
 #import common::bindings
 #import common::shadow
 #import common::ray
+#import common::scattering
 #import common::single_scattering
 
 @group(1) @binding(0) var scene_distance: texture_2d<f32>;

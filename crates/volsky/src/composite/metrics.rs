@@ -39,10 +39,7 @@ fn display_bytes(img: &LoadedImage, exposure: f64) -> Vec<u8> {
 }
 
 fn non_finite(img: &LoadedImage) -> usize {
-    img.values
-        .iter()
-        .filter(|p| p.iter().any(|c| !c.is_finite()))
-        .count()
+    img.values.iter().filter(|p| p.iter().any(|c| !c.is_finite())).count()
 }
 
 /// FLIP error map (values in [0, 1]) of `test` against `reference`, both
@@ -67,25 +64,13 @@ pub fn compare(a: &LoadedImage, b: &LoadedImage, exposure: f64) -> Result<Metric
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Error::Input {
             path: "second image".into(),
-            message: format!(
-                "size {}x{} differs from the first image's {}x{}",
-                b.width, b.height, a.width, a.height
-            ),
+            message: format!("size {}x{} differs from the first image's {}x{}", b.width, b.height, a.width, a.height),
         });
     }
     let (da, db) = (display_bytes(a, exposure), display_bytes(b, exposure));
     let (flip_mean, flip_p99) = flip_stats(&flip_map(a.width, a.height, &da, &db));
-    let mse = da
-        .iter()
-        .zip(&db)
-        .map(|(&x, &y)| ((x as f64 - y as f64) / 255.0).powi(2))
-        .sum::<f64>()
-        / da.len() as f64;
-    let psnr_db = if mse > 0.0 {
-        10.0 * (1.0 / mse).log10()
-    } else {
-        f64::INFINITY
-    };
+    let mse = da.iter().zip(&db).map(|(&x, &y)| ((x as f64 - y as f64) / 255.0).powi(2)).sum::<f64>() / da.len() as f64;
+    let psnr_db = if mse > 0.0 { 10.0 * (1.0 / mse).log10() } else { f64::INFINITY };
     let max_abs_diff = a
         .values
         .iter()
@@ -112,19 +97,12 @@ mod tests {
     use super::*;
 
     fn img(values: Vec<[f32; 3]>, w: u32, h: u32, is_hdr: bool) -> LoadedImage {
-        LoadedImage {
-            width: w,
-            height: h,
-            values,
-            is_hdr,
-        }
+        LoadedImage { width: w, height: h, values, is_hdr }
     }
 
     #[test]
     fn identical_images_have_zero_error() {
-        let v: Vec<[f32; 3]> = (0..64 * 32)
-            .map(|i| [(i % 64) as f32 / 64.0, 0.5, 0.25])
-            .collect();
+        let v: Vec<[f32; 3]> = (0..64 * 32).map(|i| [(i % 64) as f32 / 64.0, 0.5, 0.25]).collect();
         let m = compare(&img(v.clone(), 64, 32, false), &img(v, 64, 32, false), 1.0).unwrap();
         assert_eq!(m.flip_mean, 0.0);
         assert!(m.psnr_db.is_infinite());
@@ -144,20 +122,12 @@ mod tests {
         assert!(m.flip_p99 >= m.flip_mean);
         assert!(m.psnr_db < 30.0);
         assert!((m.max_abs_diff - 0.7).abs() < 1e-6);
-        assert_eq!(
-            (m.nan_inf_pixels_a, m.nan_inf_pixels_b, m.nan_inf_pixels),
-            (0, 1, 1)
-        );
+        assert_eq!((m.nan_inf_pixels_a, m.nan_inf_pixels_b, m.nan_inf_pixels), (0, 1, 1));
     }
 
     #[test]
     fn size_mismatch_is_an_input_error() {
-        let e = compare(
-            &img(vec![[0.0; 3]; 4], 2, 2, false),
-            &img(vec![[0.0; 3]; 6], 3, 2, false),
-            1.0,
-        )
-        .unwrap_err();
+        let e = compare(&img(vec![[0.0; 3]; 4], 2, 2, false), &img(vec![[0.0; 3]; 6], 3, 2, false), 1.0).unwrap_err();
         assert!(e.is_user_input());
     }
 }

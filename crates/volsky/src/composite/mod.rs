@@ -22,8 +22,7 @@ pub struct OutputTargets {
 impl OutputTargets {
     pub fn new(ctx: &Context, width: u32, height: u32) -> Self {
         let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
-        let make =
-            |label: &str, format| texture_2d(&ctx.device, label, (width, height), format, usage);
+        let make = |label: &str, format| texture_2d(&ctx.device, label, (width, height), format, usage);
         let hdr = make("hdr", HDR_FORMAT);
         let ldr = make("ldr", LDR_FORMAT);
         Self {
@@ -41,9 +40,7 @@ pub struct Composite {
 
 impl Composite {
     pub fn new(ctx: &Context) -> Self {
-        Self {
-            pipeline: compute_pipeline(&ctx.device, "composite"),
-        }
+        Self { pipeline: compute_pipeline(&ctx.device, "composite") }
     }
 
     pub fn encode(
@@ -56,12 +53,8 @@ impl Composite {
         output: &OutputTargets,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let frame_group = frame_bindings.group(
-            ctx,
-            "composite frame",
-            &self.pipeline.get_bind_group_layout(0),
-            &[0, 1],
-        );
+        let frame_group =
+            frame_bindings.group(ctx, "composite frame", &self.pipeline.get_bind_group_layout(0), &[0, 1]);
         let tv = wgpu::BindingResource::TextureView;
         let group = crate::gpu::bind_group(
             &ctx.device,
@@ -76,10 +69,8 @@ impl Composite {
                 (5, tv(&output.ldr_view)),
             ],
         );
-        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-            label: Some("composite"),
-            timestamp_writes,
-        });
+        let mut pass =
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("composite"), timestamp_writes });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &frame_group, &[]);
         pass.set_bind_group(1, &group, &[]);

@@ -43,7 +43,13 @@ fn project_direction(clip_from_camera: &DMat4, dir: DVec3, screen: DVec2) -> Opt
 }
 
 impl Epipolar {
-    pub fn new(clip_from_camera: &DMat4, sun_direction: DVec3, screen: DVec2, slices: u32, samples_per_slice: u32) -> Self {
+    pub fn new(
+        clip_from_camera: &DMat4,
+        sun_direction: DVec3,
+        screen: DVec2,
+        slices: u32,
+        samples_per_slice: u32,
+    ) -> Self {
         let (sun_in_front, dir) = if (*clip_from_camera * sun_direction.extend(0.0)).w > 0.0 {
             (true, sun_direction)
         } else {
@@ -247,7 +253,14 @@ mod tests {
                 let len = (s.exit - s.entry).length();
                 // At least a pixel between samples.
                 assert!(len >= (e.samples_per_slice - 1) as f64 - 1e-6, "{name}: slice of {len} px");
-                assert!(s.entry.x >= -1e-6 && s.entry.x <= screen.x + 1e-6 && s.entry.y >= -1e-6 && s.entry.y <= screen.y + 1e-6, "{name}: entry {}", s.entry);
+                assert!(
+                    s.entry.x >= -1e-6
+                        && s.entry.x <= screen.x + 1e-6
+                        && s.entry.y >= -1e-6
+                        && s.entry.y <= screen.y + 1e-6,
+                    "{name}: entry {}",
+                    s.entry
+                );
             }
             for y in 0..90 {
                 for x in 0..160 {
@@ -263,7 +276,9 @@ mod tests {
                             return false;
                         }
                         let (k, off) = pixel_sample_coordinate(&e, ends, p);
-                        k.is_finite() && (-0.5..=e.samples_per_slice as f64 - 0.5).contains(&k) && off < 0.05 * screen.length()
+                        k.is_finite()
+                            && (-0.5..=e.samples_per_slice as f64 - 0.5).contains(&k)
+                            && off < 0.05 * screen.length()
                     });
                     assert!(covered, "{name}: pixel {p} (slice coordinate {s}) is not covered");
                 }

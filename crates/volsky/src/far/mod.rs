@@ -1,6 +1,351 @@
 //! The far level (the paper's low-level pipeline, ES + VFC): epipolar
 //! sampling around the sun, refinement at depth breaks, per-slice 1D min-max
-//! trees over the shadow map, growing-step ray march, unwarp to the screen.
+//! trees over the shadow map (no rectification), a growing-step ray march at
+//! the marked samples, interpolation along slices and unwarping to pixels
+//! with bilateral weights, with a per-pixel fallback.
 
 pub mod epipolar;
 pub mod minmax;
+
+use crate::frame::{FrameBindings, VolumeTargets};
+use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Context, Readback, Timer};
+use crate::params::gpu::GpuFar;
+use crate::params::Scene;
+use crate::scene::{FrameSetup, SceneTargets};
+use epipolar::Epipolar;
+use glam::DVec2;
+
+pub const REFINE_WORKGROUP_SIZE: u32 = 256;
+pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
+pub const MARCH_WORKGROUP_SIZE: u32 = 64;
+/// Slots of the far level's counter buffer.
+pub const FAR_COUNTERS: u32 = 8;
+
+/// The far level's GPU counters, by slot.
+#[derive(Debug, Clone, Copy)]
+pub enum Counter {
+    RayMarched = 0,
+    Interpolated = 1,
+    FallbackPixels = 2,
+    TreeNodesVisited = 3,
+    ShadowMapFetches = 4,
+}
+
+/// The far level's per-frame setup (f64), from which `GpuFar` is built.
+#[derive(Debug, Clone, Copy)]
+pub struct FarSetup {
+    pub epipolar: Epipolar,
+    pub initial_sample_step: u32,
+    pub far_steps: u32,
+    pub refinement_threshold: f64,
+    /// Where the far level starts along each ray (0 until the near level). units: m
+    pub start_distance: f64,
+    pub tree_leaves: u32,
+    /// Distance along a slice's exit ray of the point that fixes D_uv. units: m
+    pub far_point_distance: f64,
+}
+
+impl FarSetup {
+    pub fn new(scene: &Scene, frame: &FrameSetup) -> Self {
+        let q = &scene.quality;
+        let (slices, samples) = q.epipolar_resolution(frame.width, frame.height);
+        let screen = DVec2::new(frame.width as f64, frame.height as f64);
+        Self {
+            epipolar: Epipolar::new(&frame.clip_from_camera, frame.sun_direction, screen, slices, samples),
+            initial_sample_step: q.initial_sample_step,
+            far_steps: q.far_steps,
+            refinement_threshold: q.refinement_threshold,
+            start_distance: 0.0,
+            tree_leaves: tree_leaves(q.shadow_map_size),
+            far_point_distance: q.shadow_distance_m,
+        }
+    }
+}
+
+/// Leaves per slice's tree: one per shadow-map texel along the line (the
+/// map size rounded down to a power of two).
+pub fn tree_leaves(shadow_map_size: u32) -> u32 {
+    1 << (31 - shadow_map_size.leading_zeros())
+}
+
+/// What the far level did in one frame (the stats JSON's `samples`).
+#[derive(Debug, Clone, Copy, Default, serde::Serialize)]
+pub struct SampleStats {
+    pub slices: u32,
+    pub samples_per_slice: u32,
+    pub ray_marched: u64,
+    pub interpolated: u64,
+    pub fallback_pixels: u64,
+    pub tree_nodes_visited: u64,
+    /// Shadow-map texels read: tree leaves, undecided march steps, fallbacks.
+    pub shadow_map_fetches: u64,
+    /// What brute force reads: pixels x steps x 4 PCF taps.
+    pub brute_force_shadow_map_fetches: u64,
+}
+
+struct Resources {
+    key: (u32, u32, u32),
+    epipolar_coordinates: wgpu::TextureView,
+    interpolation_source: wgpu::TextureView,
+    marched_inscatter: wgpu::TextureView,
+    marched_transmittance: wgpu::TextureView,
+    epipolar_inscatter: wgpu::TextureView,
+    epipolar_transmittance: wgpu::TextureView,
+    march_list: wgpu::Buffer,
+    counters: wgpu::Buffer,
+    counters_readback: Readback,
+    march_args: wgpu::Buffer,
+    shadow_lines: wgpu::Buffer,
+    minmax_tree: wgpu::Buffer,
+}
+
+impl Resources {
+    fn new(ctx: &Context, slices: u32, samples: u32, leaves: u32) -> Self {
+        let d = &ctx.device;
+        let tex = |label: &str, format| {
+            texture_2d(
+                d,
+                label,
+                (samples, slices),
+                format,
+                wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            )
+            .create_view(&Default::default())
+        };
+        let buf = |label: &str, size: u64, usage: wgpu::BufferUsages| {
+            d.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
+        };
+        let storage = wgpu::BufferUsages::STORAGE;
+        let f32x4 = wgpu::TextureFormat::Rgba32Float;
+        Self {
+            key: (slices, samples, leaves),
+            epipolar_coordinates: tex("epipolar_coordinates", f32x4),
+            interpolation_source: tex("interpolation_source", wgpu::TextureFormat::Rgba32Uint),
+            marched_inscatter: tex("marched_inscatter", f32x4),
+            marched_transmittance: tex("marched_transmittance", f32x4),
+            epipolar_inscatter: tex("epipolar_inscatter", f32x4),
+            epipolar_transmittance: tex("epipolar_transmittance", f32x4),
+            march_list: buf("march_list", (slices * samples * 4) as u64, storage),
+            counters: buf(
+                "far counters",
+                (FAR_COUNTERS * 4) as u64,
+                storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            ),
+            counters_readback: Readback::new_buffer(d, "far counters readback", (FAR_COUNTERS * 4) as u64),
+            march_args: buf("march_args", 12, storage | wgpu::BufferUsages::INDIRECT),
+            shadow_lines: buf("shadow_lines", slices as u64 * 32, storage),
+            minmax_tree: buf("minmax_tree", slices as u64 * 2 * leaves as u64 * 8, storage),
+        }
+    }
+}
+
+/// The far level's pipelines and per-size resources.
+pub struct Far {
+    epipolar_coords: wgpu::ComputePipeline,
+    refine: wgpu::ComputePipeline,
+    march_args: wgpu::ComputePipeline,
+    minmax_tree: wgpu::ComputePipeline,
+    march: wgpu::ComputePipeline,
+    interpolate: wgpu::ComputePipeline,
+    unwarp: wgpu::ComputePipeline,
+    resources: Option<Resources>,
+}
+
+fn tv(view: &wgpu::TextureView) -> wgpu::BindingResource<'_> {
+    wgpu::BindingResource::TextureView(view)
+}
+
+impl Far {
+    pub fn new(ctx: &Context) -> Self {
+        let p = |label| compute_pipeline(&ctx.device, label);
+        Self {
+            epipolar_coords: p("epipolar_coords"),
+            refine: p("refine"),
+            march_args: p("march_args"),
+            minmax_tree: p("minmax_tree"),
+            march: p("march"),
+            interpolate: p("interpolate"),
+            unwarp: p("unwarp"),
+            resources: None,
+        }
+    }
+
+    /// Bytes of the min-max tree buffer for these settings.
+    pub fn tree_bytes(slices: u32, leaves: u32) -> u64 {
+        slices as u64 * 2 * leaves as u64 * 8
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    pub fn encode(
+        &mut self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        frame_bindings: &FrameBindings<'_>,
+        setup: &FarSetup,
+        scene: &SceneTargets,
+        volume: &VolumeTargets,
+        timer: &mut Timer,
+    ) {
+        let (s, n) = (setup.epipolar.slices, setup.epipolar.samples_per_slice);
+        let key = (s, n, setup.tree_leaves);
+        if self.resources.as_ref().map(|r| r.key) != Some(key) {
+            self.resources = Some(Resources::new(ctx, s, n, setup.tree_leaves));
+        }
+        let r = self.resources.as_ref().expect("resources were just made");
+        let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
+        let d = &ctx.device;
+        encoder.clear_buffer(&r.counters, 0, None);
+
+        let run = |encoder: &mut wgpu::CommandEncoder,
+                   timer: &mut Timer,
+                   label: &'static str,
+                   pipeline: &wgpu::ComputePipeline,
+                   frame_group: &[u32],
+                   entries: &[(u32, wgpu::BindingResource<'_>)],
+                   dispatch: Dispatch<'_>| {
+            let g0 = (!frame_group.is_empty())
+                .then(|| frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), frame_group));
+            let g1 = bind_group(d, label, &pipeline.get_bind_group_layout(1), entries);
+            let timestamp_writes = if matches!(dispatch, Dispatch::Untimed(..)) { None } else { timer.compute(label) };
+            let mut pass =
+                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+            pass.set_pipeline(pipeline);
+            if let Some(g0) = &g0 {
+                pass.set_bind_group(0, g0, &[]);
+            }
+            pass.set_bind_group(1, &g1, &[]);
+            match dispatch {
+                Dispatch::Direct(x, y) | Dispatch::Untimed(x, y) => pass.dispatch_workgroups(x, y, 1),
+                Dispatch::Indirect(buffer) => pass.dispatch_workgroups_indirect(buffer, 0),
+            }
+        };
+        let (sx, sy) = workgroups(n, s);
+        run(
+            encoder,
+            timer,
+            "epipolar_coords",
+            &self.epipolar_coords,
+            &[0, 1],
+            &[(0, far.as_entire_binding()), (1, tv(&scene.distance_view)), (2, tv(&r.epipolar_coordinates))],
+            Dispatch::Direct(sx, sy),
+        );
+        run(
+            encoder,
+            timer,
+            "refine",
+            &self.refine,
+            &[],
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&r.epipolar_coordinates)),
+                (2, tv(&r.interpolation_source)),
+                (3, r.march_list.as_entire_binding()),
+                (4, r.counters.as_entire_binding()),
+            ],
+            Dispatch::Direct(s, 1),
+        );
+        run(
+            encoder,
+            timer,
+            "march_args",
+            &self.march_args,
+            &[],
+            &[(0, r.counters.as_entire_binding()), (1, r.march_args.as_entire_binding())],
+            Dispatch::Untimed(1, 1),
+        );
+        run(
+            encoder,
+            timer,
+            "minmax_tree",
+            &self.minmax_tree,
+            &[1, 3],
+            &[
+                (0, far.as_entire_binding()),
+                (1, r.shadow_lines.as_entire_binding()),
+                (2, r.minmax_tree.as_entire_binding()),
+                (3, r.counters.as_entire_binding()),
+            ],
+            Dispatch::Direct(s, 1),
+        );
+        run(
+            encoder,
+            timer,
+            "march",
+            &self.march,
+            &[0, 1, 2, 3],
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&r.epipolar_coordinates)),
+                (2, r.march_list.as_entire_binding()),
+                (3, r.shadow_lines.as_entire_binding()),
+                (4, r.minmax_tree.as_entire_binding()),
+                (5, tv(&r.marched_inscatter)),
+                (6, tv(&r.marched_transmittance)),
+                (7, r.counters.as_entire_binding()),
+            ],
+            Dispatch::Indirect(&r.march_args),
+        );
+        run(
+            encoder,
+            timer,
+            "interpolate",
+            &self.interpolate,
+            &[],
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&r.interpolation_source)),
+                (2, tv(&r.marched_inscatter)),
+                (3, tv(&r.marched_transmittance)),
+                (4, tv(&r.epipolar_inscatter)),
+                (5, tv(&r.epipolar_transmittance)),
+            ],
+            Dispatch::Direct(sx, sy),
+        );
+        let (px, py) = workgroups(volume.width, volume.height);
+        run(
+            encoder,
+            timer,
+            "unwarp",
+            &self.unwarp,
+            &[0, 1, 2, 3],
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&scene.distance_view)),
+                (2, tv(&r.epipolar_coordinates)),
+                (3, tv(&r.epipolar_inscatter)),
+                (4, tv(&r.epipolar_transmittance)),
+                (5, tv(&volume.inscatter_view)),
+                (6, tv(&volume.transmittance_view)),
+                (7, r.counters.as_entire_binding()),
+                (8, r.shadow_lines.as_entire_binding()),
+                (9, r.minmax_tree.as_entire_binding()),
+            ],
+            Dispatch::Direct(px, py),
+        );
+        r.counters_readback.copy_buffer(encoder, &r.counters);
+    }
+
+    /// The counters of the last encoded frame (after its submission).
+    pub fn read_stats(&self, ctx: &Context, setup: &FarSetup, brute_steps: u32) -> crate::Result<SampleStats> {
+        let r = self.resources.as_ref().expect("a frame was encoded");
+        let bytes = ctx.read_buffer(&r.counters_readback.buffer)?;
+        let c: &[u32] = bytemuck::cast_slice(&bytes);
+        let e = &setup.epipolar;
+        Ok(SampleStats {
+            slices: e.slices,
+            samples_per_slice: e.samples_per_slice,
+            ray_marched: c[Counter::RayMarched as usize] as u64,
+            interpolated: c[Counter::Interpolated as usize] as u64,
+            fallback_pixels: c[Counter::FallbackPixels as usize] as u64,
+            tree_nodes_visited: c[Counter::TreeNodesVisited as usize] as u64,
+            shadow_map_fetches: c[Counter::ShadowMapFetches as usize] as u64,
+            brute_force_shadow_map_fetches: (e.screen.x * e.screen.y) as u64 * brute_steps as u64 * 4,
+        })
+    }
+}
+
+enum Dispatch<'a> {
+    Direct(u32, u32),
+    Untimed(u32, u32),
+    Indirect(&'a wgpu::Buffer),
+}

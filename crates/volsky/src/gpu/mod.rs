@@ -36,13 +36,10 @@ impl Context {
     /// Picks an adapter: the one named by VOLSKY_ADAPTER, else a discrete GPU,
     /// else the best other kind; then checks what volsky needs.
     pub fn new() -> Result<Context> {
-        let instance =
-            wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
+        let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
         if adapters.is_empty() {
-            return Err(Error::Gpu(format!(
-                "no GPU adapter found. {NO_ADAPTER_HELP}"
-            )));
+            return Err(Error::Gpu(format!("no GPU adapter found. {NO_ADAPTER_HELP}")));
         }
         let names: Vec<String> = adapters
             .iter()
@@ -55,25 +52,16 @@ impl Context {
         let adapter = match &wanted {
             Some(w) => {
                 let w = w.to_lowercase();
-                adapters
-                    .into_iter()
-                    .find(|a| a.get_info().name.to_lowercase().contains(&w))
-                    .ok_or_else(|| {
-                        Error::Gpu(format!(
-                            "{ADAPTER_ENV}={wanted:?} matches no adapter; available: {}",
-                            names.join("; ")
-                        ))
-                    })?
+                adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&w)).ok_or_else(|| {
+                    Error::Gpu(format!("{ADAPTER_ENV}={wanted:?} matches no adapter; available: {}", names.join("; ")))
+                })?
             }
             None => adapters
                 .into_iter()
                 .min_by_key(|a| {
                     let i = a.get_info();
                     // Prefer Vulkan among equals: it is what CI tests.
-                    (
-                        device_type_rank(i.device_type),
-                        (i.backend != wgpu::Backend::Vulkan) as u32,
-                    )
+                    (device_type_rank(i.device_type), (i.backend != wgpu::Backend::Vulkan) as u32)
                 })
                 .expect("non-empty"),
         };
@@ -84,22 +72,10 @@ impl Context {
         let info = adapter.get_info();
         let limits = adapter.limits();
         let needed: &[(&str, u32, u32)] = &[
-            (
-                "max_texture_dimension_2d",
-                limits.max_texture_dimension_2d,
-                4096,
-            ),
-            (
-                "max_storage_textures_per_shader_stage",
-                limits.max_storage_textures_per_shader_stage,
-                4,
-            ),
+            ("max_texture_dimension_2d", limits.max_texture_dimension_2d, 4096),
+            ("max_storage_textures_per_shader_stage", limits.max_storage_textures_per_shader_stage, 4),
             ("max_color_attachments", limits.max_color_attachments, 2),
-            (
-                "max_compute_invocations_per_workgroup",
-                limits.max_compute_invocations_per_workgroup,
-                64,
-            ),
+            ("max_compute_invocations_per_workgroup", limits.max_compute_invocations_per_workgroup, 64),
         ];
         for (name, have, need) in needed {
             if have < need {
@@ -110,30 +86,15 @@ impl Context {
             }
         }
         let timestamps = adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        let required_features = if timestamps {
-            wgpu::Features::TIMESTAMP_QUERY
-        } else {
-            wgpu::Features::empty()
-        };
+        let required_features = if timestamps { wgpu::Features::TIMESTAMP_QUERY } else { wgpu::Features::empty() };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("volsky"),
             required_features,
             required_limits: limits,
             ..Default::default()
         }))
-        .map_err(|e| {
-            Error::Gpu(format!(
-                "cannot open a device on adapter {}: {e}",
-                info.name
-            ))
-        })?;
-        Ok(Context {
-            adapter,
-            device,
-            queue,
-            info,
-            timestamps,
-        })
+        .map_err(|e| Error::Gpu(format!("cannot open a device on adapter {}: {e}", info.name)))?;
+        Ok(Context { adapter, device, queue, info, timestamps })
     }
 
     /// "name (backend)" for reports.
@@ -143,12 +104,11 @@ impl Context {
 
     pub fn uniform_buffer<T: bytemuck::Pod>(&self, label: &str, value: &T) -> wgpu::Buffer {
         use wgpu::util::DeviceExt;
-        self.device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some(label),
-                contents: bytemuck::bytes_of(value),
-                usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            })
+        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(label),
+            contents: bytemuck::bytes_of(value),
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        })
     }
 
     /// Blocks until `buffer` is mapped and returns a copy of its contents.
@@ -159,10 +119,7 @@ impl Context {
             let _ = tx.send(r);
         });
         self.device
-            .poll(wgpu::PollType::Wait {
-                submission_index: None,
-                timeout: None,
-            })
+            .poll(wgpu::PollType::Wait { submission_index: None, timeout: None })
             .map_err(|e| Error::Gpu(format!("waiting for the GPU failed: {e}")))?;
         rx.recv()
             .map_err(|e| Error::Gpu(format!("readback channel closed: {e}")))?
@@ -185,16 +142,9 @@ pub fn bind_group(
 ) -> wgpu::BindGroup {
     let entries: Vec<wgpu::BindGroupEntry> = entries
         .iter()
-        .map(|(binding, resource)| wgpu::BindGroupEntry {
-            binding: *binding,
-            resource: resource.clone(),
-        })
+        .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
         .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout,
-        entries: &entries,
-    })
+    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
 }
 
 /// A compute pipeline with the layout derived from the shader.
@@ -226,43 +176,21 @@ pub struct Readback {
 }
 
 impl Readback {
-    pub fn new(
-        device: &wgpu::Device,
-        label: &str,
-        width: u32,
-        height: u32,
-        bytes_per_pixel: u32,
-    ) -> Self {
-        let padded_row = (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    pub fn new(device: &wgpu::Device, label: &str, width: u32, height: u32, bytes_per_pixel: u32) -> Self {
+        let padded_row =
+            (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some(label),
             size: (padded_row * height) as u64,
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        Self {
-            buffer,
-            width,
-            height,
-            bytes_per_pixel,
-            padded_row,
-        }
+        Self { buffer, width, height, bytes_per_pixel, padded_row }
     }
 
-    pub fn copy_from(
-        &self,
-        encoder: &mut wgpu::CommandEncoder,
-        texture: &wgpu::Texture,
-        aspect: wgpu::TextureAspect,
-    ) {
+    pub fn copy_from(&self, encoder: &mut wgpu::CommandEncoder, texture: &wgpu::Texture, aspect: wgpu::TextureAspect) {
         encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect,
-            },
+            wgpu::TexelCopyTextureInfo { texture, mip_level: 0, origin: wgpu::Origin3d::ZERO, aspect },
             wgpu::TexelCopyBufferInfo {
                 buffer: &self.buffer,
                 layout: wgpu::TexelCopyBufferLayout {
@@ -271,12 +199,23 @@ impl Readback {
                     rows_per_image: Some(self.height),
                 },
             },
-            wgpu::Extent3d {
-                width: self.width,
-                height: self.height,
-                depth_or_array_layers: 1,
-            },
+            wgpu::Extent3d { width: self.width, height: self.height, depth_or_array_layers: 1 },
         );
+    }
+
+    /// A plain buffer readback of `size` bytes (read with Context::read_buffer).
+    pub fn new_buffer(device: &wgpu::Device, label: &str, size: u64) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        Self { buffer, width: size as u32, height: 1, bytes_per_pixel: 1, padded_row: size as u32 }
+    }
+
+    pub fn copy_buffer(&self, encoder: &mut wgpu::CommandEncoder, source: &wgpu::Buffer) {
+        encoder.copy_buffer_to_buffer(source, 0, &self.buffer, 0, self.buffer.size());
     }
 
     /// Tightly packed rows.
@@ -304,13 +243,7 @@ pub struct Timer {
 impl Timer {
     pub fn new(ctx: &Context, capacity: u32) -> Self {
         if !ctx.timestamps {
-            return Self {
-                query_set: None,
-                resolve: None,
-                staging: None,
-                names: Vec::new(),
-                capacity,
-            };
+            return Self { query_set: None, resolve: None, staging: None, names: Vec::new(), capacity };
         }
         let count = capacity * 2;
         let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
@@ -331,13 +264,7 @@ impl Timer {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        Self {
-            query_set: Some(query_set),
-            resolve: Some(resolve),
-            staging: Some(staging),
-            names: Vec::new(),
-            capacity,
-        }
+        Self { query_set: Some(query_set), resolve: Some(resolve), staging: Some(staging), names: Vec::new(), capacity }
     }
 
     pub fn begin_frame(&mut self) {
@@ -347,37 +274,29 @@ impl Timer {
     fn next(&mut self, name: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
         let qs = self.query_set.as_ref()?;
         let i = self.names.len() as u32;
-        assert!(
-            i < self.capacity,
-            "Timer capacity {} exceeded",
-            self.capacity
-        );
+        assert!(i < self.capacity, "Timer capacity {} exceeded", self.capacity);
         self.names.push(name);
         Some((qs, i * 2))
     }
 
     pub fn compute(&mut self, name: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
-        self.next(name)
-            .map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(i),
-                end_of_pass_write_index: Some(i + 1),
-            })
+        self.next(name).map(|(query_set, i)| wgpu::ComputePassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
+        })
     }
 
     pub fn render(&mut self, name: &'static str) -> Option<wgpu::RenderPassTimestampWrites<'_>> {
-        self.next(name)
-            .map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
-                query_set,
-                beginning_of_pass_write_index: Some(i),
-                end_of_pass_write_index: Some(i + 1),
-            })
+        self.next(name).map(|(query_set, i)| wgpu::RenderPassTimestampWrites {
+            query_set,
+            beginning_of_pass_write_index: Some(i),
+            end_of_pass_write_index: Some(i + 1),
+        })
     }
 
     pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
-        if let (Some(qs), Some(resolve), Some(staging)) =
-            (&self.query_set, &self.resolve, &self.staging)
-        {
+        if let (Some(qs), Some(resolve), Some(staging)) = (&self.query_set, &self.resolve, &self.staging) {
             let n = self.names.len() as u32 * 2;
             if n > 0 {
                 encoder.resolve_query_set(qs, 0..n, resolve, 0);
@@ -419,11 +338,7 @@ pub fn texture_2d(
 ) -> wgpu::Texture {
     device.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
+        size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,
         sample_count: 1,
         dimension: wgpu::TextureDimension::D2,

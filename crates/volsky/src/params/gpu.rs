@@ -3,6 +3,7 @@
 //! by field; the tests below check that with naga.
 
 use super::Atmosphere;
+use crate::far::FarSetup;
 use crate::scene::FrameSetup;
 use bytemuck::{Pod, Zeroable};
 
@@ -102,6 +103,47 @@ impl From<&FrameSetup> for GpuFrame {
     }
 }
 
+/// Twin: WGSL `FarParams`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuFar {
+    pub epipole: [f32; 2],
+    pub screen_size: [f32; 2],
+    pub slices: u32,
+    pub samples_per_slice: u32,
+    pub initial_sample_step: u32,
+    pub far_steps: u32,
+    pub refinement_threshold: f32,
+    pub start_distance: f32,
+    pub tree_leaves: u32,
+    pub tree_levels: u32,
+    pub far_point_distance: f32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+impl From<&FarSetup> for GpuFar {
+    fn from(f: &FarSetup) -> Self {
+        Self {
+            epipole: f.epipolar.epipole.as_vec2().to_array(),
+            screen_size: f.epipolar.screen.as_vec2().to_array(),
+            slices: f.epipolar.slices,
+            samples_per_slice: f.epipolar.samples_per_slice,
+            initial_sample_step: f.initial_sample_step,
+            far_steps: f.far_steps,
+            refinement_threshold: f.refinement_threshold as f32,
+            start_distance: f.start_distance as f32,
+            tree_leaves: f.tree_leaves,
+            tree_levels: f.tree_leaves.trailing_zeros(),
+            far_point_distance: f.far_point_distance as f32,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -119,12 +161,7 @@ mod tests {
         let rust = fields!(GpuAtmosphere; rayleigh_scattering, bottom_radius, mie_scattering,
             top_radius, mie_extinction, rayleigh_scale_height, ozone_absorption, mie_scale_height,
             solar_irradiance, mie_g, ozone_center_altitude, ozone_half_width, sun_angular_radius, _pad0);
-        assert_layout(
-            "brute",
-            "AtmosphereParams",
-            rust,
-            size_of::<GpuAtmosphere>(),
-        );
+        assert_layout("brute", "AtmosphereParams", rust, size_of::<GpuAtmosphere>());
     }
 
     #[test]
@@ -134,5 +171,13 @@ mod tests {
             terrain_origin, terrain_cell_size, terrain_resolution, viewport_size, steps,
             shadow_map_size, shadow_normal_offset, _pad0, _pad1, _pad2);
         assert_layout("brute", "FrameParams", rust, size_of::<GpuFrame>());
+    }
+
+    #[test]
+    fn gpu_far_matches_wgsl() {
+        let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
+            initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
+            tree_levels, far_point_distance, _pad0, _pad1, _pad2);
+        assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }
 }

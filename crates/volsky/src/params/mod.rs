@@ -86,13 +86,7 @@ pub struct Camera {
 
 impl Default for Camera {
     fn default() -> Self {
-        Self {
-            position_m: [0.0, -17_000.0, 1_200.0],
-            yaw_deg: 0.0,
-            pitch_deg: 3.0,
-            roll_deg: 0.0,
-            fov_y_deg: 60.0,
-        }
+        Self { position_m: [0.0, -17_000.0, 1_200.0], yaw_deg: 0.0, pitch_deg: 3.0, roll_deg: 0.0, fov_y_deg: 60.0 }
     }
 }
 
@@ -108,10 +102,7 @@ pub struct Sun {
 
 impl Default for Sun {
     fn default() -> Self {
-        Self {
-            elevation_deg: 6.0,
-            azimuth_deg: 10.0,
-        }
+        Self { elevation_deg: 6.0, azimuth_deg: 10.0 }
     }
 }
 
@@ -130,12 +121,7 @@ pub struct Terrain {
 
 impl Default for Terrain {
     fn default() -> Self {
-        Self {
-            seed: 7,
-            size_m: 40_960.0,
-            resolution: 512,
-            max_height_m: 2_600.0,
-        }
+        Self { seed: 7, size_m: 40_960.0, resolution: 512, max_height_m: 2_600.0 }
     }
 }
 
@@ -149,6 +135,19 @@ pub struct Quality {
     pub shadow_map_size: u32,
     /// Farthest view distance the shadow map is fitted to. units: m
     pub shadow_distance_m: f64,
+    /// Epipolar slices of the far level; 0 picks 512 at 1080p, scaled with
+    /// the screen diagonal.
+    pub slices: u32,
+    /// Samples per epipolar slice; 0 picks 256 at 1080p, scaled with the
+    /// screen diagonal.
+    pub samples_per_slice: u32,
+    /// Samples between the initially ray-marched ones along a slice.
+    pub initial_sample_step: u32,
+    /// Relative difference of neighbours' end distances that counts as a
+    /// depth break and gets both ray-marched. units: 1
+    pub refinement_threshold: f64,
+    /// Ray-march steps of the far level (T2 of Algorithm 1), growing linearly.
+    pub far_steps: u32,
 }
 
 impl Default for Quality {
@@ -157,6 +156,11 @@ impl Default for Quality {
             steps: 128,
             shadow_map_size: 2048,
             shadow_distance_m: 60_000.0,
+            slices: 0,
+            samples_per_slice: 0,
+            initial_sample_step: 16,
+            refinement_threshold: 0.1,
+            far_steps: 64,
         }
     }
 }
@@ -182,12 +186,7 @@ pub struct Output {
 
 impl Default for Output {
     fn default() -> Self {
-        Self {
-            width: 1280,
-            height: 720,
-            exposure: 12.0,
-            tonemap: Tonemap::Aces,
-        }
+        Self { width: 1280, height: 720, exposure: 12.0, tonemap: Tonemap::Aces }
     }
 }
 
@@ -204,20 +203,11 @@ pub struct Scene {
 }
 
 fn err(field: &str, value: impl std::fmt::Display, allowed: &str) -> ParamError {
-    ParamError {
-        field: field.to_string(),
-        value: value.to_string(),
-        allowed: allowed.to_string(),
-    }
+    ParamError { field: field.to_string(), value: value.to_string(), allowed: allowed.to_string() }
 }
 
 /// Checks `lo <= value <= hi` and finiteness.
-pub fn check_range(
-    field: &str,
-    value: f64,
-    lo: f64,
-    hi: f64,
-) -> std::result::Result<(), ParamError> {
+pub fn check_range(field: &str, value: f64, lo: f64, hi: f64) -> std::result::Result<(), ParamError> {
     if value.is_finite() && value >= lo && value <= hi {
         Ok(())
     } else {
@@ -225,12 +215,7 @@ pub fn check_range(
     }
 }
 
-fn check_range_u32(
-    field: &str,
-    value: u32,
-    lo: u32,
-    hi: u32,
-) -> std::result::Result<(), ParamError> {
+fn check_range_u32(field: &str, value: u32, lo: u32, hi: u32) -> std::result::Result<(), ParamError> {
     if (lo..=hi).contains(&value) {
         Ok(())
     } else {
@@ -238,12 +223,7 @@ fn check_range_u32(
     }
 }
 
-fn check_rgb(
-    field: &str,
-    value: [f64; 3],
-    lo: f64,
-    hi: f64,
-) -> std::result::Result<(), ParamError> {
+fn check_rgb(field: &str, value: [f64; 3], lo: f64, hi: f64) -> std::result::Result<(), ParamError> {
     for (c, v) in ["r", "g", "b"].iter().zip(value) {
         check_range(&format!("{field}.{c}"), v, lo, hi)?;
     }
@@ -252,12 +232,7 @@ fn check_rgb(
 
 impl Atmosphere {
     pub fn validate(&self) -> std::result::Result<(), ParamError> {
-        check_range(
-            "atmosphere.bottom_radius_m",
-            self.bottom_radius_m,
-            1.0e5,
-            1.0e10,
-        )?;
+        check_range("atmosphere.bottom_radius_m", self.bottom_radius_m, 1.0e5, 1.0e10)?;
         let thickness = self.top_radius_m - self.bottom_radius_m;
         if !(thickness.is_finite() && (1.0e3..=1.0e6).contains(&thickness)) {
             return Err(err(
@@ -270,82 +245,48 @@ impl Atmosphere {
                 ),
             ));
         }
-        check_rgb(
-            "atmosphere.rayleigh_scattering",
-            self.rayleigh_scattering,
-            0.0,
-            1.0e-2,
-        )?;
-        check_range(
-            "atmosphere.rayleigh_scale_height_m",
-            self.rayleigh_scale_height_m,
-            10.0,
-            1.0e5,
-        )?;
-        check_rgb(
-            "atmosphere.mie_scattering",
-            self.mie_scattering,
-            0.0,
-            1.0e-2,
-        )?;
-        check_rgb(
-            "atmosphere.mie_extinction",
-            self.mie_extinction,
-            0.0,
-            1.0e-2,
-        )?;
-        for (c, (s, e)) in ["r", "g", "b"]
-            .iter()
-            .zip(self.mie_scattering.iter().zip(self.mie_extinction))
-        {
+        check_rgb("atmosphere.rayleigh_scattering", self.rayleigh_scattering, 0.0, 1.0e-2)?;
+        check_range("atmosphere.rayleigh_scale_height_m", self.rayleigh_scale_height_m, 10.0, 1.0e5)?;
+        check_rgb("atmosphere.mie_scattering", self.mie_scattering, 0.0, 1.0e-2)?;
+        check_rgb("atmosphere.mie_extinction", self.mie_extinction, 0.0, 1.0e-2)?;
+        for (c, (s, e)) in ["r", "g", "b"].iter().zip(self.mie_scattering.iter().zip(self.mie_extinction)) {
             if e < *s {
                 return Err(err(
                     &format!("atmosphere.mie_extinction.{c}"),
                     e,
-                    &format!(
-                        ">= atmosphere.mie_scattering.{c} ({s}); extinction includes scattering"
-                    ),
+                    &format!(">= atmosphere.mie_scattering.{c} ({s}); extinction includes scattering"),
                 ));
             }
         }
-        check_range(
-            "atmosphere.mie_scale_height_m",
-            self.mie_scale_height_m,
-            10.0,
-            1.0e5,
-        )?;
+        check_range("atmosphere.mie_scale_height_m", self.mie_scale_height_m, 10.0, 1.0e5)?;
         check_range("atmosphere.mie_g", self.mie_g, -0.999, 0.999)?;
-        check_rgb(
-            "atmosphere.ozone_absorption",
-            self.ozone_absorption,
-            0.0,
-            1.0e-2,
-        )?;
-        check_range(
-            "atmosphere.ozone_center_altitude_m",
-            self.ozone_center_altitude_m,
-            0.0,
-            thickness,
-        )?;
-        check_range(
-            "atmosphere.ozone_half_width_m",
-            self.ozone_half_width_m,
-            1.0,
-            1.0e5,
-        )?;
-        check_rgb(
-            "atmosphere.solar_irradiance",
-            self.solar_irradiance,
-            0.0,
-            1.0e3,
-        )?;
-        check_range(
-            "atmosphere.sun_angular_radius_rad",
-            self.sun_angular_radius_rad,
-            1.0e-4,
-            0.1,
-        )?;
+        check_rgb("atmosphere.ozone_absorption", self.ozone_absorption, 0.0, 1.0e-2)?;
+        check_range("atmosphere.ozone_center_altitude_m", self.ozone_center_altitude_m, 0.0, thickness)?;
+        check_range("atmosphere.ozone_half_width_m", self.ozone_half_width_m, 1.0, 1.0e5)?;
+        check_rgb("atmosphere.solar_irradiance", self.solar_irradiance, 0.0, 1.0e3)?;
+        check_range("atmosphere.sun_angular_radius_rad", self.sun_angular_radius_rad, 1.0e-4, 0.1)?;
         Ok(())
+    }
+}
+
+/// Most samples one epipolar slice may hold (workgroup memory of refinement).
+pub const MAX_SAMPLES_PER_SLICE: u32 = 1024;
+
+impl Quality {
+    /// (slices, samples per slice) for a screen: the fields, or where 0, 512
+    /// and 256 at 1920x1080 scaled with the screen diagonal.
+    pub fn epipolar_resolution(&self, width: u32, height: u32) -> (u32, u32) {
+        let scale = ((width as f64).hypot(height as f64)) / 1920f64.hypot(1080.0);
+        let auto = |base: f64, multiple: f64, lo: u32, hi: u32| {
+            (((base * scale / multiple).round() * multiple) as u32).clamp(lo, hi)
+        };
+        let slices = if self.slices == 0 { auto(512.0, 8.0, 32, 2048) } else { self.slices };
+        let samples = if self.samples_per_slice == 0 {
+            auto(256.0, 32.0, 64, MAX_SAMPLES_PER_SLICE)
+        } else {
+            self.samples_per_slice
+        };
+        (slices, samples)
     }
 }
 
@@ -357,24 +298,19 @@ pub const MIN_CAMERA_ALTITUDE_M: f64 = 0.5;
 impl Scene {
     /// Parses a scene file's text; `path` only labels errors.
     pub fn from_toml(text: &str, path: &str) -> Result<Scene> {
-        let scene: Scene = toml::from_str(text).map_err(|e| Error::SceneParse {
-            path: path.to_string(),
-            message: e.to_string(),
-        })?;
+        let scene: Scene =
+            toml::from_str(text).map_err(|e| Error::SceneParse { path: path.to_string(), message: e.to_string() })?;
         Ok(scene)
     }
 
     pub fn load(path: &std::path::Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::Input {
-            path: path.display().to_string(),
-            message: e.to_string(),
-        })?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| Error::Input { path: path.display().to_string(), message: e.to_string() })?;
         Self::from_toml(&text, &path.display().to_string())
     }
 
     pub fn default_scene() -> Scene {
-        Self::from_toml(DEFAULT_SCENE_TOML, "<embedded default scene>")
-            .expect("the embedded default scene parses")
+        Self::from_toml(DEFAULT_SCENE_TOML, "<embedded default scene>").expect("the embedded default scene parses")
     }
 
     /// Altitude of the camera above the planet's sphere. units: m
@@ -413,12 +349,7 @@ impl Scene {
         let q = &self.quality;
         check_range_u32("quality.steps", q.steps, 1, 4096)?;
         check_range_u32("quality.shadow_map_size", q.shadow_map_size, 64, 8192)?;
-        check_range(
-            "quality.shadow_distance_m",
-            q.shadow_distance_m,
-            100.0,
-            1.0e6,
-        )?;
+        check_range("quality.shadow_distance_m", q.shadow_distance_m, 100.0, 1.0e6)?;
         let o = &self.output;
         check_range_u32("output.width", o.width, 16, 8192)?;
         check_range_u32("output.height", o.height, 16, 8192)?;
@@ -465,98 +396,35 @@ mod tests {
     fn every_out_of_range_field_is_named() {
         type Breaker = Box<dyn Fn(&mut Scene)>;
         let cases: Vec<(&str, Breaker)> = vec![
-            (
-                "atmosphere.bottom_radius_m",
-                Box::new(|s| s.atmosphere.bottom_radius_m = 10.0),
-            ),
-            (
-                "atmosphere.top_radius_m",
-                Box::new(|s| s.atmosphere.top_radius_m = s.atmosphere.bottom_radius_m),
-            ),
-            (
-                "atmosphere.rayleigh_scattering.g",
-                Box::new(|s| s.atmosphere.rayleigh_scattering[1] = -1.0),
-            ),
-            (
-                "atmosphere.rayleigh_scale_height_m",
-                Box::new(|s| s.atmosphere.rayleigh_scale_height_m = 0.0),
-            ),
-            (
-                "atmosphere.mie_scattering.b",
-                Box::new(|s| s.atmosphere.mie_scattering[2] = f64::NAN),
-            ),
-            (
-                "atmosphere.mie_extinction.r",
-                Box::new(|s| s.atmosphere.mie_extinction[0] = 1.0),
-            ),
-            (
-                "atmosphere.mie_extinction.g",
-                Box::new(|s| s.atmosphere.mie_extinction[1] = 1.0e-6),
-            ),
-            (
-                "atmosphere.mie_scale_height_m",
-                Box::new(|s| s.atmosphere.mie_scale_height_m = 1.0e9),
-            ),
+            ("atmosphere.bottom_radius_m", Box::new(|s| s.atmosphere.bottom_radius_m = 10.0)),
+            ("atmosphere.top_radius_m", Box::new(|s| s.atmosphere.top_radius_m = s.atmosphere.bottom_radius_m)),
+            ("atmosphere.rayleigh_scattering.g", Box::new(|s| s.atmosphere.rayleigh_scattering[1] = -1.0)),
+            ("atmosphere.rayleigh_scale_height_m", Box::new(|s| s.atmosphere.rayleigh_scale_height_m = 0.0)),
+            ("atmosphere.mie_scattering.b", Box::new(|s| s.atmosphere.mie_scattering[2] = f64::NAN)),
+            ("atmosphere.mie_extinction.r", Box::new(|s| s.atmosphere.mie_extinction[0] = 1.0)),
+            ("atmosphere.mie_extinction.g", Box::new(|s| s.atmosphere.mie_extinction[1] = 1.0e-6)),
+            ("atmosphere.mie_scale_height_m", Box::new(|s| s.atmosphere.mie_scale_height_m = 1.0e9)),
             ("atmosphere.mie_g", Box::new(|s| s.atmosphere.mie_g = 1.0)),
-            (
-                "atmosphere.ozone_absorption.r",
-                Box::new(|s| s.atmosphere.ozone_absorption[0] = f64::INFINITY),
-            ),
-            (
-                "atmosphere.ozone_center_altitude_m",
-                Box::new(|s| s.atmosphere.ozone_center_altitude_m = 1.0e6),
-            ),
-            (
-                "atmosphere.ozone_half_width_m",
-                Box::new(|s| s.atmosphere.ozone_half_width_m = 0.0),
-            ),
-            (
-                "atmosphere.solar_irradiance.b",
-                Box::new(|s| s.atmosphere.solar_irradiance[2] = -2.0),
-            ),
-            (
-                "atmosphere.sun_angular_radius_rad",
-                Box::new(|s| s.atmosphere.sun_angular_radius_rad = 1.0),
-            ),
-            (
-                "camera.position_m.x",
-                Box::new(|s| s.camera.position_m[0] = f64::NAN),
-            ),
-            (
-                "camera.position_m",
-                Box::new(|s| s.camera.position_m[2] = -100.0),
-            ),
-            (
-                "camera.position_m",
-                Box::new(|s| s.camera.position_m[2] = 2.0e6),
-            ),
+            ("atmosphere.ozone_absorption.r", Box::new(|s| s.atmosphere.ozone_absorption[0] = f64::INFINITY)),
+            ("atmosphere.ozone_center_altitude_m", Box::new(|s| s.atmosphere.ozone_center_altitude_m = 1.0e6)),
+            ("atmosphere.ozone_half_width_m", Box::new(|s| s.atmosphere.ozone_half_width_m = 0.0)),
+            ("atmosphere.solar_irradiance.b", Box::new(|s| s.atmosphere.solar_irradiance[2] = -2.0)),
+            ("atmosphere.sun_angular_radius_rad", Box::new(|s| s.atmosphere.sun_angular_radius_rad = 1.0)),
+            ("camera.position_m.x", Box::new(|s| s.camera.position_m[0] = f64::NAN)),
+            ("camera.position_m", Box::new(|s| s.camera.position_m[2] = -100.0)),
+            ("camera.position_m", Box::new(|s| s.camera.position_m[2] = 2.0e6)),
             ("camera.yaw_deg", Box::new(|s| s.camera.yaw_deg = 400.0)),
             ("camera.pitch_deg", Box::new(|s| s.camera.pitch_deg = 91.0)),
             ("camera.roll_deg", Box::new(|s| s.camera.roll_deg = -181.0)),
             ("camera.fov_y_deg", Box::new(|s| s.camera.fov_y_deg = 0.0)),
-            (
-                "sun.elevation_deg",
-                Box::new(|s| s.sun.elevation_deg = 95.0),
-            ),
-            (
-                "sun.azimuth_deg",
-                Box::new(|s| s.sun.azimuth_deg = f64::NAN),
-            ),
+            ("sun.elevation_deg", Box::new(|s| s.sun.elevation_deg = 95.0)),
+            ("sun.azimuth_deg", Box::new(|s| s.sun.azimuth_deg = f64::NAN)),
             ("terrain.size_m", Box::new(|s| s.terrain.size_m = 10.0)),
             ("terrain.resolution", Box::new(|s| s.terrain.resolution = 4)),
-            (
-                "terrain.max_height_m",
-                Box::new(|s| s.terrain.max_height_m = 20_000.0),
-            ),
+            ("terrain.max_height_m", Box::new(|s| s.terrain.max_height_m = 20_000.0)),
             ("quality.steps", Box::new(|s| s.quality.steps = 0)),
-            (
-                "quality.shadow_map_size",
-                Box::new(|s| s.quality.shadow_map_size = 100_000),
-            ),
-            (
-                "quality.shadow_distance_m",
-                Box::new(|s| s.quality.shadow_distance_m = 1.0),
-            ),
+            ("quality.shadow_map_size", Box::new(|s| s.quality.shadow_map_size = 100_000)),
+            ("quality.shadow_distance_m", Box::new(|s| s.quality.shadow_distance_m = 1.0)),
             ("output.width", Box::new(|s| s.output.width = 1)),
             ("output.height", Box::new(|s| s.output.height = 9000)),
             ("output.exposure", Box::new(|s| s.output.exposure = 0.0)),

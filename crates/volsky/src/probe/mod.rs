@@ -72,20 +72,12 @@ impl Probe {
             usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
             mapped_at_creation: false,
         });
-        let g0 = bind_group(
-            device,
-            "probe frame",
-            &pipeline.get_bind_group_layout(0),
-            frame_entries,
-        );
+        let g0 = bind_group(device, "probe frame", &pipeline.get_bind_group_layout(0), frame_entries);
         let g1 = bind_group(
             device,
             "probe io",
             &pipeline.get_bind_group_layout(1),
-            &[
-                (0, input.as_entire_binding()),
-                (1, output.as_entire_binding()),
-            ],
+            &[(0, input.as_entire_binding()), (1, output.as_entire_binding())],
         );
         let mut encoder = device.create_command_encoder(&Default::default());
         {
@@ -104,26 +96,17 @@ impl Probe {
     pub fn functions(&self, inputs: &[[f32; 4]]) -> Result<Vec<[f32; PROBE_OUTPUTS]>> {
         let out = self.run(
             &self.functions,
-            &[
-                (0, self.atmosphere.as_entire_binding()),
-                (2, wgpu::BindingResource::TextureView(&self.lut.view)),
-            ],
+            &[(0, self.atmosphere.as_entire_binding()), (2, wgpu::BindingResource::TextureView(&self.lut.view))],
             inputs,
             inputs.len() * PROBE_OUTPUTS,
         )?;
-        Ok(out
-            .chunks_exact(PROBE_OUTPUTS)
-            .map(|c| c.try_into().expect("chunk size"))
-            .collect())
+        Ok(out.chunks_exact(PROBE_OUTPUTS).map(|c| c.try_into().expect("chunk size")).collect())
     }
 
     /// Single-scattered sky radiance along rays (altitude m, view zenith rad,
     /// view azimuth from the sun rad, sun zenith rad), with `steps` ray-march steps.
     pub fn sky(&self, rays: &[[f32; 4]], steps: u32) -> Result<Vec<[f32; 3]>> {
-        let frame = GpuFrame {
-            steps,
-            ..bytemuck::Zeroable::zeroed()
-        };
+        let frame = GpuFrame { steps, ..bytemuck::Zeroable::zeroed() };
         let frame = self.ctx.uniform_buffer("probe frame", &frame);
         let out = self.run(
             &self.sky,

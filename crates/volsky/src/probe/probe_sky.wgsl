@@ -8,6 +8,7 @@
 #import common::atmosphere
 #import common::bindings
 #import common::ray
+#import common::scattering
 #import common::single_scattering
 
 @group(1) @binding(0) var<storage, read> rays: array<vec4<f32>>;

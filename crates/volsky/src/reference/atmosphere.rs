@@ -2,9 +2,7 @@
 //! or (Rayleigh, Mie, ozone) as in the WGSL.
 
 use super::math::*;
-use crate::atmosphere::{
-    OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH,
-};
+use crate::atmosphere::{OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH};
 use crate::params::Atmosphere;
 use glam::{DVec2, DVec3};
 
@@ -43,12 +41,7 @@ pub fn get_extinction(atm: &Atmosphere, densities: DVec3) -> DVec3 {
         + rgb(atm.ozone_absorption) * densities.z
 }
 
-pub fn compute_optical_depth_to_top_atmosphere_boundary(
-    atm: &Atmosphere,
-    r: f64,
-    mu: f64,
-    steps: u32,
-) -> DVec3 {
+pub fn compute_optical_depth_to_top_atmosphere_boundary(atm: &Atmosphere, r: f64, mu: f64, steps: u32) -> DVec3 {
     let d = distance_to_top_atmosphere_boundary(atm, r, mu);
     let dx = d / steps as f64;
     let mut column = DVec3::ZERO;
@@ -86,11 +79,7 @@ pub fn get_r_mu_from_optical_depth_lut_uv(atm: &Atmosphere, uv: DVec2) -> DVec2 
     let d_min = top - r;
     let d_max = rho + big_h;
     let d = d_min + x_mu * (d_max - d_min);
-    let mu = if d > 0.0 {
-        clamp_cosine((big_h * big_h - rho * rho - d * d) / (2.0 * r * d))
-    } else {
-        1.0
-    };
+    let mu = if d > 0.0 { clamp_cosine((big_h * big_h - rho * rho - d * d) / (2.0 * r * d)) } else { 1.0 };
     DVec2::new(r, mu)
 }
 
@@ -110,12 +99,7 @@ impl OpticalDepthTable {
             for x in 0..w {
                 let uv = DVec2::new((x as f64 + 0.5) / w as f64, (y as f64 + 0.5) / h as f64);
                 let rm = get_r_mu_from_optical_depth_lut_uv(atm, uv);
-                texels.push(compute_optical_depth_to_top_atmosphere_boundary(
-                    atm,
-                    rm.x,
-                    rm.y,
-                    OPTICAL_DEPTH_LUT_STEPS,
-                ));
+                texels.push(compute_optical_depth_to_top_atmosphere_boundary(atm, rm.x, rm.y, OPTICAL_DEPTH_LUT_STEPS));
             }
         }
         Self { texels }
@@ -123,12 +107,7 @@ impl OpticalDepthTable {
 
     /// The table the GPU built, read back.
     pub fn from_gpu(texels: &[[f32; 4]]) -> Self {
-        Self {
-            texels: texels
-                .iter()
-                .map(|t| DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64))
-                .collect(),
-        }
+        Self { texels: texels.iter().map(|t| DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64)).collect() }
     }
 
     fn load(&self, x: u32, y: u32) -> DVec3 {
@@ -168,10 +147,7 @@ pub fn get_optical_depth_to_top_atmosphere_boundary(
     mu: f64,
 ) -> DVec3 {
     let uv = optical_depth_lut_uv_from_r_mu(atm, r, mu);
-    let size = DVec2::new(
-        OPTICAL_DEPTH_LUT_WIDTH as f64,
-        OPTICAL_DEPTH_LUT_HEIGHT as f64,
-    );
+    let size = DVec2::new(OPTICAL_DEPTH_LUT_WIDTH as f64, OPTICAL_DEPTH_LUT_HEIGHT as f64);
     let x = (uv * size - 0.5).clamp(DVec2::ZERO, size - 1.0);
     let (x0, y0) = (x.x.floor() as u32, x.y.floor() as u32);
     let x1 = (x0 + 1).min(OPTICAL_DEPTH_LUT_WIDTH - 1);
@@ -195,10 +171,7 @@ pub fn get_transmittance_to_top_atmosphere_boundary(
     r: f64,
     mu: f64,
 ) -> DVec3 {
-    transmittance_from_optical_depth(
-        atm,
-        get_optical_depth_to_top_atmosphere_boundary(atm, lut, r, mu),
-    )
+    transmittance_from_optical_depth(atm, get_optical_depth_to_top_atmosphere_boundary(atm, lut, r, mu))
 }
 
 /// The smoothstep factor of get_transmittance_to_sun: fraction of the sun
@@ -210,14 +183,8 @@ pub fn sun_visible_fraction(atm: &Atmosphere, r: f64, mu_s: f64) -> f64 {
     smoothstep(-edge, edge, mu_s - cos_theta_h)
 }
 
-pub fn get_transmittance_to_sun(
-    atm: &Atmosphere,
-    lut: &OpticalDepthTable,
-    r: f64,
-    mu_s: f64,
-) -> DVec3 {
-    get_transmittance_to_top_atmosphere_boundary(atm, lut, r, mu_s)
-        * sun_visible_fraction(atm, r, mu_s)
+pub fn get_transmittance_to_sun(atm: &Atmosphere, lut: &OpticalDepthTable, r: f64, mu_s: f64) -> DVec3 {
+    get_transmittance_to_top_atmosphere_boundary(atm, lut, r, mu_s) * sun_visible_fraction(atm, r, mu_s)
 }
 
 pub fn rayleigh_phase_function(nu: f64) -> f64 {
@@ -274,25 +241,12 @@ mod tests {
     #[test]
     fn zenith_optical_depth_matches_closed_form() {
         let atm = Atmosphere::default();
-        let column = compute_optical_depth_to_top_atmosphere_boundary(
-            &atm,
-            atm.bottom_radius_m,
-            1.0,
-            20_000,
-        );
+        let column = compute_optical_depth_to_top_atmosphere_boundary(&atm, atm.bottom_radius_m, 1.0, 20_000);
         let thickness = atm.top_radius_m - atm.bottom_radius_m;
         let exp_column = |h: f64| h * (1.0 - (-thickness / h).exp());
         let rel = |a: f64, b: f64| ((a - b) / b).abs();
-        assert!(
-            rel(column.x, exp_column(atm.rayleigh_scale_height_m)) < 1e-5,
-            "{}",
-            column.x
-        );
-        assert!(
-            rel(column.y, exp_column(atm.mie_scale_height_m)) < 1e-5,
-            "{}",
-            column.y
-        );
+        assert!(rel(column.x, exp_column(atm.rayleigh_scale_height_m)) < 1e-5, "{}", column.x);
+        assert!(rel(column.y, exp_column(atm.mie_scale_height_m)) < 1e-5, "{}", column.y);
         assert!(rel(column.z, atm.ozone_half_width_m) < 1e-5, "{}", column.z);
         // And as optical depth per channel.
         let tau = transmittance_from_optical_depth(&atm, column);
@@ -310,19 +264,10 @@ mod tests {
     fn ozone_tent_partial_column() {
         let atm = Atmosphere::default();
         let h0 = atm.ozone_center_altitude_m + 5_000.0;
-        let column = compute_optical_depth_to_top_atmosphere_boundary(
-            &atm,
-            atm.bottom_radius_m + h0,
-            1.0,
-            20_000,
-        );
+        let column = compute_optical_depth_to_top_atmosphere_boundary(&atm, atm.bottom_radius_m + h0, 1.0, 20_000);
         let remaining = atm.ozone_half_width_m - 5_000.0;
         let expected = 0.5 * remaining * (remaining / atm.ozone_half_width_m);
-        assert!(
-            ((column.z - expected) / expected).abs() < 1e-5,
-            "{} vs {expected}",
-            column.z
-        );
+        assert!(((column.z - expected) / expected).abs() < 1e-5, "{} vs {expected}", column.z);
     }
 
     fn integrate_sphere(f: impl Fn(f64) -> f64) -> f64 {
@@ -354,10 +299,7 @@ mod tests {
             let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
             for k in 0..=20 {
                 let mu = mu_horizon + (1.0 - mu_horizon) * k as f64 / 20.0;
-                let back = get_r_mu_from_optical_depth_lut_uv(
-                    &atm,
-                    optical_depth_lut_uv_from_r_mu(&atm, r, mu),
-                );
+                let back = get_r_mu_from_optical_depth_lut_uv(&atm, optical_depth_lut_uv_from_r_mu(&atm, r, mu));
                 assert!((back.x - r).abs() < 1e-3, "r {r} -> {}", back.x);
                 assert!((back.y - mu).abs() < 1e-6, "mu {mu} -> {} at h {h}", back.y);
             }

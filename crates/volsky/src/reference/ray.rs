@@ -13,23 +13,12 @@ pub struct RaySegment {
     pub mu: f64,
 }
 
-pub fn get_ray_segment(
-    atm: &Atmosphere,
-    planet_center: DVec3,
-    origin: DVec3,
-    dir: DVec3,
-) -> RaySegment {
+pub fn get_ray_segment(atm: &Atmosphere, planet_center: DVec3, origin: DVec3, dir: DVec3) -> RaySegment {
     let to_origin = origin - planet_center;
     let r = to_origin.length();
     let mu = to_origin.dot(dir) / r;
     let top = atm.top_radius_m;
-    let mut seg = RaySegment {
-        t_start: 0.0,
-        t_end: 0.0,
-        hits_ground: ray_intersects_ground(atm, r, mu),
-        r,
-        mu,
-    };
+    let mut seg = RaySegment { t_start: 0.0, t_end: 0.0, hits_ground: ray_intersects_ground(atm, r, mu), r, mu };
     if r > top {
         let discriminant = (top - r) * (top + r) + r * r * mu * mu;
         if mu >= 0.0 || discriminant < 0.0 {

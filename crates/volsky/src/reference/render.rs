@@ -42,12 +42,7 @@ impl ReferenceImage {
 }
 
 /// World-space visibility of the sun from camera-relative point p.
-fn sun_visibility(
-    visibility: &Visibility<'_>,
-    frame: &FrameSetup,
-    hf: &Heightfield,
-    p: DVec3,
-) -> f64 {
+fn sun_visibility(visibility: &Visibility<'_>, frame: &FrameSetup, hf: &Heightfield, p: DVec3) -> f64 {
     match visibility {
         Visibility::ShadowMap(map) => shadow_map_visibility(map, frame, p),
         Visibility::Exact => {
@@ -79,19 +74,12 @@ pub fn render(
             let dir = frame.camera_ray_direction(pixel);
             let seg = get_ray_segment(atm, frame.planet_center, DVec3::ZERO, dir);
             // The scene pass: terrain first, then the planet's sphere.
-            let terrain_t = hf.intersect_ray(
-                frame.camera_position,
-                dir,
-                crate::scene::CAMERA_NEAR_M,
-                f64::INFINITY,
-            );
+            let terrain_t = hf.intersect_ray(frame.camera_position, dir, crate::scene::CAMERA_NEAR_M, f64::INFINITY);
             let surface = match terrain_t {
                 Some(t) => {
                     let p = dir * t;
                     let world = p + frame.camera_position;
-                    let (_, n) = hf
-                        .surface_at(world.x, world.y)
-                        .expect("hit lies on the tile");
+                    let (_, n) = hf.surface_at(world.x, world.y).expect("hit lies on the tile");
                     Some((t, p, n))
                 }
                 None if seg.hits_ground => {
@@ -102,17 +90,10 @@ pub fn render(
             };
             let (t_end, scene_color) = match surface {
                 Some((t, p, n)) => {
-                    let v =
-                        sun_visibility(visibility, frame, hf, p + n * frame.shadow_normal_offset);
-                    (
-                        t,
-                        shade_surface(atm, lut, frame.planet_center, frame.sun_direction, p, n, v),
-                    )
+                    let v = sun_visibility(visibility, frame, hf, p + n * frame.shadow_normal_offset);
+                    (t, shade_surface(atm, lut, frame.planet_center, frame.sun_direction, p, n, v))
                 }
-                None => (
-                    seg.t_end,
-                    sun_disk_radiance(atm, dir.dot(frame.sun_direction)),
-                ),
+                None => (seg.t_end, sun_disk_radiance(atm, dir.dot(frame.sun_direction))),
             };
             let s = integrate_single_scattering(
                 atm,
@@ -129,9 +110,5 @@ pub fn render(
             scene_color * s.transmittance + s.inscatter
         })
         .collect();
-    ReferenceImage {
-        width: w,
-        height: h,
-        radiance,
-    }
+    ReferenceImage { width: w, height: h, radiance }
 }

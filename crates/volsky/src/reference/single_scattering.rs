@@ -36,10 +36,7 @@ pub fn integrate_single_scattering(
     steps: u32,
     light_visibility: &dyn Fn(DVec3) -> f64,
 ) -> Scattering {
-    let mut result = Scattering {
-        inscatter: DVec3::ZERO,
-        transmittance: DVec3::ONE,
-    };
+    let mut result = Scattering { inscatter: DVec3::ZERO, transmittance: DVec3::ONE };
     if t_end <= t_start {
         return result;
     }
@@ -55,12 +52,9 @@ pub fn integrate_single_scattering(
         let mu_s = to_p.dot(sun_direction) / r;
         let densities = get_layer_densities(atm, r - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
-        let sun = rgb(atm.solar_irradiance)
-            * lut.get_transmittance_to_sun(atm, r, mu_s)
-            * light_visibility(p);
+        let sun = rgb(atm.solar_irradiance) * lut.get_transmittance_to_sun(atm, r, mu_s) * light_visibility(p);
         let j = sun
-            * (rgb(atm.rayleigh_scattering) * densities.x * phase_r
-                + rgb(atm.mie_scattering) * densities.y * phase_m);
+            * (rgb(atm.rayleigh_scattering) * densities.x * phase_r + rgb(atm.mie_scattering) * densities.y * phase_m);
         result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         let seg_t = -sigma_t * dt;
         result.transmittance *= DVec3::new(seg_t.x.exp(), seg_t.y.exp(), seg_t.z.exp());
@@ -105,8 +99,7 @@ mod tests {
                 &|_| 1.0,
             );
             let nu = dir.dot(sun);
-            let column = atm.rayleigh_scale_height_m
-                * (1.0 - (-thickness / atm.rayleigh_scale_height_m).exp());
+            let column = atm.rayleigh_scale_height_m * (1.0 - (-thickness / atm.rayleigh_scale_height_m).exp());
             for c in 0..3 {
                 let tau = atm.rayleigh_scattering[c] * column;
                 let e0 = atm.solar_irradiance[c];
@@ -114,8 +107,7 @@ mod tests {
                     // Limit mu0 -> mu: E0 P tau exp(-tau).
                     e0 * rayleigh_phase_function(nu) * tau * (-tau).exp()
                 } else {
-                    e0 * rayleigh_phase_function(nu) * mu0 / (mu0 - 1.0)
-                        * ((-tau / mu0).exp() - (-tau).exp())
+                    e0 * rayleigh_phase_function(nu) * mu0 / (mu0 - 1.0) * ((-tau / mu0).exp() - (-tau).exp())
                 };
                 let rel = (s.inscatter[c] - expected).abs() / expected;
                 assert!(

@@ -15,22 +15,15 @@ pub fn terrain_albedo(h: f64, slope_cos: f64) -> DVec3 {
     let snow = DVec3::new(0.75, 0.77, 0.80);
     let rockiness = 1.0 - smoothstep(0.78, 0.92, slope_cos);
     let snowline = 1900.0 + 600.0 * (1.0 - slope_cos);
-    let snowiness =
-        smoothstep(snowline - 150.0, snowline + 150.0, h) * smoothstep(0.55, 0.75, slope_cos);
+    let snowiness = smoothstep(snowline - 150.0, snowline + 150.0, h) * smoothstep(0.55, 0.75, slope_cos);
     mix3(mix3(grass, rock, rockiness), snow, snowiness)
 }
 
-pub fn sky_ambient_irradiance(
-    atm: &Atmosphere,
-    lut: &dyn SunTransmittance,
-    r: f64,
-    mu_s: f64,
-) -> DVec3 {
+pub fn sky_ambient_irradiance(atm: &Atmosphere, lut: &dyn SunTransmittance, r: f64, mu_s: f64) -> DVec3 {
     // At mu = 1 the sun-horizon fade is exactly 1, so this is the WGSL's
     // transmittance to the top of the atmosphere.
     let t_zenith = lut.get_transmittance_to_sun(atm, r, 1.0);
-    let sun =
-        rgb(atm.solar_irradiance) * lut.get_transmittance_to_sun(atm, r, mu_s) * mu_s.max(0.0);
+    let sun = rgb(atm.solar_irradiance) * lut.get_transmittance_to_sun(atm, r, mu_s) * mu_s.max(0.0);
     0.5 * sun * (DVec3::ONE - t_zenith)
 }
 

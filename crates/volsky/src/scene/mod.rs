@@ -24,11 +24,7 @@ pub fn sun_direction(elevation_deg: f64, azimuth_deg: f64) -> DVec3 {
 
 /// Camera basis (right, up, forward) from compass yaw, pitch and roll.
 pub fn camera_basis(yaw_deg: f64, pitch_deg: f64, roll_deg: f64) -> (DVec3, DVec3, DVec3) {
-    let (y, p, r) = (
-        yaw_deg.to_radians(),
-        pitch_deg.to_radians(),
-        roll_deg.to_radians(),
-    );
+    let (y, p, r) = (yaw_deg.to_radians(), pitch_deg.to_radians(), roll_deg.to_radians());
     let forward = DVec3::new(y.sin() * p.cos(), y.cos() * p.cos(), p.sin());
     let right0 = DVec3::new(y.cos(), -y.sin(), 0.0);
     let up0 = right0.cross(forward);
@@ -100,14 +96,8 @@ impl FrameSetup {
         let camera_from_clip = clip_from_camera.inverse();
         let sun = sun_direction(scene.sun.elevation_deg, scene.sun.azimuth_deg);
         let size = scene.quality.shadow_map_size;
-        let (light_from_world, texel_m, depth_range_m) = fit_shadow_map(
-            hf,
-            camera_position,
-            &camera_from_clip,
-            sun,
-            scene.quality.shadow_distance_m,
-            size,
-        );
+        let (light_from_world, texel_m, depth_range_m) =
+            fit_shadow_map(hf, camera_position, &camera_from_clip, sun, scene.quality.shadow_distance_m, size);
         let half = 0.5 * hf.size_m;
         FrameSetup {
             width,
@@ -116,8 +106,7 @@ impl FrameSetup {
             clip_from_camera,
             camera_from_clip,
             light_from_camera: light_from_world * DMat4::from_translation(camera_position),
-            planet_center: DVec3::new(0.0, 0.0, -scene.atmosphere.bottom_radius_m)
-                - camera_position,
+            planet_center: DVec3::new(0.0, 0.0, -scene.atmosphere.bottom_radius_m) - camera_position,
             sun_direction: sun,
             shadow_bias: SHADOW_BIAS_TEXELS * texel_m / depth_range_m,
             shadow_normal_offset: SHADOW_BIAS_TEXELS * texel_m,
@@ -134,10 +123,7 @@ impl FrameSetup {
     /// Unit ray direction through pixel coordinates (x, y) (pixel centres at
     /// +0.5). Twin: WGSL camera_ray_direction.
     pub fn camera_ray_direction(&self, pixel: DVec2) -> DVec3 {
-        let ndc = DVec2::new(
-            pixel.x / self.width as f64 * 2.0 - 1.0,
-            1.0 - pixel.y / self.height as f64 * 2.0,
-        );
+        let ndc = DVec2::new(pixel.x / self.width as f64 * 2.0 - 1.0, 1.0 - pixel.y / self.height as f64 * 2.0);
         let p = self.camera_from_clip * DVec4::new(ndc.x, ndc.y, 1.0, 1.0);
         (p.truncate() / p.w).normalize()
     }
@@ -173,11 +159,7 @@ fn fit_shadow_map(
         hi = DVec2::splat(half);
     }
     let forward = -sun;
-    let right = if forward.cross(DVec3::Z).length() > 1e-6 {
-        forward.cross(DVec3::Z).normalize()
-    } else {
-        DVec3::X
-    };
+    let right = if forward.cross(DVec3::Z).length() > 1e-6 { forward.cross(DVec3::Z).normalize() } else { DVec3::X };
     let up = right.cross(forward);
     let box_corners = |lo: DVec2, hi: DVec2| {
         let mut c = Vec::with_capacity(8);
@@ -224,17 +206,12 @@ pub struct TerrainBuffer {
 impl TerrainBuffer {
     pub fn new(ctx: &Context, heightfield: Heightfield) -> Self {
         use wgpu::util::DeviceExt;
-        let buffer = ctx
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("terrain_heights"),
-                contents: bytemuck::cast_slice(&heightfield.z),
-                usage: wgpu::BufferUsages::STORAGE,
-            });
-        Self {
-            heightfield,
-            buffer,
-        }
+        let buffer = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("terrain_heights"),
+            contents: bytemuck::cast_slice(&heightfield.z),
+            usage: wgpu::BufferUsages::STORAGE,
+        });
+        Self { heightfield, buffer }
     }
 
     pub fn vertex_count(&self) -> u32 {
@@ -313,12 +290,7 @@ impl ShadowMap {
                 | wgpu::TextureUsages::COPY_SRC,
         );
         let view = texture.create_view(&Default::default());
-        Self {
-            pipeline,
-            texture,
-            view,
-            size,
-        }
+        Self { pipeline, texture, view, size }
     }
 
     pub fn encode(
@@ -333,20 +305,14 @@ impl ShadowMap {
             &ctx.device,
             "shadow_map",
             &self.pipeline.get_bind_group_layout(0),
-            &[
-                (1, frame.as_entire_binding()),
-                (4, terrain.buffer.as_entire_binding()),
-            ],
+            &[(1, frame.as_entire_binding()), (4, terrain.buffer.as_entire_binding())],
         );
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("shadow_map"),
             color_attachments: &[],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &self.view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(1.0),
-                    store: wgpu::StoreOp::Store,
-                }),
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
             timestamp_writes,
@@ -373,8 +339,7 @@ impl SceneTargets {
         let usage = wgpu::TextureUsages::RENDER_ATTACHMENT
             | wgpu::TextureUsages::TEXTURE_BINDING
             | wgpu::TextureUsages::COPY_SRC;
-        let make =
-            |label: &str, format| texture_2d(&ctx.device, label, (width, height), format, usage);
+        let make = |label: &str, format| texture_2d(&ctx.device, label, (width, height), format, usage);
         let color = make("scene_color", SCENE_COLOR_FORMAT);
         let distance = make("scene_distance", SCENE_DISTANCE_FORMAT);
         let depth = make("scene_depth", DEPTH_FORMAT);
@@ -397,10 +362,7 @@ pub struct ScenePass {
 impl ScenePass {
     pub fn new(ctx: &Context) -> Self {
         let module = crate::shaders::module(&ctx.device, "scene_pass");
-        let targets = [
-            Some(SCENE_COLOR_FORMAT.into()),
-            Some(SCENE_DISTANCE_FORMAT.into()),
-        ];
+        let targets = [Some(SCENE_COLOR_FORMAT.into()), Some(SCENE_DISTANCE_FORMAT.into())];
         // Reverse Z: nearer is greater. The ground triangle sits at depth 0 and
         // passes only where nothing was drawn (depth still at its clear value 0).
         let terrain = render_pipeline(
@@ -435,22 +397,12 @@ impl ScenePass {
         targets: &SceneTargets,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let terrain_group = frame_bindings.group(
-            ctx,
-            "scene_pass terrain",
-            &self.terrain.get_bind_group_layout(0),
-            &[0, 1, 2, 3, 4],
-        );
-        let ground_group = frame_bindings.group(
-            ctx,
-            "scene_pass ground",
-            &self.ground.get_bind_group_layout(0),
-            &[0, 1, 2, 3],
-        );
-        let clear = wgpu::Operations {
-            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-            store: wgpu::StoreOp::Store,
-        };
+        let terrain_group =
+            frame_bindings.group(ctx, "scene_pass terrain", &self.terrain.get_bind_group_layout(0), &[0, 1, 2, 3, 4]);
+        let ground_group =
+            frame_bindings.group(ctx, "scene_pass ground", &self.ground.get_bind_group_layout(0), &[0, 1, 2, 3]);
+        let clear =
+            wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
             label: Some("scene_pass"),
             color_attachments: &[
@@ -469,10 +421,7 @@ impl ScenePass {
             ],
             depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
                 view: &targets.depth_view,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Clear(0.0),
-                    store: wgpu::StoreOp::Store,
-                }),
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(0.0), store: wgpu::StoreOp::Store }),
                 stencil_ops: None,
             }),
             timestamp_writes,
@@ -497,16 +446,9 @@ mod tests {
         let s = sun_direction(0.0, 90.0);
         assert!((s - DVec3::X).length() < 1e-12, "azimuth 90 is east");
         let (r, u, f) = camera_basis(0.0, 0.0, 0.0);
-        assert!(
-            (f - DVec3::Y).length() < 1e-12
-                && (r - DVec3::X).length() < 1e-12
-                && (u - DVec3::Z).length() < 1e-12
-        );
+        assert!((f - DVec3::Y).length() < 1e-12 && (r - DVec3::X).length() < 1e-12 && (u - DVec3::Z).length() < 1e-12);
         let (_, _, f) = camera_basis(0.0, 90.0, 0.0);
-        assert!(
-            (f - DVec3::Z).length() < 1e-12,
-            "straight up is well defined"
-        );
+        assert!((f - DVec3::Z).length() < 1e-12, "straight up is well defined");
     }
 
     #[test]
@@ -522,30 +464,18 @@ mod tests {
         assert!((centre - f).length() < 1e-9);
         let top = setup.camera_ray_direction(DVec2::new(80.0, 0.0));
         let half_fov = top.dot(f).acos().to_degrees();
-        assert!(
-            (half_fov - scene.camera.fov_y_deg / 2.0).abs() < 1e-6,
-            "{half_fov}"
-        );
+        assert!((half_fov - scene.camera.fov_y_deg / 2.0).abs() < 1e-6, "{half_fov}");
     }
 
     #[test]
     fn shadow_map_covers_the_visible_terrain() {
         let scene = Scene::default_scene();
-        let hf = Heightfield::generate(
-            &Terrain {
-                resolution: 64,
-                ..scene.terrain.clone()
-            },
-            6.36e6,
-        );
+        let hf = Heightfield::generate(&Terrain { resolution: 64, ..scene.terrain.clone() }, 6.36e6);
         let setup = FrameSetup::new(&scene, &hf);
         // A terrain point in front of the camera lands inside the map.
         let p = DVec3::new(0.0, 0.0, hf.surface_at(0.0, 0.0).unwrap().0) - setup.camera_position;
         let c = setup.light_from_camera * p.extend(1.0);
-        assert!(
-            c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z),
-            "{c}"
-        );
+        assert!(c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z), "{c}");
     }
     use crate::params::Terrain;
 }

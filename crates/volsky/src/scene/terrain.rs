@@ -26,9 +26,8 @@ pub struct Heightfield {
 }
 
 fn hash(x: i64, y: i64, seed: u32) -> u32 {
-    let mut h = (x as u32).wrapping_mul(0x8da6_b343)
-        ^ (y as u32).wrapping_mul(0xd816_3841)
-        ^ seed.wrapping_mul(0xcb1a_b31f);
+    let mut h =
+        (x as u32).wrapping_mul(0x8da6_b343) ^ (y as u32).wrapping_mul(0xd816_3841) ^ seed.wrapping_mul(0xcb1a_b31f);
     h ^= h >> 15;
     h = h.wrapping_mul(0x2c1b_3c6d);
     h ^= h >> 12;
@@ -52,9 +51,7 @@ fn gradient_noise(p: DVec2, seed: u32) -> f64 {
     let f = p - i;
     let (ix, iy) = (i.x as i64, i.y as i64);
     let fade = |t: f64| t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
-    let corner = |dx: i64, dy: i64| {
-        gradient(ix + dx, iy + dy, seed).dot(f - DVec2::new(dx as f64, dy as f64))
-    };
+    let corner = |dx: i64, dy: i64| gradient(ix + dx, iy + dy, seed).dot(f - DVec2::new(dx as f64, dy as f64));
     let (u, v) = (fade(f.x), fade(f.y));
     let a = corner(0, 0) + u * (corner(1, 0) - corner(0, 0));
     let b = corner(0, 1) + u * (corner(1, 1) - corner(0, 1));
@@ -113,8 +110,7 @@ impl Heightfield {
                 let x = -half + i as f64 * cell;
                 let y = -half + j as f64 * cell;
                 // A power curve keeps valley floors low and peaks sharp.
-                let height =
-                    ((raw[j * n + i] - lo) / (hi - lo).max(1e-12)).powf(1.3) * t.max_height_m;
+                let height = ((raw[j * n + i] - lo) / (hi - lo).max(1e-12)).powf(1.3) * t.max_height_m;
                 z[j * n + i] = (height - (x * x + y * y) / (2.0 * bottom_radius_m)) as f32;
             }
         }
@@ -142,11 +138,7 @@ impl Heightfield {
 
     /// World position of vertex (i, j). Twin: WGSL terrain_position (which is camera-relative).
     pub fn vertex_position(&self, i: u32, j: u32) -> DVec3 {
-        DVec3::new(
-            -self.half() + i as f64 * self.cell_m,
-            -self.half() + j as f64 * self.cell_m,
-            self.z_at(i, j),
-        )
+        DVec3::new(-self.half() + i as f64 * self.cell_m, -self.half() + j as f64 * self.cell_m, self.z_at(i, j))
     }
 
     /// Twin: WGSL terrain_normal.
@@ -173,11 +165,7 @@ impl Heightfield {
         let j = (gy.floor() as u32).min(self.resolution - 2);
         let (fx, fy) = (gx - i as f64, gy - j as f64);
         // Barycentric weights of the corners (00, 10, 11, 01).
-        let w = if fx > fy {
-            [1.0 - fx, fx - fy, fy, 0.0]
-        } else {
-            [1.0 - fy, 0.0, fx, fy - fx]
-        };
+        let w = if fx > fy { [1.0 - fx, fx - fy, fy, 0.0] } else { [1.0 - fy, 0.0, fx, fy - fx] };
         let corners = [(i, j), (i + 1, j), (i + 1, j + 1), (i, j + 1)];
         let mut z = 0.0;
         let mut normal = DVec3::ZERO;
@@ -256,10 +244,7 @@ mod tests {
 
     #[test]
     fn same_seed_same_terrain_other_seed_other_terrain() {
-        let t = Terrain {
-            resolution: 64,
-            ..Terrain::default()
-        };
+        let t = Terrain { resolution: 64, ..Terrain::default() };
         let a = Heightfield::generate(&t, 6.36e6);
         let b = Heightfield::generate(&t, 6.36e6);
         let c = Heightfield::generate(&Terrain { seed: 8, ..t }, 6.36e6);
@@ -269,16 +254,11 @@ mod tests {
 
     #[test]
     fn ray_cast_hits_the_interpolated_surface() {
-        let t = Terrain {
-            resolution: 128,
-            ..Terrain::default()
-        };
+        let t = Terrain { resolution: 128, ..Terrain::default() };
         let hf = Heightfield::generate(&t, 6.36e6);
         let origin = DVec3::new(1234.0, -2345.0, 5000.0);
         let dir = DVec3::new(0.3, 0.2, -1.0).normalize();
-        let hit = hf
-            .intersect_ray(origin, dir, 0.0, 1e6)
-            .expect("a downward ray hits");
+        let hit = hf.intersect_ray(origin, dir, 0.0, 1e6).expect("a downward ray hits");
         let p = origin + dir * hit;
         let (z, n) = hf.surface_at(p.x, p.y).unwrap();
         assert!((p.z - z).abs() < 1e-3);

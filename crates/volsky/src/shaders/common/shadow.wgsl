@@ -2,17 +2,25 @@
 //
 // Depends on: types.
 
+// Shadow-map coordinates of camera-relative point p: texel coordinates (uv
+// times the map size), biased light-space depth, and 1 if p is inside the map.
+fn shadow_map_coords(frame: FrameParams, p: vec3<f32>) -> vec4<f32> {
+    let clip = frame.light_from_camera * vec4<f32>(p, 1.0);
+    let uv = vec2<f32>(clip.x * 0.5 + 0.5, 0.5 - clip.y * 0.5);
+    let inside = all(uv >= vec2<f32>(0.0)) && all(uv <= vec2<f32>(1.0));
+    let depth = clamp(clip.z, 0.0, 1.0) - frame.shadow_bias;
+    return vec4<f32>(uv * f32(frame.shadow_map_size), depth, select(0.0, 1.0, inside));
+}
+
 // Fraction of the sun visible at camera-relative point p according to the
 // orthographic shadow map: 2x2 percentage-closer filtering with bilinear
 // weights. Points outside the map are lit (nothing casts shadow there).
 fn shadow_map_visibility(shadow_map: texture_depth_2d, frame: FrameParams, p: vec3<f32>) -> f32 {
-    let clip = frame.light_from_camera * vec4<f32>(p, 1.0);
-    let uv = vec2<f32>(clip.x * 0.5 + 0.5, 0.5 - clip.y * 0.5);
-    if any(uv < vec2<f32>(0.0)) || any(uv > vec2<f32>(1.0)) {
+    let c = shadow_map_coords(frame, p);
+    if c.w == 0.0 {
         return 1.0;
     }
-    let depth = clamp(clip.z, 0.0, 1.0) - frame.shadow_bias;
-    return shadow_map_pcf(shadow_map, frame.shadow_map_size, uv * f32(frame.shadow_map_size), depth);
+    return shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
 }
 
 // 2x2 percentage-closer filter at texel coordinates x (uv times the map size)

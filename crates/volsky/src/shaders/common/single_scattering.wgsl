@@ -1,23 +1,9 @@
 // Brute-force single scattering of sunlight along a ray. Twin:
 // reference::single_scattering.
 //
-// Depends on: types, math, atmosphere. The entry file defines
+// Depends on: types, math, atmosphere, scattering. The entry file defines
 //   fn light_visibility(p: vec3<f32>) -> f32
 // (shadow map, or 1 for probes): WGSL has no function pointers.
-
-struct Scattering {
-    inscatter: vec3<f32>,      // W m^-2 sr^-1 nm^-1
-    transmittance: vec3<f32>,
-}
-
-// (1 - exp(-sigma_t dt)) / sigma_t, the exact integral of the transmittance
-// over a homogeneous segment, with its limit dt where sigma_t dt is tiny.
-fn segment_integral(sigma_t: vec3<f32>, dt: f32) -> vec3<f32> {
-    let x = sigma_t * dt;
-    let series = dt * (1.0 - 0.5 * x);
-    let exact = (1.0 - exp(-x)) / max(sigma_t, vec3<f32>(1e-30));
-    return select(exact, series, x < vec3<f32>(1e-3));
-}
 
 // L = sum_i T(0, t_i) J(t_i) (1 - exp(-sigma_t dt)) / sigma_t with
 // J = E_sun T_sun V (sigma_s_R P_R + sigma_s_M P_M): midpoint sampling of

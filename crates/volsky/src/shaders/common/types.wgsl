@@ -47,3 +47,21 @@ struct FrameParams {
     _pad1: f32,
     _pad2: f32,
 }
+
+// Twin: params::gpu::GpuFar. The far level's per-frame setup.
+struct FarParams {
+    epipole: vec2<f32>,               // pixels, the sun's (or antisolar point's) projection
+    screen_size: vec2<f32>,           // pixels
+    slices: u32,
+    samples_per_slice: u32,
+    initial_sample_step: u32,         // samples between initially ray-marched ones
+    far_steps: u32,                   // T2 of Algorithm 1
+    refinement_threshold: f32,        // relative depth break between neighbours
+    start_distance: f32,              // m, where the far level starts
+    tree_leaves: u32,                 // leaves per slice's min-max tree (power of 2)
+    tree_levels: u32,                 // log2(tree_leaves)
+    far_point_distance: f32,          // m, along the slice's exit ray, defines D_uv
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}

@@ -1,0 +1,41 @@
+// Compute pass: places the samples of every epipolar slice on the screen and
+// records where each one's ray march ends (the scene distance, or the
+// atmosphere's exit for sky samples; -1 for samples off the screen or on a
+// dropped slice). Texel (k, slice) of epipolar_coordinates holds
+// (screen x, screen y, end distance m, u). Rust: far::Far.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::bindings
+#import common::ray
+#import common::epipolar
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var scene_distance: texture_2d<f32>;
+@group(1) @binding(2) var epipolar_coordinates: texture_storage_2d<rgba32float, write>;
+
+@compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let k = id.x;
+    let slice = id.y;
+    if k >= far.samples_per_slice || slice >= far.slices {
+        return;
+    }
+    let ends = slice_ends(far, slice);
+    let pos = sample_screen_position(far, ends, k);
+    let x = f32(k) / f32(far.samples_per_slice - 1u);
+    var end_distance = -1.0;
+    let on_screen = all(pos >= vec2<f32>(0.0)) && all(pos <= far.screen_size);
+    if ends.valid && on_screen {
+        let size = vec2<u32>(far.screen_size);
+        let pixel = min(vec2<u32>(pos), size - 1u);
+        end_distance = textureLoad(scene_distance, pixel, 0).x;
+        if end_distance <= 0.0 {
+            let dir = camera_ray_direction(frame, pos);
+            end_distance = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir).t_end;
+        }
+    }
+    textureStore(epipolar_coordinates, vec2<u32>(k, slice),
+        vec4<f32>(pos, end_distance, epipolar_u_from_x(x)));
+}

@@ -1,0 +1,42 @@
+// Compute pass: every valid sample of every slice gets in-scattering and
+// transmittance, ray-marched or interpolated linearly (in screen distance
+// along the slice) between its nearest ray-marched neighbours. Rust: far::Far.
+
+#import common::types
+#import common::epipolar
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var interpolation_source: texture_2d<u32>;
+@group(1) @binding(2) var marched_inscatter: texture_2d<f32>;
+@group(1) @binding(3) var marched_transmittance: texture_2d<f32>;
+@group(1) @binding(4) var epipolar_inscatter: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(5) var epipolar_transmittance: texture_storage_2d<rgba32float, write>;
+
+fn sample_u(far: FarParams, k: u32) -> f32 {
+    return epipolar_u_from_x(f32(k) / f32(far.samples_per_slice - 1u));
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let k = id.x;
+    let slice = id.y;
+    if k >= far.samples_per_slice || slice >= far.slices {
+        return;
+    }
+    let source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
+    var inscatter = vec3<f32>(0.0);
+    var transmittance = vec3<f32>(1.0);
+    if source.z != 0u {
+        let l = vec2<u32>(source.x, slice);
+        let r = vec2<u32>(source.y, slice);
+        var w = 0.0;
+        if source.y != source.x {
+            w = (sample_u(far, k) - sample_u(far, source.x)) / (sample_u(far, source.y) - sample_u(far, source.x));
+        }
+        inscatter = mix(textureLoad(marched_inscatter, l, 0).rgb, textureLoad(marched_inscatter, r, 0).rgb, w);
+        transmittance = mix(textureLoad(marched_transmittance, l, 0).rgb,
+            textureLoad(marched_transmittance, r, 0).rgb, w);
+    }
+    textureStore(epipolar_inscatter, vec2<u32>(k, slice), vec4<f32>(inscatter, 1.0));
+    textureStore(epipolar_transmittance, vec2<u32>(k, slice), vec4<f32>(transmittance, 1.0));
+}

@@ -1,0 +1,40 @@
+// Compute pass (indirect): ray-marches the samples that refinement marked,
+// with growing steps and min-max tree visibility. Rust: far::Far.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::bindings
+#import common::ray
+#import common::shadow
+#import common::minmax
+#import common::scattering
+#import common::far_march
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
+@group(1) @binding(2) var<storage, read> march_list: array<u32>;
+@group(1) @binding(3) var<storage, read> shadow_lines: array<ShadowLine>;
+@group(1) @binding(4) var<storage, read> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(5) var marched_inscatter: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(6) var marched_transmittance: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+
+@compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if id.x >= atomicLoad(&counters[COUNTER_RAY_MARCHED]) {
+        return;
+    }
+    let entry = march_list[id.x];
+    let slice = entry / far.samples_per_slice;
+    let k = entry % far.samples_per_slice;
+    let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
+    let dir = camera_ray_direction(frame, coords.xy);
+    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
+    var counts = TreeCounters(0u, 0u);
+    let s = integrate_far(dir, max(seg.t_start, far.start_distance), coords.z, i32(slice), &counts);
+    textureStore(marched_inscatter, vec2<u32>(k, slice), vec4<f32>(s.inscatter, 1.0));
+    textureStore(marched_transmittance, vec2<u32>(k, slice), vec4<f32>(s.transmittance, 1.0));
+    atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);
+    atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
+}

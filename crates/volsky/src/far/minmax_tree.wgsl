@@ -1,0 +1,93 @@
+// Compute pass, one workgroup per slice: the slice's line in shadow-map space
+// (from the camera's projection O_uv along D_uv towards its exit ray's far
+// point, clipped to the map) and the 1D min-max tree over it, all levels in
+// one buffer. Leaves take the min and max over every texel a 2x2 PCF lookup
+// on their stretch of line can touch, so traversal stays exact; levels above
+// reduce pairs. Only this pass and the finest level of the traversal read the
+// shadow map. Twin: far::minmax. Rust: far::Far.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::bindings
+#import common::ray
+#import common::shadow
+#import common::epipolar
+#import common::minmax
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var<storage, read_write> shadow_lines: array<ShadowLine>;
+@group(1) @binding(2) var<storage, read_write> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(3) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+
+var<workgroup> line_shared: ShadowLine;
+
+// Twin: far::minmax::slice_shadow_line.
+fn slice_shadow_line(camera: vec2<f32>, far_point: vec2<f32>, size: u32, leaves: u32) -> ShadowLine {
+    var dir = far_point - camera;
+    if length(dir) < 1e-6 {
+        dir = vec2<f32>(1.0, 0.0);
+    }
+    dir = normalize(dir);
+    let n = f32(size);
+    let t = screen_ray_interval(vec2<f32>(n), camera, dir);
+    let t0 = max(t.x, 0.0);
+    var line: ShadowLine;
+    line.origin = camera + dir * t0;
+    line.step = dir * ((t.y - t0) / f32(leaves));
+    line.valid = select(0u, 1u, t.y > t0);
+    return line;
+}
+
+@compute @workgroup_size(MINMAX_WORKGROUP_SIZE, 1, 1)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let slice = wid.x;
+    let leaves = far.tree_leaves;
+    if lid.x == 0u {
+        let ends = slice_ends(far, slice);
+        let camera = shadow_map_coords(frame, vec3<f32>(0.0)).xy;
+        let exit_dir = camera_ray_direction(frame, ends.exit);
+        let far_point = shadow_map_coords(frame, exit_dir * far.far_point_distance).xy;
+        var line = slice_shadow_line(camera, far_point, frame.shadow_map_size, leaves);
+        if !ends.valid {
+            line.valid = 0u;
+        }
+        shadow_lines[slice] = line;
+        line_shared = line;
+    }
+    let line = workgroupUniformLoad(&line_shared);
+    if line.valid == 0u {
+        return;
+    }
+    let base = slice * 2u * leaves;
+    let hi = i32(frame.shadow_map_size) - 1;
+    var fetches = 0u;
+    for (var k = lid.x; k < leaves; k += MINMAX_WORKGROUP_SIZE) {
+        let a = line.origin + line.step * f32(k);
+        let b = a + line.step;
+        let lo = vec2<i32>(floor(min(a, b) - 0.5 - LEAF_MARGIN_TEXELS));
+        let up = vec2<i32>(floor(max(a, b) - 0.5 + LEAF_MARGIN_TEXELS)) + 1;
+        let x0 = clamp(lo, vec2<i32>(0), vec2<i32>(hi));
+        let x1 = clamp(up, vec2<i32>(0), vec2<i32>(hi));
+        var node = vec2<f32>(3.0e38, -3.0e38);
+        for (var y = x0.y; y <= x1.y; y += 1) {
+            for (var x = x0.x; x <= x1.x; x += 1) {
+                let d = textureLoad(shadow_map, vec2<i32>(x, y), 0);
+                node = vec2<f32>(min(node.x, d), max(node.y, d));
+                fetches += 1u;
+            }
+        }
+        minmax_tree[base + k] = node;
+    }
+    for (var l = 1u; l <= far.tree_levels; l += 1u) {
+        storageBarrier();
+        let src = base + level_offset(leaves, l - 1u);
+        let dst = base + level_offset(leaves, l);
+        for (var j = lid.x; j < (leaves >> l); j += MINMAX_WORKGROUP_SIZE) {
+            let a = minmax_tree[src + 2u * j];
+            let b = minmax_tree[src + 2u * j + 1u];
+            minmax_tree[dst + j] = vec2<f32>(min(a.x, b.x), max(a.y, b.y));
+        }
+    }
+    atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], fetches);
+}

@@ -1,0 +1,86 @@
+// Compute pass, one workgroup per slice: sample refinement. Samples every
+// far.initial_sample_step are ray-marched, and so is every sample next to a
+// depth break (end distances of neighbours differing by more than the
+// relative refinement threshold). Every other sample records the nearest
+// ray-marched samples on each side to interpolate from. The slice's depths
+// and marks live in workgroup memory; each thread handles samples
+// lid, lid + REFINE_WORKGROUP_SIZE, ... Rust: far::Far.
+
+#import common::types
+
+const KIND_INVALID: u32 = 0u;
+const KIND_INITIAL: u32 = 1u;
+const KIND_REFINED: u32 = 2u;
+const KIND_INTERPOLATED: u32 = 3u;
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
+@group(1) @binding(2) var interpolation_source: texture_storage_2d<rgba32uint, write>;
+@group(1) @binding(3) var<storage, read_write> march_list: array<u32>;
+@group(1) @binding(4) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+
+var<workgroup> end_distances: array<f32, MAX_SAMPLES_PER_SLICE>;
+var<workgroup> marked: array<u32, MAX_SAMPLES_PER_SLICE>;
+
+fn is_break(a: f32, b: f32, threshold: f32) -> bool {
+    if (a > 0.0) != (b > 0.0) {
+        return true;
+    }
+    return a > 0.0 && abs(log(a) - log(b)) > threshold;
+}
+
+@compute @workgroup_size(REFINE_WORKGROUP_SIZE, 1, 1)
+fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
+    let slice = wid.x;
+    let n = far.samples_per_slice;
+    for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
+        end_distances[k] = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).z;
+    }
+    workgroupBarrier();
+    let threshold = log(1.0 + far.refinement_threshold);
+    for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
+        let d = end_distances[k];
+        var m = d > 0.0 && (k % far.initial_sample_step == 0u || k == n - 1u);
+        if d > 0.0 && k > 0u && is_break(end_distances[k - 1u], d, threshold) {
+            m = true;
+        }
+        if d > 0.0 && k + 1u < n && is_break(d, end_distances[k + 1u], threshold) {
+            m = true;
+        }
+        marked[k] = select(0u, 1u, m);
+    }
+    workgroupBarrier();
+    var marched = 0u;
+    var interpolated = 0u;
+    for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
+        var source = vec4<u32>(k, k, KIND_INVALID, 0u);
+        if end_distances[k] > 0.0 {
+            if marked[k] != 0u {
+                let initial = k % far.initial_sample_step == 0u || k == n - 1u;
+                source.z = select(KIND_REFINED, KIND_INITIAL, initial);
+                let slot = atomicAdd(&counters[COUNTER_RAY_MARCHED], 1u);
+                march_list[slot] = slice * n + k;
+            } else {
+                // Multiples of the initial step are marked, so both scans are short.
+                var left = k;
+                while left > 0u && marked[left] == 0u && end_distances[left - 1u] > 0.0 {
+                    left -= 1u;
+                }
+                var right = k;
+                while right + 1u < n && marked[right] == 0u && end_distances[right + 1u] > 0.0 {
+                    right += 1u;
+                }
+                if marked[left] == 0u {
+                    left = right;
+                }
+                if marked[right] == 0u {
+                    right = left;
+                }
+                source = vec4<u32>(left, right, KIND_INTERPOLATED, 0u);
+                interpolated += 1u;
+            }
+        }
+        textureStore(interpolation_source, vec2<u32>(k, slice), source);
+    }
+    atomicAdd(&counters[COUNTER_INTERPOLATED], interpolated);
+}

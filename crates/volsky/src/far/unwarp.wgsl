@@ -1,0 +1,94 @@
+// Compute pass: back to the screen. Each pixel finds the two slices around it
+// and, on each, the two samples around its projection; it blends them with
+// bilinear weights times a bilateral weight on end distance (log ratio, zero
+// beyond twice the refinement threshold). A pixel left with no valid weight
+// is ray-marched on its own (fallback, counted). Rust: far::Far.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::bindings
+#import common::ray
+#import common::shadow
+#import common::minmax
+#import common::scattering
+#import common::far_march
+#import common::epipolar
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var scene_distance: texture_2d<f32>;
+@group(1) @binding(2) var epipolar_coordinates: texture_2d<f32>;
+@group(1) @binding(3) var epipolar_inscatter: texture_2d<f32>;
+@group(1) @binding(4) var epipolar_transmittance: texture_2d<f32>;
+@group(1) @binding(5) var inscatter: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(6) var transmittance: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+@group(1) @binding(8) var<storage, read> shadow_lines: array<ShadowLine>;
+@group(1) @binding(9) var<storage, read> minmax_tree: array<vec2<f32>>;
+
+const MIN_TOTAL_WEIGHT: f32 = 1e-3;
+
+@compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let size = vec2<u32>(far.screen_size);
+    if id.x >= size.x || id.y >= size.y {
+        return;
+    }
+    let pixel = vec2<f32>(id.xy) + 0.5;
+    let dir = camera_ray_direction(frame, pixel);
+    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
+    var end_distance = textureLoad(scene_distance, id.xy, 0).x;
+    if end_distance <= 0.0 {
+        end_distance = seg.t_end;
+    }
+    let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
+    let s = pixel_slice_coordinate(far, pixel);
+    let s0 = floor(s);
+    var l = vec3<f32>(0.0);
+    var t = vec3<f32>(0.0);
+    var total = 0.0;
+    for (var side = 0u; side < 2u; side += 1u) {
+        let slice_f = s0 + f32(side);
+        let slice = u32(slice_f - floor(slice_f / f32(far.slices)) * f32(far.slices)) % far.slices;
+        let w_slice = select(1.0 - (s - s0), s - s0, side == 1u);
+        let ends = slice_ends(far, slice);
+        if !ends.valid || w_slice <= 0.0 {
+            continue;
+        }
+        let x = pixel_sample_coordinate(far, ends, pixel).x;
+        if x < -0.5 || x > f32(far.samples_per_slice) - 0.5 {
+            continue;
+        }
+        let xc = clamp(x, 0.0, f32(far.samples_per_slice - 1u));
+        let k0 = u32(floor(xc));
+        let k1 = min(k0 + 1u, far.samples_per_slice - 1u);
+        let wk = xc - floor(xc);
+        for (var j = 0u; j < 2u; j += 1u) {
+            let k = select(k0, k1, j == 1u);
+            let w_sample = select(1.0 - wk, wk, j == 1u);
+            let sample_end = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).z;
+            if sample_end <= 0.0 || w_sample <= 0.0 {
+                continue;
+            }
+            let delta = abs(log(max(end_distance, 1e-3)) - log(sample_end));
+            let w_depth = max(0.0, 1.0 - delta / cutoff);
+            let w = w_slice * w_sample * w_depth * w_depth;
+            l += w * textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0).rgb;
+            t += w * textureLoad(epipolar_transmittance, vec2<u32>(k, slice), 0).rgb;
+            total += w;
+        }
+    }
+    if total >= MIN_TOTAL_WEIGHT {
+        l /= total;
+        t /= total;
+    } else {
+        var counts = TreeCounters(0u, 0u);
+        let r = integrate_far(dir, max(seg.t_start, far.start_distance), end_distance, -1, &counts);
+        l = r.inscatter;
+        t = r.transmittance;
+        atomicAdd(&counters[COUNTER_FALLBACK_PIXELS], 1u);
+        atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
+    }
+    textureStore(inscatter, id.xy, vec4<f32>(l, 1.0));
+    textureStore(transmittance, id.xy, vec4<f32>(t, 1.0));
+}

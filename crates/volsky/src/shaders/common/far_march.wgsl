@@ -1,0 +1,71 @@
+// The far level's ray march (Algorithm 1, level L2): far.far_steps steps that
+// grow linearly and sum exactly to t_end - t_start,
+//   step_i = (t_end - t_start) 2 (i + 1) / (T2 (T2 + 1)),
+// with the sun's visibility from the slice's min-max tree (slice >= 0) or
+// from the shadow map directly (slice < 0, the unwarp's fallback). Shadowed
+// steps only attenuate; the march stops once the transmittance is ~0.
+// Twin: far::march::integrate_far.
+//
+// Depends on: types, math, atmosphere, shadow, minmax, scattering, and the globals atmosphere, frame, far,
+// optical_depth_lut, shadow_map.
+
+const FAR_MIN_TRANSMITTANCE: f32 = 1e-4;
+
+fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
+    return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));
+}
+
+fn integrate_far(
+    dir: vec3<f32>,
+    t_start: f32,
+    t_end: f32,
+    slice: i32,
+    counters: ptr<function, TreeCounters>,
+) -> Scattering {
+    var result: Scattering;
+    result.inscatter = vec3<f32>(0.0);
+    result.transmittance = vec3<f32>(1.0);
+    if t_end <= t_start {
+        return result;
+    }
+    let nu = dot(dir, frame.sun_direction);
+    let phase_r = rayleigh_phase_function(nu);
+    let phase_m = mie_phase_function(atmosphere.mie_g, nu);
+    let steps = far.far_steps;
+    let span = t_end - t_start;
+    var cache: NodeCache;
+    cache.valid = false;
+    for (var i = 0u; i < steps; i += 1u) {
+        let t0 = t_start + far_step_boundary(i, steps, span);
+        let t1 = t_start + far_step_boundary(i + 1u, steps, span);
+        let dt = t1 - t0;
+        let p = dir * (0.5 * (t0 + t1));
+        let to_p = p - frame.planet_center;
+        let r = length(to_p);
+        let densities = get_layer_densities(atmosphere, r - atmosphere.bottom_radius);
+        let sigma_t = get_extinction(atmosphere, densities);
+        let c = shadow_map_coords(frame, p);
+        var visibility = 1.0;
+        if c.w != 0.0 {
+            if slice >= 0 {
+                visibility = tree_visibility(u32(slice), c.xy, c.z, &cache, counters);
+            } else {
+                (*counters).shadow_map_fetches += 4u;
+                visibility = shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
+            }
+        }
+        if visibility > 0.0 {
+            let mu_s = dot(to_p, frame.sun_direction) / r;
+            let sun = atmosphere.solar_irradiance
+                * get_transmittance_to_sun(atmosphere, optical_depth_lut, r, mu_s) * visibility;
+            let j = sun * (atmosphere.rayleigh_scattering * densities.x * phase_r
+                + atmosphere.mie_scattering * densities.y * phase_m);
+            result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+        }
+        result.transmittance *= exp(-sigma_t * dt);
+        if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z)) < FAR_MIN_TRANSMITTANCE {
+            break;
+        }
+    }
+    return result;
+}
