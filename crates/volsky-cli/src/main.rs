@@ -135,6 +135,9 @@ struct CompareArgs {
     /// Print one JSON object instead of text (psnr_db is null for identical images).
     #[arg(long)]
     json: bool,
+    /// Write the FLIP error map (magma colours) as a PNG.
+    #[arg(long)]
+    flip_map: Option<PathBuf>,
 }
 
 fn param(field: &str, value: impl ToString, allowed: &str) -> Error {
@@ -324,7 +327,12 @@ fn compare(args: CompareArgs) -> Result<(), Error> {
     check_range("--exposure", args.exposure, 1e-6, 1e6)?;
     let a = image_io::load_image(&args.a)?;
     let b = image_io::load_image(&args.b)?;
-    let m = metrics::compare(&a, &b, args.exposure)?;
+    let (m, map) = metrics::compare_with_map(&a, &b, args.exposure)?;
+    if let Some(path) = &args.flip_map {
+        let rgb = metrics::flip_map_magma(m.width, m.height, &map);
+        let rgba: Vec<u8> = rgb.chunks_exact(3).flat_map(|p| [p[0], p[1], p[2], 255]).collect();
+        image_io::write_png(path, m.width, m.height, &rgba)?;
+    }
     if args.json {
         println!("{}", serde_json::to_string(&m).expect("metrics serialise"));
     } else {

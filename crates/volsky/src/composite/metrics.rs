@@ -59,8 +59,15 @@ pub fn flip_stats(map: &[f32]) -> (f64, f64) {
     (mean, sorted[idx] as f64)
 }
 
-/// Compares `b` (test) against `a` (reference). `exposure` applies to EXR inputs.
-pub fn compare(a: &LoadedImage, b: &LoadedImage, exposure: f64) -> Result<Metrics> {
+/// FLIP error map in NVIDIA's magma colours, RGB8 row-major.
+pub fn flip_map_magma(width: u32, height: u32, map: &[f32]) -> Vec<u8> {
+    let image = nv_flip::FlipImageFloat::with_data(width, height, map);
+    image.apply_color_lut(&nv_flip::magma_lut()).to_vec()
+}
+
+/// Compares `b` (test) against `a` (reference). `exposure` applies to EXR
+/// inputs. Returns the metrics and the FLIP map.
+pub fn compare_with_map(a: &LoadedImage, b: &LoadedImage, exposure: f64) -> Result<(Metrics, Vec<f32>)> {
     if (a.width, a.height) != (b.width, b.height) {
         return Err(Error::Input {
             path: "second image".into(),
@@ -68,7 +75,8 @@ pub fn compare(a: &LoadedImage, b: &LoadedImage, exposure: f64) -> Result<Metric
         });
     }
     let (da, db) = (display_bytes(a, exposure), display_bytes(b, exposure));
-    let (flip_mean, flip_p99) = flip_stats(&flip_map(a.width, a.height, &da, &db));
+    let map = flip_map(a.width, a.height, &da, &db);
+    let (flip_mean, flip_p99) = flip_stats(&map);
     let mse = da.iter().zip(&db).map(|(&x, &y)| ((x as f64 - y as f64) / 255.0).powi(2)).sum::<f64>() / da.len() as f64;
     let psnr_db = if mse > 0.0 { 10.0 * (1.0 / mse).log10() } else { f64::INFINITY };
     let max_abs_diff = a
@@ -79,7 +87,7 @@ pub fn compare(a: &LoadedImage, b: &LoadedImage, exposure: f64) -> Result<Metric
         .filter(|d| d.is_finite())
         .fold(0.0, f64::max);
     let (na, nb) = (non_finite(a), non_finite(b));
-    Ok(Metrics {
+    let metrics = Metrics {
         width: a.width,
         height: a.height,
         flip_mean,
@@ -89,7 +97,13 @@ pub fn compare(a: &LoadedImage, b: &LoadedImage, exposure: f64) -> Result<Metric
         nan_inf_pixels: na + nb,
         nan_inf_pixels_a: na,
         nan_inf_pixels_b: nb,
-    })
+    };
+    Ok((metrics, map))
+}
+
+/// Compares `b` (test) against `a` (reference). `exposure` applies to EXR inputs.
+pub fn compare(a: &LoadedImage, b: &LoadedImage, exposure: f64) -> Result<Metrics> {
+    compare_with_map(a, b, exposure).map(|(m, _)| m)
 }
 
 #[cfg(test)]

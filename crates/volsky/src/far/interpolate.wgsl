@@ -1,9 +1,11 @@
 // Compute pass: every valid sample of every slice gets in-scattering and
 // transmittance, ray-marched or interpolated linearly (in screen distance
-// along the slice) between its nearest ray-marched neighbours. Rust: far::Far.
+// along the slice) between its nearest ray-marched neighbours, each first
+// carried to this sample's end distance (carry_scattering). Rust: far::Far.
 
 #import common::types
 #import common::epipolar
+#import common::scattering
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var interpolation_source: texture_2d<u32>;
@@ -11,9 +13,17 @@
 @group(1) @binding(3) var marched_transmittance: texture_2d<f32>;
 @group(1) @binding(4) var epipolar_inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var epipolar_transmittance: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(6) var epipolar_coordinates: texture_2d<f32>;
 
 fn sample_u(far: FarParams, k: u32) -> f32 {
     return epipolar_u_from_x(f32(k) / f32(far.samples_per_slice - 1u));
+}
+
+fn carried_source(at: vec2<u32>, distance: f32) -> Scattering {
+    var s: Scattering;
+    s.inscatter = textureLoad(marched_inscatter, at, 0).rgb;
+    s.transmittance = textureLoad(marched_transmittance, at, 0).rgb;
+    return carry_scattering(s, distance / textureLoad(epipolar_coordinates, at, 0).z);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
@@ -33,9 +43,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if source.y != source.x {
             w = (sample_u(far, k) - sample_u(far, source.x)) / (sample_u(far, source.y) - sample_u(far, source.x));
         }
-        inscatter = mix(textureLoad(marched_inscatter, l, 0).rgb, textureLoad(marched_inscatter, r, 0).rgb, w);
-        transmittance = mix(textureLoad(marched_transmittance, l, 0).rgb,
-            textureLoad(marched_transmittance, r, 0).rgb, w);
+        let d = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).z;
+        let a = carried_source(l, d);
+        let b = carried_source(r, d);
+        inscatter = mix(a.inscatter, b.inscatter, w);
+        transmittance = mix(a.transmittance, b.transmittance, w);
     }
     textureStore(epipolar_inscatter, vec2<u32>(k, slice), vec4<f32>(inscatter, 1.0));
     textureStore(epipolar_transmittance, vec2<u32>(k, slice), vec4<f32>(transmittance, 1.0));

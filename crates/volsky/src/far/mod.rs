@@ -298,6 +298,7 @@ impl Far {
                 (3, tv(&r.marched_transmittance)),
                 (4, tv(&r.epipolar_inscatter)),
                 (5, tv(&r.epipolar_transmittance)),
+                (6, tv(&r.epipolar_coordinates)),
             ],
             Dispatch::Direct(sx, sy),
         );

@@ -70,11 +70,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             if sample_end <= 0.0 || w_sample <= 0.0 {
                 continue;
             }
-            let delta = abs(log(max(end_distance, 1e-3)) - log(sample_end));
-            let w_depth = max(0.0, 1.0 - delta / cutoff);
+            let log_ratio = log(max(end_distance, 1e-3)) - log(sample_end);
+            let w_depth = max(0.0, 1.0 - abs(log_ratio) / cutoff);
             let w = w_slice * w_sample * w_depth * w_depth;
-            l += w * textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0).rgb;
-            t += w * textureLoad(epipolar_transmittance, vec2<u32>(k, slice), 0).rgb;
+            var sample: Scattering;
+            sample.inscatter = textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0).rgb;
+            sample.transmittance = textureLoad(epipolar_transmittance, vec2<u32>(k, slice), 0).rgb;
+            let carried = carry_scattering(sample, exp(log_ratio));
+            l += w * carried.inscatter;
+            t += w * carried.transmittance;
             total += w;
         }
     }

@@ -135,7 +135,7 @@ pub struct Quality {
     pub shadow_map_size: u32,
     /// Farthest view distance the shadow map is fitted to. units: m
     pub shadow_distance_m: f64,
-    /// Epipolar slices of the far level; 0 picks 512 at 1080p, scaled with
+    /// Epipolar slices of the far level; 0 picks 1024 at 1080p, scaled with
     /// the screen diagonal.
     pub slices: u32,
     /// Samples per epipolar slice; 0 picks 256 at 1080p, scaled with the
@@ -158,7 +158,7 @@ impl Default for Quality {
             shadow_distance_m: 60_000.0,
             slices: 0,
             samples_per_slice: 0,
-            initial_sample_step: 16,
+            initial_sample_step: 4,
             refinement_threshold: 0.1,
             far_steps: 64,
         }
@@ -273,14 +273,14 @@ impl Atmosphere {
 pub const MAX_SAMPLES_PER_SLICE: u32 = 1024;
 
 impl Quality {
-    /// (slices, samples per slice) for a screen: the fields, or where 0, 512
+    /// (slices, samples per slice) for a screen: the fields, or where 0, 1024
     /// and 256 at 1920x1080 scaled with the screen diagonal.
     pub fn epipolar_resolution(&self, width: u32, height: u32) -> (u32, u32) {
         let scale = ((width as f64).hypot(height as f64)) / 1920f64.hypot(1080.0);
         let auto = |base: f64, multiple: f64, lo: u32, hi: u32| {
             (((base * scale / multiple).round() * multiple) as u32).clamp(lo, hi)
         };
-        let slices = if self.slices == 0 { auto(512.0, 8.0, 32, 2048) } else { self.slices };
+        let slices = if self.slices == 0 { auto(1024.0, 8.0, 64, 4096) } else { self.slices };
         let samples = if self.samples_per_slice == 0 {
             auto(256.0, 32.0, 64, MAX_SAMPLES_PER_SLICE)
         } else {

@@ -14,3 +14,15 @@ fn segment_integral(sigma_t: vec3<f32>, dt: f32) -> vec3<f32> {
     let exact = (1.0 - exp(-x)) / max(sigma_t, vec3<f32>(1e-30));
     return select(exact, series, x < vec3<f32>(1e-3));
 }
+
+// Scattering of a ray carried to `ratio` times its length as if the medium
+// along it were homogeneous: T becomes T^ratio and L grows with the opacity
+// 1 - T. Interpolation uses it to move a neighbour's result to the distance
+// of the sample or pixel being filled in. Twin: reference::single_scattering.
+fn carry_scattering(s: Scattering, ratio: f32) -> Scattering {
+    var out: Scattering;
+    out.transmittance = pow(max(s.transmittance, vec3<f32>(1e-6)), vec3<f32>(ratio));
+    let opacity = 1.0 - s.transmittance;
+    out.inscatter = select(s.inscatter, s.inscatter * (1.0 - out.transmittance) / opacity, opacity > vec3<f32>(1e-4));
+    return out;
+}
