@@ -152,6 +152,14 @@ pub struct Renderer {
     shadow_map: Option<ShadowMap>,
     targets: Option<((u32, u32), SizedTargets)>,
     timer: Timer,
+    /// Uniforms and far setup of the last frame, for checks that replay it.
+    last: Option<LastFrame>,
+}
+
+struct LastFrame {
+    atmosphere: wgpu::Buffer,
+    frame: wgpu::Buffer,
+    far_setup: Option<FarSetup>,
 }
 
 impl Renderer {
@@ -168,6 +176,7 @@ impl Renderer {
             shadow_map: None,
             targets: None,
             timer: Timer::new(ctx, 16),
+            last: None,
         }
     }
 
@@ -178,6 +187,23 @@ impl Renderer {
     /// The terrain of the last frame (for the CPU reference).
     pub fn heightfield(&self) -> Option<&Heightfield> {
         self.terrain.as_ref().map(|(_, _, t)| &t.heightfield)
+    }
+
+    /// Compares, at every march step of the last frame (method volsky), the
+    /// min-max tree's visibility with the per-step shadow-map test.
+    pub fn check_far_tree(&self) -> Result<crate::far::TreeCheck> {
+        let last = self.last.as_ref().ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
+        let far_setup =
+            last.far_setup.as_ref().ok_or_else(|| Error::Gpu("the last frame did not use method volsky".into()))?;
+        let (_, _, terrain) = self.terrain.as_ref().expect("a frame was rendered");
+        let bindings = FrameBindings {
+            atmosphere: &last.atmosphere,
+            frame: &last.frame,
+            optical_depth_lut: &self.lut.view,
+            shadow_map: &self.shadow_map.as_ref().expect("a frame was rendered").view,
+            terrain_heights: &terrain.buffer,
+        };
+        self.far.check_tree(&self.ctx, &bindings, far_setup)
     }
 
     fn check_limits(&self, scene: &Scene) -> Result<()> {
@@ -311,6 +337,7 @@ impl Renderer {
             Some(r) => Some(bytemuck::cast_slice(&r.read(&ctx)?).to_vec()),
             None => None,
         };
+        self.last = Some(LastFrame { atmosphere: atmosphere.clone(), frame: frame.clone(), far_setup });
         let passes = self.timer.read(&ctx)?;
         let samples = match &far_setup {
             Some(f) => Some(self.far.read_stats(&ctx, f, scene.quality.steps)?),

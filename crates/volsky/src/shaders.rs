@@ -42,6 +42,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("march", include_str!("far/march.wgsl")),
     ("interpolate", include_str!("far/interpolate.wgsl")),
     ("unwarp", include_str!("far/unwarp.wgsl")),
+    ("tree_check", include_str!("far/tree_check.wgsl")),
     ("probe_functions", include_str!("probe/probe_functions.wgsl")),
     ("probe_sky", include_str!("probe/probe_sky.wgsl")),
 ];

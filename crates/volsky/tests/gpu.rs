@@ -373,3 +373,116 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
     let (mean_unshadowed, _) = flip_stats(&flip_map(w, h, &c, &b));
     assert!(mean_unshadowed > 2.0 * mean, "shadows matter: {mean_unshadowed} vs {mean}");
 }
+
+/// The far level's image cases at 320x180: the sun on screen, off screen,
+/// behind the camera, and a low view along the horizon; with the (mean, p99)
+/// FLIP bounds of volsky against brute force. Lavapipe measured (0.013,
+/// 0.095), (0.013, 0.079), (0.006, 0.051) and (0.024, 0.104); the bounds are
+/// about 1.5 times that. The error is interpolation: between slices (172
+/// here, about 6 px apart at the border as 1024 are at 1080p) and along them
+/// across shaft edges, plus 64 growing steps against 128 equal ones. The
+/// horizon view is worst: its silhouettes are long, thin depth breaks that
+/// cross many slices, and the sky's end distance changes fastest there.
+fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
+    let base = || {
+        let mut s = small_scene(320, 180);
+        s.quality.steps = 128;
+        s
+    };
+    let mut off_screen = base();
+    off_screen.camera.yaw_deg = 70.0;
+    let mut behind = base();
+    behind.camera.yaw_deg = 190.0;
+    behind.camera.pitch_deg = -4.0;
+    let mut horizon = base();
+    horizon.camera.position_m = [3_000.0, -21_000.0, 40.0];
+    horizon.camera.pitch_deg = 0.5;
+    horizon.camera.yaw_deg = 25.0;
+    horizon.sun.elevation_deg = 3.0;
+    vec![
+        ("sun_on_screen", base(), (0.02, 0.14)),
+        ("sun_off_screen", off_screen, (0.02, 0.12)),
+        ("sun_behind", behind, (0.01, 0.08)),
+        ("horizon", horizon, (0.035, 0.15)),
+    ]
+}
+
+/// volsky (epipolar sampling + min-max trees) against brute force with the
+/// same shadow map.
+#[test]
+fn volsky_matches_brute_force() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    for (name, scene, (max_mean, max_p99)) in far_cases() {
+        let brute = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
+        let volsky = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+        assert!(volsky.hdr.iter().all(|v| v.is_finite()), "{name}: non-finite pixels");
+        let (w, h) = (scene.output.width, scene.output.height);
+        let flip = flip_map(w, h, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&volsky.ldr));
+        let (mean, p99) = flip_stats(&flip);
+        let samples = volsky.stats.samples.unwrap();
+        let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}; {samples:?}", ctx.adapter_name());
+        write_report(&format!("volsky_vs_brute_{name}"), w, h, &volsky.ldr, &brute.ldr, &flip, &summary);
+        eprintln!("{name}: {summary}");
+        // Bounds and why: see far_cases.
+        assert!(mean <= max_mean, "{name}: {summary}");
+        assert!(p99 <= max_p99, "{name}: {summary}");
+    }
+}
+
+/// At the defaults on the default scene at 1920x1080, at most 15 % of the
+/// pixels' worth of rays are marched (epipolar samples plus fallback pixels).
+#[test]
+fn far_level_marches_few_rays_at_1080p() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scene = Scene::default_scene();
+    scene.output.width = 1920;
+    scene.output.height = 1080;
+    let frame = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+    let s = frame.stats.samples.unwrap();
+    let pixels = (1920 * 1080) as f64;
+    let fraction = (s.ray_marched + s.fallback_pixels) as f64 / pixels;
+    eprintln!("1080p: {s:?}; {:.2} % of pixels marched", fraction * 100.0);
+    assert!(fraction <= 0.15, "{:.2} % of pixels ray-marched: {s:?}", fraction * 100.0);
+    assert!(s.ray_marched > 0 && s.interpolated > s.ray_marched, "{s:?}");
+    assert!(s.shadow_map_fetches * 10 < s.brute_force_shadow_map_fetches, "{s:?}");
+}
+
+/// On the GPU, at every march step of every marked sample, the tree's
+/// visibility equals the per-step shadow-map test, over shadow maps of
+/// several suns and views.
+#[test]
+fn gpu_tree_verdict_equals_per_step_test() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scenes: Vec<(String, Scene)> = far_cases().into_iter().map(|(n, s, _)| (n.to_string(), s)).collect();
+    // Seeded variety of suns and cameras.
+    let mut state = 0x9e37_79b9_7f4a_7c15u64;
+    let mut rand = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        (state >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for i in 0..6 {
+        let mut s = small_scene(160, 90);
+        s.sun.elevation_deg = 1.0 + 40.0 * rand();
+        s.sun.azimuth_deg = 360.0 * rand() - 180.0;
+        s.camera.yaw_deg = 360.0 * rand() - 180.0;
+        s.camera.pitch_deg = -10.0 + 15.0 * rand();
+        s.camera.position_m = [8_000.0 * rand() - 4_000.0, -18_000.0 + 10_000.0 * rand(), 2_800.0 + 1_000.0 * rand()];
+        scenes.push((format!("random {i}"), s));
+    }
+    let mut total = 0;
+    for (name, scene) in scenes {
+        renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+        let check = renderer.check_far_tree().unwrap();
+        eprintln!("{name}: {check:?}");
+        assert_eq!(check.mismatched, 0, "{name}: {check:?}");
+        total += check.checked;
+        // The tree should decide most steps without touching the map.
+        assert!(check.decided_by_tree * 2 > check.checked, "{name}: {check:?}");
+    }
+    assert!(total > 10_000, "only {total} steps checked");
+}

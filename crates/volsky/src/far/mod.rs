@@ -326,6 +326,57 @@ impl Far {
         r.counters_readback.copy_buffer(encoder, &r.counters);
     }
 
+    /// Replays the march steps of the last frame's marked samples and
+    /// compares the tree's visibility with the per-step PCF test at each.
+    /// Call after `Renderer::render` with method volsky, with that frame's
+    /// bindings and setup.
+    pub fn check_tree(
+        &self,
+        ctx: &Context,
+        frame_bindings: &FrameBindings<'_>,
+        setup: &FarSetup,
+    ) -> crate::Result<TreeCheck> {
+        let r = self.resources.as_ref().expect("a frame was encoded");
+        let pipeline = compute_pipeline(&ctx.device, "tree_check");
+        let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
+        let check = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("tree_check counters"),
+            size: 16,
+            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let readback = Readback::new_buffer(&ctx.device, "tree_check readback", 16);
+        let g0 = frame_bindings.group(ctx, "tree_check", &pipeline.get_bind_group_layout(0), &[0, 1, 3]);
+        let g1 = bind_group(
+            &ctx.device,
+            "tree_check",
+            &pipeline.get_bind_group_layout(1),
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&r.epipolar_coordinates)),
+                (2, r.march_list.as_entire_binding()),
+                (3, r.shadow_lines.as_entire_binding()),
+                (4, r.minmax_tree.as_entire_binding()),
+                (5, r.counters.as_entire_binding()),
+                (6, check.as_entire_binding()),
+            ],
+        );
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        encoder.clear_buffer(&check, 0, None);
+        {
+            let mut pass = encoder.begin_compute_pass(&Default::default());
+            pass.set_pipeline(&pipeline);
+            pass.set_bind_group(0, &g0, &[]);
+            pass.set_bind_group(1, &g1, &[]);
+            pass.dispatch_workgroups_indirect(&r.march_args, 0);
+        }
+        readback.copy_buffer(&mut encoder, &check);
+        ctx.queue.submit([encoder.finish()]);
+        let bytes = ctx.read_buffer(&readback.buffer)?;
+        let c: &[u32] = bytemuck::cast_slice(&bytes);
+        Ok(TreeCheck { checked: c[0] as u64, mismatched: c[1] as u64, decided_by_tree: c[2] as u64 })
+    }
+
     /// The counters of the last encoded frame (after its submission).
     pub fn read_stats(&self, ctx: &Context, setup: &FarSetup, brute_steps: u32) -> crate::Result<SampleStats> {
         let r = self.resources.as_ref().expect("a frame was encoded");
@@ -343,6 +394,17 @@ impl Far {
             brute_force_shadow_map_fetches: (e.screen.x * e.screen.y) as u64 * brute_steps as u64 * 4,
         })
     }
+}
+
+/// What `Far::check_tree` found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct TreeCheck {
+    /// March steps inside the shadow map that were compared.
+    pub checked: u64,
+    /// Steps where the tree's visibility differs from the per-step PCF test.
+    pub mismatched: u64,
+    /// Steps that a tree node decided without fetching the shadow map.
+    pub decided_by_tree: u64,
 }
 
 enum Dispatch<'a> {
