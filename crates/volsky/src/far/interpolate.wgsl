@@ -4,6 +4,8 @@
 // carried to this sample's end distance (carry_scattering). Rust: far::Far.
 
 #import common::types
+#import common::math
+#import common::atmosphere
 #import common::epipolar
 #import common::scattering
 

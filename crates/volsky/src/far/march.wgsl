@@ -25,16 +25,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= atomicLoad(&counters[COUNTER_RAY_MARCHED]) {
         return;
     }
-    let entry = march_list[id.x];
-    let slice = entry / far.samples_per_slice;
-    let k = entry % far.samples_per_slice;
-    let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
-    let dir = camera_ray_direction(frame, coords.xy);
-    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
+    let m = marked_sample(march_list[id.x]);
     var counts = TreeCounters(0u, 0u);
-    let s = integrate_far(dir, max(seg.t_start, far.start_distance), coords.z, i32(slice), &counts);
-    textureStore(marched_inscatter, vec2<u32>(k, slice), vec4<f32>(s.inscatter, 1.0));
-    textureStore(marched_transmittance, vec2<u32>(k, slice), vec4<f32>(s.transmittance, 1.0));
+    let s = integrate_far(m.dir, m.t_start, m.t_end, i32(m.slice), &counts);
+    textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, 1.0));
+    textureStore(marched_transmittance, vec2<u32>(m.k, m.slice), vec4<f32>(s.transmittance, 1.0));
     atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);
     atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
 }

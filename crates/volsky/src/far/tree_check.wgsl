@@ -27,14 +27,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= counters[COUNTER_RAY_MARCHED] {
         return;
     }
-    let entry = march_list[id.x];
-    let slice = entry / far.samples_per_slice;
-    let k = entry % far.samples_per_slice;
-    let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
-    let dir = camera_ray_direction(frame, coords.xy);
-    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
-    let t_start = max(seg.t_start, far.start_distance);
-    let span = coords.z - t_start;
+    let m = marked_sample(march_list[id.x]);
+    let span = m.t_end - m.t_start;
     var cache: NodeCache;
     cache.valid = false;
     var counts = TreeCounters(0u, 0u);
@@ -42,14 +36,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var mismatched = 0u;
     var decided = 0u;
     for (var i = 0u; i < far.far_steps && span > 0.0; i += 1u) {
-        let t0 = t_start + far_step_boundary(i, far.far_steps, span);
-        let t1 = t_start + far_step_boundary(i + 1u, far.far_steps, span);
-        let c = shadow_map_coords(frame, dir * (0.5 * (t0 + t1)));
+        let t0 = m.t_start + far_step_boundary(i, far.far_steps, span);
+        let t1 = m.t_start + far_step_boundary(i + 1u, far.far_steps, span);
+        let c = shadow_map_coords(frame, m.dir * (0.5 * (t0 + t1)));
         if c.w == 0.0 {
             continue;
         }
         let fetches = counts.shadow_map_fetches;
-        let v_tree = tree_visibility(slice, c.xy, c.z, &cache, &counts);
+        let v_tree = tree_visibility(m.slice, c.xy, c.z, &cache, &counts);
         let v_step = shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
         checked += 1u;
         mismatched += select(0u, 1u, v_tree != v_step);

@@ -22,6 +22,37 @@ pub fn segment_integral(sigma_t: DVec3, dt: f64) -> DVec3 {
     DVec3::new(f(sigma_t.x), f(sigma_t.y), f(sigma_t.z))
 }
 
+/// Twin of WGSL sun_in_scattering: E_sun T_sun (sigma_s_R P_R + sigma_s_M P_M).
+pub fn sun_in_scattering(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    to_p: DVec3,
+    densities: DVec3,
+    sun_direction: DVec3,
+    phase_r: f64,
+    phase_m: f64,
+) -> DVec3 {
+    let r = to_p.length();
+    let mu_s = to_p.dot(sun_direction) / r;
+    rgb(atm.solar_irradiance)
+        * lut.get_transmittance_to_sun(atm, r, mu_s)
+        * (rgb(atm.rayleigh_scattering) * densities.x * phase_r + rgb(atm.mie_scattering) * densities.y * phase_m)
+}
+
+/// Twin of WGSL carry_scattering.
+pub fn carry_scattering(s: Scattering, ratio: f64) -> Scattering {
+    let t = s.transmittance.max(DVec3::splat(1e-6));
+    let transmittance = DVec3::new(t.x.powf(ratio), t.y.powf(ratio), t.z.powf(ratio));
+    let opacity = DVec3::ONE - s.transmittance;
+    let scale = |l: f64, o: f64, t: f64| if o > 1e-4 { l * (1.0 - t) / o } else { l };
+    let inscatter = DVec3::new(
+        scale(s.inscatter.x, opacity.x, transmittance.x),
+        scale(s.inscatter.y, opacity.y, transmittance.y),
+        scale(s.inscatter.z, opacity.z, transmittance.z),
+    );
+    Scattering { inscatter, transmittance }
+}
+
 /// `lut` supplies sun transmittance (table twin or exact integration);
 /// `light_visibility` is the entry file's visibility function.
 pub fn integrate_single_scattering(
@@ -48,13 +79,9 @@ pub fn integrate_single_scattering(
         let t = t_start + (i as f64 + 0.5) * dt;
         let p = origin + dir * t;
         let to_p = p - planet_center;
-        let r = to_p.length();
-        let mu_s = to_p.dot(sun_direction) / r;
-        let densities = get_layer_densities(atm, r - atm.bottom_radius_m);
+        let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
-        let sun = rgb(atm.solar_irradiance) * lut.get_transmittance_to_sun(atm, r, mu_s) * light_visibility(p);
-        let j = sun
-            * (rgb(atm.rayleigh_scattering) * densities.x * phase_r + rgb(atm.mie_scattering) * densities.y * phase_m);
+        let j = sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * light_visibility(p);
         result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         let seg_t = -sigma_t * dt;
         result.transmittance *= DVec3::new(seg_t.x.exp(), seg_t.y.exp(), seg_t.z.exp());
@@ -120,6 +147,21 @@ mod tests {
     }
 
     /// A homogeneous, non-absorbing medium lit with T_sun = 1: L = J (1 - exp(-sigma_t d)) / sigma_t.
+    /// Carrying a homogeneous ray's result to another length gives that
+    /// length's exact result.
+    #[test]
+    fn carry_scattering_is_exact_for_homogeneous_media() {
+        let sigma = DVec3::new(1e-4, 2e-4, 4e-4);
+        let j = DVec3::new(3e-6, 2e-6, 1e-6);
+        let exact = |d: f64| Scattering {
+            inscatter: j * (DVec3::ONE - (-sigma * d).exp()) / sigma,
+            transmittance: (-sigma * d).exp(),
+        };
+        let carried = carry_scattering(exact(3_000.0), 5_000.0 / 3_000.0);
+        assert!((carried.inscatter - exact(5_000.0).inscatter).abs().max_element() < 1e-12);
+        assert!((carried.transmittance - exact(5_000.0).transmittance).abs().max_element() < 1e-12);
+    }
+
     #[test]
     fn homogeneous_segment_closed_form() {
         let sigma = DVec3::new(1e-4, 2e-4, 4e-4);

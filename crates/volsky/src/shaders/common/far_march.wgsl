@@ -15,6 +15,29 @@ fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
     return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));
 }
 
+// The ray of marked sample `entry` (slice * samples_per_slice + k) of the
+// march list: its slice and index, its direction and the interval to march.
+// Needs the global epipolar_coordinates.
+struct MarkedSample {
+    slice: u32,
+    k: u32,
+    dir: vec3<f32>,
+    t_start: f32,
+    t_end: f32,
+}
+
+fn marked_sample(entry: u32) -> MarkedSample {
+    var m: MarkedSample;
+    m.slice = entry / far.samples_per_slice;
+    m.k = entry % far.samples_per_slice;
+    let coords = textureLoad(epipolar_coordinates, vec2<u32>(m.k, m.slice), 0);
+    m.dir = camera_ray_direction(frame, coords.xy);
+    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), m.dir);
+    m.t_start = max(seg.t_start, far.start_distance);
+    m.t_end = coords.z;
+    return m;
+}
+
 fn integrate_far(
     dir: vec3<f32>,
     t_start: f32,
@@ -41,8 +64,7 @@ fn integrate_far(
         let dt = t1 - t0;
         let p = dir * (0.5 * (t0 + t1));
         let to_p = p - frame.planet_center;
-        let r = length(to_p);
-        let densities = get_layer_densities(atmosphere, r - atmosphere.bottom_radius);
+        let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
         let sigma_t = get_extinction(atmosphere, densities);
         let c = shadow_map_coords(frame, p);
         var visibility = 1.0;
@@ -55,11 +77,8 @@ fn integrate_far(
             }
         }
         if visibility > 0.0 {
-            let mu_s = dot(to_p, frame.sun_direction) / r;
-            let sun = atmosphere.solar_irradiance
-                * get_transmittance_to_sun(atmosphere, optical_depth_lut, r, mu_s) * visibility;
-            let j = sun * (atmosphere.rayleigh_scattering * densities.x * phase_r
-                + atmosphere.mie_scattering * densities.y * phase_m);
+            let j = sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
+                phase_r, phase_m) * visibility;
             result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         }
         result.transmittance *= exp(-sigma_t * dt);

@@ -1,5 +1,7 @@
 // The result of integrating scattering along a ray, and the exact integral
 // over one homogeneous segment. Twins: reference::single_scattering.
+//
+// Depends on: types, atmosphere.
 
 struct Scattering {
     inscatter: vec3<f32>,      // W m^-2 sr^-1 nm^-1
@@ -25,4 +27,23 @@ fn carry_scattering(s: Scattering, ratio: f32) -> Scattering {
     let opacity = 1.0 - s.transmittance;
     out.inscatter = select(s.inscatter, s.inscatter * (1.0 - out.transmittance) / opacity, opacity > vec3<f32>(1e-4));
     return out;
+}
+
+// Sunlight scattered towards the viewer per metre at a point, before the
+// sun's visibility: E_sun T_sun (sigma_s_R P_R + sigma_s_M P_M), with the
+// point given by its offset from the planet centre and its layer densities.
+// Twin: reference::single_scattering::sun_in_scattering.
+fn sun_in_scattering(
+    atm: AtmosphereParams,
+    lut: texture_2d<f32>,
+    to_p: vec3<f32>,
+    densities: vec3<f32>,
+    sun_direction: vec3<f32>,
+    phase_r: f32,
+    phase_m: f32,
+) -> vec3<f32> {
+    let r = length(to_p);
+    let mu_s = dot(to_p, sun_direction) / r;
+    return atm.solar_irradiance * get_transmittance_to_sun(atm, lut, r, mu_s)
+        * (atm.rayleigh_scattering * densities.x * phase_r + atm.mie_scattering * densities.y * phase_m);
 }

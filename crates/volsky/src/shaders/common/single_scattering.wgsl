@@ -34,13 +34,9 @@ fn integrate_single_scattering(
         let t = t_start + (f32(i) + 0.5) * dt;
         let p = origin + dir * t;
         let to_p = p - planet_center;
-        let r = length(to_p);
-        let mu_s = dot(to_p, sun_direction) / r;
-        let densities = get_layer_densities(atm, r - atm.bottom_radius);
+        let densities = get_layer_densities(atm, length(to_p) - atm.bottom_radius);
         let sigma_t = get_extinction(atm, densities);
-        let sun = atm.solar_irradiance * get_transmittance_to_sun(atm, lut, r, mu_s) * light_visibility(p);
-        let j = sun * (atm.rayleigh_scattering * densities.x * phase_r
-            + atm.mie_scattering * densities.y * phase_m);
+        let j = sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * light_visibility(p);
         result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         result.transmittance *= exp(-sigma_t * dt);
     }
