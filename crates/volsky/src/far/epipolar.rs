@@ -108,14 +108,20 @@ pub fn perimeter_from_border_point(screen: DVec2, q: DVec2) -> f64 {
 /// Parameters (t_near, t_far) where origin + t dir crosses the screen
 /// rectangle; t_near > t_far when it misses.
 pub fn screen_ray_interval(screen: DVec2, origin: DVec2, dir: DVec2) -> (f64, f64) {
-    let inv = DVec2::ONE / dir;
-    let t0 = (DVec2::ZERO - origin) * inv;
-    let t1 = (screen - origin) * inv;
-    let lo = t0.min(t1);
-    let hi = t0.max(t1);
-    // NaN (0 * inf) means the ray runs along an edge: treat as unbounded.
-    let f = |a: f64, alt: f64| if a.is_nan() { alt } else { a };
-    (f(lo.x, f64::NEG_INFINITY).max(f(lo.y, f64::NEG_INFINITY)), f(hi.x, f64::INFINITY).min(f(hi.y, f64::INFINITY)))
+    let (mut t_near, mut t_far) = (-3.0e38f64, 3.0e38f64);
+    for a in 0..2 {
+        if dir[a].abs() > 1e-12 {
+            let t0 = (0.0 - origin[a]) / dir[a];
+            let t1 = (screen[a] - origin[a]) / dir[a];
+            t_near = t_near.max(t0.min(t1));
+            t_far = t_far.min(t0.max(t1));
+        } else if origin[a] < 0.0 || origin[a] > screen[a] {
+            // Parallel to this slab and outside it: no crossing.
+            t_near = 3.0e38;
+            t_far = -3.0e38;
+        }
+    }
+    (t_near, t_far)
 }
 
 /// A slice's sampled segment: from `entry` to `exit` (exit possibly moved

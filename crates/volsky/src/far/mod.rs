@@ -5,6 +5,7 @@
 //! with bilateral weights, with a per-pixel fallback.
 
 pub mod epipolar;
+pub mod march;
 pub mod minmax;
 
 use crate::frame::{FrameBindings, VolumeTargets};
