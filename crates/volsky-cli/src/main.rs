@@ -81,6 +81,11 @@ struct RenderArgs {
     /// Per-pass GPU timings and frame facts as JSON.
     #[arg(long)]
     stats_json: Option<PathBuf>,
+    /// Far-level debug view over the image (method volsky): epipolar (slices,
+    /// samples by kind: green initial, red refined, blue interpolated; yellow
+    /// fallback pixels) or tree (deciding tree level: red leaves .. blue root).
+    #[arg(long)]
+    debug: Option<String>,
 }
 
 #[derive(Subcommand)]
@@ -172,6 +177,10 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         None => Scene::default_scene(),
     };
     let method = Method::parse(&args.method)?;
+    let debug = match &args.debug {
+        Some(d) => volsky::far::DebugView::parse(d)?,
+        None => volsky::far::DebugView::None,
+    };
     if let Some(w) = args.width {
         scene.output.width = w;
     }
@@ -206,7 +215,7 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     scene.validate()?;
     let ctx = Context::new()?;
     let mut renderer = Renderer::new(&ctx);
-    let frame = renderer.render(&scene, method, &RenderOptions::default())?;
+    let frame = renderer.render(&scene, method, &RenderOptions { debug, ..Default::default() })?;
     image_io::write_png(&args.output, frame.width, frame.height, &frame.ldr)?;
     if let Some(exr) = &args.exr {
         image_io::write_exr(exr, frame.width, frame.height, &frame.hdr)?;

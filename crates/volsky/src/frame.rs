@@ -6,7 +6,7 @@ use crate::atmosphere::OpticalDepthLut;
 use crate::baselines::brute::Brute;
 use crate::composite::{Composite, OutputTargets};
 use crate::error::{Error, ParamError, Result};
-use crate::far::{Far, FarSetup, SampleStats};
+use crate::far::{DebugView, Far, FarSetup, SampleStats};
 use crate::gpu::{texture_2d, Context, Readback, Timer};
 use crate::params::gpu::{GpuAtmosphere, GpuFrame};
 use crate::params::{Atmosphere, Scene, Terrain};
@@ -108,6 +108,8 @@ struct SizedTargets {
 pub struct RenderOptions {
     /// Also read the shadow map back (for the CPU reference).
     pub read_shadow_map: bool,
+    /// A far-level debug view painted over the display image (method volsky).
+    pub debug: DebugView,
 }
 
 /// Per-frame measurements for `--stats-json` and benchmarks.
@@ -240,6 +242,13 @@ impl Renderer {
     pub fn render(&mut self, scene: &Scene, method: Method, options: &RenderOptions) -> Result<Frame> {
         scene.validate()?;
         self.check_limits(scene)?;
+        if options.debug != DebugView::None && method != Method::Volsky {
+            return Err(Error::Param(ParamError {
+                field: "--debug".into(),
+                value: format!("{:?} with --method {}", options.debug, method.name()),
+                allowed: "debug views with --method volsky".into(),
+            }));
+        }
         let started = std::time::Instant::now();
         let ctx = self.ctx.clone();
         let (width, height) = (scene.output.width, scene.output.height);
@@ -290,7 +299,7 @@ impl Renderer {
         // 3. Scene: colour and distance.
         self.scene_pass.encode(&ctx, &mut encoder, &bindings, terrain, &targets.scene, self.timer.render("scene"));
         // 4. Volumetric light.
-        let far_setup = (method == Method::Volsky).then(|| FarSetup::new(scene, &setup));
+        let far_setup = (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, options.debug));
         match method {
             Method::Brute => self.brute.encode(
                 &ctx,
@@ -320,6 +329,9 @@ impl Renderer {
             &targets.output,
             self.timer.compute("composite"),
         );
+        if let Some(f) = &far_setup {
+            self.far.encode_debug(&ctx, &mut encoder, &bindings, f, &targets.volume, &targets.output);
+        }
         // 6. Readback.
         targets.hdr_readback.copy_from(&mut encoder, &targets.output.hdr, wgpu::TextureAspect::All);
         targets.ldr_readback.copy_from(&mut encoder, &targets.output.ldr, wgpu::TextureAspect::All);

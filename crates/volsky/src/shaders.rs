@@ -43,6 +43,8 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("interpolate", include_str!("far/interpolate.wgsl")),
     ("unwarp", include_str!("far/unwarp.wgsl")),
     ("tree_check", include_str!("far/tree_check.wgsl")),
+    ("debug_pixels", include_str!("far/debug_pixels.wgsl")),
+    ("debug_samples", include_str!("far/debug_samples.wgsl")),
     ("probe_functions", include_str!("probe/probe_functions.wgsl")),
     ("probe_sky", include_str!("probe/probe_sky.wgsl")),
 ];

@@ -72,7 +72,7 @@ fn write_report(
 /// Renders `scene` by brute force on the GPU, reading the shadow map back,
 /// and returns what the CPU reference needs to render the same view.
 fn render_for_reference(renderer: &mut Renderer, scene: &Scene) -> (Frame, Heightfield, OpticalDepthTable) {
-    let options = RenderOptions { read_shadow_map: true };
+    let options = RenderOptions { read_shadow_map: true, ..Default::default() };
     let frame = renderer.render(scene, Method::Brute, &options).unwrap();
     let hf = renderer.heightfield().unwrap().clone();
     (frame, hf, OpticalDepthTable::build(&scene.atmosphere))

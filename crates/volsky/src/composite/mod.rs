@@ -21,7 +21,9 @@ pub struct OutputTargets {
 
 impl OutputTargets {
     pub fn new(ctx: &Context, width: u32, height: u32) -> Self {
-        let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC;
+        // Texture binding: the far level's debug views read the HDR image.
+        let usage =
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::COPY_SRC | wgpu::TextureUsages::TEXTURE_BINDING;
         let make = |label: &str, format| texture_2d(&ctx.device, label, (width, height), format, usage);
         let hdr = make("hdr", HDR_FORMAT);
         let ldr = make("ldr", LDR_FORMAT);

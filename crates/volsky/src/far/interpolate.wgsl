@@ -37,6 +37,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
     var inscatter = vec3<f32>(0.0);
+    var level = -1.0;
     var transmittance = vec3<f32>(1.0);
     if source.z != 0u {
         let l = vec2<u32>(source.x, slice);
@@ -49,8 +50,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let a = carried_source(l, d);
         let b = carried_source(r, d);
         inscatter = mix(a.inscatter, b.inscatter, w);
+        level = mix(textureLoad(marched_inscatter, l, 0).a, textureLoad(marched_inscatter, r, 0).a, w);
         transmittance = mix(a.transmittance, b.transmittance, w);
     }
-    textureStore(epipolar_inscatter, vec2<u32>(k, slice), vec4<f32>(inscatter, 1.0));
+    textureStore(epipolar_inscatter, vec2<u32>(k, slice), vec4<f32>(inscatter, level));
     textureStore(epipolar_transmittance, vec2<u32>(k, slice), vec4<f32>(transmittance, 1.0));
 }

@@ -1,5 +1,7 @@
 // Compute pass (indirect): ray-marches the samples that refinement marked,
-// with growing steps and min-max tree visibility. Rust: far::Far.
+// with growing steps and min-max tree visibility. The inscatter alpha keeps
+// the mean deciding tree level (mean_decision_level) for --debug tree.
+// Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -26,9 +28,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let m = marked_sample(march_list[id.x]);
-    var counts = TreeCounters(0u, 0u);
+    var counts = tree_counters();
     let s = integrate_far(m.dir, m.t_start, m.t_end, i32(m.slice), &counts);
-    textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, 1.0));
+    textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));
     textureStore(marched_transmittance, vec2<u32>(m.k, m.slice), vec4<f32>(s.transmittance, 1.0));
     atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);
     atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);

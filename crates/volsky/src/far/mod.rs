@@ -32,6 +32,27 @@ pub enum Counter {
     ShadowMapFetches = 4,
 }
 
+/// Debug views of the far level (`--debug`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DebugView {
+    #[default]
+    None = 0,
+    /// Slices and samples coloured by kind, fallback pixels yellow.
+    Epipolar = 1,
+    /// The tree level that decided visibility, per pixel.
+    Tree = 2,
+}
+
+impl DebugView {
+    pub fn parse(s: &str) -> Result<DebugView, crate::ParamError> {
+        match s {
+            "epipolar" => Ok(DebugView::Epipolar),
+            "tree" => Ok(DebugView::Tree),
+            _ => Err(crate::ParamError { field: "--debug".into(), value: s.into(), allowed: "epipolar, tree".into() }),
+        }
+    }
+}
+
 /// The far level's per-frame setup (f64), from which `GpuFar` is built.
 #[derive(Debug, Clone, Copy)]
 pub struct FarSetup {
@@ -44,10 +65,11 @@ pub struct FarSetup {
     pub tree_leaves: u32,
     /// Distance along a slice's exit ray of the point that fixes D_uv. units: m
     pub far_point_distance: f64,
+    pub debug_view: DebugView,
 }
 
 impl FarSetup {
-    pub fn new(scene: &Scene, frame: &FrameSetup) -> Self {
+    pub fn new(scene: &Scene, frame: &FrameSetup, debug_view: DebugView) -> Self {
         let q = &scene.quality;
         let (slices, samples) = q.epipolar_resolution(frame.width, frame.height);
         let screen = DVec2::new(frame.width as f64, frame.height as f64);
@@ -59,6 +81,7 @@ impl FarSetup {
             start_distance: 0.0,
             tree_leaves: tree_leaves(q.shadow_map_size),
             far_point_distance: q.shadow_distance_m,
+            debug_view,
         }
     }
 }
@@ -142,6 +165,8 @@ impl Resources {
 
 /// The far level's pipelines and per-size resources.
 pub struct Far {
+    debug_pixels: wgpu::ComputePipeline,
+    debug_samples: wgpu::ComputePipeline,
     epipolar_coords: wgpu::ComputePipeline,
     refine: wgpu::ComputePipeline,
     march_args: wgpu::ComputePipeline,
@@ -160,6 +185,8 @@ impl Far {
     pub fn new(ctx: &Context) -> Self {
         let p = |label| compute_pipeline(&ctx.device, label);
         Self {
+            debug_pixels: p("debug_pixels"),
+            debug_samples: p("debug_samples"),
             epipolar_coords: p("epipolar_coords"),
             refine: p("refine"),
             march_args: p("march_args"),
@@ -325,6 +352,66 @@ impl Far {
             Dispatch::Direct(px, py),
         );
         r.counters_readback.copy_buffer(encoder, &r.counters);
+    }
+
+    /// Paints the debug view over the display image (after the composite).
+    pub fn encode_debug(
+        &self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        frame_bindings: &FrameBindings<'_>,
+        setup: &FarSetup,
+        volume: &VolumeTargets,
+        output: &crate::composite::OutputTargets,
+    ) {
+        if setup.debug_view == DebugView::None {
+            return;
+        }
+        let r = self.resources.as_ref().expect("a frame was encoded");
+        let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
+        let d = &ctx.device;
+        let g0 = frame_bindings.group(ctx, "debug_pixels", &self.debug_pixels.get_bind_group_layout(0), &[1]);
+        let g1 = bind_group(
+            d,
+            "debug_pixels",
+            &self.debug_pixels.get_bind_group_layout(1),
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&output.hdr_view)),
+                (2, tv(&volume.inscatter_view)),
+                (3, tv(&volume.transmittance_view)),
+                (4, tv(&output.ldr_view)),
+            ],
+        );
+        let mut pass = encoder
+            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("debug_pixels"), timestamp_writes: None });
+        pass.set_pipeline(&self.debug_pixels);
+        pass.set_bind_group(0, &g0, &[]);
+        pass.set_bind_group(1, &g1, &[]);
+        let (x, y) = workgroups(volume.width, volume.height);
+        pass.dispatch_workgroups(x, y, 1);
+        drop(pass);
+        if setup.debug_view == DebugView::Epipolar {
+            let g1 = bind_group(
+                d,
+                "debug_samples",
+                &self.debug_samples.get_bind_group_layout(0),
+                &[
+                    (0, far.as_entire_binding()),
+                    (1, tv(&r.epipolar_coordinates)),
+                    (2, tv(&r.interpolation_source)),
+                    (3, tv(&output.ldr_view)),
+                ],
+            );
+            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("debug_samples"),
+                timestamp_writes: None,
+            });
+            pass.set_pipeline(&self.debug_samples);
+            pass.set_bind_group(0, &g1, &[]);
+            let (x, y) = workgroups(setup.epipolar.samples_per_slice, setup.epipolar.slices);
+            pass.dispatch_workgroups(x, y, 1);
+        }
     }
 
     /// Replays the march steps of the last frame's marked samples and

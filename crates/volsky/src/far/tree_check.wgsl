@@ -31,7 +31,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let span = m.t_end - m.t_start;
     var cache: NodeCache;
     cache.valid = false;
-    var counts = TreeCounters(0u, 0u);
+    var counts = tree_counters();
     var checked = 0u;
     var mismatched = 0u;
     var decided = 0u;

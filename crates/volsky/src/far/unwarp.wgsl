@@ -47,6 +47,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var l = vec3<f32>(0.0);
     var t = vec3<f32>(0.0);
     var total = 0.0;
+    var level = 0.0;
     for (var side = 0u; side < 2u; side += 1u) {
         let slice_f = s0 + f32(side);
         let slice = u32(slice_f - floor(slice_f / f32(far.slices)) * f32(far.slices)) % far.slices;
@@ -78,21 +79,28 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             sample.transmittance = textureLoad(epipolar_transmittance, vec2<u32>(k, slice), 0).rgb;
             let carried = carry_scattering(sample, exp(log_ratio));
             l += w * carried.inscatter;
+            level += w * textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0).a;
             t += w * carried.transmittance;
             total += w;
         }
     }
+    // Alphas for the debug views: inscatter.a the tree level, transmittance.a
+    // 2 for fallback pixels.
+    var fallback = 1.0;
     if total >= MIN_TOTAL_WEIGHT {
         l /= total;
         t /= total;
+        level /= total;
     } else {
-        var counts = TreeCounters(0u, 0u);
+        fallback = 2.0;
+        level = -1.0;
+        var counts = tree_counters();
         let r = integrate_far(dir, max(seg.t_start, far.start_distance), end_distance, -1, &counts);
         l = r.inscatter;
         t = r.transmittance;
         atomicAdd(&counters[COUNTER_FALLBACK_PIXELS], 1u);
         atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
     }
-    textureStore(inscatter, id.xy, vec4<f32>(l, 1.0));
-    textureStore(transmittance, id.xy, vec4<f32>(t, 1.0));
+    textureStore(inscatter, id.xy, vec4<f32>(l, level));
+    textureStore(transmittance, id.xy, vec4<f32>(t, fallback));
 }

@@ -118,7 +118,7 @@ pub struct GpuFar {
     pub tree_leaves: u32,
     pub tree_levels: u32,
     pub far_point_distance: f32,
-    pub _pad0: u32,
+    pub debug_view: u32,
     pub _pad1: u32,
     pub _pad2: u32,
 }
@@ -137,7 +137,7 @@ impl From<&FarSetup> for GpuFar {
             tree_leaves: f.tree_leaves,
             tree_levels: f.tree_leaves.trailing_zeros(),
             far_point_distance: f.far_point_distance as f32,
-            _pad0: 0,
+            debug_view: f.debug_view as u32,
             _pad1: 0,
             _pad2: 0,
         }
@@ -177,7 +177,7 @@ mod tests {
     fn gpu_far_matches_wgsl() {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
-            tree_levels, far_point_distance, _pad0, _pad1, _pad2);
+            tree_levels, far_point_distance, debug_view, _pad1, _pad2);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }
 }

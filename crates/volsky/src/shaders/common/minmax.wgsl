@@ -29,6 +29,22 @@ struct NodeCache {
 struct TreeCounters {
     nodes_visited: u32,
     shadow_map_fetches: u32,
+    // Sum over decisions of (deciding level + 1), 0 for the PCF: the debug
+    // view's "how coarse was the tree's answer".
+    level_sum: f32,
+    decisions: u32,
+}
+
+fn tree_counters() -> TreeCounters {
+    return TreeCounters(0u, 0u, 0.0, 0u);
+}
+
+// Mean deciding level over the tree's levels + 1, in [0, 1]; -1 if none.
+fn mean_decision_level(c: TreeCounters) -> f32 {
+    if c.decisions == 0u {
+        return -1.0;
+    }
+    return c.level_sum / f32(c.decisions) / f32(far.tree_levels + 1u);
 }
 
 fn level_offset(leaves: u32, level: u32) -> u32 {
@@ -61,9 +77,11 @@ fn tree_visibility(
     let leaf_f = floor(s);
     if line.valid != 0u && leaf_f >= 0.0 && leaf_f < f32(far.tree_leaves) {
         let leaf = u32(leaf_f);
+        (*counters).decisions += 1u;
         if (*cache).valid && (leaf >> (*cache).level) == (*cache).index {
             let v = node_verdict(depth, (*cache).min_depth, (*cache).max_depth);
             if v >= 0.0 {
+                (*counters).level_sum += f32((*cache).level + 1u);
                 return v;
             }
         }
@@ -75,6 +93,7 @@ fn tree_visibility(
             let v = node_verdict(depth, node.x, node.y);
             if v >= 0.0 {
                 *cache = NodeCache(u32(l), index, node.x, node.y, true);
+                (*counters).level_sum += f32(l + 1);
                 return v;
             }
         }

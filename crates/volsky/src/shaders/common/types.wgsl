@@ -61,7 +61,7 @@ struct FarParams {
     tree_leaves: u32,                 // leaves per slice's min-max tree (power of 2)
     tree_levels: u32,                 // log2(tree_leaves)
     far_point_distance: f32,          // m, along the slice's exit ray, defines D_uv
-    _pad0: u32,
+    debug_view: u32,                  // 0 none, 1 epipolar, 2 tree
     _pad1: u32,
     _pad2: u32,
 }
