@@ -32,6 +32,35 @@ enum Command {
     Probe(ProbeCommand),
     /// Compare two PNG or EXR images (A is the reference).
     Compare(CompareArgs),
+    /// Time methods on one adapter and compare each with a converged reference.
+    Bench(BenchArgs),
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Methods to time, comma-separated (brute, volsky).
+    #[arg(long, default_value = "brute,volsky")]
+    methods: String,
+    /// Scene file (TOML); the embedded default scene otherwise.
+    #[arg(long)]
+    scene: Option<PathBuf>,
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    #[arg(long, default_value_t = 1080)]
+    height: u32,
+    /// Timed frames per method after one warm-up frame; the median is reported.
+    #[arg(long, default_value_t = 5)]
+    frames: u32,
+    /// Steps of the converged brute-force reference that FLIP is measured against.
+    #[arg(long, default_value_t = 512)]
+    reference_steps: u32,
+    /// Brute-force step counts to search for the cheapest one at least as good
+    /// as volsky (equal quality); empty to skip.
+    #[arg(long, default_value = "16,32,64,128")]
+    equal_quality_steps: String,
+    /// Write the results as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -353,12 +382,195 @@ fn compare(args: CompareArgs) -> Result<(), Error> {
     Ok(())
 }
 
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// One method's timing: median GPU ms per frame and per pass, the last frame.
+fn time_method(
+    renderer: &mut Renderer,
+    scene: &Scene,
+    method: Method,
+    frames: u32,
+) -> Result<(f64, Vec<(String, f64)>, volsky::Frame), Error> {
+    renderer.render(scene, method, &RenderOptions::default())?;
+    let mut totals = Vec::new();
+    let mut passes: Vec<(String, Vec<f64>)> = Vec::new();
+    let mut last = None;
+    for _ in 0..frames {
+        let f = renderer.render(scene, method, &RenderOptions::default())?;
+        totals.push(f.stats.total_ms);
+        for (name, ms) in &f.stats.passes {
+            match passes.iter_mut().find(|(n, _)| n == name) {
+                Some((_, v)) => v.push(*ms),
+                None => passes.push((name.clone(), vec![*ms])),
+            }
+        }
+        last = Some(f);
+    }
+    let passes = passes.into_iter().map(|(n, v)| (n, median(v))).collect();
+    Ok((median(totals), passes, last.expect("at least one frame")))
+}
+
+/// Passes that belong to the volumetric method itself (not the shared
+/// shadow map, scene, tables and composite).
+const SHARED_PASSES: &[&str] = &["optical_depth_lut", "shadow_map", "scene", "composite"];
+
+fn volumetric_ms(passes: &[(String, f64)]) -> Option<f64> {
+    let v: f64 = passes.iter().filter(|(n, _)| !SHARED_PASSES.contains(&n.as_str())).map(|(_, ms)| ms).sum();
+    (!passes.is_empty()).then_some(v)
+}
+
+fn flip_of(reference: &[u8], frame: &volsky::Frame) -> (f64, f64) {
+    let rgb = |rgba: &[u8]| -> Vec<u8> { rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
+    metrics::flip_stats(&metrics::flip_map(frame.width, frame.height, &rgb(reference), &rgb(&frame.ldr)))
+}
+
+fn bench(args: BenchArgs) -> Result<(), Error> {
+    let mut scene = match &args.scene {
+        Some(path) => Scene::load(path)?,
+        None => Scene::default_scene(),
+    };
+    scene.output.width = args.width;
+    scene.output.height = args.height;
+    check_range("--frames", args.frames as f64, 1.0, 1000.0)?;
+    check_range("--reference-steps", args.reference_steps as f64, 1.0, 4096.0)?;
+    let methods: Vec<Method> = args.methods.split(',').map(|m| Method::parse(m.trim())).collect::<Result<_, _>>()?;
+    let parse_steps = |s: &str| -> Result<Vec<u32>, Error> {
+        s.split(',')
+            .filter(|t| !t.trim().is_empty())
+            .map(|t| {
+                t.trim().parse::<u32>().ok().filter(|n| (1..=4096).contains(n)).ok_or_else(|| {
+                    param("--equal-quality-steps", s, "comma-separated step counts in 1 ..= 4096")
+                })
+            })
+            .collect()
+    };
+    let equal_steps = parse_steps(&args.equal_quality_steps)?;
+    scene.validate()?;
+    let ctx = Context::new()?;
+    let adapter = ctx.adapter_name();
+    let mut renderer = Renderer::new(&ctx);
+    eprintln!("volsky bench: {}x{} on {adapter}", args.width, args.height);
+
+    let mut reference_scene = scene.clone();
+    reference_scene.quality.steps = args.reference_steps;
+    let reference = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr;
+
+    let mut results = Vec::new();
+    for &method in &methods {
+        let (total, passes, frame) = time_method(&mut renderer, &scene, method, args.frames)?;
+        let (flip_mean, flip_p99) = flip_of(&reference, &frame);
+        eprintln!("  {:<8} {total:>10.3} ms  FLIP {flip_mean:.4}", method.name());
+        results.push((method, total, passes, flip_mean, flip_p99, frame.stats.samples));
+    }
+    let brute_ms = results.iter().find(|r| r.0 == Method::Brute).map(|r| r.1);
+    let brute_volumetric = results.iter().find(|r| r.0 == Method::Brute).and_then(|r| volumetric_ms(&r.2));
+
+    // Equal quality: the cheapest brute-force step count whose FLIP is at most volsky's.
+    let volsky_flip = results.iter().find(|r| r.0 == Method::Volsky).map(|r| r.3);
+    let mut equal_quality = serde_json::Value::Null;
+    if let (Some(target), false) = (volsky_flip, equal_steps.is_empty()) {
+        let mut tried = Vec::new();
+        let mut chosen = None;
+        for &steps in &equal_steps {
+            let mut s = scene.clone();
+            s.quality.steps = steps;
+            let (total, passes, frame) = time_method(&mut renderer, &s, Method::Brute, args.frames)?;
+            let (flip_mean, _) = flip_of(&reference, &frame);
+            let volumetric = volumetric_ms(&passes);
+            eprintln!("  brute {steps:>4} steps {total:>10.3} ms  FLIP {flip_mean:.4}");
+            tried.push(json!({ "steps": steps, "total_ms": total, "volumetric_ms": volumetric, "flip_mean": flip_mean }));
+            if chosen.is_none() && flip_mean <= target {
+                chosen = Some((steps, total, volumetric));
+            }
+        }
+        let volsky = results.iter().find(|r| r.0 == Method::Volsky);
+        let volsky_ms = volsky.map(|r| r.1).unwrap_or(f64::NAN);
+        let volsky_volumetric = volsky.and_then(|r| volumetric_ms(&r.2));
+        equal_quality = json!({
+            "target_flip_mean": target,
+            "tried": tried,
+            "brute_steps": chosen.map(|c| c.0),
+            "brute_total_ms": chosen.map(|c| c.1),
+            "speedup_of_volsky": chosen.map(|c| c.1 / volsky_ms),
+            "volumetric_speedup_of_volsky": chosen.and_then(|c| c.2.zip(volsky_volumetric).map(|(b, v)| b / v)),
+        });
+    }
+
+    println!("adapter: {adapter}");
+    println!("{}x{}, median of {} frames, FLIP against brute force with {} steps", args.width, args.height, args.frames, args.reference_steps);
+    println!("| method | frame ms | volumetric ms | FLIP mean | FLIP p99 | frame speedup | volumetric speedup |");
+    println!("|---|---:|---:|---:|---:|---:|---:|");
+    let mut methods_json = serde_json::Map::new();
+    for (method, total, passes, flip_mean, flip_p99, samples) in &results {
+        let speedup = brute_ms.map(|b| b / total);
+        let volumetric = volumetric_ms(passes);
+        let volumetric_speedup = brute_volumetric.zip(volumetric).map(|(b, v)| b / v);
+        let fmt = |v: Option<f64>, unit: &str| v.map(|s| format!("{s:.2}{unit}")).unwrap_or_else(|| "-".into());
+        println!(
+            "| {} | {total:.3} | {} | {flip_mean:.4} | {flip_p99:.4} | {} | {} |",
+            method.name(),
+            fmt(volumetric, ""),
+            fmt(speedup, "x"),
+            fmt(volumetric_speedup, "x")
+        );
+        let passes: serde_json::Map<String, serde_json::Value> =
+            passes.iter().map(|(n, ms)| (n.clone(), json!(ms))).collect();
+        methods_json.insert(
+            method.name().to_string(),
+            json!({
+                "total_ms": total,
+                "passes": passes,
+                "flip_mean": flip_mean,
+                "flip_p99": flip_p99,
+                "speedup_vs_brute": speedup,
+                "volumetric_ms": volumetric,
+                "volumetric_speedup_vs_brute": volumetric_speedup,
+                "samples": samples,
+            }),
+        );
+    }
+    if let Some(chosen) = equal_quality.get("brute_steps").and_then(|v| v.as_u64()) {
+        println!(
+            "equal quality: brute force needs {chosen} steps ({:.3} ms) to match volsky's FLIP; volsky is {:.2}x faster per frame, {:.2}x in the volumetric passes",
+            equal_quality["brute_total_ms"].as_f64().unwrap_or(f64::NAN),
+            equal_quality["speedup_of_volsky"].as_f64().unwrap_or(f64::NAN),
+            equal_quality["volumetric_speedup_of_volsky"].as_f64().unwrap_or(f64::NAN)
+        );
+    }
+    if let Some(path) = &args.json {
+        write_json(
+            path,
+            &json!({
+                "adapter": adapter,
+                "width": args.width,
+                "height": args.height,
+                "frames": args.frames,
+                "reference_steps": args.reference_steps,
+                "brute_steps": scene.quality.steps,
+                "timing": results.first().map(|_| if ctx.timestamps { "gpu_timestamps" } else { "cpu_wall_clock" }),
+                "methods": methods_json,
+                "equal_quality": equal_quality,
+            }),
+        )?;
+    }
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(a) => render(a),
         Command::Probe(p) => probe(p),
         Command::Compare(c) => compare(c),
+        Command::Bench(b) => bench(b),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
