@@ -98,6 +98,12 @@ struct RenderArgs {
     /// Ray-march steps per pixel (quality.steps).
     #[arg(long)]
     steps: Option<u32>,
+    /// Epipolar slices of the far level (quality.slices; 0 = auto).
+    #[arg(long)]
+    slices: Option<u32>,
+    /// Samples per epipolar slice (quality.samples_per_slice; 0 = auto).
+    #[arg(long)]
+    samples_per_slice: Option<u32>,
     /// Exposure (output.exposure).
     #[arg(long, allow_negative_numbers = true)]
     exposure: Option<f64>,
@@ -239,6 +245,12 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     }
     if let Some(e) = args.exposure {
         scene.output.exposure = e;
+    }
+    if let Some(n) = args.slices {
+        scene.quality.slices = n;
+    }
+    if let Some(n) = args.samples_per_slice {
+        scene.quality.samples_per_slice = n;
     }
     // Validate before touching the GPU so bad input fails fast with exit 2.
     scene.validate()?;
@@ -392,13 +404,14 @@ fn median(mut v: Vec<f64>) -> f64 {
     }
 }
 
-/// One method's timing: median GPU ms per frame and per pass, the last frame.
-fn time_method(
-    renderer: &mut Renderer,
-    scene: &Scene,
-    method: Method,
-    frames: u32,
-) -> Result<(f64, Vec<(String, f64)>, volsky::Frame), Error> {
+/// One method's timing: median GPU ms per frame, per pass, and the last frame.
+struct Timing {
+    total_ms: f64,
+    passes: Vec<(String, f64)>,
+    frame: volsky::Frame,
+}
+
+fn time_method(renderer: &mut Renderer, scene: &Scene, method: Method, frames: u32) -> Result<Timing, Error> {
     renderer.render(scene, method, &RenderOptions::default())?;
     let mut totals = Vec::new();
     let mut passes: Vec<(String, Vec<f64>)> = Vec::new();
@@ -415,7 +428,7 @@ fn time_method(
         last = Some(f);
     }
     let passes = passes.into_iter().map(|(n, v)| (n, median(v))).collect();
-    Ok((median(totals), passes, last.expect("at least one frame")))
+    Ok(Timing { total_ms: median(totals), passes, frame: last.expect("at least one frame") })
 }
 
 /// Passes that belong to the volumetric method itself (not the shared
@@ -446,9 +459,11 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         s.split(',')
             .filter(|t| !t.trim().is_empty())
             .map(|t| {
-                t.trim().parse::<u32>().ok().filter(|n| (1..=4096).contains(n)).ok_or_else(|| {
-                    param("--equal-quality-steps", s, "comma-separated step counts in 1 ..= 4096")
-                })
+                t.trim()
+                    .parse::<u32>()
+                    .ok()
+                    .filter(|n| (1..=4096).contains(n))
+                    .ok_or_else(|| param("--equal-quality-steps", s, "comma-separated step counts in 1 ..= 4096"))
             })
             .collect()
     };
@@ -465,7 +480,7 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
 
     let mut results = Vec::new();
     for &method in &methods {
-        let (total, passes, frame) = time_method(&mut renderer, &scene, method, args.frames)?;
+        let Timing { total_ms: total, passes, frame } = time_method(&mut renderer, &scene, method, args.frames)?;
         let (flip_mean, flip_p99) = flip_of(&reference, &frame);
         eprintln!("  {:<8} {total:>10.3} ms  FLIP {flip_mean:.4}", method.name());
         results.push((method, total, passes, flip_mean, flip_p99, frame.stats.samples));
@@ -482,11 +497,13 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         for &steps in &equal_steps {
             let mut s = scene.clone();
             s.quality.steps = steps;
-            let (total, passes, frame) = time_method(&mut renderer, &s, Method::Brute, args.frames)?;
+            let Timing { total_ms: total, passes, frame } = time_method(&mut renderer, &s, Method::Brute, args.frames)?;
             let (flip_mean, _) = flip_of(&reference, &frame);
             let volumetric = volumetric_ms(&passes);
             eprintln!("  brute {steps:>4} steps {total:>10.3} ms  FLIP {flip_mean:.4}");
-            tried.push(json!({ "steps": steps, "total_ms": total, "volumetric_ms": volumetric, "flip_mean": flip_mean }));
+            tried.push(
+                json!({ "steps": steps, "total_ms": total, "volumetric_ms": volumetric, "flip_mean": flip_mean }),
+            );
             if chosen.is_none() && flip_mean <= target {
                 chosen = Some((steps, total, volumetric));
             }
@@ -505,7 +522,10 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
     }
 
     println!("adapter: {adapter}");
-    println!("{}x{}, median of {} frames, FLIP against brute force with {} steps", args.width, args.height, args.frames, args.reference_steps);
+    println!(
+        "{}x{}, median of {} frames, FLIP against brute force with {} steps",
+        args.width, args.height, args.frames, args.reference_steps
+    );
     println!("| method | frame ms | volumetric ms | FLIP mean | FLIP p99 | frame speedup | volumetric speedup |");
     println!("|---|---:|---:|---:|---:|---:|---:|");
     let mut methods_json = serde_json::Map::new();

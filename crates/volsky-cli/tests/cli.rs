@@ -52,6 +52,13 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--steps", "0"], "quality.steps");
     assert_bad_input(&["render", "--exposure", "-1"], "output.exposure");
     assert_bad_input(&["render", "--method", "magic"], "--method");
+    assert_bad_input(&["render", "--debug", "rays"], "--debug");
+    assert_bad_input(&["render", "--width", "64", "--height", "36", "--method", "brute", "--debug", "tree"], "--debug");
+    assert_bad_input(&["render", "--slices", "3"], "quality.slices");
+    assert_bad_input(&["render", "--samples-per-slice", "4096"], "quality.samples_per_slice");
+    assert_bad_input(&["bench", "--methods", "brute,fast"], "--method");
+    assert_bad_input(&["bench", "--equal-quality-steps", "8,x"], "--equal-quality-steps");
+    assert_bad_input(&["bench", "--frames", "0"], "--frames");
     assert_bad_input(&["render", "--width", "wide"], "--width");
     assert_bad_input(&["probe", "transmittance", "--altitude-m", "-5", "--mu", "0.5"], "--altitude-m");
     assert_bad_input(&["probe", "transmittance", "--altitude-m", "5", "--mu", "1.5"], "--mu");
@@ -219,4 +226,71 @@ fn probes_print_gpu_and_cpu_in_the_documented_shape() {
         assert!((g - c).abs() <= 5e-3 * c, "gpu {gpu:?} cpu {cpu:?}");
     }
     assert!(cpu[0] > cpu[1] && cpu[1] > cpu[2], "red passes best: {cpu:?}");
+}
+
+#[test]
+fn debug_views_paint_over_the_image() {
+    if !gpu() {
+        return;
+    }
+    let plain = tmp("plain.png");
+    let epipolar = tmp("epipolar.png");
+    let tree = tmp("tree.png");
+    for (path, extra) in [(&plain, None), (&epipolar, Some("epipolar")), (&tree, Some("tree"))] {
+        let mut args =
+            vec!["render", "--width", "160", "--height", "90", "--steps", "16", "-o", path.to_str().unwrap()];
+        if let Some(view) = extra {
+            args.extend(["--debug", view]);
+        }
+        let o = volsky(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let load = |p: &PathBuf| image::open(p).unwrap().to_rgb8();
+    let (a, b, c) = (load(&plain), load(&epipolar), load(&tree));
+    let differing =
+        |x: &image::RgbImage, y: &image::RgbImage| x.pixels().zip(y.pixels()).filter(|(p, q)| p != q).count();
+    assert!(differing(&a, &b) > 160 * 90 / 2, "the epipolar view paints most pixels");
+    assert!(differing(&a, &c) > 160 * 90 / 2, "the tree view paints most pixels");
+    // Initial samples are green, refined red, interpolated blue.
+    let greens = b.pixels().filter(|p| p.0[1] > 200 && p.0[0] < 60 && p.0[2] < 90).count();
+    let blues = b.pixels().filter(|p| p.0[2] > 200 && p.0[0] < 90).count();
+    assert!(greens > 50 && blues > greens, "greens {greens}, blues {blues}");
+}
+
+#[test]
+fn bench_writes_the_documented_json() {
+    if !gpu() {
+        return;
+    }
+    let json = tmp("bench.json");
+    let o = volsky(&[
+        "bench",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--frames",
+        "1",
+        "--reference-steps",
+        "64",
+        "--equal-quality-steps",
+        "8,32",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let table = String::from_utf8_lossy(&o.stdout);
+    assert!(table.contains("| brute |") && table.contains("| volsky |"), "{table}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert!(v["adapter"].is_string());
+    for method in ["brute", "volsky"] {
+        let m = &v["methods"][method];
+        for key in ["total_ms", "passes", "flip_mean", "speedup_vs_brute"] {
+            assert!(m.get(key).is_some(), "methods.{method} lacks {key}: {v}");
+        }
+        assert!(m["total_ms"].as_f64().unwrap() > 0.0);
+    }
+    assert_eq!(v["methods"]["brute"]["speedup_vs_brute"], 1.0);
+    assert!(v["methods"]["volsky"]["samples"]["ray_marched"].as_u64().unwrap() > 0);
+    assert_eq!(v["equal_quality"]["tried"].as_array().unwrap().len(), 2);
 }

@@ -350,6 +350,17 @@ impl Scene {
         check_range_u32("quality.steps", q.steps, 1, 4096)?;
         check_range_u32("quality.shadow_map_size", q.shadow_map_size, 64, 8192)?;
         check_range("quality.shadow_distance_m", q.shadow_distance_m, 100.0, 1.0e6)?;
+        let auto_or = |e: ParamError| ParamError { allowed: format!("0 (auto) or {}", e.allowed), ..e };
+        if q.slices != 0 {
+            check_range_u32("quality.slices", q.slices, 8, 4096).map_err(auto_or)?;
+        }
+        if q.samples_per_slice != 0 {
+            check_range_u32("quality.samples_per_slice", q.samples_per_slice, 16, MAX_SAMPLES_PER_SLICE)
+                .map_err(auto_or)?;
+        }
+        check_range_u32("quality.initial_sample_step", q.initial_sample_step, 1, 256)?;
+        check_range("quality.refinement_threshold", q.refinement_threshold, 1e-3, 10.0)?;
+        check_range_u32("quality.far_steps", q.far_steps, 1, 1024)?;
         let o = &self.output;
         check_range_u32("output.width", o.width, 16, 8192)?;
         check_range_u32("output.height", o.height, 16, 8192)?;
@@ -425,6 +436,11 @@ mod tests {
             ("quality.steps", Box::new(|s| s.quality.steps = 0)),
             ("quality.shadow_map_size", Box::new(|s| s.quality.shadow_map_size = 100_000)),
             ("quality.shadow_distance_m", Box::new(|s| s.quality.shadow_distance_m = 1.0)),
+            ("quality.slices", Box::new(|s| s.quality.slices = 3)),
+            ("quality.samples_per_slice", Box::new(|s| s.quality.samples_per_slice = 5000)),
+            ("quality.initial_sample_step", Box::new(|s| s.quality.initial_sample_step = 0)),
+            ("quality.refinement_threshold", Box::new(|s| s.quality.refinement_threshold = -1.0)),
+            ("quality.far_steps", Box::new(|s| s.quality.far_steps = 0)),
             ("output.width", Box::new(|s| s.output.width = 1)),
             ("output.height", Box::new(|s| s.output.height = 9000)),
             ("output.exposure", Box::new(|s| s.output.exposure = 0.0)),
