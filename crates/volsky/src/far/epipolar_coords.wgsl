@@ -1,8 +1,10 @@
 // Compute pass: places the samples of every epipolar slice on the screen and
 // records where each one's ray march ends (the scene distance, or the
 // atmosphere's exit for sky samples; -1 for samples off the screen or on a
-// dropped slice). Texel (k, slice) of epipolar_coordinates holds
-// (screen x, screen y, end distance m, u). Rust: far::Far.
+// dropped slice) and where it starts (the atmosphere's entry, 0 inside it).
+// Texel (k, slice) of epipolar_coordinates holds (screen x, screen y, end
+// distance m, start distance m); end - start is the ray's length in the
+// atmosphere, what refinement and interpolation compare. Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -24,18 +26,18 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let ends = slice_ends(far, slice);
     let pos = sample_screen_position(far, ends, k);
-    let x = f32(k) / f32(far.samples_per_slice - 1u);
     var end_distance = -1.0;
+    var start_distance = 0.0;
     let on_screen = all(pos >= vec2<f32>(0.0)) && all(pos <= far.screen_size);
     if ends.valid && on_screen {
         let size = vec2<u32>(far.screen_size);
         let pixel = min(vec2<u32>(pos), size - 1u);
+        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), camera_ray_direction(frame, pos));
+        start_distance = max(seg.t_start, far.start_distance);
         end_distance = textureLoad(scene_distance, pixel, 0).x;
         if end_distance <= 0.0 {
-            let dir = camera_ray_direction(frame, pos);
-            end_distance = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir).t_end;
+            end_distance = seg.t_end;
         }
     }
-    textureStore(epipolar_coordinates, vec2<u32>(k, slice),
-        vec4<f32>(pos, end_distance, epipolar_u_from_x(x)));
+    textureStore(epipolar_coordinates, vec2<u32>(k, slice), vec4<f32>(pos, end_distance, start_distance));
 }

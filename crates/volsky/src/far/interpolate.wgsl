@@ -1,7 +1,7 @@
 // Compute pass: every valid sample of every slice gets in-scattering and
 // transmittance, ray-marched or interpolated linearly (in screen distance
 // along the slice) between its nearest ray-marched neighbours, each first
-// carried to this sample's end distance (carry_scattering). Rust: far::Far.
+// carried to this sample's ray length (carry_scattering). Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -25,7 +25,7 @@ fn carried_source(at: vec2<u32>, distance: f32) -> Scattering {
     var s: Scattering;
     s.inscatter = textureLoad(marched_inscatter, at, 0).rgb;
     s.transmittance = textureLoad(marched_transmittance, at, 0).rgb;
-    return carry_scattering(s, distance / textureLoad(epipolar_coordinates, at, 0).z);
+    return carry_scattering(s, distance / march_length(textureLoad(epipolar_coordinates, at, 0)));
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
@@ -46,7 +46,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if source.y != source.x {
             w = (sample_u(far, k) - sample_u(far, source.x)) / (sample_u(far, source.y) - sample_u(far, source.x));
         }
-        let d = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).z;
+        let d = march_length(textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0));
         let a = carried_source(l, d);
         let b = carried_source(r, d);
         inscatter = mix(a.inscatter, b.inscatter, w);

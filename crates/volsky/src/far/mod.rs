@@ -434,7 +434,7 @@ impl Far {
             mapped_at_creation: false,
         });
         let readback = Readback::new_buffer(&ctx.device, "tree_check readback", 16);
-        let g0 = frame_bindings.group(ctx, "tree_check", &pipeline.get_bind_group_layout(0), &[0, 1, 3]);
+        let g0 = frame_bindings.group(ctx, "tree_check", &pipeline.get_bind_group_layout(0), &[1, 3]);
         let g1 = bind_group(
             &ctx.device,
             "tree_check",

@@ -1,12 +1,13 @@
 // Compute pass, one workgroup per slice: sample refinement. Samples every
 // far.initial_sample_step are ray-marched, and so is every sample next to a
-// depth break (end distances of neighbours differing by more than the
-// relative refinement threshold). Every other sample records the nearest
+// depth break (the lengths of neighbours' rays in the atmosphere differing by
+// more than the relative refinement threshold). Every other sample records the nearest
 // ray-marched samples on each side to interpolate from. The slice's depths
 // and marks live in workgroup memory; each thread handles samples
 // lid, lid + REFINE_WORKGROUP_SIZE, ... Rust: far::Far.
 
 #import common::types
+#import common::epipolar
 
 const KIND_INVALID: u32 = 0u;
 const KIND_INITIAL: u32 = 1u;
@@ -19,6 +20,7 @@ const KIND_INTERPOLATED: u32 = 3u;
 @group(1) @binding(3) var<storage, read_write> march_list: array<u32>;
 @group(1) @binding(4) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 
+// Lengths of the samples' rays in the atmosphere, -1 where invalid.
 var<workgroup> end_distances: array<f32, MAX_SAMPLES_PER_SLICE>;
 var<workgroup> marked: array<u32, MAX_SAMPLES_PER_SLICE>;
 
@@ -34,7 +36,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     let slice = wid.x;
     let n = far.samples_per_slice;
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
-        end_distances[k] = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).z;
+        end_distances[k] = march_length(textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0));
     }
     workgroupBarrier();
     let threshold = log(1.0 + far.refinement_threshold);

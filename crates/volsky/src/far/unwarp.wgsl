@@ -1,7 +1,8 @@
 // Compute pass: back to the screen. Each pixel finds the two slices around it
 // and, on each, the two samples around its projection; it blends them with
-// bilinear weights times a bilateral weight on end distance (log ratio, zero
-// beyond twice the refinement threshold). A pixel left with no valid weight
+// bilinear weights times a bilateral weight on the rays' lengths in the
+// atmosphere (log ratio, zero beyond twice the refinement threshold), each
+// sample first carried to the pixel's length (carry_scattering). A pixel left with no valid weight
 // is ray-marched on its own (fallback, counted). Rust: far::Far.
 
 #import common::types
@@ -41,6 +42,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if end_distance <= 0.0 {
         end_distance = seg.t_end;
     }
+    let start_distance = max(seg.t_start, far.start_distance);
+    let length_in_atmosphere = max(end_distance - start_distance, 1e-3);
     let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
     let s = pixel_slice_coordinate(far, pixel);
     let s0 = floor(s);
@@ -67,11 +70,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         for (var j = 0u; j < 2u; j += 1u) {
             let k = select(k0, k1, j == 1u);
             let w_sample = select(1.0 - wk, wk, j == 1u);
-            let sample_end = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).z;
-            if sample_end <= 0.0 || w_sample <= 0.0 {
+            let sample_length = march_length(textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0));
+            if sample_length <= 0.0 || w_sample <= 0.0 {
                 continue;
             }
-            let log_ratio = log(max(end_distance, 1e-3)) - log(sample_end);
+            let log_ratio = log(length_in_atmosphere) - log(sample_length);
             let w_depth = max(0.0, 1.0 - abs(log_ratio) / cutoff);
             let w = w_slice * w_sample * w_depth * w_depth;
             var sample: Scattering;
@@ -91,11 +94,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         l /= total;
         t /= total;
         level /= total;
+    } else if end_distance <= start_distance {
+        // The ray misses the atmosphere (space): nothing to march.
+        l = vec3<f32>(0.0);
+        t = vec3<f32>(1.0);
+        level = -1.0;
     } else {
         fallback = 2.0;
         level = -1.0;
         var counts = tree_counters();
-        let r = integrate_far(dir, max(seg.t_start, far.start_distance), end_distance, -1, &counts);
+        let r = integrate_far(dir, start_distance, end_distance, -1, &counts);
         l = r.inscatter;
         t = r.transmittance;
         atomicAdd(&counters[COUNTER_FALLBACK_PIXELS], 1u);

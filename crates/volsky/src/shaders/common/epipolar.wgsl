@@ -120,3 +120,12 @@ fn pixel_sample_coordinate(far: FarParams, ends: SliceEnds, pixel: vec2<f32>) ->
     let off_line = length((pixel - ends.entry) - d * u);
     return vec2<f32>(epipolar_x_from_u(u) * f32(far.samples_per_slice - 1u), off_line);
 }
+
+// Length of a sample's ray in the atmosphere from its epipolar_coordinates
+// texel (x, y, end, start); -1 for invalid samples.
+fn march_length(coords: vec4<f32>) -> f32 {
+    if coords.z <= 0.0 {
+        return -1.0;
+    }
+    return max(coords.z - coords.w, 1e-3);
+}

@@ -32,8 +32,7 @@ fn marked_sample(entry: u32) -> MarkedSample {
     m.k = entry % far.samples_per_slice;
     let coords = textureLoad(epipolar_coordinates, vec2<u32>(m.k, m.slice), 0);
     m.dir = camera_ray_direction(frame, coords.xy);
-    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), m.dir);
-    m.t_start = max(seg.t_start, far.start_distance);
+    m.t_start = coords.w;
     m.t_end = coords.z;
     return m;
 }
