@@ -375,14 +375,16 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
 }
 
 /// The far level's image cases at 320x180: the sun on screen, off screen,
-/// behind the camera, and a low view along the horizon; with the (mean, p99)
-/// FLIP bounds of volsky against brute force. Lavapipe measured (0.013,
-/// 0.095), (0.013, 0.079), (0.006, 0.051) and (0.024, 0.104); the bounds are
-/// about 1.5 times that. The error is interpolation: between slices (172
-/// here, about 6 px apart at the border as 1024 are at 1080p) and along them
-/// across shaft edges, plus 64 growing steps against 128 equal ones. The
-/// horizon view is worst: its silhouettes are long, thin depth breaks that
-/// cross many slices, and the sky's end distance changes fastest there.
+/// behind the camera, a low view along the horizon, and the planet from
+/// 100 km; with the (mean, p99) FLIP bounds of volsky against brute force.
+/// Lavapipe measured (0.014, 0.106), (0.015, 0.079), (0.007, 0.051), (0.024,
+/// 0.104) and (0.017, 0.211); the bounds are about 1.5 times that. The error
+/// is interpolation: between slices (172 here, about 6 px apart at the border
+/// as 1024 are at 1080p) and along them across shaft edges, plus 64 growing
+/// steps against 128 equal ones. The horizon view has long, thin depth breaks
+/// that cross many slices, and the sky's path length changes fastest there;
+/// from orbit the limb is a thin band where it changes faster still, hence
+/// its p99.
 fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     let base = || {
         let mut s = small_scene(320, 180);
@@ -394,6 +396,9 @@ fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     let mut behind = base();
     behind.camera.yaw_deg = 190.0;
     behind.camera.pitch_deg = -4.0;
+    let mut orbit = base();
+    orbit.camera.position_m = [0.0, -30_000.0, 100_000.0];
+    orbit.camera.pitch_deg = -20.0;
     let mut horizon = base();
     horizon.camera.position_m = [3_000.0, -21_000.0, 40.0];
     horizon.camera.pitch_deg = 0.5;
@@ -404,6 +409,7 @@ fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
         ("sun_off_screen", off_screen, (0.02, 0.12)),
         ("sun_behind", behind, (0.01, 0.08)),
         ("horizon", horizon, (0.035, 0.15)),
+        ("orbit", orbit, (0.03, 0.30)),
     ]
 }
 

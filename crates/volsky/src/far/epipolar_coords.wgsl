@@ -35,7 +35,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), camera_ray_direction(frame, pos));
         start_distance = max(seg.t_start, far.start_distance);
         end_distance = textureLoad(scene_distance, pixel, 0).x;
-        if end_distance <= 0.0 {
+        // Sky, or the planet's sphere (the pixel's distance is that of the
+        // sphere along nearly the same ray): take the sample's own exact
+        // distance, which at grazing angles differs much from the pixel
+        // centre's.
+        let on_sphere = seg.hits_ground && abs(end_distance - seg.t_end) < 0.05 * seg.t_end;
+        if end_distance <= 0.0 || on_sphere {
             end_distance = seg.t_end;
         }
     }
