@@ -492,3 +492,24 @@ fn gpu_tree_verdict_equals_per_step_test() {
     }
     assert!(total > 10_000, "only {total} steps checked");
 }
+
+/// Refinement on coarse in-scattering (the option) marks more samples at
+/// shaft edges and does not lose quality.
+#[test]
+fn inscatter_refinement_adds_samples_at_shaft_edges() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scene = small_scene(320, 180);
+    scene.quality.steps = 128;
+    let brute = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
+    let plain = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+    scene.quality.inscatter_refinement_threshold = 0.1;
+    let refined = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+    let (a, b) = (plain.stats.samples.unwrap(), refined.stats.samples.unwrap());
+    assert!(b.ray_marched > a.ray_marched, "{a:?} vs {b:?}");
+    let flip = |f: &Frame| flip_stats(&flip_map(320, 180, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&f.ldr))).0;
+    let (fa, fb) = (flip(&plain), flip(&refined));
+    eprintln!("in-scattering refinement: {} -> {} marched, FLIP {fa:.4} -> {fb:.4}", a.ray_marched, b.ray_marched);
+    // More marched samples can only replace interpolation; allow rounding.
+    assert!(fb <= fa * 1.02, "FLIP {fa} -> {fb}");
+}

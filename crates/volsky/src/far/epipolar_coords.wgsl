@@ -4,7 +4,10 @@
 // dropped slice) and where it starts (the atmosphere's entry, 0 inside it).
 // Texel (k, slice) of epipolar_coordinates holds (screen x, screen y, end
 // distance m, start distance m); end - start is the ray's length in the
-// atmosphere, what refinement and interpolation compare. Rust: far::Far.
+// atmosphere, what refinement and interpolation compare. With refinement on
+// in-scattering enabled it also stores a coarse estimate of each sample's
+// in-scattered luminance (far.coarse_steps steps, shadow map tested directly).
+// Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -12,10 +15,18 @@
 #import common::bindings
 #import common::ray
 #import common::epipolar
+#import common::shadow
+#import common::minmax
+#import common::scattering
+#import common::far_march
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
 @group(1) @binding(2) var epipolar_coordinates: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(3) var coarse_inscatter: texture_storage_2d<r32float, write>;
+// Bound for integrate_far's tree path, which this pass never takes (slice -1).
+@group(1) @binding(4) var<storage, read> shadow_lines: array<ShadowLine>;
+@group(1) @binding(5) var<storage, read> minmax_tree: array<vec2<f32>>;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -28,6 +39,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let pos = sample_screen_position(far, ends, k);
     var end_distance = -1.0;
     var start_distance = 0.0;
+    var coarse = -1.0;
     let on_screen = all(pos >= vec2<f32>(0.0)) && all(pos <= far.screen_size);
     if ends.valid && on_screen {
         let size = vec2<u32>(far.screen_size);
@@ -43,6 +55,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if end_distance <= 0.0 || on_sphere {
             end_distance = seg.t_end;
         }
+        if far.inscatter_threshold > 0.0 {
+            // A coarse, shadowed estimate of the in-scattering for refinement
+            // to find light-shaft edges (luminance, 550 nm weighted most).
+            var counts = tree_counters();
+            let dir = camera_ray_direction(frame, pos);
+            let s = integrate_far(dir, start_distance, end_distance, -1, far.coarse_steps, &counts);
+            coarse = dot(s.inscatter, vec3<f32>(0.2126, 0.7152, 0.0722));
+        }
     }
     textureStore(epipolar_coordinates, vec2<u32>(k, slice), vec4<f32>(pos, end_distance, start_distance));
+    textureStore(coarse_inscatter, vec2<u32>(k, slice), vec4<f32>(coarse));
 }

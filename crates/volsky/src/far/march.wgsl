@@ -12,6 +12,7 @@
 #import common::minmax
 #import common::scattering
 #import common::far_march
+#import common::marked_sample
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
@@ -29,7 +30,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let m = marked_sample(march_list[id.x]);
     var counts = tree_counters();
-    let s = integrate_far(m.dir, m.t_start, m.t_end, i32(m.slice), &counts);
+    let s = integrate_far(m.dir, m.t_start, m.t_end, i32(m.slice), far.far_steps, &counts);
     textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));
     textureStore(marched_transmittance, vec2<u32>(m.k, m.slice), vec4<f32>(s.transmittance, 1.0));
     atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);

@@ -19,6 +19,8 @@ use glam::DVec2;
 pub const REFINE_WORKGROUP_SIZE: u32 = 256;
 pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
 pub const MARCH_WORKGROUP_SIZE: u32 = 64;
+/// Steps of the coarse in-scattering estimate that refinement compares.
+pub const COARSE_STEPS: u32 = 8;
 /// Slots of the far level's counter buffer.
 pub const FAR_COUNTERS: u32 = 8;
 
@@ -66,6 +68,7 @@ pub struct FarSetup {
     /// Distance along a slice's exit ray of the point that fixes D_uv. units: m
     pub far_point_distance: f64,
     pub debug_view: DebugView,
+    pub inscatter_refinement_threshold: f64,
 }
 
 impl FarSetup {
@@ -82,6 +85,7 @@ impl FarSetup {
             tree_leaves: tree_leaves(q.shadow_map_size),
             far_point_distance: q.shadow_distance_m,
             debug_view,
+            inscatter_refinement_threshold: q.inscatter_refinement_threshold,
         }
     }
 }
@@ -110,6 +114,7 @@ pub struct SampleStats {
 struct Resources {
     key: (u32, u32, u32),
     epipolar_coordinates: wgpu::TextureView,
+    coarse_inscatter: wgpu::TextureView,
     interpolation_source: wgpu::TextureView,
     marched_inscatter: wgpu::TextureView,
     marched_transmittance: wgpu::TextureView,
@@ -144,6 +149,7 @@ impl Resources {
         Self {
             key: (slices, samples, leaves),
             epipolar_coordinates: tex("epipolar_coordinates", f32x4),
+            coarse_inscatter: tex("coarse_inscatter", wgpu::TextureFormat::R32Float),
             interpolation_source: tex("interpolation_source", wgpu::TextureFormat::Rgba32Uint),
             marched_inscatter: tex("marched_inscatter", f32x4),
             marched_transmittance: tex("marched_transmittance", f32x4),
@@ -253,8 +259,15 @@ impl Far {
             timer,
             "epipolar_coords",
             &self.epipolar_coords,
-            &[0, 1],
-            &[(0, far.as_entire_binding()), (1, tv(&scene.distance_view)), (2, tv(&r.epipolar_coordinates))],
+            &[0, 1, 2, 3],
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&scene.distance_view)),
+                (2, tv(&r.epipolar_coordinates)),
+                (3, tv(&r.coarse_inscatter)),
+                (4, r.shadow_lines.as_entire_binding()),
+                (5, r.minmax_tree.as_entire_binding()),
+            ],
             Dispatch::Direct(sx, sy),
         );
         run(
@@ -269,6 +282,7 @@ impl Far {
                 (2, tv(&r.interpolation_source)),
                 (3, r.march_list.as_entire_binding()),
                 (4, r.counters.as_entire_binding()),
+                (5, tv(&r.coarse_inscatter)),
             ],
             Dispatch::Direct(s, 1),
         );

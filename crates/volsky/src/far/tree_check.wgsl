@@ -13,6 +13,7 @@
 #import common::minmax
 #import common::scattering
 #import common::far_march
+#import common::marked_sample
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;

@@ -103,7 +103,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         fallback = 2.0;
         level = -1.0;
         var counts = tree_counters();
-        let r = integrate_far(dir, start_distance, end_distance, -1, &counts);
+        let r = integrate_far(dir, start_distance, end_distance, -1, far.far_steps, &counts);
         l = r.inscatter;
         t = r.transmittance;
         atomicAdd(&counters[COUNTER_FALLBACK_PIXELS], 1u);

@@ -119,8 +119,8 @@ pub struct GpuFar {
     pub tree_levels: u32,
     pub far_point_distance: f32,
     pub debug_view: u32,
-    pub _pad1: u32,
-    pub _pad2: u32,
+    pub inscatter_threshold: f32,
+    pub coarse_steps: u32,
 }
 
 impl From<&FarSetup> for GpuFar {
@@ -138,8 +138,8 @@ impl From<&FarSetup> for GpuFar {
             tree_levels: f.tree_leaves.trailing_zeros(),
             far_point_distance: f.far_point_distance as f32,
             debug_view: f.debug_view as u32,
-            _pad1: 0,
-            _pad2: 0,
+            inscatter_threshold: f.inscatter_refinement_threshold as f32,
+            coarse_steps: crate::far::COARSE_STEPS,
         }
     }
 }
@@ -177,7 +177,7 @@ mod tests {
     fn gpu_far_matches_wgsl() {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
-            tree_levels, far_point_distance, debug_view, _pad1, _pad2);
+            tree_levels, far_point_distance, debug_view, inscatter_threshold, coarse_steps);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }
 }

@@ -148,6 +148,12 @@ pub struct Quality {
     pub refinement_threshold: f64,
     /// Ray-march steps of the far level (T2 of Algorithm 1), growing linearly.
     pub far_steps: u32,
+    /// Relative change of a coarse, shadowed in-scattering estimate between
+    /// neighbouring samples that also counts as a break (light shaft edges);
+    /// 0 (the default) turns this refinement off. On the default view at
+    /// 640x360 on lavapipe, 0.1 moved mean FLIP from 0.0094 to 0.0091 for 10 %
+    /// more marched samples plus an 8-step coarse march per sample. units: 1
+    pub inscatter_refinement_threshold: f64,
 }
 
 impl Default for Quality {
@@ -161,6 +167,7 @@ impl Default for Quality {
             initial_sample_step: 4,
             refinement_threshold: 0.1,
             far_steps: 64,
+            inscatter_refinement_threshold: 0.0,
         }
     }
 }
@@ -361,6 +368,7 @@ impl Scene {
         check_range_u32("quality.initial_sample_step", q.initial_sample_step, 1, 256)?;
         check_range("quality.refinement_threshold", q.refinement_threshold, 1e-3, 10.0)?;
         check_range_u32("quality.far_steps", q.far_steps, 1, 1024)?;
+        check_range("quality.inscatter_refinement_threshold", q.inscatter_refinement_threshold, 0.0, 10.0)?;
         let o = &self.output;
         check_range_u32("output.width", o.width, 16, 8192)?;
         check_range_u32("output.height", o.height, 16, 8192)?;
@@ -441,6 +449,7 @@ mod tests {
             ("quality.initial_sample_step", Box::new(|s| s.quality.initial_sample_step = 0)),
             ("quality.refinement_threshold", Box::new(|s| s.quality.refinement_threshold = -1.0)),
             ("quality.far_steps", Box::new(|s| s.quality.far_steps = 0)),
+            ("quality.inscatter_refinement_threshold", Box::new(|s| s.quality.inscatter_refinement_threshold = -0.1)),
             ("output.width", Box::new(|s| s.output.width = 1)),
             ("output.height", Box::new(|s| s.output.height = 9000)),
             ("output.exposure", Box::new(|s| s.output.exposure = 0.0)),

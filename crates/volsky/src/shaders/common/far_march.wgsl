@@ -15,33 +15,12 @@ fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
     return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));
 }
 
-// The ray of marked sample `entry` (slice * samples_per_slice + k) of the
-// march list: its slice and index, its direction and the interval to march.
-// Needs the global epipolar_coordinates.
-struct MarkedSample {
-    slice: u32,
-    k: u32,
-    dir: vec3<f32>,
-    t_start: f32,
-    t_end: f32,
-}
-
-fn marked_sample(entry: u32) -> MarkedSample {
-    var m: MarkedSample;
-    m.slice = entry / far.samples_per_slice;
-    m.k = entry % far.samples_per_slice;
-    let coords = textureLoad(epipolar_coordinates, vec2<u32>(m.k, m.slice), 0);
-    m.dir = camera_ray_direction(frame, coords.xy);
-    m.t_start = coords.w;
-    m.t_end = coords.z;
-    return m;
-}
-
 fn integrate_far(
     dir: vec3<f32>,
     t_start: f32,
     t_end: f32,
     slice: i32,
+    steps: u32,
     counters: ptr<function, TreeCounters>,
 ) -> Scattering {
     var result: Scattering;
@@ -53,7 +32,6 @@ fn integrate_far(
     let nu = dot(dir, frame.sun_direction);
     let phase_r = rayleigh_phase_function(nu);
     let phase_m = mie_phase_function(atmosphere.mie_g, nu);
-    let steps = far.far_steps;
     let span = t_end - t_start;
     var cache: NodeCache;
     cache.valid = false;

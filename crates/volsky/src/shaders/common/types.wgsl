@@ -62,6 +62,6 @@ struct FarParams {
     tree_levels: u32,                 // log2(tree_leaves)
     far_point_distance: f32,          // m, along the slice's exit ray, defines D_uv
     debug_view: u32,                  // 0 none, 1 epipolar, 2 tree
-    _pad1: u32,
-    _pad2: u32,
+    inscatter_threshold: f32,         // relative coarse in-scattering break, 0 off
+    coarse_steps: u32,                // steps of the coarse in-scattering estimate
 }

@@ -1,0 +1,24 @@
+// Depends on: types, ray, and the globals far, frame, epipolar_coordinates
+// (texture_2d<f32>).
+
+// The ray of marked sample `entry` (slice * samples_per_slice + k) of the
+// march list: its slice and index, its direction and the interval to march.
+// Needs the global epipolar_coordinates.
+struct MarkedSample {
+    slice: u32,
+    k: u32,
+    dir: vec3<f32>,
+    t_start: f32,
+    t_end: f32,
+}
+
+fn marked_sample(entry: u32) -> MarkedSample {
+    var m: MarkedSample;
+    m.slice = entry / far.samples_per_slice;
+    m.k = entry % far.samples_per_slice;
+    let coords = textureLoad(epipolar_coordinates, vec2<u32>(m.k, m.slice), 0);
+    m.dir = camera_ray_direction(frame, coords.xy);
+    m.t_start = coords.w;
+    m.t_end = coords.z;
+    return m;
+}
