@@ -36,6 +36,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("scene_pass", include_str!("scene/scene_pass.wgsl")),
     ("brute", include_str!("baselines/brute.wgsl")),
     ("composite", include_str!("composite/composite.wgsl")),
+    ("slice_ends", include_str!("far/slice_ends.wgsl")),
     ("epipolar_coords", include_str!("far/epipolar_coords.wgsl")),
     ("refine", include_str!("far/refine.wgsl")),
     ("march_args", include_str!("far/march_args.wgsl")),

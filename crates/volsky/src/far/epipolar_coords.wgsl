@@ -27,6 +27,7 @@
 // Bound for integrate_far's tree path, which this pass never takes (slice -1).
 @group(1) @binding(4) var<storage, read> shadow_lines: array<ShadowLine>;
 @group(1) @binding(5) var<storage, read> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(6) var<storage, read> slice_records: array<SliceRecord>;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -35,7 +36,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if k >= far.samples_per_slice || slice >= far.slices {
         return;
     }
-    let ends = slice_ends(far, slice);
+    let ends = slice_ends_from_record(slice_records[slice]);
     let pos = sample_screen_position(far, ends, k);
     var end_distance = -1.0;
     var start_distance = 0.0;
@@ -47,11 +48,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), camera_ray_direction(frame, pos));
         start_distance = max(seg.t_start, far.start_distance);
         end_distance = textureLoad(scene_distance, pixel, 0).x;
-        // Sky, or the planet's sphere (the pixel's distance is that of the
-        // sphere along nearly the same ray): take the sample's own exact
-        // distance, which at grazing angles differs much from the pixel
-        // centre's.
-        let on_sphere = seg.hits_ground && abs(end_distance - seg.t_end) < 0.05 * seg.t_end;
+        // Sky: the sample's own exit distance. The planet's sphere seen from
+        // above the atmosphere (the pixel's distance is the sphere's along
+        // nearly the same ray): the sample's own exact distance too, since a
+        // pixel-centre distance steps between samples and bands the ground.
+        // From inside the atmosphere the pixel's distance measured better
+        // (lavapipe, 1080p default view: mean FLIP 0.0060 against 0.0074),
+        // as the sphere is then only seen at grazing angles, where the
+        // exact distances of neighbouring samples differ too much to blend.
+        let on_sphere = seg.t_start > 0.0 && seg.hits_ground && abs(end_distance - seg.t_end) < 0.05 * seg.t_end;
         if end_distance <= 0.0 || on_sphere {
             end_distance = seg.t_end;
         }

@@ -19,6 +19,7 @@
 @group(1) @binding(1) var<storage, read_write> shadow_lines: array<ShadowLine>;
 @group(1) @binding(2) var<storage, read_write> minmax_tree: array<vec2<f32>>;
 @group(1) @binding(3) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+@group(1) @binding(4) var<storage, read> slice_records: array<SliceRecord>;
 
 var<workgroup> line_shared: ShadowLine;
 
@@ -44,7 +45,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     let slice = wid.x;
     let leaves = far.tree_leaves;
     if lid.x == 0u {
-        let ends = slice_ends(far, slice);
+        let ends = slice_ends_from_record(slice_records[slice]);
         let camera = shadow_map_coords(frame, vec3<f32>(0.0)).xy;
         let exit_dir = camera_ray_direction(frame, ends.exit);
         let far_point = shadow_map_coords(frame, exit_dir * far.far_point_distance).xy;

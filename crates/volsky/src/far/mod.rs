@@ -126,6 +126,7 @@ struct Resources {
     march_args: wgpu::Buffer,
     shadow_lines: wgpu::Buffer,
     minmax_tree: wgpu::Buffer,
+    slice_records: wgpu::Buffer,
 }
 
 impl Resources {
@@ -164,6 +165,7 @@ impl Resources {
             counters_readback: Readback::new_buffer(d, "far counters readback", (FAR_COUNTERS * 4) as u64),
             march_args: buf("march_args", 12, storage | wgpu::BufferUsages::INDIRECT),
             shadow_lines: buf("shadow_lines", slices as u64 * 32, storage),
+            slice_records: buf("slice_records", slices as u64 * 32, storage),
             minmax_tree: buf("minmax_tree", slices as u64 * 2 * leaves as u64 * 8, storage),
         }
     }
@@ -173,6 +175,7 @@ impl Resources {
 pub struct Far {
     debug_pixels: wgpu::ComputePipeline,
     debug_samples: wgpu::ComputePipeline,
+    slice_ends: wgpu::ComputePipeline,
     epipolar_coords: wgpu::ComputePipeline,
     refine: wgpu::ComputePipeline,
     march_args: wgpu::ComputePipeline,
@@ -193,6 +196,7 @@ impl Far {
         Self {
             debug_pixels: p("debug_pixels"),
             debug_samples: p("debug_samples"),
+            slice_ends: p("slice_ends"),
             epipolar_coords: p("epipolar_coords"),
             refine: p("refine"),
             march_args: p("march_args"),
@@ -254,6 +258,19 @@ impl Far {
             }
         };
         let (sx, sy) = workgroups(n, s);
+        {
+            let g = bind_group(
+                d,
+                "slice_ends",
+                &self.slice_ends.get_bind_group_layout(0),
+                &[(0, far.as_entire_binding()), (1, r.slice_records.as_entire_binding())],
+            );
+            let mut pass = encoder
+                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("slice_ends"), timestamp_writes: None });
+            pass.set_pipeline(&self.slice_ends);
+            pass.set_bind_group(0, &g, &[]);
+            pass.dispatch_workgroups(s.div_ceil(64), 1, 1);
+        }
         run(
             encoder,
             timer,
@@ -267,6 +284,7 @@ impl Far {
                 (3, tv(&r.coarse_inscatter)),
                 (4, r.shadow_lines.as_entire_binding()),
                 (5, r.minmax_tree.as_entire_binding()),
+                (6, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(sx, sy),
         );
@@ -306,6 +324,7 @@ impl Far {
                 (1, r.shadow_lines.as_entire_binding()),
                 (2, r.minmax_tree.as_entire_binding()),
                 (3, r.counters.as_entire_binding()),
+                (4, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(s, 1),
         );
@@ -362,6 +381,7 @@ impl Far {
                 (7, r.counters.as_entire_binding()),
                 (8, r.shadow_lines.as_entire_binding()),
                 (9, r.minmax_tree.as_entire_binding()),
+                (10, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(px, py),
         );

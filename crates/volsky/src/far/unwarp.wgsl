@@ -26,6 +26,7 @@
 @group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 @group(1) @binding(8) var<storage, read> shadow_lines: array<ShadowLine>;
 @group(1) @binding(9) var<storage, read> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(10) var<storage, read> slice_records: array<SliceRecord>;
 
 const MIN_TOTAL_WEIGHT: f32 = 1e-3;
 
@@ -43,7 +44,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         end_distance = seg.t_end;
     }
     let start_distance = max(seg.t_start, far.start_distance);
-    let length_in_atmosphere = max(end_distance - start_distance, 1e-3);
+    let log_length = log(max(end_distance - start_distance, 1e-3));
     let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
     let s = pixel_slice_coordinate(far, pixel);
     let s0 = floor(s);
@@ -55,7 +56,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let slice_f = s0 + f32(side);
         let slice = u32(slice_f - floor(slice_f / f32(far.slices)) * f32(far.slices)) % far.slices;
         let w_slice = select(1.0 - (s - s0), s - s0, side == 1u);
-        let ends = slice_ends(far, slice);
+        let ends = slice_ends_from_record(slice_records[slice]);
         if !ends.valid || w_slice <= 0.0 {
             continue;
         }
@@ -74,16 +75,22 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             if sample_length <= 0.0 || w_sample <= 0.0 {
                 continue;
             }
-            let log_ratio = log(length_in_atmosphere) - log(sample_length);
+            let log_ratio = log_length - log(sample_length);
             let w_depth = max(0.0, 1.0 - abs(log_ratio) / cutoff);
+            if w_depth <= 0.0 {
+                continue;
+            }
             let w = w_slice * w_sample * w_depth * w_depth;
+            let inscatter_level = textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0);
             var sample: Scattering;
-            sample.inscatter = textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0).rgb;
+            sample.inscatter = inscatter_level.rgb;
             sample.transmittance = textureLoad(epipolar_transmittance, vec2<u32>(k, slice), 0).rgb;
-            let carried = carry_scattering(sample, exp(log_ratio));
-            l += w * carried.inscatter;
-            level += w * textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0).a;
-            t += w * carried.transmittance;
+            if abs(log_ratio) > 1e-4 {
+                sample = carry_scattering(sample, exp(log_ratio));
+            }
+            l += w * sample.inscatter;
+            t += w * sample.transmittance;
+            level += w * inscatter_level.a;
             total += w;
         }
     }

@@ -68,6 +68,25 @@ struct SliceEnds {
     valid: bool,
 }
 
+// SliceEnds as stored once per slice by the slice_ends pass, for the passes
+// that would otherwise recompute them per sample or per pixel.
+struct SliceRecord {
+    entry: vec2<f32>,
+    exit: vec2<f32>,
+    valid: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+fn slice_record(ends: SliceEnds) -> SliceRecord {
+    return SliceRecord(ends.entry, ends.exit, select(0u, 1u, ends.valid), 0u, 0u, 0u);
+}
+
+fn slice_ends_from_record(r: SliceRecord) -> SliceEnds {
+    return SliceEnds(r.entry, r.exit, r.valid != 0u);
+}
+
 fn slice_ends(far: FarParams, slice: u32) -> SliceEnds {
     let exit = border_point_from_perimeter(far.screen_size,
         (f32(slice) + 0.5) / f32(far.slices) * perimeter(far.screen_size));
