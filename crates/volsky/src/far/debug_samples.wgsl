@@ -5,10 +5,10 @@
 
 #import common::types
 
-@group(0) @binding(0) var<uniform> far: FarParams;
-@group(0) @binding(1) var epipolar_coordinates: texture_2d<f32>;
-@group(0) @binding(2) var interpolation_source: texture_2d<u32>;
-@group(0) @binding(3) var ldr: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
+@group(1) @binding(2) var interpolation_source: texture_2d<u32>;
+@group(1) @binding(3) var ldr: texture_storage_2d<rgba8unorm, write>;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {

@@ -231,49 +231,24 @@ impl Far {
         }
         let r = self.resources.as_ref().expect("resources were just made");
         let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
-        let d = &ctx.device;
         encoder.clear_buffer(&r.counters, 0, None);
 
-        let run = |encoder: &mut wgpu::CommandEncoder,
-                   timer: &mut Timer,
-                   label: &'static str,
-                   pipeline: &wgpu::ComputePipeline,
-                   frame_group: &[u32],
-                   entries: &[(u32, wgpu::BindingResource<'_>)],
-                   dispatch: Dispatch<'_>| {
-            let g0 = (!frame_group.is_empty())
-                .then(|| frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), frame_group));
-            let g1 = bind_group(d, label, &pipeline.get_bind_group_layout(1), entries);
-            let timestamp_writes = if matches!(dispatch, Dispatch::Untimed(..)) { None } else { timer.compute(label) };
-            let mut pass =
-                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
-            pass.set_pipeline(pipeline);
-            if let Some(g0) = &g0 {
-                pass.set_bind_group(0, g0, &[]);
-            }
-            pass.set_bind_group(1, &g1, &[]);
-            match dispatch {
-                Dispatch::Direct(x, y) | Dispatch::Untimed(x, y) => pass.dispatch_workgroups(x, y, 1),
-                Dispatch::Indirect(buffer) => pass.dispatch_workgroups_indirect(buffer, 0),
-            }
-        };
         let (sx, sy) = workgroups(n, s);
-        {
-            let g = bind_group(
-                d,
-                "slice_ends",
-                &self.slice_ends.get_bind_group_layout(0),
-                &[(0, far.as_entire_binding()), (1, r.slice_records.as_entire_binding())],
-            );
-            let mut pass = encoder
-                .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("slice_ends"), timestamp_writes: None });
-            pass.set_pipeline(&self.slice_ends);
-            pass.set_bind_group(0, &g, &[]);
-            pass.dispatch_workgroups(s.div_ceil(64), 1, 1);
-        }
-        run(
+        far_pass(
+            ctx,
             encoder,
-            timer,
+            frame_bindings,
+            "slice_ends",
+            &self.slice_ends,
+            &[],
+            &[(0, far.as_entire_binding()), (1, r.slice_records.as_entire_binding())],
+            Dispatch::Direct(s.div_ceil(64), 1),
+            None,
+        );
+        far_pass(
+            ctx,
+            encoder,
+            frame_bindings,
             "epipolar_coords",
             &self.epipolar_coords,
             &[0, 1, 2, 3],
@@ -287,10 +262,12 @@ impl Far {
                 (6, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(sx, sy),
+            timer.compute("epipolar_coords"),
         );
-        run(
+        far_pass(
+            ctx,
             encoder,
-            timer,
+            frame_bindings,
             "refine",
             &self.refine,
             &[],
@@ -303,19 +280,23 @@ impl Far {
                 (5, tv(&r.coarse_inscatter)),
             ],
             Dispatch::Direct(s, 1),
+            timer.compute("refine"),
         );
-        run(
+        far_pass(
+            ctx,
             encoder,
-            timer,
+            frame_bindings,
             "march_args",
             &self.march_args,
             &[],
             &[(0, r.counters.as_entire_binding()), (1, r.march_args.as_entire_binding())],
-            Dispatch::Untimed(1, 1),
+            Dispatch::Direct(1, 1),
+            None,
         );
-        run(
+        far_pass(
+            ctx,
             encoder,
-            timer,
+            frame_bindings,
             "minmax_tree",
             &self.minmax_tree,
             &[1, 3],
@@ -327,10 +308,12 @@ impl Far {
                 (4, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(s, 1),
+            timer.compute("minmax_tree"),
         );
-        run(
+        far_pass(
+            ctx,
             encoder,
-            timer,
+            frame_bindings,
             "march",
             &self.march,
             &[0, 1, 2, 3],
@@ -345,10 +328,12 @@ impl Far {
                 (7, r.counters.as_entire_binding()),
             ],
             Dispatch::Indirect(&r.march_args),
+            timer.compute("march"),
         );
-        run(
+        far_pass(
+            ctx,
             encoder,
-            timer,
+            frame_bindings,
             "interpolate",
             &self.interpolate,
             &[],
@@ -362,11 +347,13 @@ impl Far {
                 (6, tv(&r.epipolar_coordinates)),
             ],
             Dispatch::Direct(sx, sy),
+            timer.compute("interpolate"),
         );
         let (px, py) = workgroups(volume.width, volume.height);
-        run(
+        far_pass(
+            ctx,
             encoder,
-            timer,
+            frame_bindings,
             "unwarp",
             &self.unwarp,
             &[0, 1, 2, 3],
@@ -384,6 +371,7 @@ impl Far {
                 (10, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(px, py),
+            timer.compute("unwarp"),
         );
         r.counters_readback.copy_buffer(encoder, &r.counters);
     }
@@ -403,12 +391,14 @@ impl Far {
         }
         let r = self.resources.as_ref().expect("a frame was encoded");
         let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
-        let d = &ctx.device;
-        let g0 = frame_bindings.group(ctx, "debug_pixels", &self.debug_pixels.get_bind_group_layout(0), &[1]);
-        let g1 = bind_group(
-            d,
+        let (px, py) = workgroups(volume.width, volume.height);
+        far_pass(
+            ctx,
+            encoder,
+            frame_bindings,
             "debug_pixels",
-            &self.debug_pixels.get_bind_group_layout(1),
+            &self.debug_pixels,
+            &[1],
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&output.hdr_view)),
@@ -416,35 +406,27 @@ impl Far {
                 (3, tv(&volume.transmittance_view)),
                 (4, tv(&output.ldr_view)),
             ],
+            Dispatch::Direct(px, py),
+            None,
         );
-        let mut pass = encoder
-            .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("debug_pixels"), timestamp_writes: None });
-        pass.set_pipeline(&self.debug_pixels);
-        pass.set_bind_group(0, &g0, &[]);
-        pass.set_bind_group(1, &g1, &[]);
-        let (x, y) = workgroups(volume.width, volume.height);
-        pass.dispatch_workgroups(x, y, 1);
-        drop(pass);
         if setup.debug_view == DebugView::Epipolar {
-            let g1 = bind_group(
-                d,
+            let (sx, sy) = workgroups(setup.epipolar.samples_per_slice, setup.epipolar.slices);
+            far_pass(
+                ctx,
+                encoder,
+                frame_bindings,
                 "debug_samples",
-                &self.debug_samples.get_bind_group_layout(0),
+                &self.debug_samples,
+                &[],
                 &[
                     (0, far.as_entire_binding()),
                     (1, tv(&r.epipolar_coordinates)),
                     (2, tv(&r.interpolation_source)),
                     (3, tv(&output.ldr_view)),
                 ],
+                Dispatch::Direct(sx, sy),
+                None,
             );
-            let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
-                label: Some("debug_samples"),
-                timestamp_writes: None,
-            });
-            pass.set_pipeline(&self.debug_samples);
-            pass.set_bind_group(0, &g1, &[]);
-            let (x, y) = workgroups(setup.epipolar.samples_per_slice, setup.epipolar.slices);
-            pass.dispatch_workgroups(x, y, 1);
         }
     }
 
@@ -468,11 +450,15 @@ impl Far {
             mapped_at_creation: false,
         });
         let readback = Readback::new_buffer(&ctx.device, "tree_check readback", 16);
-        let g0 = frame_bindings.group(ctx, "tree_check", &pipeline.get_bind_group_layout(0), &[1, 3]);
-        let g1 = bind_group(
-            &ctx.device,
+        let mut encoder = ctx.device.create_command_encoder(&Default::default());
+        encoder.clear_buffer(&check, 0, None);
+        far_pass(
+            ctx,
+            &mut encoder,
+            frame_bindings,
             "tree_check",
-            &pipeline.get_bind_group_layout(1),
+            &pipeline,
+            &[1, 3],
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.epipolar_coordinates)),
@@ -482,16 +468,9 @@ impl Far {
                 (5, r.counters.as_entire_binding()),
                 (6, check.as_entire_binding()),
             ],
+            Dispatch::Indirect(&r.march_args),
+            None,
         );
-        let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        encoder.clear_buffer(&check, 0, None);
-        {
-            let mut pass = encoder.begin_compute_pass(&Default::default());
-            pass.set_pipeline(&pipeline);
-            pass.set_bind_group(0, &g0, &[]);
-            pass.set_bind_group(1, &g1, &[]);
-            pass.dispatch_workgroups_indirect(&r.march_args, 0);
-        }
         readback.copy_buffer(&mut encoder, &check);
         ctx.queue.submit([encoder.finish()]);
         let bytes = ctx.read_buffer(&readback.buffer)?;
@@ -531,6 +510,34 @@ pub struct TreeCheck {
 
 enum Dispatch<'a> {
     Direct(u32, u32),
-    Untimed(u32, u32),
     Indirect(&'a wgpu::Buffer),
+}
+
+/// One compute pass of the far level: group 0 from the frame's bindings (the
+/// listed slots, none if empty), group 1 from `entries`.
+#[allow(clippy::too_many_arguments)]
+fn far_pass(
+    ctx: &Context,
+    encoder: &mut wgpu::CommandEncoder,
+    frame_bindings: &FrameBindings<'_>,
+    label: &str,
+    pipeline: &wgpu::ComputePipeline,
+    frame_group: &[u32],
+    entries: &[(u32, wgpu::BindingResource<'_>)],
+    dispatch: Dispatch<'_>,
+    timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+) {
+    let g0 = (!frame_group.is_empty())
+        .then(|| frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), frame_group));
+    let g1 = bind_group(&ctx.device, label, &pipeline.get_bind_group_layout(1), entries);
+    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+    pass.set_pipeline(pipeline);
+    if let Some(g0) = &g0 {
+        pass.set_bind_group(0, g0, &[]);
+    }
+    pass.set_bind_group(1, &g1, &[]);
+    match dispatch {
+        Dispatch::Direct(x, y) => pass.dispatch_workgroups(x, y, 1),
+        Dispatch::Indirect(buffer) => pass.dispatch_workgroups_indirect(buffer, 0),
+    }
 }

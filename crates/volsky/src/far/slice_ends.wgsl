@@ -4,8 +4,8 @@
 #import common::types
 #import common::epipolar
 
-@group(0) @binding(0) var<uniform> far: FarParams;
-@group(0) @binding(1) var<storage, read_write> slice_records: array<SliceRecord>;
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var<storage, read_write> slice_records: array<SliceRecord>;
 
 @compute @workgroup_size(64, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
