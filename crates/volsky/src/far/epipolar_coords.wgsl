@@ -1,10 +1,10 @@
 // Compute pass: places the samples of every epipolar slice on the screen and
 // records where each one's ray march ends (the scene distance, or the
 // atmosphere's exit for sky samples; -1 for samples off the screen or on a
-// dropped slice) and where it starts (the atmosphere's entry, 0 inside it).
-// Texel (k, slice) of epipolar_coordinates holds (screen x, screen y, end
-// distance m, start distance m); end - start is the ray's length in the
-// atmosphere, what refinement and interpolation compare. With refinement on
+// dropped slice) and the log of its length in the atmosphere (from the
+// atmosphere's entry, or the camera inside it, to that end), which is what
+// refinement, interpolation and unwarp compare. Texel (k, slice) of
+// epipolar_coordinates holds (screen x, screen y, end distance m, log length). With refinement on
 // in-scattering enabled it also stores a coarse estimate of each sample's
 // in-scattered luminance (far.coarse_steps steps, shadow map tested directly).
 // Rust: far::Far.
@@ -69,6 +69,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             coarse = dot(s.inscatter, vec3<f32>(0.2126, 0.7152, 0.0722));
         }
     }
-    textureStore(epipolar_coordinates, vec2<u32>(k, slice), vec4<f32>(pos, end_distance, start_distance));
+    let log_length = log(max(end_distance - start_distance, 1e-3));
+    textureStore(epipolar_coordinates, vec2<u32>(k, slice), vec4<f32>(pos, end_distance, log_length));
     textureStore(coarse_inscatter, vec2<u32>(k, slice), vec4<f32>(coarse));
 }

@@ -21,11 +21,11 @@ fn sample_u(far: FarParams, k: u32) -> f32 {
     return epipolar_u_from_x(f32(k) / f32(far.samples_per_slice - 1u));
 }
 
-fn carried_source(at: vec2<u32>, distance: f32) -> Scattering {
+fn carried_source(at: vec2<u32>, log_length: f32) -> Scattering {
     var s: Scattering;
     s.inscatter = textureLoad(marched_inscatter, at, 0).rgb;
     s.transmittance = textureLoad(marched_transmittance, at, 0).rgb;
-    return carry_scattering(s, distance / march_length(textureLoad(epipolar_coordinates, at, 0)));
+    return carry_scattering(s, exp(log_length - textureLoad(epipolar_coordinates, at, 0).w));
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
@@ -46,9 +46,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if source.y != source.x {
             w = (sample_u(far, k) - sample_u(far, source.x)) / (sample_u(far, source.y) - sample_u(far, source.x));
         }
-        let d = march_length(textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0));
-        let a = carried_source(l, d);
-        let b = carried_source(r, d);
+        let log_length = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).w;
+        let a = carried_source(l, log_length);
+        let b = carried_source(r, log_length);
         inscatter = mix(a.inscatter, b.inscatter, w);
         level = mix(textureLoad(marched_inscatter, l, 0).a, textureLoad(marched_inscatter, r, 0).a, w);
         transmittance = mix(a.transmittance, b.transmittance, w);

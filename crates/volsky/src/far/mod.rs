@@ -458,7 +458,7 @@ impl Far {
             frame_bindings,
             "tree_check",
             &pipeline,
-            &[1, 3],
+            &[0, 1, 3],
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.epipolar_coordinates)),

@@ -22,8 +22,15 @@ const KIND_INTERPOLATED: u32 = 3u;
 @group(1) @binding(4) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 @group(1) @binding(5) var coarse_inscatter: texture_2d<f32>;
 
-// Lengths of the samples' rays in the atmosphere, -1 where invalid.
-var<workgroup> end_distances: array<f32, MAX_SAMPLES_PER_SLICE>;
+// Log lengths of the samples' rays in the atmosphere, INVALID_LOG_LENGTH
+// where invalid.
+var<workgroup> log_lengths: array<f32, MAX_SAMPLES_PER_SLICE>;
+
+const INVALID_LOG_LENGTH: f32 = -1.0e30;
+
+fn is_valid(log_length: f32) -> bool {
+    return log_length > 0.5 * INVALID_LOG_LENGTH;
+}
 var<workgroup> marked: array<u32, MAX_SAMPLES_PER_SLICE>;
 // Coarse in-scattered luminance per sample (negative where not computed).
 var<workgroup> coarse: array<f32, MAX_SAMPLES_PER_SLICE>;
@@ -37,10 +44,10 @@ fn is_inscatter_break(a: f32, b: f32, threshold: f32) -> bool {
 }
 
 fn is_break(a: f32, b: f32, threshold: f32) -> bool {
-    if (a > 0.0) != (b > 0.0) {
+    if is_valid(a) != is_valid(b) {
         return true;
     }
-    return a > 0.0 && abs(log(a) - log(b)) > threshold;
+    return is_valid(a) && abs(a - b) > threshold;
 }
 
 @compute @workgroup_size(REFINE_WORKGROUP_SIZE, 1, 1)
@@ -48,7 +55,8 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     let slice = wid.x;
     let n = far.samples_per_slice;
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
-        end_distances[k] = march_length(textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0));
+        let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
+        log_lengths[k] = select(INVALID_LOG_LENGTH, coords.w, is_valid_sample(coords));
         coarse[k] = textureLoad(coarse_inscatter, vec2<u32>(k, slice), 0).x;
     }
     workgroupBarrier();
@@ -56,18 +64,19 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     let inscatter_threshold = log(1.0 + far.inscatter_threshold);
     let use_inscatter = far.inscatter_threshold > 0.0;
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
-        let d = end_distances[k];
-        var m = d > 0.0 && (k % far.initial_sample_step == 0u || k == n - 1u);
-        if d > 0.0 && k > 0u && is_break(end_distances[k - 1u], d, threshold) {
+        let d = log_lengths[k];
+        let valid = is_valid(d);
+        var m = valid && (k % far.initial_sample_step == 0u || k == n - 1u);
+        if valid && k > 0u && is_break(log_lengths[k - 1u], d, threshold) {
             m = true;
         }
-        if d > 0.0 && k + 1u < n && is_break(d, end_distances[k + 1u], threshold) {
+        if valid && k + 1u < n && is_break(d, log_lengths[k + 1u], threshold) {
             m = true;
         }
-        if use_inscatter && d > 0.0 && k > 0u && is_inscatter_break(coarse[k - 1u], coarse[k], inscatter_threshold) {
+        if use_inscatter && valid && k > 0u && is_inscatter_break(coarse[k - 1u], coarse[k], inscatter_threshold) {
             m = true;
         }
-        if use_inscatter && d > 0.0 && k + 1u < n && is_inscatter_break(coarse[k], coarse[k + 1u], inscatter_threshold) {
+        if use_inscatter && valid && k + 1u < n && is_inscatter_break(coarse[k], coarse[k + 1u], inscatter_threshold) {
             m = true;
         }
         marked[k] = select(0u, 1u, m);
@@ -77,7 +86,7 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     var interpolated = 0u;
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
         var source = vec4<u32>(k, k, KIND_INVALID, 0u);
-        if end_distances[k] > 0.0 {
+        if is_valid(log_lengths[k]) {
             if marked[k] != 0u {
                 let initial = k % far.initial_sample_step == 0u || k == n - 1u;
                 source.z = select(KIND_REFINED, KIND_INITIAL, initial);
@@ -86,11 +95,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
             } else {
                 // Multiples of the initial step are marked, so both scans are short.
                 var left = k;
-                while left > 0u && marked[left] == 0u && end_distances[left - 1u] > 0.0 {
+                while left > 0u && marked[left] == 0u && is_valid(log_lengths[left - 1u]) {
                     left -= 1u;
                 }
                 var right = k;
-                while right + 1u < n && marked[right] == 0u && end_distances[right + 1u] > 0.0 {
+                while right + 1u < n && marked[right] == 0u && is_valid(log_lengths[right + 1u]) {
                     right += 1u;
                 }
                 if marked[left] == 0u {

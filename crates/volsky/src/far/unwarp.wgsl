@@ -37,13 +37,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let pixel = vec2<f32>(id.xy) + 0.5;
-    let dir = camera_ray_direction(frame, pixel);
-    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
+    // The ray's extent in the atmosphere; a surface pixel seen from inside
+    // the atmosphere needs no ray geometry for it.
     var end_distance = textureLoad(scene_distance, id.xy, 0).x;
-    if end_distance <= 0.0 {
-        end_distance = seg.t_end;
+    var start_distance = far.start_distance;
+    if end_distance <= 0.0 || length(frame.planet_center) > atmosphere.top_radius {
+        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), camera_ray_direction(frame, pixel));
+        if end_distance <= 0.0 {
+            end_distance = seg.t_end;
+        }
+        start_distance = max(seg.t_start, far.start_distance);
     }
-    let start_distance = max(seg.t_start, far.start_distance);
     let log_length = log(max(end_distance - start_distance, 1e-3));
     let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
     let s = pixel_slice_coordinate(far, pixel);
@@ -71,11 +75,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         for (var j = 0u; j < 2u; j += 1u) {
             let k = select(k0, k1, j == 1u);
             let w_sample = select(1.0 - wk, wk, j == 1u);
-            let sample_length = march_length(textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0));
-            if sample_length <= 0.0 || w_sample <= 0.0 {
+            let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
+            if !is_valid_sample(coords) || w_sample <= 0.0 {
                 continue;
             }
-            let log_ratio = log_length - log(sample_length);
+            let log_ratio = log_length - coords.w;
             let w_depth = max(0.0, 1.0 - abs(log_ratio) / cutoff);
             if w_depth <= 0.0 {
                 continue;
@@ -110,6 +114,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         fallback = 2.0;
         level = -1.0;
         var counts = tree_counters();
+        let dir = camera_ray_direction(frame, pixel);
         let r = integrate_far(dir, start_distance, end_distance, -1, far.far_steps, &counts);
         l = r.inscatter;
         t = r.transmittance;

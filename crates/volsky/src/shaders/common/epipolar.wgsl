@@ -140,11 +140,8 @@ fn pixel_sample_coordinate(far: FarParams, ends: SliceEnds, pixel: vec2<f32>) ->
     return vec2<f32>(epipolar_x_from_u(u) * f32(far.samples_per_slice - 1u), off_line);
 }
 
-// Length of a sample's ray in the atmosphere from its epipolar_coordinates
-// texel (x, y, end, start); -1 for invalid samples.
-fn march_length(coords: vec4<f32>) -> f32 {
-    if coords.z <= 0.0 {
-        return -1.0;
-    }
-    return max(coords.z - coords.w, 1e-3);
+// Whether an epipolar_coordinates texel (x, y, end, log length) is a valid
+// sample; its w is then the log of its ray's length in the atmosphere.
+fn is_valid_sample(coords: vec4<f32>) -> bool {
+    return coords.z > 0.0;
 }

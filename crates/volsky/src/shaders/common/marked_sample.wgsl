@@ -1,5 +1,5 @@
-// Depends on: types, ray, and the globals far, frame, epipolar_coordinates
-// (texture_2d<f32>).
+// Depends on: types, atmosphere, ray, and the globals far, frame, atmosphere,
+// epipolar_coordinates (texture_2d<f32>).
 
 // The ray of marked sample `entry` (slice * samples_per_slice + k) of the
 // march list: its slice and index, its direction and the interval to march.
@@ -18,7 +18,8 @@ fn marked_sample(entry: u32) -> MarkedSample {
     m.k = entry % far.samples_per_slice;
     let coords = textureLoad(epipolar_coordinates, vec2<u32>(m.k, m.slice), 0);
     m.dir = camera_ray_direction(frame, coords.xy);
-    m.t_start = coords.w;
+    let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), m.dir);
+    m.t_start = max(seg.t_start, far.start_distance);
     m.t_end = coords.z;
     return m;
 }
