@@ -251,8 +251,8 @@ fn gpu_brute_matches_cpu_reference_image() {
     }
 }
 
-/// No NaN or Inf in any pixel for suns from -10 to 90 degrees and cameras
-/// from 1 m to 100 km altitude.
+/// No NaN or Inf in any pixel, for either method, for suns from -10 to 90
+/// degrees and cameras from 1 m to 100 km altitude.
 #[test]
 fn no_nan_or_inf_across_sun_and_altitude() {
     let Some(ctx) = gpu() else { return };
@@ -267,10 +267,13 @@ fn no_nan_or_inf_across_sun_and_altitude() {
             scene.camera.position_m = [0.0, -21_000.0, altitude];
             scene.camera.pitch_deg = if altitude > 10_000.0 { -20.0 } else { 2.0 };
             scene.sun.elevation_deg = elevation;
-            let frame = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
-            let bad = frame.hdr.iter().filter(|v| !v.is_finite()).count();
-            assert_eq!(bad, 0, "{bad} non-finite values at altitude {altitude} m, sun {elevation} deg");
-            assert!(frame.hdr.iter().all(|&v| v >= 0.0), "negative radiance at {altitude} m, {elevation} deg");
+            for method in Method::ALL {
+                let frame = renderer.render(&scene, *method, &RenderOptions::default()).unwrap();
+                let bad = frame.hdr.iter().filter(|v| !v.is_finite()).count();
+                let case = format!("{} at altitude {altitude} m, sun {elevation} deg", method.name());
+                assert_eq!(bad, 0, "{bad} non-finite values, {case}");
+                assert!(frame.hdr.iter().all(|&v| v >= 0.0), "negative radiance, {case}");
+            }
         }
     }
 }
