@@ -464,6 +464,18 @@ mod tests {
         }
     }
 
+    /// Auto epipolar resolution: 1024 x 256 at 1080p, scaled with the diagonal.
+    #[test]
+    fn epipolar_resolution_scales_with_the_screen() {
+        let q = Quality::default();
+        assert_eq!(q.epipolar_resolution(1920, 1080), (1024, 256));
+        assert_eq!(q.epipolar_resolution(3840, 2160), (2048, 512));
+        let (s, n) = q.epipolar_resolution(320, 180);
+        assert!(s >= 64 && s % 8 == 0 && n >= 64 && n % 32 == 0, "{s} x {n}");
+        let fixed = Quality { slices: 300, samples_per_slice: 100, ..Quality::default() };
+        assert_eq!(fixed.epipolar_resolution(1920, 1080), (300, 100));
+    }
+
     #[test]
     fn tonemap_names_parse() {
         let s = Scene::from_toml("[output]\ntonemap = \"clamp\"\n", "t").unwrap();
