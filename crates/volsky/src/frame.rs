@@ -161,7 +161,8 @@ pub struct Renderer {
 struct LastFrame {
     atmosphere: wgpu::Buffer,
     frame: wgpu::Buffer,
-    far_setup: Option<FarSetup>,
+    /// Whether the frame used method volsky (so the far resources are its).
+    volsky: bool,
 }
 
 impl Renderer {
@@ -195,8 +196,9 @@ impl Renderer {
     /// min-max tree's visibility with the per-step shadow-map test.
     pub fn check_far_tree(&self) -> Result<crate::far::TreeCheck> {
         let last = self.last.as_ref().ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
-        let far_setup =
-            last.far_setup.as_ref().ok_or_else(|| Error::Gpu("the last frame did not use method volsky".into()))?;
+        if !last.volsky {
+            return Err(Error::Gpu("the last frame did not use method volsky".into()));
+        }
         let (_, _, terrain) = self.terrain.as_ref().expect("a frame was rendered");
         let bindings = FrameBindings {
             atmosphere: &last.atmosphere,
@@ -205,7 +207,7 @@ impl Renderer {
             shadow_map: &self.shadow_map.as_ref().expect("a frame was rendered").view,
             terrain_heights: &terrain.buffer,
         };
-        self.far.check_tree(&self.ctx, &bindings, far_setup)
+        self.far.check_tree(&self.ctx, &bindings)
     }
 
     fn check_limits(&self, scene: &Scene) -> Result<()> {
@@ -349,7 +351,8 @@ impl Renderer {
             Some(r) => Some(bytemuck::cast_slice(&r.read(&ctx)?).to_vec()),
             None => None,
         };
-        self.last = Some(LastFrame { atmosphere: atmosphere.clone(), frame: frame.clone(), far_setup });
+        self.last =
+            Some(LastFrame { atmosphere: atmosphere.clone(), frame: frame.clone(), volsky: far_setup.is_some() });
         let passes = self.timer.read(&ctx)?;
         let samples = match &far_setup {
             Some(f) => Some(self.far.read_stats(&ctx, f, scene.quality.steps)?),

@@ -45,7 +45,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if ends.valid && on_screen {
         let size = vec2<u32>(far.screen_size);
         let pixel = min(vec2<u32>(pos), size - 1u);
-        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), camera_ray_direction(frame, pos));
+        let dir = camera_ray_direction(frame, pos);
+        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
         start_distance = max(seg.t_start, far.start_distance);
         end_distance = textureLoad(scene_distance, pixel, 0).x;
         // Sky: the sample's own exit distance. The planet's sphere seen from
@@ -64,7 +65,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             // A coarse, shadowed estimate of the in-scattering for refinement
             // to find light-shaft edges (luminance, 550 nm weighted most).
             var counts = tree_counters();
-            let dir = camera_ray_direction(frame, pos);
             let s = integrate_far(dir, start_distance, end_distance, -1, far.coarse_steps, &counts);
             coarse = dot(s.inscatter, vec3<f32>(0.2126, 0.7152, 0.0722));
         }

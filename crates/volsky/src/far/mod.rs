@@ -127,6 +127,9 @@ struct Resources {
     shadow_lines: wgpu::Buffer,
     minmax_tree: wgpu::Buffer,
     slice_records: wgpu::Buffer,
+    /// The frame's GpuFar, written by `encode` and read by every far pass
+    /// (and by the debug view and tree check of the same frame).
+    far_uniform: wgpu::Buffer,
 }
 
 impl Resources {
@@ -166,6 +169,11 @@ impl Resources {
             march_args: buf("march_args", 12, storage | wgpu::BufferUsages::INDIRECT),
             shadow_lines: buf("shadow_lines", slices as u64 * 32, storage),
             slice_records: buf("slice_records", slices as u64 * 32, storage),
+            far_uniform: buf(
+                "far",
+                std::mem::size_of::<GpuFar>() as u64,
+                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            ),
             minmax_tree: buf("minmax_tree", slices as u64 * 2 * leaves as u64 * 8, storage),
         }
     }
@@ -230,7 +238,8 @@ impl Far {
             self.resources = Some(Resources::new(ctx, s, n, setup.tree_leaves));
         }
         let r = self.resources.as_ref().expect("resources were just made");
-        let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
+        ctx.queue.write_buffer(&r.far_uniform, 0, bytemuck::bytes_of(&GpuFar::from(setup)));
+        let far = &r.far_uniform;
         encoder.clear_buffer(&r.counters, 0, None);
 
         let (sx, sy) = workgroups(n, s);
@@ -390,7 +399,7 @@ impl Far {
             return;
         }
         let r = self.resources.as_ref().expect("a frame was encoded");
-        let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
+        let far = &r.far_uniform;
         let (px, py) = workgroups(volume.width, volume.height);
         far_pass(
             ctx,
@@ -433,16 +442,11 @@ impl Far {
     /// Replays the march steps of the last frame's marked samples and
     /// compares the tree's visibility with the per-step PCF test at each.
     /// Call after `Renderer::render` with method volsky, with that frame's
-    /// bindings and setup.
-    pub fn check_tree(
-        &self,
-        ctx: &Context,
-        frame_bindings: &FrameBindings<'_>,
-        setup: &FarSetup,
-    ) -> crate::Result<TreeCheck> {
+    /// bindings.
+    pub fn check_tree(&self, ctx: &Context, frame_bindings: &FrameBindings<'_>) -> crate::Result<TreeCheck> {
         let r = self.resources.as_ref().expect("a frame was encoded");
         let pipeline = compute_pipeline(&ctx.device, "tree_check");
-        let far = ctx.uniform_buffer("far", &GpuFar::from(setup));
+        let far = &r.far_uniform;
         let check = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tree_check counters"),
             size: 16,
