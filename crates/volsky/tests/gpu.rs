@@ -163,7 +163,18 @@ fn shared_wgsl_functions_match_their_rust_twins() {
         // Rays grazing the horizon may flip in f32; compare away from it.
         let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
         if (mu - mu_horizon).abs() > 1e-3 {
-            assert_eq!(g[20] == 1.0, ra::ray_intersects_ground(&atm, r, mu), "ground {ctx_msg}");
+            let hits = ra::ray_intersects_ground(&atm, r, mu);
+            assert_eq!(g[20] == 1.0, hits, "ground {ctx_msg}");
+            let half = 0.5
+                * if hits {
+                    ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu)
+                } else {
+                    ra::distance_to_top_atmosphere_boundary(&atm, r, mu)
+                };
+            let t_half = ra::get_transmittance_along_ray(&atm, &table, r, mu, half, hits);
+            for k in 0..3 {
+                assert!(close(g[21 + k], t_half[k], 3e-3, 3e-5), "t_half {ctx_msg} vs {t_half}");
+            }
         }
     }
 }
@@ -458,11 +469,11 @@ fn far_level_marches_few_rays_at_1080p() {
     assert!(s.shadow_map_fetches * 10 < s.brute_force_shadow_map_fetches, "{s:?}");
 }
 
-/// On the GPU, at every march step of every marked sample, the tree's
-/// visibility equals the per-step shadow-map test, over shadow maps of
-/// several suns and views.
+/// On the GPU, at every march step of every marked sample, the lit fraction
+/// from the tree's walk equals the PCF fetched at every leaf the step
+/// crosses, over shadow maps of several suns and views.
 #[test]
-fn gpu_tree_verdict_equals_per_step_test() {
+fn gpu_tree_lit_fraction_equals_per_leaf_test() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
     let mut scenes: Vec<(String, Scene)> = far_cases().into_iter().map(|(n, s, _)| (n.to_string(), s)).collect();
@@ -490,7 +501,7 @@ fn gpu_tree_verdict_equals_per_step_test() {
         eprintln!("{name}: {check:?}");
         assert_eq!(check.mismatched, 0, "{name}: {check:?}");
         total += check.checked;
-        // The tree should decide most steps without touching the map.
+        // Tree nodes should settle most steps without touching the map.
         assert!(check.decided_by_tree * 2 > check.checked, "{name}: {check:?}");
     }
     assert!(total > 10_000, "only {total} steps checked");

@@ -16,7 +16,9 @@ pub fn far_step_boundary(i: u32, steps: u32, span: f64) -> f64 {
     span * (i as f64 * (i + 1) as f64) / (steps as f64 * (steps + 1) as f64)
 }
 
-/// `light_visibility` stands for the tree (or shadow-map) lookup.
+/// `light_visibility(p0, p1)` is the lit fraction of the step from p0 to p1:
+/// the tree's walk (`minmax::tree_lit_fraction`) on a slice, or the point
+/// test at the step's middle for a fallback pixel.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_far(
     atm: &Atmosphere,
@@ -27,7 +29,7 @@ pub fn integrate_far(
     t_start: f64,
     t_end: f64,
     steps: u32,
-    light_visibility: &dyn Fn(DVec3) -> f64,
+    light_visibility: &dyn Fn(DVec3, DVec3) -> f64,
 ) -> Scattering {
     let mut result = Scattering { inscatter: DVec3::ZERO, transmittance: DVec3::ONE };
     if t_end <= t_start {
@@ -44,7 +46,7 @@ pub fn integrate_far(
         let to_p = p - planet_center;
         let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
-        let visibility = light_visibility(p);
+        let visibility = light_visibility(dir * t0, dir * t1);
         if visibility > 0.0 {
             let j = sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * visibility;
             result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
@@ -86,7 +88,8 @@ mod tests {
         let sun = DVec3::new(0.0, 0.99, 0.14).normalize();
         let dir = DVec3::new(0.1, 0.995, 0.02).normalize();
         let lit = |p: DVec3| if (p.y / 3_000.0).sin() > 0.0 { 1.0 } else { 0.0 };
-        let a = integrate_far(&atm, &table, planet_center, sun, dir, 0.0, 60_000.0, 4096, &lit);
+        let lit_step = |a: DVec3, b: DVec3| lit((a + b) * 0.5);
+        let a = integrate_far(&atm, &table, planet_center, sun, dir, 0.0, 60_000.0, 4096, &lit_step);
         let b =
             integrate_single_scattering(&atm, &table, planet_center, sun, DVec3::ZERO, dir, 0.0, 60_000.0, 8192, &lit);
         let rel = ((a.inscatter - b.inscatter) / b.inscatter).abs().max_element();

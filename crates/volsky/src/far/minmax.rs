@@ -11,9 +11,15 @@
 //! shadowed by every tap; otherwise the finest level falls back to the PCF
 //! itself. So the tree's visibility equals the per-step shadow-map test,
 //! sample for sample.
+//!
+//! The march asks for more than points: `tree_lit_fraction` walks a whole
+//! step's stretch of the line, settling it node by node and fetching the PCF
+//! only at undecided leaves, so a step's lit fraction is resolved at the
+//! tree's leaf resolution however long the step is. It equals the PCF taken
+//! at every leaf the step crosses (`per_leaf_lit_fraction`).
 
 use crate::reference::shadow::{shadow_map_pcf, ShadowMapData};
-use glam::DVec2;
+use glam::{DVec2, DVec3};
 
 /// Slack (texels) added around each leaf's stretch of line.
 pub const LEAF_MARGIN_TEXELS: f64 = 0.01;
@@ -149,6 +155,127 @@ pub fn tree_visibility(
     (shadow_map_pcf(map, texel, depth), levels + 2)
 }
 
+/// Fraction of the ray section from shadow-map coordinates `a` to `b`
+/// (texels xy, biased depth z) that the sun lights, from the tree: walking
+/// the section along the line, a node whose [min, max] decides the depths
+/// over its stretch of the section settles that stretch, and an undecided
+/// leaf takes the PCF at the middle of its stretch. Stretches off the tree
+/// are off the map, so lit. A section that projects to (nearly) a point
+/// takes the point query at its middle. The cache carries the last deciding
+/// node from one section of a ray to the next.
+#[allow(clippy::too_many_arguments)]
+pub fn tree_lit_fraction(
+    map: &ShadowMapData<'_>,
+    tree: &[[f32; 2]],
+    line: &ShadowLine,
+    leaves: u32,
+    a: DVec3,
+    b: DVec3,
+    cache: &mut NodeCache,
+    stats: &mut TreeStats,
+) -> f64 {
+    let Some(sec) = LineSection::new(line, leaves, a, b) else {
+        let m = (a + b) * 0.5;
+        return tree_visibility(map, tree, line, leaves, m.truncate(), m.z, cache, stats).0;
+    };
+    let levels = leaves.trailing_zeros();
+    let (lo, hi) = (sec.lo, sec.hi);
+    let mut lit = sec.off_tree();
+    let mut c = lo;
+    let mut leaf = (lo as u32).min(leaves - 1);
+    let mut level = levels;
+    if cache.valid && (leaf >> cache.level) == cache.index {
+        level = (cache.level + 1).min(levels);
+    }
+    let mut iterations = 0;
+    while c < hi && iterations < 8 * leaves {
+        iterations += 1;
+        let index = leaf >> level;
+        let [min, max] = tree[(level_offset(leaves, level) + index) as usize];
+        stats.nodes_visited += 1;
+        let e = (((index + 1) << level) as f64).min(hi);
+        let (zc, ze) = (sec.depth_at(c), sec.depth_at(e));
+        let v = if zc.max(ze) <= min as f64 {
+            1.0
+        } else if zc.min(ze) > max as f64 {
+            0.0
+        } else if level == 0 {
+            let m = 0.5 * (c + e);
+            stats.shadow_map_fetches += 4;
+            shadow_map_pcf(map, line.origin + line.step * m, sec.depth_at(m))
+        } else {
+            level -= 1;
+            continue;
+        };
+        *cache = NodeCache { level, index, min, max, valid: true };
+        lit += v * (e - c);
+        c = e;
+        leaf = (index + 1) << level;
+        level = leaf.trailing_zeros().min(levels);
+    }
+    lit / sec.ds
+}
+
+/// The same fraction by brute force: the PCF at the middle of the section's
+/// stretch over every leaf it crosses, weighted by the stretch's length.
+/// This is what `tree_lit_fraction` must equal.
+pub fn per_leaf_lit_fraction(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32, a: DVec3, b: DVec3) -> f64 {
+    let Some(sec) = LineSection::new(line, leaves, a, b) else {
+        let (m, n) = ((a + b) * 0.5, map.size as f64);
+        let inside = m.x >= 0.0 && m.y >= 0.0 && m.x <= n && m.y <= n;
+        return if inside { shadow_map_pcf(map, m.truncate(), m.z) } else { 1.0 };
+    };
+    let mut lit = sec.off_tree();
+    let mut c = sec.lo;
+    while c < sec.hi {
+        let e = (c.floor() + 1.0).min(sec.hi);
+        let m = 0.5 * (c + e);
+        lit += shadow_map_pcf(map, line.origin + line.step * m, sec.depth_at(m)) * (e - c);
+        c = e;
+    }
+    lit / sec.ds
+}
+
+/// A ray section on a slice's line, in leaves: s0 .. s0 + ds with the depth
+/// linear along it, and the part lo .. hi of it that the tree covers.
+struct LineSection {
+    s0: f64,
+    ds: f64,
+    z0: f64,
+    slope: f64,
+    lo: f64,
+    hi: f64,
+}
+
+impl LineSection {
+    /// None where the section projects to (nearly) a point, or the line is
+    /// not valid: a point query then.
+    fn new(line: &ShadowLine, leaves: u32, a: DVec3, b: DVec3) -> Option<Self> {
+        let inv = 1.0 / line.step.length_squared();
+        let s_a = (a.truncate() - line.origin).dot(line.step) * inv;
+        let s_b = (b.truncate() - line.origin).dot(line.step) * inv;
+        let ds = (s_b - s_a).abs();
+        if !line.valid || ds < SECTION_POINT_LEAVES {
+            return None;
+        }
+        let (s0, z0, z1) = if s_b < s_a { (s_b, b.z, a.z) } else { (s_a, a.z, b.z) };
+        let n = leaves as f64;
+        Some(LineSection { s0, ds, z0, slope: (z1 - z0) / ds, lo: s0.clamp(0.0, n), hi: (s0 + ds).clamp(0.0, n) })
+    }
+
+    fn depth_at(&self, s: f64) -> f64 {
+        self.z0 + self.slope * (s - self.s0)
+    }
+
+    /// The length off the tree: off the map, so lit.
+    fn off_tree(&self) -> f64 {
+        self.ds - (self.hi - self.lo)
+    }
+}
+
+/// Sections shorter than this (in leaves) along the line are point queries.
+pub const SECTION_POINT_LEAVES: f64 = 1e-3;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -179,6 +306,56 @@ mod tests {
         depth
     }
 
+    /// A random shadow map of 2^size_log2 texels a side, a slice line from
+    /// `camera` (in map sizes) at `angle`, and its tree.
+    struct Case {
+        depth: Vec<f32>,
+        size: u32,
+        cam: DVec2,
+        dir: DVec2,
+        line: ShadowLine,
+        tree: Vec<[f32; 2]>,
+    }
+
+    fn case(seed: u64, size_log2: u32, camera: (f64, f64), angle: f64) -> Case {
+        let size = 1u32 << size_log2;
+        let depth = shadow_map(size, seed);
+        let n = size as f64;
+        let cam = DVec2::new(camera.0, camera.1) * n;
+        let dir = DVec2::new(angle.cos(), angle.sin());
+        let line = slice_shadow_line(cam, cam + dir * n, size, size);
+        let tree = build_tree(&ShadowMapData { depth: &depth, size }, &line, size);
+        Case { depth, size, cam, dir, line, tree }
+    }
+
+    /// A ray over a random map: the map's seed and size, the camera (in map
+    /// sizes) and the line's angle, and the depth along the ray z0 + dz t for
+    /// t in 0 .. 1 over `reach` map sizes.
+    #[derive(Debug, Clone, Copy)]
+    struct RandomRay {
+        seed: u64,
+        size_log2: u32,
+        camera: (f64, f64),
+        angle: f64,
+        z0: f64,
+        dz: f64,
+        reach: f64,
+    }
+
+    prop_compose! {
+        fn random_ray()(
+            seed in any::<u64>(),
+            size_log2 in 3u32..7,
+            camera in (-0.5f64..1.5, -0.5f64..1.5),
+            angle in 0.0f64..std::f64::consts::TAU,
+            z0 in 0.0f64..1.0,
+            dz in -1.0f64..1.0,
+            reach in 0.1f64..2.0,
+        ) -> RandomRay {
+            RandomRay { seed, size_log2, camera, angle, z0, dz, reach }
+        }
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(300))]
 
@@ -187,24 +364,13 @@ mod tests {
         /// growing steps as the far level marches them).
         #[test]
         fn tree_verdict_equals_per_step_test(
-            seed in any::<u64>(),
-            size_log2 in 3u32..7,
-            camera in (-0.5f64..1.5, -0.5f64..1.5),
-            angle in 0.0f64..std::f64::consts::TAU,
-            z0 in 0.0f64..1.0,
-            dz in -1.0f64..1.0,
-            reach in 0.1f64..2.0,
+            ray in random_ray(),
             wobble in -0.004f64..0.004,
         ) {
-            let size = 1u32 << size_log2;
-            let depth = shadow_map(size, seed);
+            let RandomRay { seed, size_log2, camera, angle, z0, dz, reach } = ray;
+            let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
             let map = ShadowMapData { depth: &depth, size };
-            let n = size as f64;
-            let cam = DVec2::new(camera.0, camera.1) * n;
-            let dir = DVec2::new(angle.cos(), angle.sin());
-            let leaves = size;
-            let line = slice_shadow_line(cam, cam + dir * n, size, leaves);
-            let tree = build_tree(&map, &line, leaves);
+            let (n, leaves) = (size as f64, size);
             let mut cache = NodeCache::default();
             let mut stats = TreeStats::default();
             let steps = 32;
@@ -220,8 +386,47 @@ mod tests {
                 prop_assert_eq!(v, expected, "sample {} at {} depth {}", i, texel, z);
             }
         }
+
+        /// For random rays over random shadow maps, walking the tree gives
+        /// every section's lit fraction exactly as the per-leaf PCF does
+        /// (24 consecutive growing sections per ray, the cache carried along
+        /// as the march carries it), and never more fetches.
+        #[test]
+        fn tree_lit_fraction_equals_per_leaf_test(
+            ray in random_ray(),
+            backwards in any::<bool>(),
+        ) {
+            let RandomRay { seed, size_log2, camera, angle, z0, dz, reach } = ray;
+            let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
+            let map = ShadowMapData { depth: &depth, size };
+            let (n, leaves) = (size as f64, size);
+            let mut cache = NodeCache::default();
+            let mut stats = TreeStats::default();
+            let steps = 24;
+            let point = |i: u32| {
+                let t = i as f64 * (i as f64 + 1.0) / (steps as f64 * (steps as f64 + 1.0));
+                let t = if backwards { 1.0 - t } else { t };
+                let texel = cam + dir * (t * reach * n * 1.5);
+                texel.extend((z0 + dz * t).clamp(0.0, 1.0) - 0.002)
+            };
+            let mut leaf_fetches = 0u64;
+            for i in 0..steps {
+                let (a, b) = (point(i), point(i + 1));
+                let f = tree_lit_fraction(&map, &tree, &line, leaves, a, b, &mut cache, &mut stats);
+                let expected = per_leaf_lit_fraction(&map, &line, leaves, a, b);
+                prop_assert!((f - expected).abs() <= 1e-9, "section {} from {} to {}: {} vs {}", i, a, b, f, expected);
+                prop_assert!((0.0..=1.0).contains(&f));
+                let crossed = ((a.truncate() - line.origin).dot(line.step) / line.step.length_squared()).floor()
+                    - ((b.truncate() - line.origin).dot(line.step) / line.step.length_squared()).floor();
+                leaf_fetches += 4 * (crossed.abs() as u64 + 1);
+            }
+            prop_assert!(stats.shadow_map_fetches <= leaf_fetches, "{:?} > {}", stats, leaf_fetches);
+        }
     }
 
+    /// Depth 0.05 is in front of everything on the map: every query is lit,
+    /// decided near the root without a fetch, and the cache keeps the node
+    /// visits to a handful.
     #[test]
     fn the_tree_saves_fetches_on_a_simple_map() {
         let size = 256;
@@ -234,11 +439,23 @@ mod tests {
         let (mut cache, mut stats) = (NodeCache::default(), TreeStats::default());
         for i in 0..256 {
             let texel = cam + dir * (i as f64);
-            tree_visibility(&map, &tree, &line, size, texel, 0.05, &mut cache, &mut stats);
+            let (v, _) = tree_visibility(&map, &tree, &line, size, texel, 0.05, &mut cache, &mut stats);
+            assert_eq!(v, 1.0);
         }
-        // Depth 0.05 is in front of everything: the root decides once and the
-        // cache answers the rest without fetching.
+        // The root decides once and the cache answers the rest.
         assert_eq!(stats.shadow_map_fetches, 0);
-        assert!(stats.nodes_visited <= 4, "{stats:?}");
+        assert!(stats.nodes_visited <= 4, "points: {stats:?}");
+        let (mut cache, mut stats) = (NodeCache::default(), TreeStats::default());
+        let mut lit = 0.0;
+        for i in 0..16 {
+            let a = (cam + dir * (10.0 * i as f64)).extend(0.05);
+            let b = (cam + dir * (10.0 * (i + 1) as f64)).extend(0.05);
+            lit += tree_lit_fraction(&map, &tree, &line, size, a, b, &mut cache, &mut stats);
+        }
+        // Each section is settled by the root or, resuming from the cache,
+        // by a node just below it that it walks across.
+        assert_eq!(lit, 16.0);
+        assert_eq!(stats.shadow_map_fetches, 0);
+        assert!(stats.nodes_visited <= 32, "sections: {stats:?}");
     }
 }

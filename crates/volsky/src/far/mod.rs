@@ -440,7 +440,8 @@ impl Far {
     }
 
     /// Replays the march steps of the last frame's marked samples and
-    /// compares the tree's visibility with the per-step PCF test at each.
+    /// compares, at each, the tree's lit fraction with the PCF fetched at
+    /// every leaf the step crosses.
     /// Call after `Renderer::render` with method volsky, with that frame's
     /// bindings.
     pub fn check_tree(&self, ctx: &Context, frame_bindings: &FrameBindings<'_>) -> crate::Result<TreeCheck> {
@@ -504,11 +505,11 @@ impl Far {
 /// What `Far::check_tree` found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct TreeCheck {
-    /// March steps inside the shadow map that were compared.
+    /// March steps touching the shadow map that were compared.
     pub checked: u64,
-    /// Steps where the tree's visibility differs from the per-step PCF test.
+    /// Steps where the tree's lit fraction differs from the per-leaf PCF's.
     pub mismatched: u64,
-    /// Steps that a tree node decided without fetching the shadow map.
+    /// Steps that tree nodes decided without fetching the shadow map.
     pub decided_by_tree: u64,
 }
 

@@ -1,7 +1,8 @@
 // Compute pass for tests (indirect, like the march): walks the same steps as
-// the march for every marked sample and compares, at every step inside the
-// shadow map, the min-max tree's visibility with the per-step PCF test.
-// Counts checked steps, mismatches and steps a tree node decided.
+// the march for every marked sample and compares, at every step that crosses
+// the tree's line, the tree's lit fraction (tree_lit_fraction) with the PCF
+// fetched at every leaf the step crosses (per_leaf_lit_fraction). Counts
+// checked steps, mismatches and steps decided without a fetch.
 // Rust: far::Far::check_tree.
 
 #import common::types
@@ -23,6 +24,28 @@
 @group(1) @binding(5) var<storage, read> counters: array<u32, FAR_COUNTERS>;
 @group(1) @binding(6) var<storage, read_write> check: array<atomic<u32>, 4>;
 
+// The brute-force twin of tree_lit_fraction: the PCF at the middle of the
+// section's stretch over every leaf it crosses, weighted by its length.
+// Twin: far::minmax::per_leaf_lit_fraction.
+fn per_leaf_lit_fraction(slice: u32, a: vec3<f32>, b: vec3<f32>) -> f32 {
+    let line = shadow_lines[slice];
+    let sec = line_section(line, a, b);
+    if !sec.ranged {
+        let m = 0.5 * (a + b);
+        return select(1.0, shadow_map_pcf(shadow_map, frame.shadow_map_size, m.xy, m.z), on_shadow_map(m.xy));
+    }
+    var lit = sec.ds - (sec.hi - sec.lo);
+    var c = sec.lo;
+    for (var iterations = 0u; c < sec.hi && iterations <= far.tree_leaves; iterations += 1u) {
+        let e = min(floor(c) + 1.0, sec.hi);
+        let m = 0.5 * (c + e);
+        lit += shadow_map_pcf(shadow_map, frame.shadow_map_size, line.origin + line.step * m, section_depth(sec, m))
+            * (e - c);
+        c = e;
+    }
+    return lit / sec.ds;
+}
+
 @compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= counters[COUNTER_RAY_MARCHED] {
@@ -36,19 +59,22 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var checked = 0u;
     var mismatched = 0u;
     var decided = 0u;
+    var c0 = shadow_map_coords(frame, m.dir * m.t_start);
     for (var i = 0u; i < far.far_steps && span > 0.0; i += 1u) {
-        let t0 = m.t_start + far_step_boundary(i, far.far_steps, span);
         let t1 = m.t_start + far_step_boundary(i + 1u, far.far_steps, span);
-        let c = shadow_map_coords(frame, m.dir * (0.5 * (t0 + t1)));
-        if c.w == 0.0 {
-            continue;
-        }
+        let c1 = shadow_map_coords(frame, m.dir * t1);
         let fetches = counts.shadow_map_fetches;
-        let v_tree = tree_visibility(m.slice, c.xy, c.z, &cache, &counts);
-        let v_step = shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
-        checked += 1u;
-        mismatched += select(0u, 1u, v_tree != v_step);
-        decided += select(0u, 1u, counts.shadow_map_fetches == fetches);
+        let v_tree = tree_lit_fraction(m.slice, c0.xyz, c1.xyz, &cache, &counts);
+        let v_leaves = per_leaf_lit_fraction(m.slice, c0.xyz, c1.xyz);
+        // Only steps that touch the map say anything.
+        if c0.w != 0.0 || c1.w != 0.0 {
+            checked += 1u;
+            // The walk sums whole nodes where the brute force sums leaves:
+            // the same terms, in another order and grouping.
+            mismatched += select(0u, 1u, abs(v_tree - v_leaves) > 1e-4);
+            decided += select(0u, 1u, counts.shadow_map_fetches == fetches);
+        }
+        c0 = c1;
     }
     atomicAdd(&check[0], checked);
     atomicAdd(&check[1], mismatched);

@@ -1,9 +1,12 @@
 // Compute pass: back to the screen. Each pixel finds the two slices around it
-// and, on each, the two samples around its projection; it blends them with
-// bilinear weights times a bilateral weight on the rays' lengths in the
-// atmosphere (log ratio, zero beyond twice the refinement threshold), each
-// sample first carried to the pixel's length (carry_scattering). A pixel left with no valid weight
-// is ray-marched on its own (fallback, counted). Rust: far::Far.
+// and, on each, the two samples around its projection; it blends their
+// in-scattering with bilinear weights times a bilateral weight on the rays'
+// lengths in the atmosphere (log ratio, zero beyond twice the refinement
+// threshold), each sample first carried to the pixel's length
+// (carry_scattering). Shadows do not change transmittance, so the pixel's
+// own comes exact from the optical depth table (get_transmittance_along_ray)
+// rather than from its neighbours. A pixel left with no valid weight is
+// ray-marched on its own (fallback, counted). Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -53,7 +56,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let s = pixel_slice_coordinate(far, pixel);
     let s0 = floor(s);
     var l = vec3<f32>(0.0);
-    var t = vec3<f32>(0.0);
+    var t = vec3<f32>(1.0);
     var total = 0.0;
     var level = 0.0;
     for (var side = 0u; side < 2u; side += 1u) {
@@ -93,7 +96,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 sample = carry_scattering(sample, exp(log_ratio));
             }
             l += w * sample.inscatter;
-            t += w * sample.transmittance;
             level += w * inscatter_level.a;
             total += w;
         }
@@ -103,8 +105,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var fallback = 1.0;
     if total >= MIN_TOTAL_WEIGHT {
         l /= total;
-        t /= total;
         level /= total;
+        let dir = camera_ray_direction(frame, pixel);
+        let p0 = dir * start_distance - frame.planet_center;
+        let r0 = length(p0);
+        let mu0 = dot(p0, dir) / r0;
+        t = get_transmittance_along_ray(atmosphere, optical_depth_lut, r0, mu0, end_distance - start_distance,
+            ray_intersects_ground(atmosphere, r0, mu0));
     } else if end_distance <= start_distance {
         // The ray misses the atmosphere (space): nothing to march.
         l = vec3<f32>(0.0);

@@ -12,8 +12,9 @@ use wgpu::util::DeviceExt;
 /// 0..3 layer densities (Rayleigh, Mie, ozone), 3 Rayleigh phase, 4 Mie phase,
 /// 5..7 table uv, 7..9 (r, mu) back from uv, 9..12 table columns,
 /// 12..15 transmittance to the sun, 15..18 transmittance to the top,
-/// 18 distance to top, 19 distance to bottom, 20 ray hits ground (0/1).
-pub const PROBE_OUTPUTS: usize = 21;
+/// 18 distance to top, 19 distance to bottom, 20 ray hits ground (0/1),
+/// 21..24 transmittance along the ray over half its length in the atmosphere.
+pub const PROBE_OUTPUTS: usize = 24;
 
 /// The optical depth table for one atmosphere plus the probe pipelines.
 pub struct Probe {

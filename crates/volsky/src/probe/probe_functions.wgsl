@@ -29,6 +29,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let column = get_optical_depth_to_top_atmosphere_boundary(atmosphere, optical_depth_lut, r, mu);
     let t_sun = get_transmittance_to_sun(atmosphere, optical_depth_lut, r, mu_s);
     let t_top = get_transmittance_to_top_atmosphere_boundary(atmosphere, optical_depth_lut, r, mu);
+    let hits = ray_intersects_ground(atmosphere, r, mu);
+    let half = 0.5 * select(distance_to_top_atmosphere_boundary(atmosphere, r, mu),
+        distance_to_bottom_atmosphere_boundary(atmosphere, r, mu), hits);
+    let t_half = get_transmittance_along_ray(atmosphere, optical_depth_lut, r, mu, half, hits);
     let values = array<f32, PROBE_OUTPUTS>(
         densities.x, densities.y, densities.z,
         rayleigh_phase_function(nu), mie_phase_function(atmosphere.mie_g, nu),
@@ -38,7 +42,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         t_top.x, t_top.y, t_top.z,
         distance_to_top_atmosphere_boundary(atmosphere, r, mu),
         distance_to_bottom_atmosphere_boundary(atmosphere, r, mu),
-        select(0.0, 1.0, ray_intersects_ground(atmosphere, r, mu)),
+        select(0.0, 1.0, hits),
+        t_half.x, t_half.y, t_half.z,
     );
     for (var k = 0u; k < PROBE_OUTPUTS; k += 1u) {
         outputs[i * PROBE_OUTPUTS + k] = values[k];

@@ -174,6 +174,31 @@ pub fn get_transmittance_to_top_atmosphere_boundary(
     transmittance_from_optical_depth(atm, get_optical_depth_to_top_atmosphere_boundary(atm, lut, r, mu))
 }
 
+/// Transmittance over the first `d` metres of the ray from (r, mu), from two
+/// table lookups (Bruneton 2017): the ratio of the transmittances to the top
+/// of the atmosphere from both ends, taken looking down (-mu) when the ray
+/// meets the ground sphere so that neither lookup crosses the planet.
+pub fn get_transmittance_along_ray(
+    atm: &Atmosphere,
+    lut: &OpticalDepthTable,
+    r: f64,
+    mu: f64,
+    d: f64,
+    hits_ground: bool,
+) -> DVec3 {
+    let r_d = (d * d + 2.0 * r * mu * d + r * r).sqrt().clamp(atm.bottom_radius_m, atm.top_radius_m);
+    let mu_d = clamp_cosine((r * mu + d) / r_d);
+    let r0 = r.min(atm.top_radius_m);
+    let column = if hits_ground {
+        get_optical_depth_to_top_atmosphere_boundary(atm, lut, r_d, -mu_d)
+            - get_optical_depth_to_top_atmosphere_boundary(atm, lut, r0, -mu)
+    } else {
+        get_optical_depth_to_top_atmosphere_boundary(atm, lut, r0, mu)
+            - get_optical_depth_to_top_atmosphere_boundary(atm, lut, r_d, mu_d)
+    };
+    transmittance_from_optical_depth(atm, column.max(DVec3::ZERO))
+}
+
 /// The smoothstep factor of get_transmittance_to_sun: fraction of the sun
 /// disk above the horizon.
 pub fn sun_visible_fraction(atm: &Atmosphere, r: f64, mu_s: f64) -> f64 {
@@ -234,6 +259,50 @@ pub fn table_worst_relative_error(atm: &Atmosphere, table: &OpticalDepthTable) -
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Transmittance along rays from the table (two lookups) against direct
+    /// integration of the extinction, for rays up, level, down to the
+    /// ground and grazing it, over lengths from 200 m to the ray's end.
+    #[test]
+    fn transmittance_along_ray_matches_direct_integration() {
+        let atm = Atmosphere::default();
+        let table = OpticalDepthTable::build(&atm);
+        let mut worst: f64 = 0.0;
+        for &h in &[2.0, 300.0, 1_500.0, 9_000.0, 40_000.0] {
+            let r = atm.bottom_radius_m + h;
+            let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
+            for &mu in &[1.0, 0.3, 0.05, 0.0, mu_horizon + 2e-3, mu_horizon - 2e-3, -0.2, -1.0] {
+                let hits = ray_intersects_ground(&atm, r, mu);
+                let end = if hits {
+                    distance_to_bottom_atmosphere_boundary(&atm, r, mu)
+                } else {
+                    distance_to_top_atmosphere_boundary(&atm, r, mu)
+                };
+                for &f in &[0.0, 0.001, 0.05, 0.3, 0.7, 1.0] {
+                    let d = (end * f).max(200.0f64.min(end));
+                    let steps = 4000;
+                    let dx = d / steps as f64;
+                    let mut tau = DVec3::ZERO;
+                    for i in 0..steps {
+                        let x = (i as f64 + 0.5) * dx;
+                        let r_x = (x * x + 2.0 * r * mu * x + r * r).sqrt();
+                        tau += get_extinction(&atm, get_layer_densities(&atm, r_x - atm.bottom_radius_m)) * dx;
+                    }
+                    let exact = DVec3::new((-tau.x).exp(), (-tau.y).exp(), (-tau.z).exp());
+                    let lut = get_transmittance_along_ray(&atm, &table, r, mu, d, hits);
+                    for c in 0..3 {
+                        if exact[c] > 1e-3 {
+                            let err = (lut[c] - exact[c]).abs() / exact[c];
+                            // Each lookup carries the table's own error (0.4 % at worst).
+                            assert!(err < 0.01, "h {h} mu {mu} d {d}: {lut} vs {exact}");
+                            worst = worst.max(err);
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("worst relative transmittance error along rays: {worst:.5}");
+    }
 
     /// Zenith optical depth of the exponential layers in closed form:
     /// sum beta_i H_i (1 - exp(-(top - R) / H_i)); the ozone tent's column is

@@ -124,6 +124,27 @@ fn get_transmittance_to_top_atmosphere_boundary(
     return transmittance_from_optical_depth(atm, get_optical_depth_to_top_atmosphere_boundary(atm, lut, r, mu));
 }
 
+// Transmittance over the first d metres of the ray from (r, mu), from two
+// table lookups (Bruneton 2017): the ratio of the transmittances to the top
+// of the atmosphere from both ends, taken looking down (-mu) when the ray
+// meets the ground sphere, so that neither lookup crosses the planet.
+fn get_transmittance_along_ray(
+    atm: AtmosphereParams, lut: texture_2d<f32>, r: f32, mu: f32, d: f32, hits_ground: bool
+) -> vec3<f32> {
+    let r_d = clamp(sqrt(d * d + 2.0 * r * mu * d + r * r), atm.bottom_radius, atm.top_radius);
+    let mu_d = clamp_cosine((r * mu + d) / r_d);
+    let r0 = min(r, atm.top_radius);
+    var column: vec3<f32>;
+    if hits_ground {
+        column = get_optical_depth_to_top_atmosphere_boundary(atm, lut, r_d, -mu_d)
+            - get_optical_depth_to_top_atmosphere_boundary(atm, lut, r0, -mu);
+    } else {
+        column = get_optical_depth_to_top_atmosphere_boundary(atm, lut, r0, mu)
+            - get_optical_depth_to_top_atmosphere_boundary(atm, lut, r_d, mu_d);
+    }
+    return transmittance_from_optical_depth(atm, max(column, vec3<f32>(0.0)));
+}
+
 // Transmittance of sunlight reaching (r, mu_s), with the planet's shadow: the
 // fraction of the sun disk above the horizon, approximated by a smoothstep
 // over the disk's angular size (Bruneton 2017).

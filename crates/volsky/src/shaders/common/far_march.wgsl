@@ -1,9 +1,12 @@
 // The far level's ray march (Algorithm 1, level L2): far.far_steps steps that
 // grow linearly and sum exactly to t_end - t_start,
 //   step_i = (t_end - t_start) 2 (i + 1) / (T2 (T2 + 1)),
-// with the sun's visibility from the slice's min-max tree (slice >= 0) or
-// from the shadow map directly (slice < 0, the unwarp's fallback). Shadowed
-// steps only attenuate; the march stops once the transmittance is ~0.
+// each weighted by its lit fraction: on a slice (slice >= 0) the walk of the
+// slice's min-max tree over the step's whole stretch of shadow map
+// (tree_lit_fraction), so shafts are resolved at the shadow map's resolution
+// whatever the step length; for the unwarp's fallback (slice < 0) the PCF at
+// the step's middle. Shadowed steps only attenuate; the march stops once the
+// transmittance is ~0.
 // Twin: far::march::integrate_far.
 //
 // Depends on: types, math, atmosphere, shadow, minmax, scattering, and the globals atmosphere, frame, far,
@@ -35,6 +38,7 @@ fn integrate_far(
     let span = t_end - t_start;
     var cache: NodeCache;
     cache.valid = false;
+    var c0 = shadow_map_coords(frame, dir * t_start);
     for (var i = 0u; i < steps; i += 1u) {
         let t0 = t_start + far_step_boundary(i, steps, span);
         let t1 = t_start + far_step_boundary(i + 1u, steps, span);
@@ -43,12 +47,14 @@ fn integrate_far(
         let to_p = p - frame.planet_center;
         let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
         let sigma_t = get_extinction(atmosphere, densities);
-        let c = shadow_map_coords(frame, p);
         var visibility = 1.0;
-        if c.w != 0.0 {
-            if slice >= 0 {
-                visibility = tree_visibility(u32(slice), c.xy, c.z, &cache, counters);
-            } else {
+        if slice >= 0 {
+            let c1 = shadow_map_coords(frame, dir * t1);
+            visibility = tree_lit_fraction(u32(slice), c0.xyz, c1.xyz, &cache, counters);
+            c0 = c1;
+        } else {
+            let c = shadow_map_coords(frame, p);
+            if c.w != 0.0 {
                 (*counters).shadow_map_fetches += 4u;
                 visibility = shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
             }

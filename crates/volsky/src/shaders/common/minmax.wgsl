@@ -1,4 +1,5 @@
-// Visible factor culling: traversal of a slice's 1D min-max tree.
+// Visible factor culling: traversal of a slice's 1D min-max tree, at a
+// point (tree_visibility) or over a march step (tree_lit_fraction).
 // Twin: far::minmax::tree_visibility.
 //
 // Depends on: types, shadow, and these globals of the entry file:
@@ -100,4 +101,120 @@ fn tree_visibility(
     }
     (*counters).shadow_map_fetches += 4u;
     return shadow_map_pcf(shadow_map, frame.shadow_map_size, texel, depth);
+}
+
+// Sections shorter than this (in leaves) along the line are point queries.
+const SECTION_POINT_LEAVES: f32 = 1e-3;
+
+// A ray section on a slice's line, in leaves: s0 .. s0 + ds with the depth
+// linear along it, and the part lo .. hi of it that the tree covers. Not
+// `ranged` where it projects to (nearly) a point or the line is not valid:
+// a point query then. Twin: far::minmax::LineSection.
+struct LineSection {
+    s0: f32,
+    ds: f32,
+    z0: f32,
+    slope: f32,
+    lo: f32,
+    hi: f32,
+    ranged: bool,
+}
+
+fn line_section(line: ShadowLine, a: vec3<f32>, b: vec3<f32>) -> LineSection {
+    let inv = 1.0 / dot(line.step, line.step);
+    let s_a = dot(a.xy - line.origin, line.step) * inv;
+    let s_b = dot(b.xy - line.origin, line.step) * inv;
+    var sec: LineSection;
+    sec.ds = abs(s_b - s_a);
+    sec.ranged = line.valid != 0u && sec.ds >= SECTION_POINT_LEAVES;
+    if !sec.ranged {
+        return sec;
+    }
+    let backwards = s_b < s_a;
+    sec.s0 = min(s_a, s_b);
+    sec.z0 = select(a.z, b.z, backwards);
+    sec.slope = (select(b.z, a.z, backwards) - sec.z0) / sec.ds;
+    let n = f32(far.tree_leaves);
+    sec.lo = clamp(sec.s0, 0.0, n);
+    sec.hi = clamp(sec.s0 + sec.ds, 0.0, n);
+    return sec;
+}
+
+fn section_depth(sec: LineSection, s: f32) -> f32 {
+    return sec.z0 + sec.slope * (s - sec.s0);
+}
+
+// Whether shadow-map texel coordinates lie on the map.
+fn on_shadow_map(texel: vec2<f32>) -> bool {
+    let n = f32(frame.shadow_map_size);
+    return all(texel >= vec2<f32>(0.0)) && all(texel <= vec2<f32>(n));
+}
+
+// Fraction of the ray section from shadow-map coordinates a to b (texels xy,
+// biased depth z) that the sun lights, from the tree: walking the section
+// along the line, a node whose [min, max] decides the depths over its stretch
+// of the section settles that stretch, and an undecided leaf takes the PCF at
+// the middle of its stretch. Stretches off the tree are off the map, so lit.
+// A section that projects to (nearly) a point takes the point query at its
+// middle. The cache carries the last deciding node from one section of a ray
+// to the next. Equals per_leaf_lit_fraction (far/tree_check.wgsl).
+// Twin: far::minmax::tree_lit_fraction.
+fn tree_lit_fraction(
+    slice: u32,
+    a: vec3<f32>,
+    b: vec3<f32>,
+    cache: ptr<function, NodeCache>,
+    counters: ptr<function, TreeCounters>,
+) -> f32 {
+    let line = shadow_lines[slice];
+    let sec = line_section(line, a, b);
+    if !sec.ranged {
+        let m = 0.5 * (a + b);
+        if !on_shadow_map(m.xy) {
+            return 1.0;
+        }
+        return tree_visibility(slice, m.xy, m.z, cache, counters);
+    }
+    let leaves = far.tree_leaves;
+    let lo = sec.lo;
+    let hi = sec.hi;
+    var lit = sec.ds - (hi - lo);
+    let base = slice * 2u * leaves;
+    var c = lo;
+    var leaf = min(u32(lo), leaves - 1u);
+    var level = far.tree_levels;
+    if (*cache).valid && (leaf >> (*cache).level) == (*cache).index {
+        level = min((*cache).level + 1u, far.tree_levels);
+    }
+    for (var iterations = 0u; c < hi && iterations < 8u * leaves; iterations += 1u) {
+        let index = leaf >> level;
+        let node = minmax_tree[base + level_offset(leaves, level) + index];
+        (*counters).nodes_visited += 1u;
+        let e = min(f32((index + 1u) << level), hi);
+        let zc = section_depth(sec, c);
+        let ze = section_depth(sec, e);
+        var v: f32;
+        var deciding_level = f32(level + 1u);
+        if max(zc, ze) <= node.x {
+            v = 1.0;
+        } else if min(zc, ze) > node.y {
+            v = 0.0;
+        } else if level == 0u {
+            let m = 0.5 * (c + e);
+            (*counters).shadow_map_fetches += 4u;
+            v = shadow_map_pcf(shadow_map, frame.shadow_map_size, line.origin + line.step * m, section_depth(sec, m));
+            deciding_level = 0.0;
+        } else {
+            level -= 1u;
+            continue;
+        }
+        *cache = NodeCache(level, index, node.x, node.y, true);
+        (*counters).decisions += 1u;
+        (*counters).level_sum += deciding_level;
+        lit += v * (e - c);
+        c = e;
+        leaf = (index + 1u) << level;
+        level = min(far.tree_levels, countTrailingZeros(leaf));
+    }
+    return lit / sec.ds;
 }
