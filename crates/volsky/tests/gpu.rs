@@ -391,14 +391,16 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
 /// The far level's image cases at 320x180: the sun on screen, off screen,
 /// behind the camera, a low view along the horizon, and the planet from
 /// 100 km; with the (mean, p99) FLIP bounds of volsky against brute force.
-/// Lavapipe measured (0.014, 0.106), (0.015, 0.079), (0.007, 0.051), (0.024,
-/// 0.104) and (0.017, 0.211); the bounds are about 1.5 times that. The error
-/// is interpolation: between slices (172 here, about 6 px apart at the border
-/// as 1024 are at 1080p) and along them across shaft edges, plus 64 growing
-/// steps against 128 equal ones. The horizon view has long, thin depth breaks
-/// that cross many slices, and the sky's path length changes fastest there;
-/// from orbit the limb is a thin band where it changes faster still, hence
-/// its p99.
+/// Lavapipe measured (0.0117, 0.083), (0.0107, 0.055), (0.0059, 0.044),
+/// (0.0236, 0.093) and (0.0117, 0.103); the bounds are about 1.5 times that.
+/// The error is interpolation: between slices (168 here, about 6 px apart at
+/// the border as 1024 are at 1080p) and along them across shaft edges, plus
+/// 64 growing steps against brute force's 128 equal ones (the far level's
+/// visibility over each step is exact at the tree's resolution, so its shaft
+/// edges do not alias with the steps; brute force's do). The horizon view
+/// has long, thin depth breaks that cross many slices, and the sky's path
+/// length changes fastest there; from orbit the limb is a thin band where it
+/// changes faster still, hence its p99 (fallback pixels cover most of it).
 fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     let base = || {
         let mut s = small_scene(320, 180);
@@ -419,11 +421,11 @@ fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     horizon.camera.yaw_deg = 25.0;
     horizon.sun.elevation_deg = 3.0;
     vec![
-        ("sun_on_screen", base(), (0.02, 0.14)),
-        ("sun_off_screen", off_screen, (0.02, 0.12)),
-        ("sun_behind", behind, (0.01, 0.08)),
-        ("horizon", horizon, (0.035, 0.15)),
-        ("orbit", orbit, (0.03, 0.30)),
+        ("sun_on_screen", base(), (0.018, 0.125)),
+        ("sun_off_screen", off_screen, (0.016, 0.085)),
+        ("sun_behind", behind, (0.009, 0.066)),
+        ("horizon", horizon, (0.035, 0.14)),
+        ("orbit", orbit, (0.018, 0.155)),
     ]
 }
 

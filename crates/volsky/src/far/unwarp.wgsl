@@ -5,8 +5,8 @@
 // threshold), each sample first carried to the pixel's length
 // (carry_scattering). Shadows do not change transmittance, so the pixel's
 // own comes exact from the optical depth table (get_transmittance_along_ray)
-// rather than from its neighbours. A pixel left with no valid weight is
-// ray-marched on its own (fallback, counted). Rust: far::Far.
+// rather than from its neighbours. A pixel left with too little weight
+// (MIN_TOTAL_WEIGHT) is ray-marched on its own (fallback, counted). Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -31,7 +31,12 @@
 @group(1) @binding(9) var<storage, read> minmax_tree: array<vec2<f32>>;
 @group(1) @binding(10) var<storage, read> slice_records: array<SliceRecord>;
 
-const MIN_TOTAL_WEIGHT: f32 = 1e-3;
+// A pixel whose neighbours give it less bilateral support than a quarter of
+// one matching sample marches its own ray. Measured: from orbit, mean FLIP
+// against brute force 0.0157 at 1e-3, 0.0127 here (3 % of the pixels
+// marched), 0.0097 at 0.5; on the default scene at 1080p 63, 568 and 4036
+// fallback pixels.
+const MIN_TOTAL_WEIGHT: f32 = 0.25;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
