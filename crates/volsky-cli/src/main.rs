@@ -48,15 +48,18 @@ struct BenchArgs {
     width: u32,
     #[arg(long, default_value_t = 1080)]
     height: u32,
-    /// Timed frames per method after one warm-up frame; the median is reported.
+    /// Timed frames per method after one warm-up frame, interleaved round-robin
+    /// with the other methods (and the equal-quality brute force); the median
+    /// is reported.
     #[arg(long, default_value_t = 5)]
     frames: u32,
     /// Steps of the converged brute-force reference that FLIP is measured against.
     #[arg(long, default_value_t = 512)]
     reference_steps: u32,
-    /// Brute-force step counts to search for the cheapest one at least as good
-    /// as volsky (equal quality); empty to skip.
-    #[arg(long, default_value = "16,32,64,128")]
+    /// Brute-force step counts to search, cheapest first, for the first one at
+    /// least as good as volsky (equal quality); empty to skip. The search stops
+    /// there: the step count below it is the one that fell short.
+    #[arg(long, default_value = "16,24,32,48,64,96,128,192,256")]
     equal_quality_steps: String,
     /// Write the results as JSON.
     #[arg(long)]
@@ -408,27 +411,35 @@ fn median(mut v: Vec<f64>) -> f64 {
 struct Timing {
     total_ms: f64,
     passes: Vec<(String, f64)>,
-    frame: volsky::Frame,
 }
 
-fn time_method(renderer: &mut Renderer, scene: &Scene, method: Method, frames: u32) -> Result<Timing, Error> {
-    renderer.render(scene, method, &RenderOptions::default())?;
-    let mut totals = Vec::new();
-    let mut passes: Vec<(String, Vec<f64>)> = Vec::new();
-    let mut last = None;
+/// Times each (scene, method) over `frames` rounds after a warm-up frame
+/// each, round-robin: frame k of every configuration runs before frame k + 1
+/// of any, so a machine that speeds up or slows down during the run (a shared
+/// CPU adapter does) moves all of them alike. Medians per configuration.
+fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames: u32) -> Result<Vec<Timing>, Error> {
+    let mut totals = vec![Vec::new(); configs.len()];
+    let mut passes: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); configs.len()];
+    for (scene, method) in configs {
+        renderer.render(scene, *method, &RenderOptions::default())?;
+    }
     for _ in 0..frames {
-        let f = renderer.render(scene, method, &RenderOptions::default())?;
-        totals.push(f.stats.total_ms);
-        for (name, ms) in &f.stats.passes {
-            match passes.iter_mut().find(|(n, _)| n == name) {
-                Some((_, v)) => v.push(*ms),
-                None => passes.push((name.clone(), vec![*ms])),
+        for (c, (scene, method)) in configs.iter().enumerate() {
+            let f = renderer.render(scene, *method, &RenderOptions::default())?;
+            totals[c].push(f.stats.total_ms);
+            for (name, ms) in &f.stats.passes {
+                match passes[c].iter_mut().find(|(n, _)| n == name) {
+                    Some((_, v)) => v.push(*ms),
+                    None => passes[c].push((name.clone(), vec![*ms])),
+                }
             }
         }
-        last = Some(f);
     }
-    let passes = passes.into_iter().map(|(n, v)| (n, median(v))).collect();
-    Ok(Timing { total_ms: median(totals), passes, frame: last.expect("at least one frame") })
+    Ok(totals
+        .into_iter()
+        .zip(passes)
+        .map(|(t, p)| Timing { total_ms: median(t), passes: p.into_iter().map(|(n, v)| (n, median(v))).collect() })
+        .collect())
 }
 
 /// Passes that belong to the volumetric method itself (not the shared
@@ -467,7 +478,9 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             })
             .collect()
     };
-    let equal_steps = parse_steps(&args.equal_quality_steps)?;
+    let mut equal_steps = parse_steps(&args.equal_quality_steps)?;
+    equal_steps.sort_unstable();
+    equal_steps.dedup();
     scene.validate()?;
     let ctx = Context::new()?;
     let adapter = ctx.adapter_name();
@@ -478,52 +491,79 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
     reference_scene.quality.steps = args.reference_steps;
     let reference = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr;
 
-    let mut results = Vec::new();
+    // Quality first, one frame each: the methods, then the equal-quality
+    // search (Fig. 12 of the paper), brute-force step counts cheapest first
+    // up to the first whose FLIP is at most volsky's.
+    let mut quality = Vec::new();
     for &method in &methods {
-        let Timing { total_ms: total, passes, frame } = time_method(&mut renderer, &scene, method, args.frames)?;
+        let frame = renderer.render(&scene, method, &RenderOptions::default())?;
         let (flip_mean, flip_p99) = flip_of(&reference, &frame);
-        eprintln!("  {:<8} {total:>10.3} ms  FLIP {flip_mean:.4}", method.name());
-        results.push((method, total, passes, flip_mean, flip_p99, frame.stats.samples));
+        eprintln!("  {:<8} FLIP {flip_mean:.4}", method.name());
+        quality.push((flip_mean, flip_p99, frame.stats.samples));
     }
-    let brute_ms = results.iter().find(|r| r.0 == Method::Brute).map(|r| r.1);
-    let brute_volumetric = results.iter().find(|r| r.0 == Method::Brute).and_then(|r| volumetric_ms(&r.2));
-
-    // Equal quality: the cheapest brute-force step count whose FLIP is at most volsky's.
-    let volsky_flip = results.iter().find(|r| r.0 == Method::Volsky).map(|r| r.3);
-    let mut equal_quality = serde_json::Value::Null;
+    let volsky_flip = methods.iter().position(|&m| m == Method::Volsky).map(|i| quality[i].0);
+    let mut tried = Vec::new();
+    let mut chosen = None;
     if let (Some(target), false) = (volsky_flip, equal_steps.is_empty()) {
-        let mut tried = Vec::new();
-        let mut chosen = None;
         for &steps in &equal_steps {
             let mut s = scene.clone();
             s.quality.steps = steps;
-            let Timing { total_ms: total, passes, frame } = time_method(&mut renderer, &s, Method::Brute, args.frames)?;
-            let (flip_mean, _) = flip_of(&reference, &frame);
-            let volumetric = volumetric_ms(&passes);
-            eprintln!("  brute {steps:>4} steps {total:>10.3} ms  FLIP {flip_mean:.4}");
-            tried.push(
-                json!({ "steps": steps, "total_ms": total, "volumetric_ms": volumetric, "flip_mean": flip_mean }),
-            );
-            if chosen.is_none() && flip_mean <= target {
-                chosen = Some((steps, total, volumetric));
+            let (flip_mean, _) = flip_of(&reference, &renderer.render(&s, Method::Brute, &RenderOptions::default())?);
+            eprintln!("  brute {steps:>4} steps  FLIP {flip_mean:.4}");
+            tried.push(json!({ "steps": steps, "flip_mean": flip_mean }));
+            if flip_mean <= target {
+                chosen = Some(steps);
+                break;
             }
         }
+    }
+
+    // Then time everything in one interleaved run.
+    let mut configs: Vec<(Scene, Method)> = methods.iter().map(|&m| (scene.clone(), m)).collect();
+    let brute_index = methods.iter().position(|&m| m == Method::Brute);
+    let chosen_index = chosen.map(|steps| match brute_index {
+        Some(b) if steps == scene.quality.steps => b,
+        _ => {
+            let mut s = scene.clone();
+            s.quality.steps = steps;
+            configs.push((s, Method::Brute));
+            configs.len() - 1
+        }
+    });
+    eprintln!("  timing {} configurations x {} frames, interleaved", configs.len(), args.frames);
+    let timings = time_interleaved(&mut renderer, &configs, args.frames)?;
+    let results: Vec<_> = methods
+        .iter()
+        .zip(&timings)
+        .zip(quality)
+        .map(|((&m, t), (flip_mean, flip_p99, samples))| {
+            (m, t.total_ms, t.passes.clone(), flip_mean, flip_p99, samples)
+        })
+        .collect();
+    let brute_ms = results.iter().find(|r| r.0 == Method::Brute).map(|r| r.1);
+    let brute_volumetric = results.iter().find(|r| r.0 == Method::Brute).and_then(|r| volumetric_ms(&r.2));
+
+    let mut equal_quality = serde_json::Value::Null;
+    if let Some(target) = volsky_flip.filter(|_| !equal_steps.is_empty()) {
         let volsky = results.iter().find(|r| r.0 == Method::Volsky);
         let volsky_ms = volsky.map(|r| r.1).unwrap_or(f64::NAN);
         let volsky_volumetric = volsky.and_then(|r| volumetric_ms(&r.2));
+        let timed = chosen_index.map(|i| &timings[i]);
         equal_quality = json!({
             "target_flip_mean": target,
             "tried": tried,
-            "brute_steps": chosen.map(|c| c.0),
-            "brute_total_ms": chosen.map(|c| c.1),
-            "speedup_of_volsky": chosen.map(|c| c.1 / volsky_ms),
-            "volumetric_speedup_of_volsky": chosen.and_then(|c| c.2.zip(volsky_volumetric).map(|(b, v)| b / v)),
+            "brute_steps": chosen,
+            "brute_total_ms": timed.map(|t| t.total_ms),
+            "brute_volumetric_ms": timed.and_then(|t| volumetric_ms(&t.passes)),
+            "speedup_of_volsky": timed.map(|t| t.total_ms / volsky_ms),
+            "volumetric_speedup_of_volsky":
+                timed.and_then(|t| volumetric_ms(&t.passes).zip(volsky_volumetric).map(|(b, v)| b / v)),
         });
     }
 
     println!("adapter: {adapter}");
     println!(
-        "{}x{}, median of {} frames, FLIP against brute force with {} steps",
+        "{}x{}, median of {} interleaved frames, FLIP against brute force with {} steps",
         args.width, args.height, args.frames, args.reference_steps
     );
     println!("| method | frame ms | volumetric ms | FLIP mean | FLIP p99 | frame speedup | volumetric speedup |");
@@ -556,6 +596,9 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
                 "samples": samples,
             }),
         );
+    }
+    if !equal_quality.is_null() && equal_quality["brute_steps"].is_null() {
+        println!("equal quality: no brute-force step count tried ({}) reached volsky's FLIP", args.equal_quality_steps);
     }
     if let Some(chosen) = equal_quality.get("brute_steps").and_then(|v| v.as_u64()) {
         println!(

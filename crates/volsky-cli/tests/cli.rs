@@ -274,7 +274,7 @@ fn bench_writes_the_documented_json() {
         "--reference-steps",
         "64",
         "--equal-quality-steps",
-        "8,32",
+        "32,8,32",
         "--json",
         json.to_str().unwrap(),
     ]);
@@ -292,5 +292,20 @@ fn bench_writes_the_documented_json() {
     }
     assert_eq!(v["methods"]["brute"]["speedup_vs_brute"], 1.0);
     assert!(v["methods"]["volsky"]["samples"]["ray_marched"].as_u64().unwrap() > 0);
-    assert_eq!(v["equal_quality"]["tried"].as_array().unwrap().len(), 2);
+    // The search tries step counts cheapest first and stops at the first one
+    // whose FLIP is at most volsky's; every one before it fell short.
+    let eq = &v["equal_quality"];
+    let target = eq["target_flip_mean"].as_f64().unwrap();
+    let tried = eq["tried"].as_array().unwrap();
+    assert!((1..=2).contains(&tried.len()), "{eq}");
+    assert_eq!(tried[0]["steps"], 8, "{eq}");
+    let (last, before) = tried.split_last().unwrap();
+    assert!(before.iter().all(|t| t["flip_mean"].as_f64().unwrap() > target), "{eq}");
+    if eq["brute_steps"].is_null() {
+        assert_eq!(tried.len(), 2, "{eq}");
+        assert!(last["flip_mean"].as_f64().unwrap() > target, "{eq}");
+    } else {
+        assert_eq!(eq["brute_steps"], last["steps"], "{eq}");
+        assert!(last["flip_mean"].as_f64().unwrap() <= target, "{eq}");
+    }
 }
