@@ -411,6 +411,9 @@ fn median(mut v: Vec<f64>) -> f64 {
 struct Timing {
     total_ms: f64,
     passes: Vec<(String, f64)>,
+    /// Median CPU wall clock of `Renderer::render` (submit, wait, read back):
+    /// a check on the timestamps, which some drivers place badly.
+    wall_ms: f64,
 }
 
 /// Times each (scene, method) over `frames` rounds after a warm-up frame
@@ -419,13 +422,16 @@ struct Timing {
 /// CPU adapter does) moves all of them alike. Medians per configuration.
 fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames: u32) -> Result<Vec<Timing>, Error> {
     let mut totals = vec![Vec::new(); configs.len()];
+    let mut walls = vec![Vec::new(); configs.len()];
     let mut passes: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); configs.len()];
     for (scene, method) in configs {
         renderer.render(scene, *method, &RenderOptions::default())?;
     }
     for _ in 0..frames {
         for (c, (scene, method)) in configs.iter().enumerate() {
+            let start = std::time::Instant::now();
             let f = renderer.render(scene, *method, &RenderOptions::default())?;
+            walls[c].push(start.elapsed().as_secs_f64() * 1e3);
             totals[c].push(f.stats.total_ms);
             for (name, ms) in &f.stats.passes {
                 match passes[c].iter_mut().find(|(n, _)| n == name) {
@@ -438,7 +444,12 @@ fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames
     Ok(totals
         .into_iter()
         .zip(passes)
-        .map(|(t, p)| Timing { total_ms: median(t), passes: p.into_iter().map(|(n, v)| (n, median(v))).collect() })
+        .zip(walls)
+        .map(|((t, p), w)| Timing {
+            total_ms: median(t),
+            passes: p.into_iter().map(|(n, v)| (n, median(v))).collect(),
+            wall_ms: median(w),
+        })
         .collect())
 }
 
@@ -540,6 +551,7 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             (m, t.total_ms, t.passes.clone(), flip_mean, flip_p99, samples)
         })
         .collect();
+    let wall_of = |m: Method| methods.iter().position(|&x| x == m).map(|i| timings[i].wall_ms);
     let brute_ms = results.iter().find(|r| r.0 == Method::Brute).map(|r| r.1);
     let brute_volumetric = results.iter().find(|r| r.0 == Method::Brute).and_then(|r| volumetric_ms(&r.2));
 
@@ -556,6 +568,8 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             "brute_total_ms": timed.map(|t| t.total_ms),
             "brute_volumetric_ms": timed.and_then(|t| volumetric_ms(&t.passes)),
             "speedup_of_volsky": timed.map(|t| t.total_ms / volsky_ms),
+            "brute_wall_ms": timed.map(|t| t.wall_ms),
+            "wall_speedup_of_volsky": timed.zip(wall_of(Method::Volsky)).map(|(t, v)| t.wall_ms / v),
             "volumetric_speedup_of_volsky":
                 timed.and_then(|t| volumetric_ms(&t.passes).zip(volsky_volumetric).map(|(b, v)| b / v)),
         });
@@ -593,10 +607,15 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
                 "speedup_vs_brute": speedup,
                 "volumetric_ms": volumetric,
                 "volumetric_speedup_vs_brute": volumetric_speedup,
+                "wall_ms": wall_of(*method),
+                "wall_speedup_vs_brute": wall_of(Method::Brute).zip(wall_of(*method)).map(|(b, v)| b / v),
                 "samples": samples,
             }),
         );
     }
+    let walls: Vec<String> =
+        methods.iter().filter_map(|&m| wall_of(m).map(|w| format!("{} {w:.1} ms", m.name()))).collect();
+    println!("wall clock per frame (render call, read-back included): {}", walls.join(", "));
     if !equal_quality.is_null() && equal_quality["brute_steps"].is_null() {
         println!("equal quality: no brute-force step count tried ({}) reached volsky's FLIP", args.equal_quality_steps);
     }

@@ -285,10 +285,12 @@ fn bench_writes_the_documented_json() {
     assert!(v["adapter"].is_string());
     for method in ["brute", "volsky"] {
         let m = &v["methods"][method];
-        for key in ["total_ms", "passes", "flip_mean", "speedup_vs_brute"] {
+        for key in ["total_ms", "passes", "flip_mean", "speedup_vs_brute", "wall_ms"] {
             assert!(m.get(key).is_some(), "methods.{method} lacks {key}: {v}");
         }
         assert!(m["total_ms"].as_f64().unwrap() > 0.0);
+        // The wall clock holds the GPU work, so it cannot be shorter.
+        assert!(m["wall_ms"].as_f64().unwrap() >= m["total_ms"].as_f64().unwrap(), "{method}: {m}");
     }
     assert_eq!(v["methods"]["brute"]["speedup_vs_brute"], 1.0);
     assert!(v["methods"]["volsky"]["samples"]["ray_marched"].as_u64().unwrap() > 0);
