@@ -15,6 +15,10 @@ pub const SCENE_DISTANCE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R32F
 pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
 /// Shadow-map depth bias and surface normal offset, in shadow-map texels.
 const SHADOW_BIAS_TEXELS: f64 = 1.5;
+/// The shadow map's side in the world takes 2^(k / this) metres.
+const SHADOW_SIDE_STEPS_PER_OCTAVE: f64 = 8.0;
+/// Texels kept spare so that snapping to whole texels still covers the fit.
+const SHADOW_SNAP_MARGIN_TEXELS: f64 = 2.0;
 
 /// Unit vector towards the sun from its elevation and compass azimuth.
 pub fn sun_direction(elevation_deg: f64, azimuth_deg: f64) -> DVec3 {
@@ -185,7 +189,23 @@ fn fit_shadow_map(
     }
     let near = all.iter().map(|p| p.dot(forward)).fold(f64::MAX, f64::min) - 1.0;
     let far = far + 1.0;
-    let (sx, sy, sz) = (2.0 / (x1 - x0), 2.0 / (y1 - y0), 1.0 / (far - near));
+    // Stable texels while the camera moves or turns: along each of the sun's
+    // two axes the map's extent only takes values on a geometric grid (steps
+    // of 2^(1/8), about 9 %), and the map sits at whole texels of a grid fixed
+    // to those axes in the world. Shadows and shafts then shift by whole
+    // texels instead of shimmering.
+    let snap = |lo: f64, hi: f64| -> (f64, f64) {
+        let side =
+            2f64.powf(((hi - lo).max(1.0).log2() * SHADOW_SIDE_STEPS_PER_OCTAVE).ceil() / SHADOW_SIDE_STEPS_PER_OCTAVE);
+        let texel = side / (size as f64 - SHADOW_SNAP_MARGIN_TEXELS);
+        let start = ((0.5 * (lo + hi) - 0.5 * texel * size as f64) / texel).floor() * texel;
+        (start, texel)
+    };
+    let (x0, texel_x) = snap(x0, x1);
+    let (y0, texel_y) = snap(y0, y1);
+    let texel = texel_x.max(texel_y);
+    let n = size as f64;
+    let (sx, sy, sz) = (2.0 / (texel_x * n), 2.0 / (texel_y * n), 1.0 / (far - near));
     // Rows: x' = sx (p.right - x0) - 1, y' = sy (p.up - y0) - 1, z' = sz (p.forward - near).
     let m = DMat4::from_cols(
         DVec4::new(sx * right.x, sy * up.x, sz * forward.x, 0.0),
@@ -193,7 +213,6 @@ fn fit_shadow_map(
         DVec4::new(sx * right.z, sy * up.z, sz * forward.z, 0.0),
         DVec4::new(-sx * x0 - 1.0, -sy * y0 - 1.0, -sz * near, 1.0),
     );
-    let texel = (x1 - x0).max(y1 - y0) / size as f64;
     (m, texel, far - near)
 }
 
@@ -476,6 +495,31 @@ mod tests {
         let p = DVec3::new(0.0, 0.0, hf.surface_at(0.0, 0.0).unwrap().0) - setup.camera_position;
         let c = setup.light_from_camera * p.extend(1.0);
         assert!(c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z), "{c}");
+    }
+    /// Moving the camera a little (here 7.3 m east, 2.9 m north, 1.1 m up,
+    /// the yaw 0.2 degrees) keeps the shadow map's texel size and moves its
+    /// grid by whole texels: what a shadow edge falls on stays put.
+    #[test]
+    fn shadow_map_texels_stay_fixed_in_the_world() {
+        let mut scene = Scene::default_scene();
+        let hf = Heightfield::generate(&Terrain { resolution: 64, ..scene.terrain.clone() }, 6.36e6);
+        let a = FrameSetup::new(&scene, &hf);
+        scene.camera.position_m[0] += 7.3;
+        scene.camera.position_m[1] += 2.9;
+        scene.camera.position_m[2] += 1.1;
+        scene.camera.yaw_deg += 0.2;
+        let b = FrameSetup::new(&scene, &hf);
+        // World -> texel coordinates, x and y.
+        let texel_of = |s: &FrameSetup, world: DVec3| {
+            let c = s.light_from_camera * (world - s.camera_position).extend(1.0);
+            DVec2::new(c.x + 1.0, c.y + 1.0) * 0.5 * s.shadow_map_size as f64
+        };
+        let o = DVec3::new(1234.5, -6789.0, 800.0);
+        let e = o + DVec3::new(1000.0, 0.0, 0.0);
+        let (ao, ae, bo, be) = (texel_of(&a, o), texel_of(&a, e), texel_of(&b, o), texel_of(&b, e));
+        assert!(((ae - ao) - (be - bo)).length() < 1e-6, "texel size changed: {} vs {}", ae - ao, be - bo);
+        let shift = bo - ao;
+        assert!((shift - shift.round()).length() < 1e-6, "grid moved by {shift} texels");
     }
     use crate::params::Terrain;
 }
