@@ -39,6 +39,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("slice_ends", include_str!("far/slice_ends.wgsl")),
     ("epipolar_coords", include_str!("far/epipolar_coords.wgsl")),
     ("refine", include_str!("far/refine.wgsl")),
+    ("refine_inscatter", include_str!("far/refine_inscatter.wgsl")),
     ("march_args", include_str!("far/march_args.wgsl")),
     ("minmax_tree", include_str!("far/minmax_tree.wgsl")),
     ("march", include_str!("far/march.wgsl")),
@@ -70,6 +71,8 @@ fn prelude() -> String {
         ("COUNTER_FALLBACK_PIXELS", far::Counter::FallbackPixels as u32),
         ("COUNTER_TREE_NODES_VISITED", far::Counter::TreeNodesVisited as u32),
         ("COUNTER_SHADOW_MAP_FETCHES", far::Counter::ShadowMapFetches as u32),
+        ("COUNTER_MARCH_BASE", far::Counter::MarchBase as u32),
+        ("COUNTER_NEXT_MARCH_BASE", far::Counter::NextMarchBase as u32),
     ];
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {

@@ -471,9 +471,10 @@ fn far_level_marches_few_rays_at_1080p() {
     assert!(s.shadow_map_fetches * 10 < s.brute_force_shadow_map_fetches, "{s:?}");
 }
 
-/// On the GPU, at every march step of every marked sample, the lit fraction
-/// from the tree's walk equals the PCF fetched at every leaf the step
-/// crosses, over shadow maps of several suns and views.
+/// On the GPU, at every march step of every marked sample (both batches of
+/// the march list), the lit fraction from the tree's walk equals the PCF
+/// fetched at every leaf the step crosses, over shadow maps of several suns
+/// and views.
 #[test]
 fn gpu_tree_lit_fraction_equals_per_leaf_test() {
     let Some(ctx) = gpu() else { return };
@@ -496,7 +497,12 @@ fn gpu_tree_lit_fraction_equals_per_leaf_test() {
         s.camera.position_m = [8_000.0 * rand() - 4_000.0, -18_000.0 + 10_000.0 * rand(), 2_800.0 + 1_000.0 * rand()];
         scenes.push((format!("random {i}"), s));
     }
+    // The second march batch too (refinement on in-scattering).
+    let mut refined = scenes[0].1.clone();
+    refined.quality.inscatter_refinement_threshold = 0.1;
+    scenes.push(("sun_on_screen, refined on in-scattering".to_string(), refined));
     let mut total = 0;
+    let mut first_checked = None;
     for (name, scene) in scenes {
         renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
         let check = renderer.check_far_tree().unwrap();
@@ -505,12 +511,17 @@ fn gpu_tree_lit_fraction_equals_per_leaf_test() {
         total += check.checked;
         // Tree nodes should settle most steps without touching the map.
         assert!(check.decided_by_tree * 2 > check.checked, "{name}: {check:?}");
+        let first = *first_checked.get_or_insert(check.checked);
+        if scene.quality.inscatter_refinement_threshold > 0.0 {
+            assert!(check.checked > first, "the second batch was not checked: {check:?}");
+        }
     }
     assert!(total > 10_000, "only {total} steps checked");
 }
 
-/// Refinement on coarse in-scattering (the option) marks more samples at
-/// shaft edges and does not lose quality.
+/// Refinement on in-scattering (the option) marches the samples between
+/// marched neighbours whose in-scattering breaks (shaft edges), and that
+/// improves the picture.
 #[test]
 fn inscatter_refinement_adds_samples_at_shaft_edges() {
     let Some(ctx) = gpu() else { return };
@@ -526,6 +537,8 @@ fn inscatter_refinement_adds_samples_at_shaft_edges() {
     let flip = |f: &Frame| flip_stats(&flip_map(320, 180, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&f.ldr))).0;
     let (fa, fb) = (flip(&plain), flip(&refined));
     eprintln!("in-scattering refinement: {} -> {} marched, FLIP {fa:.4} -> {fb:.4}", a.ray_marched, b.ray_marched);
-    // More marched samples can only replace interpolation; allow rounding.
-    assert!(fb <= fa * 1.02, "FLIP {fa} -> {fb}");
+    // Lavapipe measured 3437 -> 8430 marched samples and FLIP 0.0117 ->
+    // 0.0094 (20 % less); the interpolation error along slices at shaft edges
+    // is most of what this view's error is, so ask for at least 10 %.
+    assert!(fb <= fa * 0.9, "FLIP {fa} -> {fb}");
 }

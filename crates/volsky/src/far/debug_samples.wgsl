@@ -1,6 +1,7 @@
 // Compute pass for --debug epipolar, per epipolar sample, after
 // debug_pixels: a dot at each sample's pixel, green where ray-marched from the
-// initial spacing, red where refinement added it at a depth break, blue where
+// initial spacing, red where refinement added it (at a depth break, or at a
+// break of in-scattering between marched neighbours), blue where
 // interpolated. Interpolated dots trace the slices. Rust: far::Far::encode_debug.
 
 #import common::types
@@ -9,6 +10,7 @@
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
 @group(1) @binding(2) var interpolation_source: texture_2d<u32>;
 @group(1) @binding(3) var ldr: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(4) var inscatter_marks: texture_2d<u32>;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -18,7 +20,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
-    let kind = textureLoad(interpolation_source, vec2<u32>(k, slice), 0).z;
+    var kind = textureLoad(interpolation_source, vec2<u32>(k, slice), 0).z;
+    if textureLoad(inscatter_marks, vec2<u32>(k, slice), 0).x != 0u {
+        kind = 2u;
+    }
     if coords.z <= 0.0 || kind == 0u {
         return;
     }

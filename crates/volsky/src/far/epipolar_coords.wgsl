@@ -4,9 +4,7 @@
 // dropped slice) and the log of its length in the atmosphere (from the
 // atmosphere's entry, or the camera inside it, to that end), which is what
 // refinement, interpolation and unwarp compare. Texel (k, slice) of
-// epipolar_coordinates holds (screen x, screen y, end distance m, log length). With refinement on
-// in-scattering enabled it also stores a coarse estimate of each sample's
-// in-scattered luminance (far.coarse_steps steps, shadow map tested directly).
+// epipolar_coordinates holds (screen x, screen y, end distance m, log length).
 // Rust: far::Far.
 
 #import common::types
@@ -15,18 +13,10 @@
 #import common::bindings
 #import common::ray
 #import common::epipolar
-#import common::shadow
-#import common::minmax
-#import common::scattering
-#import common::far_march
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
 @group(1) @binding(2) var epipolar_coordinates: texture_storage_2d<rgba32float, write>;
-@group(1) @binding(3) var coarse_inscatter: texture_storage_2d<r32float, write>;
-// Bound for integrate_far's tree path, which this pass never takes (slice -1).
-@group(1) @binding(4) var<storage, read> shadow_lines: array<ShadowLine>;
-@group(1) @binding(5) var<storage, read> minmax_tree: array<vec2<f32>>;
 @group(1) @binding(6) var<storage, read> slice_records: array<SliceRecord>;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
@@ -40,7 +30,6 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let pos = sample_screen_position(far, ends, k);
     var end_distance = -1.0;
     var start_distance = 0.0;
-    var coarse = -1.0;
     let on_screen = all(pos >= vec2<f32>(0.0)) && all(pos <= far.screen_size);
     if ends.valid && on_screen {
         let size = vec2<u32>(far.screen_size);
@@ -61,15 +50,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if end_distance <= 0.0 || on_sphere {
             end_distance = seg.t_end;
         }
-        if far.inscatter_threshold > 0.0 {
-            // A coarse, shadowed estimate of the in-scattering for refinement
-            // to find light-shaft edges (luminance, 550 nm weighted most).
-            var counts = tree_counters();
-            let s = integrate_far(dir, start_distance, end_distance, -1, far.coarse_steps, &counts);
-            coarse = dot(s.inscatter, vec3<f32>(0.2126, 0.7152, 0.0722));
-        }
     }
     let log_length = log(max(end_distance - start_distance, 1e-3));
     textureStore(epipolar_coordinates, vec2<u32>(k, slice), vec4<f32>(pos, end_distance, log_length));
-    textureStore(coarse_inscatter, vec2<u32>(k, slice), vec4<f32>(coarse));
 }

@@ -16,6 +16,7 @@
 @group(1) @binding(4) var epipolar_inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var epipolar_transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(6) var epipolar_coordinates: texture_2d<f32>;
+@group(1) @binding(7) var inscatter_marks: texture_2d<u32>;
 
 fn sample_u(far: FarParams, k: u32) -> f32 {
     return epipolar_u_from_x(f32(k) / f32(far.samples_per_slice - 1u));
@@ -35,7 +36,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if k >= far.samples_per_slice || slice >= far.slices {
         return;
     }
-    let source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
+    var source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
+    if textureLoad(inscatter_marks, vec2<u32>(k, slice), 0).x != 0u {
+        // Marched in the second batch (refine_inscatter.wgsl): its own result.
+        source = vec4<u32>(k, k, source.z, 0u);
+    }
     var inscatter = vec3<f32>(0.0);
     var level = -1.0;
     var transmittance = vec3<f32>(1.0);

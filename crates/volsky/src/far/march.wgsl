@@ -1,4 +1,5 @@
-// Compute pass (indirect): ray-marches the samples that refinement marked,
+// Compute pass (indirect, once per batch of the march list): ray-marches the
+// samples that refinement (or refinement on in-scattering) marked,
 // with growing steps and min-max tree visibility. The inscatter alpha keeps
 // the mean deciding tree level (mean_decision_level) for --debug tree.
 // Rust: far::Far.
@@ -25,10 +26,12 @@
 
 @compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
-    if id.x >= atomicLoad(&counters[COUNTER_RAY_MARCHED]) {
+    // This batch of the march list (march_args.wgsl).
+    let index = atomicLoad(&counters[COUNTER_MARCH_BASE]) + id.x;
+    if index >= atomicLoad(&counters[COUNTER_RAY_MARCHED]) {
         return;
     }
-    let m = marked_sample(march_list[id.x]);
+    let m = marked_sample(march_list[index]);
     var counts = tree_counters();
     let s = integrate_far(m.dir, m.t_start, m.t_end, i32(m.slice), far.far_steps, &counts);
     textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));

@@ -19,8 +19,6 @@ use glam::DVec2;
 pub const REFINE_WORKGROUP_SIZE: u32 = 256;
 pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
 pub const MARCH_WORKGROUP_SIZE: u32 = 64;
-/// Steps of the coarse in-scattering estimate that refinement compares.
-pub const COARSE_STEPS: u32 = 8;
 /// Slots of the far level's counter buffer.
 pub const FAR_COUNTERS: u32 = 8;
 
@@ -32,6 +30,10 @@ pub enum Counter {
     FallbackPixels = 2,
     TreeNodesVisited = 3,
     ShadowMapFetches = 4,
+    /// Where the march batch in flight starts in the march list.
+    MarchBase = 5,
+    /// Where the next batch will start (march_args.wgsl).
+    NextMarchBase = 6,
 }
 
 /// Debug views of the far level (`--debug`).
@@ -114,7 +116,8 @@ pub struct SampleStats {
 struct Resources {
     key: (u32, u32, u32),
     epipolar_coordinates: wgpu::TextureView,
-    coarse_inscatter: wgpu::TextureView,
+    /// 1 for samples that refinement on in-scattering marched.
+    inscatter_marks: wgpu::TextureView,
     interpolation_source: wgpu::TextureView,
     marched_inscatter: wgpu::TextureView,
     marched_transmittance: wgpu::TextureView,
@@ -153,7 +156,7 @@ impl Resources {
         Self {
             key: (slices, samples, leaves),
             epipolar_coordinates: tex("epipolar_coordinates", f32x4),
-            coarse_inscatter: tex("coarse_inscatter", wgpu::TextureFormat::R32Float),
+            inscatter_marks: tex("inscatter_marks", wgpu::TextureFormat::R32Uint),
             interpolation_source: tex("interpolation_source", wgpu::TextureFormat::Rgba32Uint),
             marched_inscatter: tex("marched_inscatter", f32x4),
             marched_transmittance: tex("marched_transmittance", f32x4),
@@ -186,6 +189,7 @@ pub struct Far {
     slice_ends: wgpu::ComputePipeline,
     epipolar_coords: wgpu::ComputePipeline,
     refine: wgpu::ComputePipeline,
+    refine_inscatter: wgpu::ComputePipeline,
     march_args: wgpu::ComputePipeline,
     minmax_tree: wgpu::ComputePipeline,
     march: wgpu::ComputePipeline,
@@ -207,6 +211,7 @@ impl Far {
             slice_ends: p("slice_ends"),
             epipolar_coords: p("epipolar_coords"),
             refine: p("refine"),
+            refine_inscatter: p("refine_inscatter"),
             march_args: p("march_args"),
             minmax_tree: p("minmax_tree"),
             march: p("march"),
@@ -260,14 +265,11 @@ impl Far {
             frame_bindings,
             "epipolar_coords",
             &self.epipolar_coords,
-            &[0, 1, 2, 3],
+            &[0, 1],
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
                 (2, tv(&r.epipolar_coordinates)),
-                (3, tv(&r.coarse_inscatter)),
-                (4, r.shadow_lines.as_entire_binding()),
-                (5, r.minmax_tree.as_entire_binding()),
                 (6, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(sx, sy),
@@ -286,21 +288,9 @@ impl Far {
                 (2, tv(&r.interpolation_source)),
                 (3, r.march_list.as_entire_binding()),
                 (4, r.counters.as_entire_binding()),
-                (5, tv(&r.coarse_inscatter)),
             ],
             Dispatch::Direct(s, 1),
             timer.compute("refine"),
-        );
-        far_pass(
-            ctx,
-            encoder,
-            frame_bindings,
-            "march_args",
-            &self.march_args,
-            &[],
-            &[(0, r.counters.as_entire_binding()), (1, r.march_args.as_entire_binding())],
-            Dispatch::Direct(1, 1),
-            None,
         );
         far_pass(
             ctx,
@@ -319,26 +309,62 @@ impl Far {
             Dispatch::Direct(s, 1),
             timer.compute("minmax_tree"),
         );
-        far_pass(
-            ctx,
-            encoder,
-            frame_bindings,
-            "march",
-            &self.march,
-            &[0, 1, 2, 3],
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&r.epipolar_coordinates)),
-                (2, r.march_list.as_entire_binding()),
-                (3, r.shadow_lines.as_entire_binding()),
-                (4, r.minmax_tree.as_entire_binding()),
-                (5, tv(&r.marched_inscatter)),
-                (6, tv(&r.marched_transmittance)),
-                (7, r.counters.as_entire_binding()),
-            ],
-            Dispatch::Indirect(&r.march_args),
-            timer.compute("march"),
-        );
+        // Two batches of the march list: refinement's samples, then those of
+        // refinement on in-scattering (none at threshold 0), which compares
+        // the first batch's results between marched neighbours.
+        for batch in ["march", "march_refined"] {
+            if batch == "march_refined" {
+                far_pass(
+                    ctx,
+                    encoder,
+                    frame_bindings,
+                    "refine_inscatter",
+                    &self.refine_inscatter,
+                    &[],
+                    &[
+                        (0, far.as_entire_binding()),
+                        (1, tv(&r.interpolation_source)),
+                        (2, tv(&r.marched_inscatter)),
+                        (3, tv(&r.inscatter_marks)),
+                        (4, r.march_list.as_entire_binding()),
+                        (5, r.counters.as_entire_binding()),
+                    ],
+                    Dispatch::Direct(sx, sy),
+                    timer.compute("refine_inscatter"),
+                );
+            }
+            far_pass(
+                ctx,
+                encoder,
+                frame_bindings,
+                "march_args",
+                &self.march_args,
+                &[],
+                &[(0, r.counters.as_entire_binding()), (1, r.march_args.as_entire_binding())],
+                Dispatch::Direct(1, 1),
+                None,
+            );
+            far_pass(
+                ctx,
+                encoder,
+                frame_bindings,
+                batch,
+                &self.march,
+                &[0, 1, 2, 3],
+                &[
+                    (0, far.as_entire_binding()),
+                    (1, tv(&r.epipolar_coordinates)),
+                    (2, r.march_list.as_entire_binding()),
+                    (3, r.shadow_lines.as_entire_binding()),
+                    (4, r.minmax_tree.as_entire_binding()),
+                    (5, tv(&r.marched_inscatter)),
+                    (6, tv(&r.marched_transmittance)),
+                    (7, r.counters.as_entire_binding()),
+                ],
+                Dispatch::Indirect(&r.march_args),
+                timer.compute(batch),
+            );
+        }
         far_pass(
             ctx,
             encoder,
@@ -354,6 +380,7 @@ impl Far {
                 (4, tv(&r.epipolar_inscatter)),
                 (5, tv(&r.epipolar_transmittance)),
                 (6, tv(&r.epipolar_coordinates)),
+                (7, tv(&r.inscatter_marks)),
             ],
             Dispatch::Direct(sx, sy),
             timer.compute("interpolate"),
@@ -432,6 +459,7 @@ impl Far {
                     (1, tv(&r.epipolar_coordinates)),
                     (2, tv(&r.interpolation_source)),
                     (3, tv(&output.ldr_view)),
+                    (4, tv(&r.inscatter_marks)),
                 ],
                 Dispatch::Direct(sx, sy),
                 None,
@@ -473,7 +501,7 @@ impl Far {
                 (5, r.counters.as_entire_binding()),
                 (6, check.as_entire_binding()),
             ],
-            Dispatch::Indirect(&r.march_args),
+            Dispatch::Direct((r.key.0 * r.key.1).div_ceil(MARCH_WORKGROUP_SIZE), 1),
             None,
         );
         readback.copy_buffer(&mut encoder, &check);

@@ -1,8 +1,7 @@
 // Compute pass, one workgroup per slice: sample refinement. Samples every
 // far.initial_sample_step are ray-marched, and so is every sample next to a
 // depth break (the lengths of neighbours' rays in the atmosphere differing by
-// more than the relative refinement threshold) or, when enabled, next to a
-// break of coarse in-scattering (a light shaft's edge). Every other sample records the nearest
+// more than the relative refinement threshold). Every other sample records the nearest
 // ray-marched samples on each side to interpolate from. The slice's depths
 // and marks live in workgroup memory; each thread handles samples
 // lid, lid + REFINE_WORKGROUP_SIZE, ... Rust: far::Far.
@@ -20,7 +19,6 @@ const KIND_INTERPOLATED: u32 = 3u;
 @group(1) @binding(2) var interpolation_source: texture_storage_2d<rgba32uint, write>;
 @group(1) @binding(3) var<storage, read_write> march_list: array<u32>;
 @group(1) @binding(4) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
-@group(1) @binding(5) var coarse_inscatter: texture_2d<f32>;
 
 // Log lengths of the samples' rays in the atmosphere, INVALID_LOG_LENGTH
 // where invalid.
@@ -32,16 +30,6 @@ fn is_valid(log_length: f32) -> bool {
     return log_length > 0.5 * INVALID_LOG_LENGTH;
 }
 var<workgroup> marked: array<u32, MAX_SAMPLES_PER_SLICE>;
-// Coarse in-scattered luminance per sample (negative where not computed).
-var<workgroup> coarse: array<f32, MAX_SAMPLES_PER_SLICE>;
-
-// Relative change of coarse in-scattering beyond the threshold (both known).
-fn is_inscatter_break(a: f32, b: f32, threshold: f32) -> bool {
-    if a < 0.0 || b < 0.0 {
-        return false;
-    }
-    return abs(log(max(a, 1e-9)) - log(max(b, 1e-9))) > threshold;
-}
 
 fn is_break(a: f32, b: f32, threshold: f32) -> bool {
     if is_valid(a) != is_valid(b) {
@@ -57,12 +45,9 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
         let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
         log_lengths[k] = select(INVALID_LOG_LENGTH, coords.w, is_valid_sample(coords));
-        coarse[k] = textureLoad(coarse_inscatter, vec2<u32>(k, slice), 0).x;
     }
     workgroupBarrier();
     let threshold = log(1.0 + far.refinement_threshold);
-    let inscatter_threshold = log(1.0 + far.inscatter_threshold);
-    let use_inscatter = far.inscatter_threshold > 0.0;
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
         let d = log_lengths[k];
         let valid = is_valid(d);
@@ -71,12 +56,6 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
             m = true;
         }
         if valid && k + 1u < n && is_break(d, log_lengths[k + 1u], threshold) {
-            m = true;
-        }
-        if use_inscatter && valid && k > 0u && is_inscatter_break(coarse[k - 1u], coarse[k], inscatter_threshold) {
-            m = true;
-        }
-        if use_inscatter && valid && k + 1u < n && is_inscatter_break(coarse[k], coarse[k + 1u], inscatter_threshold) {
             m = true;
         }
         marked[k] = select(0u, 1u, m);

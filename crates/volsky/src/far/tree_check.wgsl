@@ -1,4 +1,4 @@
-// Compute pass for tests (indirect, like the march): walks the same steps as
+// Compute pass for tests (over the whole march list, both batches): walks the same steps as
 // the march for every marked sample and compares, at every step that crosses
 // the tree's line, the tree's lit fraction (tree_lit_fraction) with the PCF
 // fetched at every leaf the step crosses (per_leaf_lit_fraction). Counts

@@ -120,7 +120,7 @@ pub struct GpuFar {
     pub far_point_distance: f32,
     pub debug_view: u32,
     pub inscatter_threshold: f32,
-    pub coarse_steps: u32,
+    pub _pad0: u32,
 }
 
 impl From<&FarSetup> for GpuFar {
@@ -139,7 +139,7 @@ impl From<&FarSetup> for GpuFar {
             far_point_distance: f.far_point_distance as f32,
             debug_view: f.debug_view as u32,
             inscatter_threshold: f.inscatter_refinement_threshold as f32,
-            coarse_steps: crate::far::COARSE_STEPS,
+            _pad0: 0,
         }
     }
 }
@@ -177,7 +177,7 @@ mod tests {
     fn gpu_far_matches_wgsl() {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
-            tree_levels, far_point_distance, debug_view, inscatter_threshold, coarse_steps);
+            tree_levels, far_point_distance, debug_view, inscatter_threshold, _pad0);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }
 }

@@ -148,11 +148,13 @@ pub struct Quality {
     pub refinement_threshold: f64,
     /// Ray-march steps of the far level (T2 of Algorithm 1), growing linearly.
     pub far_steps: u32,
-    /// Relative change of a coarse, shadowed in-scattering estimate between
-    /// neighbouring samples that also counts as a break (light shaft edges);
-    /// 0 (the default) turns this refinement off. On the default view at
-    /// 640x360 on lavapipe, 0.1 moved mean FLIP from 0.0094 to 0.0091 for 10 %
-    /// more marched samples plus an 8-step coarse march per sample. units: 1
+    /// Refinement on in-scattering: after the first march, the interpolated
+    /// samples between two marched neighbours whose in-scattered luminance
+    /// differs by more than this (relative) are marched too, in a second
+    /// batch (light shaft edges along the slices). 0 (the default) turns it
+    /// off. Measured on lavapipe, default view, 0.1: at 960x540 mean FLIP
+    /// 0.0057 -> 0.0047 for 66 % more marched samples; at 1920x1080 0.0041 ->
+    /// 0.0040 for 7 % more. units: 1
     pub inscatter_refinement_threshold: f64,
 }
 

@@ -62,6 +62,6 @@ struct FarParams {
     tree_levels: u32,                 // log2(tree_leaves)
     far_point_distance: f32,          // m, along the slice's exit ray, defines D_uv
     debug_view: u32,                  // 0 none, 1 epipolar, 2 tree
-    inscatter_threshold: f32,         // relative coarse in-scattering break, 0 off
-    coarse_steps: u32,                // steps of the coarse in-scattering estimate
+    inscatter_threshold: f32,         // relative in-scattering break between marched neighbours, 0 off
+    _pad0: u32,
 }

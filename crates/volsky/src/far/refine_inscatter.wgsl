@@ -1,0 +1,44 @@
+// Compute pass, per epipolar sample, after the first march: refinement on
+// in-scattering (quality.inscatter_refinement_threshold > 0). An
+// interpolated sample whose two ray-marched neighbours' in-scattered
+// luminance differs by more than the relative threshold lies across a light
+// shaft's edge: it is appended to the march list for a second march and
+// marked (inscatter_marks 1) so that interpolation takes its own result.
+// Every sample's mark is written, 0 elsewhere. Rust: far::Far.
+
+#import common::types
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var interpolation_source: texture_2d<u32>;
+@group(1) @binding(2) var marched_inscatter: texture_2d<f32>;
+@group(1) @binding(3) var inscatter_marks: texture_storage_2d<r32uint, write>;
+@group(1) @binding(4) var<storage, read_write> march_list: array<u32>;
+@group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+
+const KIND_INTERPOLATED: u32 = 3u;
+
+fn luminance(c: vec3<f32>) -> f32 {
+    return max(dot(c, vec3<f32>(0.2126, 0.7152, 0.0722)), 1e-12);
+}
+
+@compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    let k = id.x;
+    let slice = id.y;
+    if k >= far.samples_per_slice || slice >= far.slices {
+        return;
+    }
+    let source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
+    var mark = 0u;
+    if far.inscatter_threshold > 0.0 && source.z == KIND_INTERPOLATED && source.x != source.y {
+        let a = luminance(textureLoad(marched_inscatter, vec2<u32>(source.x, slice), 0).rgb);
+        let b = luminance(textureLoad(marched_inscatter, vec2<u32>(source.y, slice), 0).rgb);
+        if abs(log(a) - log(b)) > log(1.0 + far.inscatter_threshold) {
+            mark = 1u;
+            let slot = atomicAdd(&counters[COUNTER_RAY_MARCHED], 1u);
+            march_list[slot] = slice * far.samples_per_slice + k;
+            atomicSub(&counters[COUNTER_INTERPOLATED], 1u);
+        }
+    }
+    textureStore(inscatter_marks, vec2<u32>(k, slice), vec4<u32>(mark));
+}
