@@ -58,7 +58,8 @@ struct BenchArgs {
     reference_steps: u32,
     /// Brute-force step counts to search, cheapest first, for the first one at
     /// least as good as volsky (equal quality); empty to skip. The search stops
-    /// there: the step count below it is the one that fell short.
+    /// there: the step count below it is the one that fell short. Counts from
+    /// --reference-steps up are skipped.
     #[arg(long, default_value = "16,24,32,48,64,96,128,192,256")]
     equal_quality_steps: String,
     /// Write the results as JSON.
@@ -492,6 +493,14 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
     let mut equal_steps = parse_steps(&args.equal_quality_steps)?;
     equal_steps.sort_unstable();
     equal_steps.dedup();
+    // At the reference's own step count brute force matches it by definition.
+    if equal_steps.iter().any(|&n| n >= args.reference_steps) {
+        eprintln!(
+            "volsky bench: equal-quality step counts of {} and more are skipped (the reference has {} steps)",
+            args.reference_steps, args.reference_steps
+        );
+        equal_steps.retain(|&n| n < args.reference_steps);
+    }
     scene.validate()?;
     let ctx = Context::new()?;
     let adapter = ctx.adapter_name();

@@ -390,17 +390,19 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
 
 /// The far level's image cases at 320x180: the sun on screen, off screen,
 /// behind the camera, a low view along the horizon, and the planet from
-/// 100 km; with the (mean, p99) FLIP bounds of volsky against brute force.
-/// Lavapipe measured (0.0117, 0.083), (0.0107, 0.055), (0.0059, 0.044),
-/// (0.0236, 0.093) and (0.0117, 0.103); the bounds are about 1.5 times that.
-/// The error is interpolation: between slices (168 here, about 6 px apart at
-/// the border as 1024 are at 1080p) and along them across shaft edges, plus
-/// 64 growing steps against brute force's 128 equal ones (the far level's
-/// visibility over each step is exact at the tree's resolution, so its shaft
-/// edges do not alias with the steps; brute force's do). The horizon view
-/// has long, thin depth breaks that cross many slices, and the sky's path
-/// length changes fastest there; from orbit the limb is a thin band where it
-/// changes faster still, hence its p99 (fallback pixels cover most of it).
+/// 100 km; with the (mean, p99) FLIP bounds of volsky against converged brute
+/// force (FAR_REFERENCE_STEPS). Lavapipe measured (0.0111, 0.081), (0.0105,
+/// 0.054), (0.0057, 0.043), (0.0093, 0.063) and (0.0119, 0.103); the bounds
+/// are about 1.5 times that. The error is interpolation: between slices (168
+/// here, about 6 px apart at the border as 1024 are at 1080p) and along them
+/// across shaft edges, plus 64 growing steps (the far level's visibility over
+/// each step is exact at the tree's resolution, so its shaft edges do not
+/// alias with the steps). From orbit the limb is a thin band where the path
+/// length changes fastest, hence its p99 (fallback pixels cover most of it).
+/// For context, brute force at its default 128 steps measured 0.0011 to
+/// 0.0033 in the other views but 0.0222 along the horizon, where its equal
+/// steps are kilometres long on the sky's rays and miss the mountains'
+/// shadows in the haze: there volsky is the more accurate of the two.
 fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     let base = || {
         let mut s = small_scene(320, 180);
@@ -421,29 +423,43 @@ fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     horizon.camera.yaw_deg = 25.0;
     horizon.sun.elevation_deg = 3.0;
     vec![
-        ("sun_on_screen", base(), (0.018, 0.125)),
-        ("sun_off_screen", off_screen, (0.016, 0.085)),
-        ("sun_behind", behind, (0.009, 0.066)),
-        ("horizon", horizon, (0.035, 0.14)),
+        ("sun_on_screen", base(), (0.017, 0.12)),
+        ("sun_off_screen", off_screen, (0.016, 0.08)),
+        ("sun_behind", behind, (0.009, 0.065)),
+        ("horizon", horizon, (0.014, 0.095)),
         ("orbit", orbit, (0.018, 0.155)),
     ]
 }
 
-/// volsky (epipolar sampling + min-max trees) against brute force with the
-/// same shadow map.
+/// Steps of the converged brute force that the far level's image cases are
+/// measured against.
+const FAR_REFERENCE_STEPS: u32 = 512;
+
+/// volsky (epipolar sampling + min-max trees) against converged brute force
+/// with the same shadow map.
 #[test]
 fn volsky_matches_brute_force() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
     for (name, scene, (max_mean, max_p99)) in far_cases() {
-        let brute = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
+        // Converged brute force as the reference; brute force at the scene's
+        // own 128 steps only for context.
+        let mut reference_scene = scene.clone();
+        reference_scene.quality.steps = FAR_REFERENCE_STEPS;
+        let brute = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default()).unwrap();
+        let brute_128 = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
         let volsky = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
         assert!(volsky.hdr.iter().all(|v| v.is_finite()), "{name}: non-finite pixels");
         let (w, h) = (scene.output.width, scene.output.height);
         let flip = flip_map(w, h, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&volsky.ldr));
         let (mean, p99) = flip_stats(&flip);
+        let (mean_128, p99_128) = flip_stats(&flip_map(w, h, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&brute_128.ldr)));
         let samples = volsky.stats.samples.unwrap();
-        let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}; {samples:?}", ctx.adapter_name());
+        let summary = format!(
+            "mean FLIP {mean:.4}, p99 {p99:.4} (brute force at {} steps: {mean_128:.4}, {p99_128:.4}) on {}; {samples:?}",
+            scene.quality.steps,
+            ctx.adapter_name()
+        );
         write_report(&format!("volsky_vs_brute_{name}"), w, h, &volsky.ldr, &brute.ldr, &flip, &summary);
         eprintln!("{name}: {summary}");
         // Bounds and why: see far_cases.

@@ -390,6 +390,22 @@ mod tests {
         assert_eq!(s.atmosphere, Atmosphere::default());
     }
 
+    /// Every example scene in the repository's scenes/ loads and validates.
+    #[test]
+    fn example_scenes_are_valid() {
+        let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenes");
+        let mut n = 0;
+        for entry in std::fs::read_dir(&dir).unwrap() {
+            let path = entry.unwrap().path();
+            if path.extension().is_some_and(|e| e == "toml") {
+                let scene = Scene::load(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                scene.validate().unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+                n += 1;
+            }
+        }
+        assert!(n >= 1, "no scenes in {}", dir.display());
+    }
+
     #[test]
     fn unknown_field_is_rejected_with_its_name() {
         let e = Scene::from_toml("[camera]\nfov = 3\n", "t.toml").unwrap_err();
