@@ -1,8 +1,10 @@
 //! The far level (the paper's low-level pipeline, ES + VFC): epipolar
 //! sampling around the sun, refinement at depth breaks, per-slice 1D min-max
 //! trees over the shadow map (no rectification), a growing-step ray march at
-//! the marked samples, interpolation along slices and unwarping to pixels
-//! with bilateral weights, with a per-pixel fallback.
+//! the marked samples with each step weighted by its lit fraction from the
+//! tree, optionally a second batch at in-scattering breaks between marched
+//! neighbours, interpolation along slices and unwarping to pixels with
+//! bilateral weights, with a per-pixel fallback.
 
 pub mod epipolar;
 pub mod march;
