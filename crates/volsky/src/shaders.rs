@@ -27,6 +27,7 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::minmax", include_str!("shaders/common/minmax.wgsl")),
     ("common::far_march", include_str!("shaders/common/far_march.wgsl")),
     ("common::marked_sample", include_str!("shaders/common/marked_sample.wgsl")),
+    ("common::sample_source", include_str!("shaders/common/sample_source.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.

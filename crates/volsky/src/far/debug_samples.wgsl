@@ -5,6 +5,8 @@
 // interpolated. Interpolated dots trace the slices. Rust: far::Far::encode_debug.
 
 #import common::types
+#import common::epipolar
+#import common::sample_source
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
@@ -20,11 +22,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
-    var kind = textureLoad(interpolation_source, vec2<u32>(k, slice), 0).z;
-    if textureLoad(inscatter_marks, vec2<u32>(k, slice), 0).x != 0u {
-        kind = 2u;
-    }
-    if coords.z <= 0.0 || kind == 0u {
+    let kind = sample_source(k, slice).z;
+    if !is_valid_sample(coords) || kind == KIND_INVALID {
         return;
     }
     let colours = array<vec3<f32>, 4>(

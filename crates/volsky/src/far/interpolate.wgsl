@@ -8,6 +8,7 @@
 #import common::atmosphere
 #import common::epipolar
 #import common::scattering
+#import common::sample_source
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var interpolation_source: texture_2d<u32>;
@@ -36,11 +37,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if k >= far.samples_per_slice || slice >= far.slices {
         return;
     }
-    var source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
-    if textureLoad(inscatter_marks, vec2<u32>(k, slice), 0).x != 0u {
-        // Marched in the second batch (refine_inscatter.wgsl): its own result.
-        source = vec4<u32>(k, k, source.z, 0u);
-    }
+    let source = sample_source(k, slice);
     var inscatter = vec3<f32>(0.0);
     var level = -1.0;
     var transmittance = vec3<f32>(1.0);

@@ -9,11 +9,6 @@
 #import common::types
 #import common::epipolar
 
-const KIND_INVALID: u32 = 0u;
-const KIND_INITIAL: u32 = 1u;
-const KIND_REFINED: u32 = 2u;
-const KIND_INTERPOLATED: u32 = 3u;
-
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
 @group(1) @binding(2) var interpolation_source: texture_storage_2d<rgba32uint, write>;

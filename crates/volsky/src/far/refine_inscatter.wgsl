@@ -7,6 +7,7 @@
 // Every sample's mark is written, 0 elsewhere. Rust: far::Far.
 
 #import common::types
+#import common::epipolar
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var interpolation_source: texture_2d<u32>;
@@ -14,8 +15,6 @@
 @group(1) @binding(3) var inscatter_marks: texture_storage_2d<r32uint, write>;
 @group(1) @binding(4) var<storage, read_write> march_list: array<u32>;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
-
-const KIND_INTERPOLATED: u32 = 3u;
 
 fn luminance(c: vec3<f32>) -> f32 {
     return max(dot(c, vec3<f32>(0.2126, 0.7152, 0.0722)), 1e-12);

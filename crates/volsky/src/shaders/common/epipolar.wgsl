@@ -5,6 +5,12 @@
 
 const EPIPOLAR_DENSITY_GAIN: f32 = 0.5;
 
+// Kinds of epipolar samples (interpolation_source.z, written by refine.wgsl).
+const KIND_INVALID: u32 = 0u;
+const KIND_INITIAL: u32 = 1u;
+const KIND_REFINED: u32 = 2u;
+const KIND_INTERPOLATED: u32 = 3u;
+
 fn perimeter(screen: vec2<f32>) -> f32 {
     return 2.0 * (screen.x + screen.y);
 }
