@@ -45,12 +45,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let pixel = vec2<f32>(id.xy) + 0.5;
+    let dir = camera_ray_direction(frame, pixel);
     // The ray's extent in the atmosphere; a surface pixel seen from inside
     // the atmosphere needs no ray geometry for it.
     var end_distance = textureLoad(scene_distance, id.xy, 0).x;
     var start_distance = far.start_distance;
     if end_distance <= 0.0 || length(frame.planet_center) > atmosphere.top_radius {
-        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), camera_ray_direction(frame, pixel));
+        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
         if end_distance <= 0.0 {
             end_distance = seg.t_end;
         }
@@ -111,22 +112,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if total >= MIN_TOTAL_WEIGHT {
         l /= total;
         level /= total;
-        let dir = camera_ray_direction(frame, pixel);
         let p0 = dir * start_distance - frame.planet_center;
         let r0 = length(p0);
         let mu0 = dot(p0, dir) / r0;
         t = get_transmittance_along_ray(atmosphere, optical_depth_lut, r0, mu0, end_distance - start_distance,
             ray_intersects_ground(atmosphere, r0, mu0));
     } else if end_distance <= start_distance {
-        // The ray misses the atmosphere (space): nothing to march.
+        // The ray misses the atmosphere (space): nothing to march (t is 1).
         l = vec3<f32>(0.0);
-        t = vec3<f32>(1.0);
         level = -1.0;
     } else {
         fallback = 2.0;
         level = -1.0;
         var counts = tree_counters();
-        let dir = camera_ray_direction(frame, pixel);
         let r = integrate_far(dir, start_distance, end_distance, -1, far.far_steps, &counts);
         l = r.inscatter;
         t = r.transmittance;
