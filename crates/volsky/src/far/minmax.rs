@@ -104,20 +104,33 @@ pub struct NodeCache {
     pub valid: bool,
 }
 
+/// One slice's tree and what its traversal reads: the shadow map, the
+/// slice's line and the nodes of `build_tree` (2 leaves - 1 of them).
+#[derive(Clone, Copy)]
+pub struct SliceTree<'a> {
+    pub map: &'a ShadowMapData<'a>,
+    pub line: &'a ShadowLine,
+    pub nodes: &'a [[f32; 2]],
+}
+
+impl SliceTree<'_> {
+    pub fn leaves(&self) -> u32 {
+        self.nodes.len().div_ceil(2) as u32
+    }
+}
+
 /// Visibility of the sun at texel coordinates `texel` with biased depth
 /// `depth` (both as the per-step test computes them), from the tree: 1 or 0
 /// where a node decides, else the PCF at the finest level. Returns the value
 /// and the level that decided (levels + 1 for the PCF, 0 outside the map).
 pub fn tree_visibility(
-    map: &ShadowMapData<'_>,
-    tree: &[[f32; 2]],
-    line: &ShadowLine,
-    leaves: u32,
+    t: &SliceTree<'_>,
     texel: DVec2,
     depth: f64,
     cache: &mut NodeCache,
     stats: &mut TreeStats,
 ) -> (f64, u32) {
+    let (map, tree, line, leaves) = (t.map, t.nodes, t.line, t.leaves());
     let n = map.size as f64;
     if texel.x < 0.0 || texel.y < 0.0 || texel.x > n || texel.y > n {
         return (1.0, 0);
@@ -163,20 +176,11 @@ pub fn tree_visibility(
 /// are off the map, so lit. A section that projects to (nearly) a point
 /// takes the point query at its middle. The cache carries the last deciding
 /// node from one section of a ray to the next.
-#[allow(clippy::too_many_arguments)]
-pub fn tree_lit_fraction(
-    map: &ShadowMapData<'_>,
-    tree: &[[f32; 2]],
-    line: &ShadowLine,
-    leaves: u32,
-    a: DVec3,
-    b: DVec3,
-    cache: &mut NodeCache,
-    stats: &mut TreeStats,
-) -> f64 {
+pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut NodeCache, stats: &mut TreeStats) -> f64 {
+    let (map, tree, line, leaves) = (t.map, t.nodes, t.line, t.leaves());
     let Some(sec) = LineSection::new(line, leaves, a, b) else {
         let m = (a + b) * 0.5;
-        return tree_visibility(map, tree, line, leaves, m.truncate(), m.z, cache, stats).0;
+        return tree_visibility(t, m.truncate(), m.z, cache, stats).0;
     };
     let levels = leaves.trailing_zeros();
     let (lo, hi) = (sec.lo, sec.hi);
@@ -370,7 +374,8 @@ mod tests {
             let RandomRay { seed, size_log2, camera, angle, z0, dz, reach } = ray;
             let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
             let map = ShadowMapData { depth: &depth, size };
-            let (n, leaves) = (size as f64, size);
+            let n = size as f64;
+            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
             let mut cache = NodeCache::default();
             let mut stats = TreeStats::default();
             let steps = 32;
@@ -380,7 +385,7 @@ mod tests {
                 let perpendicular = DVec2::new(-dir.y, dir.x) * wobble;
                 let texel = cam + dir * (t * reach * n * 1.5) + perpendicular;
                 let z = (z0 + dz * t).clamp(0.0, 1.0) - 0.002;
-                let (v, _) = tree_visibility(&map, &tree, &line, leaves, texel, z, &mut cache, &mut stats);
+                let (v, _) = tree_visibility(&slice_tree, texel, z, &mut cache, &mut stats);
                 let inside = texel.x >= 0.0 && texel.y >= 0.0 && texel.x <= n && texel.y <= n;
                 let expected = if inside { shadow_map_pcf(&map, texel, z) } else { 1.0 };
                 prop_assert_eq!(v, expected, "sample {} at {} depth {}", i, texel, z);
@@ -400,6 +405,7 @@ mod tests {
             let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
             let map = ShadowMapData { depth: &depth, size };
             let (n, leaves) = (size as f64, size);
+            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
             let mut cache = NodeCache::default();
             let mut stats = TreeStats::default();
             let steps = 24;
@@ -412,7 +418,7 @@ mod tests {
             let mut leaf_fetches = 0u64;
             for i in 0..steps {
                 let (a, b) = (point(i), point(i + 1));
-                let f = tree_lit_fraction(&map, &tree, &line, leaves, a, b, &mut cache, &mut stats);
+                let f = tree_lit_fraction(&slice_tree, a, b, &mut cache, &mut stats);
                 let expected = per_leaf_lit_fraction(&map, &line, leaves, a, b);
                 prop_assert!((f - expected).abs() <= 1e-9, "section {} from {} to {}: {} vs {}", i, a, b, f, expected);
                 prop_assert!((0.0..=1.0).contains(&f));
@@ -436,10 +442,11 @@ mod tests {
         let dir = DVec2::new(1.0, 0.6).normalize();
         let line = slice_shadow_line(cam, cam + dir * 100.0, size, size);
         let tree = build_tree(&map, &line, size);
+        let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
         let (mut cache, mut stats) = (NodeCache::default(), TreeStats::default());
         for i in 0..256 {
             let texel = cam + dir * (i as f64);
-            let (v, _) = tree_visibility(&map, &tree, &line, size, texel, 0.05, &mut cache, &mut stats);
+            let (v, _) = tree_visibility(&slice_tree, texel, 0.05, &mut cache, &mut stats);
             assert_eq!(v, 1.0);
         }
         // The root decides once and the cache answers the rest.
@@ -450,7 +457,7 @@ mod tests {
         for i in 0..16 {
             let a = (cam + dir * (10.0 * i as f64)).extend(0.05);
             let b = (cam + dir * (10.0 * (i + 1) as f64)).extend(0.05);
-            lit += tree_lit_fraction(&map, &tree, &line, size, a, b, &mut cache, &mut stats);
+            lit += tree_lit_fraction(&slice_tree, a, b, &mut cache, &mut stats);
         }
         // Each section is settled by the root or, resuming from the cache,
         // by a node just below it that it walks across.
