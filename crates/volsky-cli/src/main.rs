@@ -48,9 +48,9 @@ struct BenchArgs {
     width: u32,
     #[arg(long, default_value_t = 1080)]
     height: u32,
-    /// Timed frames per method after one warm-up frame, interleaved round-robin
-    /// with the other methods (and the equal-quality brute force); the median
-    /// is reported.
+    /// Timed frames per method, interleaved round-robin with the other methods
+    /// (and the equal-quality brute force), after the frame that measured its
+    /// quality, which is its warm-up; the median is reported.
     #[arg(long, default_value_t = 5)]
     frames: u32,
     /// Steps of the converged brute-force reference that FLIP is measured against.
@@ -417,17 +417,16 @@ struct Timing {
     wall_ms: f64,
 }
 
-/// Times each (scene, method) over `frames` rounds after a warm-up frame
-/// each, round-robin: frame k of every configuration runs before frame k + 1
-/// of any, so a machine that speeds up or slows down during the run (a shared
-/// CPU adapter does) moves all of them alike. Medians per configuration.
+/// Times each (scene, method) over `frames` rounds, round-robin: frame k of
+/// every configuration runs before frame k + 1 of any, so a machine that
+/// speeds up or slows down during the run (a shared CPU adapter does) moves
+/// all of them alike. Medians per configuration. Every configuration must
+/// have been rendered once already (the bench's quality frames), which is
+/// its warm-up.
 fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames: u32) -> Result<Vec<Timing>, Error> {
     let mut totals = vec![Vec::new(); configs.len()];
     let mut walls = vec![Vec::new(); configs.len()];
     let mut passes: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); configs.len()];
-    for (scene, method) in configs {
-        renderer.render(scene, *method, &RenderOptions::default())?;
-    }
     for _ in 0..frames {
         for (c, (scene, method)) in configs.iter().enumerate() {
             let start = std::time::Instant::now();
