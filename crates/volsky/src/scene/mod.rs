@@ -216,10 +216,13 @@ fn fit_shadow_map(
     (m, texel, far - near)
 }
 
-/// Terrain heights on the GPU, rebuilt when the terrain parameters change.
+/// Terrain heights and the mesh's index list on the GPU, rebuilt when the
+/// terrain parameters change.
 pub struct TerrainBuffer {
     pub heightfield: Heightfield,
     pub buffer: wgpu::Buffer,
+    indices: wgpu::Buffer,
+    index_count: u32,
 }
 
 impl TerrainBuffer {
@@ -230,12 +233,19 @@ impl TerrainBuffer {
             contents: bytemuck::cast_slice(&heightfield.z),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        Self { heightfield, buffer }
+        let triangles = heightfield.triangle_indices();
+        let indices = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some("terrain_indices"),
+            contents: bytemuck::cast_slice(&triangles),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        Self { heightfield, buffer, indices, index_count: triangles.len() as u32 }
     }
 
-    pub fn vertex_count(&self) -> u32 {
-        let cells = self.heightfield.resolution - 1;
-        cells * cells * 6
+    /// Draws the mesh (the pass's pipeline and bind groups already set).
+    fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+        pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
+        pass.draw_indexed(0..self.index_count, 0, 0..1);
     }
 }
 
@@ -340,7 +350,7 @@ impl ShadowMap {
         });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &group, &[]);
-        pass.draw(0..terrain.vertex_count(), 0..1);
+        terrain.draw(&mut pass);
     }
 }
 
@@ -449,7 +459,7 @@ impl ScenePass {
         });
         pass.set_pipeline(&self.terrain);
         pass.set_bind_group(0, &terrain_group, &[]);
-        pass.draw(0..terrain.vertex_count(), 0..1);
+        terrain.draw(&mut pass);
         pass.set_pipeline(&self.ground);
         pass.set_bind_group(0, &ground_group, &[]);
         pass.draw(0..3, 0..1);

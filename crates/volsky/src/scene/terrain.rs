@@ -151,6 +151,23 @@ impl Heightfield {
         DVec3::new(-dzdx, -dzdy, 1.0).normalize()
     }
 
+    /// Index list of the GPU mesh: two counter-clockwise triangles per cell
+    /// (seen from above), split along the (0,0)-(1,1) diagonal, vertex (i, j)
+    /// at index j * resolution + i. Row by row, so that the rasterizer's vertex
+    /// cache reuses the vertices shared by neighbouring cells (the vertex
+    /// shader runs about once per vertex instead of six times per cell).
+    pub fn triangle_indices(&self) -> Vec<u32> {
+        let n = self.resolution;
+        let mut indices = Vec::with_capacity(((n - 1) * (n - 1) * 6) as usize);
+        for j in 0..n - 1 {
+            for i in 0..n - 1 {
+                let v = |di: u32, dj: u32| (j + dj) * n + i + di;
+                indices.extend_from_slice(&[v(0, 0), v(1, 0), v(1, 1), v(0, 0), v(1, 1), v(0, 1)]);
+            }
+        }
+        indices
+    }
+
     /// Surface z and interpolated vertex normal at world (x, y), on the same
     /// two triangles per cell as the GPU mesh (split along the (0,0)-(1,1)
     /// diagonal). None outside the tile.
@@ -265,5 +282,35 @@ mod tests {
         assert!(n.z > 0.0);
         // An upward ray from above the peaks misses.
         assert!(hf.intersect_ray(origin, DVec3::Z, 0.0, 1e6).is_none());
+    }
+    /// The GPU's index list covers every cell with two counter-clockwise
+    /// triangles (seen from above) whose planes are the surface that
+    /// surface_at (and so the CPU reference) interpolates.
+    #[test]
+    fn mesh_indices_are_the_cpu_triangulation() {
+        let t = Terrain { resolution: 17, ..Terrain::default() };
+        let hf = Heightfield::generate(&t, 6.36e6);
+        let n = hf.resolution;
+        let indices = hf.triangle_indices();
+        assert_eq!(indices.len() as u32, (n - 1) * (n - 1) * 6);
+        let mut uses = vec![0u32; (n * n) as usize];
+        for tri in indices.chunks(3) {
+            let p: Vec<DVec3> = tri
+                .iter()
+                .map(|&v| {
+                    uses[v as usize] += 1;
+                    hf.vertex_position(v % n, v / n)
+                })
+                .collect();
+            let normal = (p[1] - p[0]).cross(p[2] - p[0]);
+            assert!(normal.z > 0.0, "triangle {tri:?} is clockwise seen from above");
+            // Inside the triangle, off its edges: the barycentric mix of its corners.
+            let c = p[0] * 0.5 + p[1] * 0.3 + p[2] * 0.2;
+            let (z, _) = hf.surface_at(c.x, c.y).expect("inside the tile");
+            assert!((z - c.z).abs() < 1e-6 * hf.size_m, "triangle {tri:?}: {z} vs {}", c.z);
+        }
+        // Interior vertices are shared by six triangles, as in a regular grid.
+        assert_eq!(uses[(n + 1) as usize], 6);
+        assert!(uses.iter().all(|&u| u >= 1));
     }
 }

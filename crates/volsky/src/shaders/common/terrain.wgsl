@@ -1,19 +1,14 @@
-// The terrain heightfield as a triangle mesh pulled from a storage buffer.
-// Twin: scene::terrain::Heightfield (vertex positions, normals, triangulation).
+// The terrain heightfield as an indexed triangle mesh whose vertices are pulled
+// from a storage buffer. Twin: scene::terrain::Heightfield (vertex positions,
+// normals, triangle_indices).
 //
 // Depends on: types, bindings (terrain_heights, frame).
 
-// Grid cell corners of the two triangles of a cell, split along the (0,0)-(1,1)
-// diagonal, counter-clockwise seen from above.
-const TERRAIN_CORNERS = array<vec2<u32>, 6>(
-    vec2<u32>(0u, 0u), vec2<u32>(1u, 0u), vec2<u32>(1u, 1u),
-    vec2<u32>(0u, 0u), vec2<u32>(1u, 1u), vec2<u32>(0u, 1u),
-);
-
+// Grid index of vertex `vertex_index` of the indexed mesh (vertex (i, j) at
+// j * resolution + i; the triangles are in Heightfield::triangle_indices).
 fn terrain_grid_index(vertex_index: u32) -> vec2<u32> {
-    let cells = frame.terrain_resolution - 1u;
-    let cell = vertex_index / 6u;
-    return vec2<u32>(cell % cells, cell / cells) + TERRAIN_CORNERS[vertex_index % 6u];
+    let n = frame.terrain_resolution;
+    return vec2<u32>(vertex_index % n, vertex_index / n);
 }
 
 fn terrain_height(i: vec2<u32>) -> f32 {
