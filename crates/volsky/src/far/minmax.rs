@@ -217,7 +217,8 @@ pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut Node
         leaf = (index + 1) << level;
         level = leaf.trailing_zeros().min(levels);
     }
-    lit / sec.ds
+    // The stretches' lengths may sum to an ulp past the section's.
+    (lit / sec.ds).clamp(0.0, 1.0)
 }
 
 /// The same fraction by brute force: the PCF at the middle of the section's
@@ -237,7 +238,7 @@ pub fn per_leaf_lit_fraction(map: &ShadowMapData<'_>, line: &ShadowLine, leaves:
         lit += shadow_map_pcf(map, line.origin + line.step * m, sec.depth_at(m)) * (e - c);
         c = e;
     }
-    lit / sec.ds
+    (lit / sec.ds).clamp(0.0, 1.0)
 }
 
 /// A ray section on a slice's line, in leaves: s0 .. s0 + ds with the depth
@@ -421,7 +422,7 @@ mod tests {
                 let f = tree_lit_fraction(&slice_tree, a, b, &mut cache, &mut stats);
                 let expected = per_leaf_lit_fraction(&map, &line, leaves, a, b);
                 prop_assert!((f - expected).abs() <= 1e-9, "section {} from {} to {}: {} vs {}", i, a, b, f, expected);
-                prop_assert!((0.0..=1.0).contains(&f));
+                prop_assert!((0.0..=1.0).contains(&f), "section {}: {:e}", i, f);
                 let crossed = ((a.truncate() - line.origin).dot(line.step) / line.step.length_squared()).floor()
                     - ((b.truncate() - line.origin).dot(line.step) / line.step.length_squared()).floor();
                 leaf_fetches += 4 * (crossed.abs() as u64 + 1);

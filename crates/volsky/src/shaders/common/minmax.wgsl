@@ -216,5 +216,6 @@ fn tree_lit_fraction(
         leaf = (index + 1u) << level;
         level = min(far.tree_levels, countTrailingZeros(leaf));
     }
-    return lit / sec.ds;
+    // The stretches' lengths may sum to an ulp past the section's.
+    return clamp(lit / sec.ds, 0.0, 1.0);
 }
