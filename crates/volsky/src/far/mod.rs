@@ -4,7 +4,7 @@
 //! the marked samples with each step weighted by its lit fraction from the
 //! tree, optionally a second batch at in-scattering breaks between marched
 //! neighbours, interpolation along slices and unwarping to pixels with
-//! bilateral weights, with a per-pixel fallback.
+//! bilateral weights, with a per-pixel fallback march in a pass of its own.
 
 pub mod epipolar;
 pub mod march;
@@ -21,6 +21,9 @@ use glam::DVec2;
 pub const REFINE_WORKGROUP_SIZE: u32 = 256;
 pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
 pub const MARCH_WORKGROUP_SIZE: u32 = 64;
+/// WebGPU's guaranteed limit on workgroups per dispatch dimension; the
+/// fallback pass spreads larger counts over y.
+pub const MAX_WORKGROUPS_PER_DIMENSION: u32 = 65_535;
 /// Slots of the far level's counter buffer.
 pub const FAR_COUNTERS: u32 = 8;
 
@@ -116,7 +119,8 @@ pub struct SampleStats {
 }
 
 struct Resources {
-    key: (u32, u32, u32),
+    /// (slices, samples per slice, tree leaves, pixels)
+    key: (u32, u32, u32, u32),
     epipolar_coordinates: wgpu::TextureView,
     /// 1 for samples that refinement on in-scattering marched.
     inscatter_marks: wgpu::TextureView,
@@ -129,6 +133,9 @@ struct Resources {
     counters: wgpu::Buffer,
     counters_readback: Readback,
     march_args: wgpu::Buffer,
+    /// Pixels (y * width + x) that the unwarp left to the fallback pass.
+    fallback_list: wgpu::Buffer,
+    fallback_args: wgpu::Buffer,
     shadow_lines: wgpu::Buffer,
     minmax_tree: wgpu::Buffer,
     slice_records: wgpu::Buffer,
@@ -138,7 +145,7 @@ struct Resources {
 }
 
 impl Resources {
-    fn new(ctx: &Context, slices: u32, samples: u32, leaves: u32) -> Self {
+    fn new(ctx: &Context, slices: u32, samples: u32, leaves: u32, pixels: u32) -> Self {
         let d = &ctx.device;
         let tex = |label: &str, format| {
             texture_2d(
@@ -156,7 +163,7 @@ impl Resources {
         let storage = wgpu::BufferUsages::STORAGE;
         let f32x4 = wgpu::TextureFormat::Rgba32Float;
         Self {
-            key: (slices, samples, leaves),
+            key: (slices, samples, leaves, pixels),
             epipolar_coordinates: tex("epipolar_coordinates", f32x4),
             inscatter_marks: tex("inscatter_marks", wgpu::TextureFormat::R32Uint),
             interpolation_source: tex("interpolation_source", wgpu::TextureFormat::Rgba32Uint),
@@ -172,6 +179,8 @@ impl Resources {
             ),
             counters_readback: Readback::new_buffer(d, "far counters readback", (FAR_COUNTERS * 4) as u64),
             march_args: buf("march_args", 12, storage | wgpu::BufferUsages::INDIRECT),
+            fallback_list: buf("fallback_list", pixels as u64 * 4, storage),
+            fallback_args: buf("fallback_args", 12, storage | wgpu::BufferUsages::INDIRECT),
             shadow_lines: buf("shadow_lines", slices as u64 * 32, storage),
             slice_records: buf("slice_records", slices as u64 * 32, storage),
             far_uniform: buf(
@@ -197,6 +206,8 @@ pub struct Far {
     march: wgpu::ComputePipeline,
     interpolate: wgpu::ComputePipeline,
     unwarp: wgpu::ComputePipeline,
+    fallback_args: wgpu::ComputePipeline,
+    fallback: wgpu::ComputePipeline,
     resources: Option<Resources>,
 }
 
@@ -219,6 +230,8 @@ impl Far {
             march: p("march"),
             interpolate: p("interpolate"),
             unwarp: p("unwarp"),
+            fallback_args: p("fallback_args"),
+            fallback: p("fallback"),
             resources: None,
         }
     }
@@ -240,9 +253,9 @@ impl Far {
         timer: &mut Timer,
     ) {
         let (s, n) = (setup.epipolar.slices, setup.epipolar.samples_per_slice);
-        let key = (s, n, setup.tree_leaves);
+        let key = (s, n, setup.tree_leaves, volume.width * volume.height);
         if self.resources.as_ref().map(|r| r.key) != Some(key) {
-            self.resources = Some(Resources::new(ctx, s, n, setup.tree_leaves));
+            self.resources = Some(Resources::new(ctx, key.0, key.1, key.2, key.3));
         }
         let r = self.resources.as_ref().expect("resources were just made");
         ctx.queue.write_buffer(&r.far_uniform, 0, bytemuck::bytes_of(&GpuFar::from(setup)));
@@ -335,16 +348,14 @@ impl Far {
                     timer.compute("refine_inscatter"),
                 );
             }
-            far_pass(
+            indirect_args_pass(
                 ctx,
                 encoder,
                 frame_bindings,
                 "march_args",
                 &self.march_args,
-                &[],
-                &[(0, r.counters.as_entire_binding()), (1, r.march_args.as_entire_binding())],
-                Dispatch::Direct(1, 1),
-                None,
+                &r.counters,
+                &r.march_args,
             );
             far_pass(
                 ctx,
@@ -394,7 +405,7 @@ impl Far {
             frame_bindings,
             "unwarp",
             &self.unwarp,
-            &[0, 1, 2, 3],
+            &[0, 1, 2],
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
@@ -404,12 +415,40 @@ impl Far {
                 (5, tv(&volume.inscatter_view)),
                 (6, tv(&volume.transmittance_view)),
                 (7, r.counters.as_entire_binding()),
-                (8, r.shadow_lines.as_entire_binding()),
-                (9, r.minmax_tree.as_entire_binding()),
+                (8, r.fallback_list.as_entire_binding()),
                 (10, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Direct(px, py),
             timer.compute("unwarp"),
+        );
+        indirect_args_pass(
+            ctx,
+            encoder,
+            frame_bindings,
+            "fallback_args",
+            &self.fallback_args,
+            &r.counters,
+            &r.fallback_args,
+        );
+        far_pass(
+            ctx,
+            encoder,
+            frame_bindings,
+            "fallback",
+            &self.fallback,
+            &[0, 1, 2, 3],
+            &[
+                (0, far.as_entire_binding()),
+                (1, tv(&scene.distance_view)),
+                (2, r.fallback_list.as_entire_binding()),
+                (3, tv(&volume.inscatter_view)),
+                (4, tv(&volume.transmittance_view)),
+                (5, r.counters.as_entire_binding()),
+                (6, r.shadow_lines.as_entire_binding()),
+                (7, r.minmax_tree.as_entire_binding()),
+            ],
+            Dispatch::Indirect(&r.fallback_args),
+            timer.compute("fallback"),
         );
         r.counters_readback.copy_buffer(encoder, &r.counters);
     }
@@ -541,6 +580,30 @@ pub struct TreeCheck {
     pub mismatched: u64,
     /// Steps that tree nodes decided without fetching the shadow map.
     pub decided_by_tree: u64,
+}
+
+/// A one-thread pass that writes an indirect dispatch's size (`args`) from
+/// the counters.
+fn indirect_args_pass(
+    ctx: &Context,
+    encoder: &mut wgpu::CommandEncoder,
+    frame_bindings: &FrameBindings<'_>,
+    label: &str,
+    pipeline: &wgpu::ComputePipeline,
+    counters: &wgpu::Buffer,
+    args: &wgpu::Buffer,
+) {
+    far_pass(
+        ctx,
+        encoder,
+        frame_bindings,
+        label,
+        pipeline,
+        &[],
+        &[(0, counters.as_entire_binding()), (1, args.as_entire_binding())],
+        Dispatch::Direct(1, 1),
+        None,
+    );
 }
 
 enum Dispatch<'a> {

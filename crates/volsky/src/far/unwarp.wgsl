@@ -6,17 +6,15 @@
 // (carry_scattering). Shadows do not change transmittance, so the pixel's
 // own comes exact from the optical depth table (get_transmittance_along_ray)
 // rather than from its neighbours. A pixel left with too little weight
-// (MIN_TOTAL_WEIGHT) is ray-marched on its own (fallback, counted). Rust: far::Far.
+// (MIN_TOTAL_WEIGHT) goes on the fallback list (counted), and the fallback
+// pass ray-marches it on its own. Rust: far::Far.
 
 #import common::types
 #import common::math
 #import common::atmosphere
 #import common::bindings
 #import common::ray
-#import common::shadow
-#import common::minmax
 #import common::scattering
-#import common::far_march
 #import common::epipolar
 
 @group(1) @binding(0) var<uniform> far: FarParams;
@@ -27,8 +25,7 @@
 @group(1) @binding(5) var inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(6) var transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
-@group(1) @binding(8) var<storage, read> shadow_lines: array<ShadowLine>;
-@group(1) @binding(9) var<storage, read> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(8) var<storage, read_write> fallback_list: array<u32>;
 @group(1) @binding(10) var<storage, read> slice_records: array<SliceRecord>;
 
 // A pixel whose neighbours give it less bilateral support than a quarter of
@@ -46,17 +43,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let pixel = vec2<f32>(id.xy) + 0.5;
     let dir = camera_ray_direction(frame, pixel);
-    // The ray's extent in the atmosphere; a surface pixel seen from inside
-    // the atmosphere needs no ray geometry for it.
-    var end_distance = textureLoad(scene_distance, id.xy, 0).x;
-    var start_distance = far.start_distance;
-    if end_distance <= 0.0 || length(frame.planet_center) > atmosphere.top_radius {
-        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
-        if end_distance <= 0.0 {
-            end_distance = seg.t_end;
-        }
-        start_distance = max(seg.t_start, far.start_distance);
-    }
+    let extent = far_ray_extent(atmosphere, frame.planet_center, dir, far.start_distance,
+        textureLoad(scene_distance, id.xy, 0).x);
+    let start_distance = extent.x;
+    let end_distance = extent.y;
     let log_length = log(max(end_distance - start_distance, 1e-3));
     let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
     let s = pixel_slice_coordinate(far, pixel);
@@ -122,14 +112,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         l = vec3<f32>(0.0);
         level = -1.0;
     } else {
+        // Marched by the fallback pass, which overwrites this placeholder.
         fallback = 2.0;
         level = -1.0;
-        var counts = tree_counters();
-        let r = integrate_far(dir, start_distance, end_distance, -1, far.far_steps, &counts);
-        l = r.inscatter;
-        t = r.transmittance;
-        atomicAdd(&counters[COUNTER_FALLBACK_PIXELS], 1u);
-        atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
+        let slot = atomicAdd(&counters[COUNTER_FALLBACK_PIXELS], 1u);
+        fallback_list[slot] = id.y * size.x + id.x;
     }
     textureStore(inscatter, id.xy, vec4<f32>(l, level));
     textureStore(transmittance, id.xy, vec4<f32>(t, fallback));

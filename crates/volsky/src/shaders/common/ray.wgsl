@@ -49,3 +49,21 @@ fn get_ray_segment(atm: AtmosphereParams, planet_center: vec3<f32>, origin: vec3
     }
     return seg;
 }
+
+// The far level's stretch (start, end) in metres of a pixel's ray: from
+// start_distance, or where the ray enters the atmosphere from space, to the
+// scene surface (surface_distance > 0) or out of the atmosphere. Empty
+// (end <= start) where the ray misses the atmosphere. A surface pixel seen
+// from inside the atmosphere needs no ray geometry.
+fn far_ray_extent(atm: AtmosphereParams, planet_center: vec3<f32>, dir: vec3<f32>, start_distance: f32,
+    surface_distance: f32) -> vec2<f32> {
+    var extent = vec2<f32>(start_distance, surface_distance);
+    if surface_distance <= 0.0 || length(planet_center) > atm.top_radius {
+        let seg = get_ray_segment(atm, planet_center, vec3<f32>(0.0), dir);
+        if surface_distance <= 0.0 {
+            extent.y = seg.t_end;
+        }
+        extent.x = max(seg.t_start, start_distance);
+    }
+    return extent;
+}

@@ -1,0 +1,44 @@
+// Compute pass (indirect, after fallback_args): every pixel that the unwarp
+// left with too little bilateral weight marches its own ray, with growing
+// steps and the PCF at each step's middle, and overwrites the unwarp's
+// placeholder. A pass of its own so that the unwarp, run for every pixel,
+// carries none of the march's code. Rust: far::Far.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::bindings
+#import common::ray
+#import common::shadow
+#import common::minmax
+#import common::scattering
+#import common::far_march
+
+@group(1) @binding(0) var<uniform> far: FarParams;
+@group(1) @binding(1) var scene_distance: texture_2d<f32>;
+@group(1) @binding(2) var<storage, read> fallback_list: array<u32>;
+@group(1) @binding(3) var inscatter: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(4) var transmittance: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+// Bound for far_march's tree walk, which the fallback (slice -1) never takes.
+@group(1) @binding(6) var<storage, read> shadow_lines: array<ShadowLine>;
+@group(1) @binding(7) var<storage, read> minmax_tree: array<vec2<f32>>;
+
+@compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+    let index = id.y * groups.x * MARCH_WORKGROUP_SIZE + id.x;
+    if index >= atomicLoad(&counters[COUNTER_FALLBACK_PIXELS]) {
+        return;
+    }
+    let width = u32(far.screen_size.x);
+    let at = vec2<u32>(fallback_list[index] % width, fallback_list[index] / width);
+    let dir = camera_ray_direction(frame, vec2<f32>(at) + 0.5);
+    let extent = far_ray_extent(atmosphere, frame.planet_center, dir, far.start_distance,
+        textureLoad(scene_distance, at, 0).x);
+    var counts = tree_counters();
+    let r = integrate_far(dir, extent.x, extent.y, -1, far.far_steps, &counts);
+    // Alphas for the debug views: no tree level, and 2 for a fallback pixel.
+    textureStore(inscatter, at, vec4<f32>(r.inscatter, -1.0));
+    textureStore(transmittance, at, vec4<f32>(r.transmittance, 2.0));
+    atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
+}
