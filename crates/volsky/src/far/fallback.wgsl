@@ -1,8 +1,9 @@
 // Compute pass (indirect, after fallback_args): every pixel that the unwarp
 // left with too little bilateral weight marches its own ray, with growing
-// steps and the PCF at each step's middle, and overwrites the unwarp's
-// placeholder. A pass of its own so that the unwarp, run for every pixel,
-// carries none of the march's code. Rust: far::Far.
+// steps and the PCF at each step's middle (the pipeline sets
+// FAR_TREE_VISIBILITY false; the slice passed is unused), and overwrites the
+// unwarp's placeholder. A pass of its own so that the unwarp, run for every
+// pixel, carries none of the march's code. Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -20,7 +21,7 @@
 @group(1) @binding(3) var inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(4) var transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
-// Bound for far_march's tree walk, which the fallback (slice -1) never takes.
+// Declared for far_march's tree walk, which this pipeline compiles out.
 @group(1) @binding(6) var<storage, read> shadow_lines: array<ShadowLine>;
 @group(1) @binding(7) var<storage, read> minmax_tree: array<vec2<f32>>;
 
@@ -36,7 +37,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
     let extent = far_ray_extent(atmosphere, frame.planet_center, dir, far.start_distance,
         textureLoad(scene_distance, at, 0).x);
     var counts = tree_counters();
-    let r = integrate_far(dir, extent.x, extent.y, -1, far.far_steps, &counts);
+    let r = integrate_far(dir, extent.x, extent.y, 0u, far.far_steps, &counts);
     // Alphas for the debug views: no tree level, and 2 for a fallback pixel.
     textureStore(inscatter, at, vec4<f32>(r.inscatter, -1.0));
     textureStore(transmittance, at, vec4<f32>(r.transmittance, 2.0));

@@ -33,7 +33,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let m = marked_sample(march_list[index]);
     var counts = tree_counters();
-    let s = integrate_far(m.dir, m.t_start, m.t_end, i32(m.slice), far.far_steps, &counts);
+    let s = integrate_far(m.dir, m.t_start, m.t_end, m.slice, far.far_steps, &counts);
     textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));
     textureStore(marched_transmittance, vec2<u32>(m.k, m.slice), vec4<f32>(s.transmittance, 1.0));
     atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);

@@ -11,7 +11,9 @@ pub mod march;
 pub mod minmax;
 
 use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Context, Readback, Timer};
+use crate::gpu::{
+    bind_group, compute_pipeline, compute_pipeline_with, texture_2d, workgroups, Context, Readback, Timer,
+};
 use crate::params::gpu::GpuFar;
 use crate::params::Scene;
 use crate::scene::{FrameSetup, SceneTargets};
@@ -231,7 +233,7 @@ impl Far {
             interpolate: p("interpolate"),
             unwarp: p("unwarp"),
             fallback_args: p("fallback_args"),
-            fallback: p("fallback"),
+            fallback: compute_pipeline_with(&ctx.device, "fallback", &[("FAR_TREE_VISIBILITY", 0.0)]),
             resources: None,
         }
     }

@@ -149,13 +149,18 @@ pub fn bind_group(
 
 /// A compute pipeline with the layout derived from the shader.
 pub fn compute_pipeline(device: &wgpu::Device, label: &str) -> wgpu::ComputePipeline {
+    compute_pipeline_with(device, label, &[])
+}
+
+/// A compute pipeline with values for the entry file's `override` constants.
+pub fn compute_pipeline_with(device: &wgpu::Device, label: &str, constants: &[(&str, f64)]) -> wgpu::ComputePipeline {
     let module = crate::shaders::module(device, label);
     device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),
         layout: None,
         module: &module,
         entry_point: Some("main"),
-        compilation_options: Default::default(),
+        compilation_options: wgpu::PipelineCompilationOptions { constants, ..Default::default() },
         cache: None,
     })
 }

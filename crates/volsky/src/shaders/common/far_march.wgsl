@@ -1,16 +1,22 @@
 // The far level's ray march (Algorithm 1, level L2): far.far_steps steps that
 // grow linearly and sum exactly to t_end - t_start,
 //   step_i = (t_end - t_start) 2 (i + 1) / (T2 (T2 + 1)),
-// each weighted by its lit fraction: on a slice (slice >= 0) the walk of the
-// slice's min-max tree over the step's whole stretch of shadow map
-// (tree_lit_fraction), so shafts are resolved at the shadow map's resolution
-// whatever the step length; for the unwarp's fallback (slice < 0) the PCF at
-// the step's middle. Shadowed steps only attenuate; the march stops once the
-// transmittance is ~0.
+// each weighted by its lit fraction: for a sample on a slice (the march) the
+// walk of the slice's min-max tree over the step's whole stretch of shadow
+// map (tree_lit_fraction), so shafts are resolved at the shadow map's
+// resolution whatever the step length; for a fallback pixel, which lies on
+// no slice, the PCF at the step's middle. Shadowed steps only attenuate; the
+// march stops once the transmittance is ~0.
 // Twin: far::march::integrate_far.
 //
 // Depends on: types, math, atmosphere, shadow, minmax, scattering, and the globals atmosphere, frame, far,
 // optical_depth_lut, shadow_map.
+
+// Which visibility the steps take: true the slice's tree (the march
+// pipelines), false the PCF (the fallback pipeline sets it). An override so
+// that neither pipeline carries the other's code: lavapipe runs both sides of
+// a branch, and on a GPU the unused side still costs registers.
+override FAR_TREE_VISIBILITY: bool = true;
 
 const FAR_MIN_TRANSMITTANCE: f32 = 1e-4;
 
@@ -22,7 +28,7 @@ fn integrate_far(
     dir: vec3<f32>,
     t_start: f32,
     t_end: f32,
-    slice: i32,
+    slice: u32,
     steps: u32,
     counters: ptr<function, TreeCounters>,
 ) -> Scattering {
@@ -48,9 +54,9 @@ fn integrate_far(
         let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
         let sigma_t = get_extinction(atmosphere, densities);
         var visibility = 1.0;
-        if slice >= 0 {
+        if FAR_TREE_VISIBILITY {
             let c1 = shadow_map_coords(frame, dir * t1);
-            visibility = tree_lit_fraction(u32(slice), c0.xyz, c1.xyz, &cache, counters);
+            visibility = tree_lit_fraction(slice, c0.xyz, c1.xyz, &cache, counters);
             c0 = c1;
         } else {
             let c = shadow_map_coords(frame, p);
