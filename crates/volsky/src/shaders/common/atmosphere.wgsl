@@ -134,14 +134,13 @@ fn get_transmittance_along_ray(
     let r_d = clamp(sqrt(d * d + 2.0 * r * mu * d + r * r), atm.bottom_radius, atm.top_radius);
     let mu_d = clamp_cosine((r * mu + d) / r_d);
     let r0 = min(r, atm.top_radius);
-    var column: vec3<f32>;
-    if hits_ground {
-        column = get_optical_depth_to_top_atmosphere_boundary(atm, lut, r_d, -mu_d)
-            - get_optical_depth_to_top_atmosphere_boundary(atm, lut, r0, -mu);
-    } else {
-        column = get_optical_depth_to_top_atmosphere_boundary(atm, lut, r0, mu)
-            - get_optical_depth_to_top_atmosphere_boundary(atm, lut, r_d, mu_d);
-    }
+    // Two lookups whichever way the ray goes: their ends and the sign of the
+    // cosines are selected rather than branched on.
+    let s = select(1.0, -1.0, hits_ground);
+    let column = get_optical_depth_to_top_atmosphere_boundary(atm, lut, select(r0, r_d, hits_ground),
+            s * select(mu, mu_d, hits_ground))
+        - get_optical_depth_to_top_atmosphere_boundary(atm, lut, select(r_d, r0, hits_ground),
+            s * select(mu_d, mu, hits_ground));
     return transmittance_from_optical_depth(atm, max(column, vec3<f32>(0.0)));
 }
 
