@@ -33,8 +33,17 @@ pub struct ShadowLine {
     pub valid: bool,
 }
 
+/// How far (texels) a slice's line reaches back before the camera's
+/// projection, where the map does. In theory every ray of the slice projects
+/// ahead of the camera, but a ray within a hair of the sun's direction
+/// projects to nearly one point, on either side by rounding; without this
+/// its whole march would fall off the tree and count as lit (measured on the
+/// 320x180 horizon view: mean FLIP 0.0093 with it, 0.0097 without).
+pub const LINE_BACK_TEXELS: f64 = 2.0;
+
 /// Clips the line from the camera's projection `camera` through `far` (both
-/// texel coordinates) to the map and divides it into `leaves` steps.
+/// texel coordinates) to the map, from LINE_BACK_TEXELS before the camera,
+/// and divides it into `leaves` steps.
 pub fn slice_shadow_line(camera: DVec2, far: DVec2, size: u32, leaves: u32) -> ShadowLine {
     let mut dir = far - camera;
     if dir.length() < 1e-6 {
@@ -43,7 +52,7 @@ pub fn slice_shadow_line(camera: DVec2, far: DVec2, size: u32, leaves: u32) -> S
     let dir = dir.normalize();
     let n = size as f64;
     let (t_near, t_far) = crate::far::epipolar::screen_ray_interval(DVec2::splat(n), camera, dir);
-    let t0 = t_near.max(0.0);
+    let t0 = t_near.max(-LINE_BACK_TEXELS);
     if t_far <= t0 {
         return ShadowLine { origin: camera, step: dir, valid: false };
     }
@@ -173,14 +182,12 @@ pub fn tree_visibility(
 /// the section along the line, a node whose [min, max] decides the depths
 /// over its stretch of the section settles that stretch, and an undecided
 /// leaf takes the PCF at the middle of its stretch. Stretches off the tree
-/// are off the map, so lit. A section that projects to (nearly) a point
-/// takes the point query at its middle. The cache carries the last deciding
-/// node from one section of a ray to the next.
+/// are off the map, so lit. The cache carries the last deciding node from
+/// one section of a ray to the next.
 pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut NodeCache, stats: &mut TreeStats) -> f64 {
     let (map, tree, line, leaves) = (t.map, t.nodes, t.line, t.leaves());
     let Some(sec) = LineSection::new(line, leaves, a, b) else {
-        let m = (a + b) * 0.5;
-        return tree_visibility(t, m.truncate(), m.z, cache, stats).0;
+        return 1.0;
     };
     let levels = leaves.trailing_zeros();
     let (lo, hi) = (sec.lo, sec.hi);
@@ -226,9 +233,7 @@ pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut Node
 /// This is what `tree_lit_fraction` must equal.
 pub fn per_leaf_lit_fraction(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32, a: DVec3, b: DVec3) -> f64 {
     let Some(sec) = LineSection::new(line, leaves, a, b) else {
-        let (m, n) = ((a + b) * 0.5, map.size as f64);
-        let inside = m.x >= 0.0 && m.y >= 0.0 && m.x <= n && m.y <= n;
-        return if inside { shadow_map_pcf(map, m.truncate(), m.z) } else { 1.0 };
+        return 1.0;
     };
     let mut lit = sec.off_tree();
     let mut c = sec.lo;
@@ -253,19 +258,33 @@ struct LineSection {
 }
 
 impl LineSection {
-    /// None where the section projects to (nearly) a point, or the line is
-    /// not valid: a point query then.
+    /// None where the line is not valid: it misses the map, and so do all of
+    /// the slice's rays (they project onto it), so the section is lit. A
+    /// section shorter than SECTION_POINT_LEAVES (a very short step, or one
+    /// that runs nearly along the sun's rays) is taken as that long around
+    /// its middle's projection, at its middle's depth, and inside the tree if
+    /// that projection is.
     fn new(line: &ShadowLine, leaves: u32, a: DVec3, b: DVec3) -> Option<Self> {
+        if !line.valid {
+            return None;
+        }
         let inv = 1.0 / line.step.length_squared();
         let s_a = (a.truncate() - line.origin).dot(line.step) * inv;
         let s_b = (b.truncate() - line.origin).dot(line.step) * inv;
         let ds = (s_b - s_a).abs();
-        if !line.valid || ds < SECTION_POINT_LEAVES {
-            return None;
-        }
-        let (s0, z0, z1) = if s_b < s_a { (s_b, b.z, a.z) } else { (s_a, a.z, b.z) };
         let n = leaves as f64;
-        Some(LineSection { s0, ds, z0, slope: (z1 - z0) / ds, lo: s0.clamp(0.0, n), hi: (s0 + ds).clamp(0.0, n) })
+        let (s0, ds, z0, slope) = if ds < SECTION_POINT_LEAVES {
+            // Kept on the tree when the point is: a point at the line's very
+            // start (the camera's projection) must not be half off it.
+            let s_m = 0.5 * (s_a + s_b);
+            let s0 = s_m - 0.5 * SECTION_POINT_LEAVES;
+            let s0 = if (0.0..=n).contains(&s_m) { s0.clamp(0.0, n - SECTION_POINT_LEAVES) } else { s0 };
+            (s0, SECTION_POINT_LEAVES, 0.5 * (a.z + b.z), 0.0)
+        } else {
+            let (s0, z0, z1) = if s_b < s_a { (s_b, b.z, a.z) } else { (s_a, a.z, b.z) };
+            (s0, ds, z0, (z1 - z0) / ds)
+        };
+        Some(LineSection { s0, ds, z0, slope, lo: s0.clamp(0.0, n), hi: (s0 + ds).clamp(0.0, n) })
     }
 
     fn depth_at(&self, s: f64) -> f64 {
@@ -278,7 +297,7 @@ impl LineSection {
     }
 }
 
-/// Sections shorter than this (in leaves) along the line are point queries.
+/// The shortest section (in leaves) along the line; see LineSection::new.
 pub const SECTION_POINT_LEAVES: f64 = 1e-3;
 
 #[cfg(test)]
@@ -428,6 +447,53 @@ mod tests {
                 leaf_fetches += 4 * (crossed.abs() as u64 + 1);
             }
             prop_assert!(stats.shadow_map_fetches <= leaf_fetches, "{:?} > {}", stats, leaf_fetches);
+        }
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(100))]
+
+        /// A section that runs along the sun's rays (it projects to a point
+        /// of the line) is lit as the PCF at that point says, through the
+        /// same walk; one off the line's stretch of map is lit.
+        #[test]
+        fn point_sections_take_the_pcf_at_their_projection(
+            ray in random_ray(),
+            s in 0.0f64..1.0,
+            dz in -1e-4f64..1e-4,
+        ) {
+            let RandomRay { seed, size_log2, camera, angle, z0, .. } = ray;
+            let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
+            prop_assume!(line.valid);
+            let map = ShadowMapData { depth: &depth, size };
+            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
+            // Leaf centres and quarters, away from the leaf boundaries that an
+            // SECTION_POINT_LEAVES-long section could straddle.
+            let s = ((s * size as f64).floor() + 0.25 + 0.5 * (s * 7.0).fract()).min(size as f64 - 0.5);
+            let texel = line.origin + line.step * s;
+            let (a, b) = (texel.extend(z0), texel.extend(z0 + dz));
+            let mut stats = TreeStats::default();
+            let f = tree_lit_fraction(&slice_tree, a, b, &mut NodeCache::default(), &mut stats);
+            let expected = shadow_map_pcf(&map, texel, z0 + 0.5 * dz);
+            prop_assert!((f - expected).abs() <= 1e-9, "at leaf {}: {} vs {}", s, f, expected);
+            prop_assert!((per_leaf_lit_fraction(&map, &line, size, a, b) - expected).abs() <= 1e-9);
+            // At the line's very start, as the first step from a camera inside the map is.
+            let start = line.origin.extend(z0);
+            let f = tree_lit_fraction(&slice_tree, start, start, &mut NodeCache::default(), &mut stats);
+            let expected = shadow_map_pcf(&map, line.origin + line.step * (0.5 * SECTION_POINT_LEAVES), z0);
+            prop_assert!((f - expected).abs() <= 1e-9, "at the start: {} vs {}", f, expected);
+            // Half a texel behind a camera well inside the map, where a ray
+            // within a hair of the sun's direction may project: still on the tree.
+            let n = size as f64;
+            if cam.min_element() > 3.0 && cam.max_element() < n - 3.0 {
+                let p = cam - dir * 0.5;
+                let f = tree_lit_fraction(&slice_tree, p.extend(z0), p.extend(z0), &mut NodeCache::default(), &mut stats);
+                let expected = shadow_map_pcf(&map, p, z0);
+                prop_assert!((f - expected).abs() <= 1e-9, "behind the camera: {} vs {}", f, expected);
+            }
+            let behind = (line.origin - line.step * 3.0).extend(z0);
+            let f = tree_lit_fraction(&slice_tree, behind, behind, &mut NodeCache::default(), &mut stats);
+            prop_assert_eq!(f, 1.0);
         }
     }
 

@@ -23,7 +23,8 @@
 
 var<workgroup> line_shared: ShadowLine;
 
-// Twin: far::minmax::slice_shadow_line.
+// Twin: far::minmax::slice_shadow_line. The line starts LINE_BACK_TEXELS
+// before the camera's projection where the map reaches that far.
 fn slice_shadow_line(camera: vec2<f32>, far_point: vec2<f32>, size: u32, leaves: u32) -> ShadowLine {
     var dir = far_point - camera;
     if length(dir) < 1e-6 {
@@ -32,7 +33,7 @@ fn slice_shadow_line(camera: vec2<f32>, far_point: vec2<f32>, size: u32, leaves:
     dir = normalize(dir);
     let n = f32(size);
     let t = screen_ray_interval(vec2<f32>(n), camera, dir);
-    let t0 = max(t.x, 0.0);
+    let t0 = max(t.x, -LINE_BACK_TEXELS);
     var line: ShadowLine;
     line.origin = camera + dir * t0;
     line.step = dir * ((t.y - t0) / f32(leaves));

@@ -30,9 +30,8 @@
 fn per_leaf_lit_fraction(slice: u32, a: vec3<f32>, b: vec3<f32>) -> f32 {
     let line = shadow_lines[slice];
     let sec = line_section(line, a, b);
-    if !sec.ranged {
-        let m = 0.5 * (a + b);
-        return select(1.0, shadow_map_pcf(shadow_map, frame.shadow_map_size, m.xy, m.z), on_shadow_map(m.xy));
+    if !sec.valid {
+        return 1.0;
     }
     var lit = sec.ds - (sec.hi - sec.lo);
     var c = sec.lo;

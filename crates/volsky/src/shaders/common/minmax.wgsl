@@ -1,12 +1,13 @@
-// Visible factor culling: traversal of a slice's 1D min-max tree, at a
-// point (tree_visibility) or over a march step (tree_lit_fraction).
-// Twin: far::minmax::tree_visibility.
+// Visible factor culling: traversal of a slice's 1D min-max tree over a
+// march step (tree_lit_fraction). Twin: far::minmax::tree_lit_fraction.
 //
 // Depends on: types, shadow, and these globals of the entry file:
 //   far: FarParams, shadow_lines: array<ShadowLine>, minmax_tree: array<vec2<f32>>,
 //   shadow_map (common::bindings).
 
 const LEAF_MARGIN_TEXELS: f32 = 0.01;
+// Twin: far::minmax::LINE_BACK_TEXELS.
+const LINE_BACK_TEXELS: f32 = 2.0;
 
 // A slice's line in shadow-map texels: leaf k covers origin + [k, k + 1] * step.
 struct ShadowLine {
@@ -52,64 +53,17 @@ fn level_offset(leaves: u32, level: u32) -> u32 {
     return 2u * leaves - ((2u * leaves) >> level);
 }
 
-// 1 if lit by every tap, 0 if shadowed by every tap, -1 if undecided.
-fn node_verdict(depth: f32, min_depth: f32, max_depth: f32) -> f32 {
-    if depth <= min_depth {
-        return 1.0;
-    }
-    if depth > max_depth {
-        return 0.0;
-    }
-    return -1.0;
-}
-
-// Visibility at shadow-map texel coordinates `texel` (inside the map) with
-// biased depth `depth`, exactly as shadow_map_pcf would return it, fetching
-// the map only where no tree node decides.
-fn tree_visibility(
-    slice: u32,
-    texel: vec2<f32>,
-    depth: f32,
-    cache: ptr<function, NodeCache>,
-    counters: ptr<function, TreeCounters>,
-) -> f32 {
-    let line = shadow_lines[slice];
-    let s = dot(texel - line.origin, line.step) / dot(line.step, line.step);
-    let leaf_f = floor(s);
-    if line.valid != 0u && leaf_f >= 0.0 && leaf_f < f32(far.tree_leaves) {
-        let leaf = u32(leaf_f);
-        (*counters).decisions += 1u;
-        if (*cache).valid && (leaf >> (*cache).level) == (*cache).index {
-            let v = node_verdict(depth, (*cache).min_depth, (*cache).max_depth);
-            if v >= 0.0 {
-                (*counters).level_sum += f32((*cache).level + 1u);
-                return v;
-            }
-        }
-        let base = slice * 2u * far.tree_leaves;
-        for (var l = i32(far.tree_levels); l >= 0; l -= 1) {
-            let index = leaf >> u32(l);
-            let node = minmax_tree[base + level_offset(far.tree_leaves, u32(l)) + index];
-            (*counters).nodes_visited += 1u;
-            let v = node_verdict(depth, node.x, node.y);
-            if v >= 0.0 {
-                *cache = NodeCache(u32(l), index, node.x, node.y, true);
-                (*counters).level_sum += f32(l + 1);
-                return v;
-            }
-        }
-    }
-    (*counters).shadow_map_fetches += 4u;
-    return shadow_map_pcf(shadow_map, frame.shadow_map_size, texel, depth);
-}
-
-// Sections shorter than this (in leaves) along the line are point queries.
+// A section shorter than this (in leaves) along the line (a very short step,
+// or one that runs nearly along the sun's rays) is taken as this long around
+// its middle's projection, at its middle's depth, and inside the tree if
+// that projection is.
 const SECTION_POINT_LEAVES: f32 = 1e-3;
 
 // A ray section on a slice's line, in leaves: s0 .. s0 + ds with the depth
 // linear along it, and the part lo .. hi of it that the tree covers. Not
-// `ranged` where it projects to (nearly) a point or the line is not valid:
-// a point query then. Twin: far::minmax::LineSection.
+// `valid` where the line is not: the line misses the map, and so do all of
+// the slice's rays (they project onto it), so the section is lit.
+// Twin: far::minmax::LineSection.
 struct LineSection {
     s0: f32,
     ds: f32,
@@ -117,7 +71,7 @@ struct LineSection {
     slope: f32,
     lo: f32,
     hi: f32,
-    ranged: bool,
+    valid: bool,
 }
 
 fn line_section(line: ShadowLine, a: vec3<f32>, b: vec3<f32>) -> LineSection {
@@ -125,16 +79,23 @@ fn line_section(line: ShadowLine, a: vec3<f32>, b: vec3<f32>) -> LineSection {
     let s_a = dot(a.xy - line.origin, line.step) * inv;
     let s_b = dot(b.xy - line.origin, line.step) * inv;
     var sec: LineSection;
-    sec.ds = abs(s_b - s_a);
-    sec.ranged = line.valid != 0u && sec.ds >= SECTION_POINT_LEAVES;
-    if !sec.ranged {
-        return sec;
-    }
+    sec.valid = line.valid != 0u;
     let backwards = s_b < s_a;
+    sec.ds = abs(s_b - s_a);
     sec.s0 = min(s_a, s_b);
     sec.z0 = select(a.z, b.z, backwards);
-    sec.slope = (select(b.z, a.z, backwards) - sec.z0) / sec.ds;
+    sec.slope = (select(b.z, a.z, backwards) - sec.z0) / max(sec.ds, SECTION_POINT_LEAVES);
     let n = f32(far.tree_leaves);
+    if sec.ds < SECTION_POINT_LEAVES {
+        // Kept on the tree when the point is: a point at the line's very
+        // start (the camera's projection) must not be half off it.
+        let s_m = 0.5 * (s_a + s_b);
+        sec.s0 = select(s_m - 0.5 * SECTION_POINT_LEAVES, clamp(s_m - 0.5 * SECTION_POINT_LEAVES, 0.0,
+            n - SECTION_POINT_LEAVES), s_m >= 0.0 && s_m <= n);
+        sec.ds = SECTION_POINT_LEAVES;
+        sec.z0 = 0.5 * (a.z + b.z);
+        sec.slope = 0.0;
+    }
     sec.lo = clamp(sec.s0, 0.0, n);
     sec.hi = clamp(sec.s0 + sec.ds, 0.0, n);
     return sec;
@@ -144,20 +105,13 @@ fn section_depth(sec: LineSection, s: f32) -> f32 {
     return sec.z0 + sec.slope * (s - sec.s0);
 }
 
-// Whether shadow-map texel coordinates lie on the map.
-fn on_shadow_map(texel: vec2<f32>) -> bool {
-    let n = f32(frame.shadow_map_size);
-    return all(texel >= vec2<f32>(0.0)) && all(texel <= vec2<f32>(n));
-}
-
 // Fraction of the ray section from shadow-map coordinates a to b (texels xy,
 // biased depth z) that the sun lights, from the tree: walking the section
 // along the line, a node whose [min, max] decides the depths over its stretch
 // of the section settles that stretch, and an undecided leaf takes the PCF at
 // the middle of its stretch. Stretches off the tree are off the map, so lit.
-// A section that projects to (nearly) a point takes the point query at its
-// middle. The cache carries the last deciding node from one section of a ray
-// to the next. Equals per_leaf_lit_fraction (far/tree_check.wgsl).
+// The cache carries the last deciding node from one section of a ray to the
+// next. Equals per_leaf_lit_fraction (far/tree_check.wgsl).
 // Twin: far::minmax::tree_lit_fraction.
 fn tree_lit_fraction(
     slice: u32,
@@ -168,12 +122,8 @@ fn tree_lit_fraction(
 ) -> f32 {
     let line = shadow_lines[slice];
     let sec = line_section(line, a, b);
-    if !sec.ranged {
-        let m = 0.5 * (a + b);
-        if !on_shadow_map(m.xy) {
-            return 1.0;
-        }
-        return tree_visibility(slice, m.xy, m.z, cache, counters);
+    if !sec.valid {
+        return 1.0;
     }
     let leaves = far.tree_leaves;
     let lo = sec.lo;
