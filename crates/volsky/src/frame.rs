@@ -297,9 +297,20 @@ impl Renderer {
             self.lut_atmosphere = Some(scene.atmosphere.clone());
         }
         // 2. Sun shadow map.
-        shadow_map.encode(&ctx, &mut encoder, &frame, terrain, self.timer.render("shadow_map"));
+        // Only the terrain chunks that each view may see are drawn.
+        let shadow_ranges = terrain.visible_ranges(&setup.light_from_camera, setup.camera_position);
+        let scene_ranges = terrain.visible_ranges(&setup.clip_from_camera, setup.camera_position);
+        shadow_map.encode(&ctx, &mut encoder, &frame, terrain, &shadow_ranges, self.timer.render("shadow_map"));
         // 3. Scene: colour and distance.
-        self.scene_pass.encode(&ctx, &mut encoder, &bindings, terrain, &targets.scene, self.timer.render("scene"));
+        self.scene_pass.encode(
+            &ctx,
+            &mut encoder,
+            &bindings,
+            terrain,
+            &scene_ranges,
+            &targets.scene,
+            self.timer.render("scene"),
+        );
         // 4. Volumetric light.
         let far_setup = (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, options.debug));
         match method {

@@ -6,7 +6,9 @@ pub mod terrain;
 use crate::gpu::{texture_2d, Context};
 use crate::params::{Scene, Tonemap};
 use glam::{DMat4, DVec2, DVec3, DVec4};
+use std::ops::Range;
 pub use terrain::Heightfield;
+use terrain::TerrainChunk;
 
 /// Near plane of the camera's reverse-Z infinite projection. units: m
 pub const CAMERA_NEAR_M: f64 = 0.25;
@@ -222,7 +224,7 @@ pub struct TerrainBuffer {
     pub heightfield: Heightfield,
     pub buffer: wgpu::Buffer,
     indices: wgpu::Buffer,
-    index_count: u32,
+    chunks: Vec<TerrainChunk>,
 }
 
 impl TerrainBuffer {
@@ -233,19 +235,35 @@ impl TerrainBuffer {
             contents: bytemuck::cast_slice(&heightfield.z),
             usage: wgpu::BufferUsages::STORAGE,
         });
-        let triangles = heightfield.triangle_indices();
+        let mesh = heightfield.mesh();
         let indices = ctx.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("terrain_indices"),
-            contents: bytemuck::cast_slice(&triangles),
+            contents: bytemuck::cast_slice(&mesh.indices),
             usage: wgpu::BufferUsages::INDEX,
         });
-        Self { heightfield, buffer, indices, index_count: triangles.len() as u32 }
+        Self { heightfield, buffer, indices, chunks: mesh.chunks }
     }
 
-    /// Draws the mesh (the pass's pipeline and bind groups already set).
-    fn draw(&self, pass: &mut wgpu::RenderPass<'_>) {
+    /// The index ranges to draw for a view (`clip_from_camera`): the chunks
+    /// that may be inside its clip volume, neighbours merged into one range.
+    pub fn visible_ranges(&self, clip_from_camera: &DMat4, camera_position: DVec3) -> Vec<Range<u32>> {
+        let mut ranges: Vec<Range<u32>> = Vec::new();
+        for chunk in self.chunks.iter().filter(|c| c.may_be_visible(clip_from_camera, camera_position)) {
+            match ranges.last_mut() {
+                Some(last) if last.end == chunk.indices.start => last.end = chunk.indices.end,
+                _ => ranges.push(chunk.indices.clone()),
+            }
+        }
+        ranges
+    }
+
+    /// Draws these index ranges of the mesh (the pass's pipeline and bind
+    /// groups already set).
+    fn draw(&self, pass: &mut wgpu::RenderPass<'_>, ranges: &[Range<u32>]) {
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(0..self.index_count, 0, 0..1);
+        for r in ranges {
+            pass.draw_indexed(r.clone(), 0, 0..1);
+        }
     }
 }
 
@@ -328,6 +346,7 @@ impl ShadowMap {
         encoder: &mut wgpu::CommandEncoder,
         frame: &wgpu::Buffer,
         terrain: &TerrainBuffer,
+        terrain_ranges: &[Range<u32>],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
         let group = crate::gpu::bind_group(
@@ -350,7 +369,7 @@ impl ShadowMap {
         });
         pass.set_pipeline(&self.pipeline);
         pass.set_bind_group(0, &group, &[]);
-        terrain.draw(&mut pass);
+        terrain.draw(&mut pass, terrain_ranges);
     }
 }
 
@@ -423,6 +442,7 @@ impl ScenePass {
         encoder: &mut wgpu::CommandEncoder,
         frame_bindings: &crate::frame::FrameBindings<'_>,
         terrain: &TerrainBuffer,
+        terrain_ranges: &[Range<u32>],
         targets: &SceneTargets,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
@@ -459,7 +479,7 @@ impl ScenePass {
         });
         pass.set_pipeline(&self.terrain);
         pass.set_bind_group(0, &terrain_group, &[]);
-        terrain.draw(&mut pass);
+        terrain.draw(&mut pass, terrain_ranges);
         pass.set_pipeline(&self.ground);
         pass.set_bind_group(0, &ground_group, &[]);
         pass.draw(0..3, 0..1);
@@ -506,6 +526,40 @@ mod tests {
         let c = setup.light_from_camera * p.extend(1.0);
         assert!(c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z), "{c}");
     }
+    /// Culling keeps every chunk that the camera's pixels see and that the
+    /// sun sees them through, and drops part of the tile in the default
+    /// view.
+    #[test]
+    fn terrain_culling_keeps_what_the_views_see() {
+        let mut scene = Scene::default_scene();
+        (scene.output.width, scene.output.height) = (320, 180);
+        let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
+        let setup = FrameSetup::new(&scene, &hf);
+        let chunks = hf.mesh().chunks;
+        let per_row = (hf.resolution - 1).div_ceil(terrain::TERRAIN_CHUNK_CELLS);
+        let seen = |m: &DMat4| chunks.iter().map(|c| c.may_be_visible(m, setup.camera_position)).collect::<Vec<_>>();
+        let (camera, sun) = (seen(&setup.clip_from_camera), seen(&setup.light_from_camera));
+        let mut hits = 0;
+        for py in (0..180).step_by(4) {
+            for px in (0..320).step_by(4) {
+                let dir = setup.camera_ray_direction(DVec2::new(px as f64 + 0.5, py as f64 + 0.5));
+                let Some(t) = hf.intersect_ray(setup.camera_position, dir, 0.0, 1e6) else { continue };
+                let p = setup.camera_position + dir * t;
+                let cell = |x: f64| (((x + 0.5 * hf.size_m) / hf.cell_m) as u32).min(hf.resolution - 2);
+                let chunk = (cell(p.y) / terrain::TERRAIN_CHUNK_CELLS * per_row
+                    + cell(p.x) / terrain::TERRAIN_CHUNK_CELLS) as usize;
+                assert!(camera[chunk], "pixel ({px}, {py}) sees chunk {chunk}, which was culled");
+                assert!(sun[chunk], "the sun's view culled chunk {chunk}, which pixel ({px}, {py}) sees");
+                hits += 1;
+            }
+        }
+        assert!(hits > 1000, "{hits} pixels hit the terrain");
+        // Measured: the camera keeps 182 of the 256 chunks (it looks across
+        // the tile from its southern part).
+        let kept = camera.iter().filter(|&&k| k).count();
+        assert!(kept * 10 < chunks.len() * 8, "the camera keeps {kept} of {} chunks", chunks.len());
+    }
+
     /// Moving the camera a little (here 7.3 m east, 2.9 m north, 1.1 m up,
     /// the yaw 0.2 degrees) keeps the shadow map's texel size and moves its
     /// grid by whole texels: what a shadow edge falls on stays put.

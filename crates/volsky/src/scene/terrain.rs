@@ -7,6 +7,46 @@
 use crate::params::Terrain;
 use glam::{DVec2, DVec3};
 
+/// Cells per side of a culling chunk of the terrain mesh.
+pub const TERRAIN_CHUNK_CELLS: u32 = 32;
+
+/// The terrain's index list and its chunks.
+pub struct TerrainMesh {
+    pub indices: Vec<u32>,
+    pub chunks: Vec<TerrainChunk>,
+}
+
+/// A square of cells of the mesh: its stretch of the index list and its
+/// world-space bounding box.
+#[derive(Debug, Clone)]
+pub struct TerrainChunk {
+    pub indices: std::ops::Range<u32>,
+    /// units: m
+    pub min: DVec3,
+    pub max: DVec3,
+}
+
+impl TerrainChunk {
+    /// Whether any of the box might be inside the clip volume of
+    /// `clip_from_camera` (camera-relative position -> clip space, depth 0 to
+    /// w): false only when all eight corners lie outside one of its planes.
+    pub fn may_be_visible(&self, clip_from_camera: &glam::DMat4, camera_position: DVec3) -> bool {
+        let corners: Vec<glam::DVec4> = (0..8)
+            .map(|k| {
+                let p = DVec3::new(
+                    if k & 1 == 0 { self.min.x } else { self.max.x },
+                    if k & 2 == 0 { self.min.y } else { self.max.y },
+                    if k & 4 == 0 { self.min.z } else { self.max.z },
+                );
+                *clip_from_camera * (p - camera_position).extend(1.0)
+            })
+            .collect();
+        let planes: [fn(&glam::DVec4) -> f64; 6] =
+            [|c| c.w + c.x, |c| c.w - c.x, |c| c.w + c.y, |c| c.w - c.y, |c| c.z, |c| c.w - c.z];
+        !planes.iter().any(|plane| corners.iter().all(|c| plane(c) < 0.0))
+    }
+}
+
 #[derive(Debug, Clone)]
 pub struct Heightfield {
     /// Vertices per side.
@@ -151,21 +191,45 @@ impl Heightfield {
         DVec3::new(-dzdx, -dzdy, 1.0).normalize()
     }
 
-    /// Index list of the GPU mesh: two counter-clockwise triangles per cell
-    /// (seen from above), split along the (0,0)-(1,1) diagonal, vertex (i, j)
-    /// at index j * resolution + i. Row by row, so that the rasterizer's vertex
-    /// cache reuses the vertices shared by neighbouring cells (the vertex
-    /// shader runs about once per vertex instead of six times per cell).
-    pub fn triangle_indices(&self) -> Vec<u32> {
+    /// The GPU mesh: two counter-clockwise triangles per cell (seen from
+    /// above), split along the (0,0)-(1,1) diagonal, vertex (i, j) at index
+    /// j * resolution + i, grouped in square chunks of TERRAIN_CHUNK_CELLS
+    /// cells a side so that the renderer can skip the chunks a view cannot
+    /// see. Row by row inside a chunk, so that the rasterizer's vertex cache
+    /// reuses the vertices shared by neighbouring cells (the vertex shader
+    /// runs about once per vertex instead of six times per cell).
+    pub fn mesh(&self) -> TerrainMesh {
         let n = self.resolution;
-        let mut indices = Vec::with_capacity(((n - 1) * (n - 1) * 6) as usize);
-        for j in 0..n - 1 {
-            for i in 0..n - 1 {
-                let v = |di: u32, dj: u32| (j + dj) * n + i + di;
-                indices.extend_from_slice(&[v(0, 0), v(1, 0), v(1, 1), v(0, 0), v(1, 1), v(0, 1)]);
+        let cells = n - 1;
+        let mut indices = Vec::with_capacity((cells * cells * 6) as usize);
+        let mut chunks = Vec::new();
+        for cj in (0..cells).step_by(TERRAIN_CHUNK_CELLS as usize) {
+            for ci in (0..cells).step_by(TERRAIN_CHUNK_CELLS as usize) {
+                let start = indices.len() as u32;
+                let (i_end, j_end) = ((ci + TERRAIN_CHUNK_CELLS).min(cells), (cj + TERRAIN_CHUNK_CELLS).min(cells));
+                let (mut z_lo, mut z_hi) = (f64::INFINITY, f64::NEG_INFINITY);
+                for j in cj..j_end {
+                    for i in ci..i_end {
+                        let v = |di: u32, dj: u32| (j + dj) * n + i + di;
+                        indices.extend_from_slice(&[v(0, 0), v(1, 0), v(1, 1), v(0, 0), v(1, 1), v(0, 1)]);
+                    }
+                }
+                for j in cj..=j_end {
+                    for i in ci..=i_end {
+                        let z = self.z_at(i, j);
+                        (z_lo, z_hi) = (z_lo.min(z), z_hi.max(z));
+                    }
+                }
+                let lo = self.vertex_position(ci, cj);
+                let hi = self.vertex_position(i_end, j_end);
+                chunks.push(TerrainChunk {
+                    indices: start..indices.len() as u32,
+                    min: DVec3::new(lo.x, lo.y, z_lo),
+                    max: DVec3::new(hi.x, hi.y, z_hi),
+                });
             }
         }
-        indices
+        TerrainMesh { indices, chunks }
     }
 
     /// Surface z and interpolated vertex normal at world (x, y), on the same
@@ -285,14 +349,27 @@ mod tests {
     }
     /// The GPU's index list covers every cell with two counter-clockwise
     /// triangles (seen from above) whose planes are the surface that
-    /// surface_at (and so the CPU reference) interpolates.
+    /// surface_at (and so the CPU reference) interpolates, and its chunks
+    /// split the list into boxes that hold their triangles.
     #[test]
     fn mesh_indices_are_the_cpu_triangulation() {
-        let t = Terrain { resolution: 17, ..Terrain::default() };
+        let t = Terrain { resolution: 71, ..Terrain::default() };
         let hf = Heightfield::generate(&t, 6.36e6);
         let n = hf.resolution;
-        let indices = hf.triangle_indices();
+        let mesh = hf.mesh();
+        let indices = &mesh.indices;
         assert_eq!(indices.len() as u32, (n - 1) * (n - 1) * 6);
+        assert_eq!(mesh.chunks.len(), 9, "70 cells a side in chunks of {TERRAIN_CHUNK_CELLS}");
+        let mut next = 0;
+        for chunk in &mesh.chunks {
+            assert_eq!(chunk.indices.start, next, "chunks follow one another");
+            next = chunk.indices.end;
+            for &v in &indices[chunk.indices.start as usize..chunk.indices.end as usize] {
+                let p = hf.vertex_position(v % n, v / n);
+                assert!(p.cmpge(chunk.min - 1e-9).all() && p.cmple(chunk.max + 1e-9).all(), "{p} outside {chunk:?}");
+            }
+        }
+        assert_eq!(next as usize, indices.len());
         let mut uses = vec![0u32; (n * n) as usize];
         for tri in indices.chunks(3) {
             let p: Vec<DVec3> = tri
