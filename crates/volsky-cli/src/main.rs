@@ -59,8 +59,9 @@ struct BenchArgs {
     /// Brute-force step counts to search, cheapest first, for the first one at
     /// least as good as volsky (equal quality); empty to skip. The search stops
     /// there: the step count below it is the one that fell short. Counts from
-    /// --reference-steps up are skipped.
-    #[arg(long, default_value = "16,24,32,48,64,96,128,192,256")]
+    /// --reference-steps up are skipped. The default list is about 12 % apart
+    /// from 128 up, so that brute force is not charged much more than it needs.
+    #[arg(long, default_value = "16,24,32,48,64,80,96,112,128,144,160,176,192,224,256")]
     equal_quality_steps: String,
     /// Write the results as JSON.
     #[arg(long)]

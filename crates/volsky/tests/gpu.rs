@@ -391,11 +391,11 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
 /// The far level's image cases at 320x180: the sun on screen, off screen,
 /// behind the camera, a low view along the horizon, and the planet from
 /// 100 km; with the (mean, p99) FLIP bounds of volsky against converged brute
-/// force (FAR_REFERENCE_STEPS). Lavapipe measured (0.0111, 0.081), (0.0105,
-/// 0.054), (0.0057, 0.043), (0.0093, 0.063) and (0.0119, 0.103); the bounds
+/// force (FAR_REFERENCE_STEPS). Lavapipe measured (0.0114, 0.081), (0.0106,
+/// 0.054), (0.0058, 0.043), (0.0094, 0.063) and (0.0104, 0.103); the bounds
 /// are about 1.5 times that. The error is interpolation: between slices (168
 /// here, about 6 px apart at the border as 1024 are at 1080p) and along them
-/// across shaft edges, plus 64 growing steps (the far level's visibility over
+/// across shaft edges, plus 96 growing steps (the far level's visibility over
 /// each step is exact at the tree's resolution, so its shaft edges do not
 /// alias with the steps). From orbit the limb is a thin band where the path
 /// length changes fastest, hence its p99 (fallback pixels cover most of it).

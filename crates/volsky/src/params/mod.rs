@@ -147,6 +147,9 @@ pub struct Quality {
     /// depth break and gets both ray-marched. units: 1
     pub refinement_threshold: f64,
     /// Ray-march steps of the far level (T2 of Algorithm 1), growing linearly.
+    /// Measured at 1080p (lavapipe, default view), mean FLIP against 512-step
+    /// brute force: 64 steps 0.0041, 80 0.0037, 96 0.0034, 128 0.0032; at 96
+    /// the march took about 24 % longer than at 64, the frame a few per cent.
     pub far_steps: u32,
     /// Refinement on in-scattering: after the first march, the interpolated
     /// samples between two marched neighbours whose in-scattered luminance
@@ -168,7 +171,7 @@ impl Default for Quality {
             samples_per_slice: 0,
             initial_sample_step: 4,
             refinement_threshold: 0.1,
-            far_steps: 64,
+            far_steps: 96,
             inscatter_refinement_threshold: 0.0,
         }
     }
