@@ -553,8 +553,8 @@ fn inscatter_refinement_adds_samples_at_shaft_edges() {
     let flip = |f: &Frame| flip_stats(&flip_map(320, 180, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&f.ldr))).0;
     let (fa, fb) = (flip(&plain), flip(&refined));
     eprintln!("in-scattering refinement: {} -> {} marched, FLIP {fa:.4} -> {fb:.4}", a.ray_marched, b.ray_marched);
-    // Lavapipe measured 3437 -> 8430 marched samples and FLIP 0.0117 ->
-    // 0.0094 (20 % less); the interpolation error along slices at shaft edges
+    // Lavapipe measured 3437 -> 8433 marched samples and FLIP 0.0120 ->
+    // 0.0097 (19 % less) at 96 far steps; the interpolation error along slices at shaft edges
     // is most of what this view's error is, so ask for at least 10 %.
     assert!(fb <= fa * 0.9, "FLIP {fa} -> {fb}");
 }

@@ -155,9 +155,9 @@ pub struct Quality {
     /// samples between two marched neighbours whose in-scattered luminance
     /// differs by more than this (relative) are marched too, in a second
     /// batch (light shaft edges along the slices). 0 (the default) turns it
-    /// off. Measured on lavapipe, default view, 0.1: at 960x540 mean FLIP
-    /// 0.0057 -> 0.0047 for 66 % more marched samples; at 1920x1080 0.0041 ->
-    /// 0.0040 for 7 % more. units: 1
+    /// off. Measured on lavapipe, default view, 0.1, 64 far steps: at
+    /// 960x540 mean FLIP 0.0057 -> 0.0047 for 66 % more marched samples; at
+    /// 1920x1080 0.0041 -> 0.0040 for 7 % more. units: 1
     pub inscatter_refinement_threshold: f64,
 }
 
