@@ -213,14 +213,26 @@ impl Renderer {
     fn check_limits(&self, scene: &Scene) -> Result<()> {
         let limits = self.ctx.device.limits();
         let (slices, _) = scene.quality.epipolar_resolution(scene.output.width, scene.output.height);
-        let tree = Far::tree_bytes(slices, crate::far::tree_leaves(scene.quality.shadow_map_size));
-        if tree > limits.max_storage_buffer_binding_size {
+        // The min-max trees' texture: a row per slice.
+        if slices > limits.max_texture_dimension_2d {
             return Err(Error::Param(ParamError {
                 field: "quality.slices".into(),
-                value: format!("{slices} (with quality.shadow_map_size {})", scene.quality.shadow_map_size),
+                value: slices.to_string(),
                 allowed: format!(
-                    "slices x shadow_map_size x 16 bytes of min-max trees within {} bytes on adapter {}",
-                    limits.max_storage_buffer_binding_size, self.ctx.info.name
+                    "at most {} (one min-max tree texture row each) on adapter {}",
+                    limits.max_texture_dimension_2d, self.ctx.info.name
+                ),
+            }));
+        }
+        let tree_width = 2 * crate::far::tree_leaves(scene.quality.shadow_map_size);
+        if tree_width > limits.max_texture_dimension_2d {
+            return Err(Error::Param(ParamError {
+                field: "quality.shadow_map_size".into(),
+                value: scene.quality.shadow_map_size.to_string(),
+                allowed: format!(
+                    "at most {} (min-max tree rows of 2 nodes per texel) on adapter {}",
+                    limits.max_texture_dimension_2d / 2,
+                    self.ctx.info.name
                 ),
             }));
         }

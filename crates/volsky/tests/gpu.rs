@@ -489,8 +489,8 @@ fn far_level_marches_few_rays_at_1080p() {
 
 /// On the GPU, at every march step of every marked sample (both batches of
 /// the march list), the lit fraction from the tree's walk equals the PCF
-/// fetched at every leaf the step crosses, over shadow maps of several suns
-/// and views.
+/// fetched at every leaf the step crosses, over shadow maps of several suns,
+/// views and sizes.
 #[test]
 fn gpu_tree_lit_fraction_equals_per_leaf_test() {
     let Some(ctx) = gpu() else { return };
@@ -512,6 +512,14 @@ fn gpu_tree_lit_fraction_equals_per_leaf_test() {
         s.camera.pitch_deg = -10.0 + 15.0 * rand();
         s.camera.position_m = [8_000.0 * rand() - 4_000.0, -18_000.0 + 10_000.0 * rand(), 2_800.0 + 1_000.0 * rand()];
         scenes.push((format!("random {i}"), s));
+    }
+    // Shadow maps whose trees the build lays out differently: fewer leaves
+    // than threads (128), 16 leaves a thread (4096), and leaves capped at
+    // MAX_TREE_LEAVES, two texels long (8192).
+    for size in [128, 4096, 8192] {
+        let mut s = scenes[0].1.clone();
+        s.quality.shadow_map_size = size;
+        scenes.push((format!("sun_on_screen, {size}^2 shadow map"), s));
     }
     // The second march batch too (refinement on in-scattering).
     let mut refined = scenes[0].1.clone();

@@ -12,6 +12,7 @@
 #import common::ray
 #import common::shadow
 #import common::minmax
+#import common::tree_walk
 #import common::scattering
 #import common::far_march
 
@@ -23,7 +24,7 @@
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 // Declared for far_march's tree walk, which this pipeline compiles out.
 @group(1) @binding(6) var<storage, read> shadow_lines: array<ShadowLine>;
-@group(1) @binding(7) var<storage, read> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(7) var minmax_tree: texture_2d<f32>;
 
 @compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {

@@ -11,6 +11,7 @@
 #import common::ray
 #import common::shadow
 #import common::minmax
+#import common::tree_walk
 #import common::scattering
 #import common::far_march
 #import common::marked_sample
@@ -19,7 +20,7 @@
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
 @group(1) @binding(2) var<storage, read> march_list: array<u32>;
 @group(1) @binding(3) var<storage, read> shadow_lines: array<ShadowLine>;
-@group(1) @binding(4) var<storage, read> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(4) var minmax_tree: texture_2d<f32>;
 @group(1) @binding(5) var marched_inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(6) var marched_transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;

@@ -1,10 +1,12 @@
 // Compute pass, one workgroup per slice: the slice's line in shadow-map space
 // (from the camera's projection O_uv along D_uv towards its exit ray's far
 // point, clipped to the map) and the 1D min-max tree over it, all levels in
-// one buffer. Leaves take the min and max over every texel a 2x2 PCF lookup
-// on their stretch of line can touch, so traversal stays exact; levels above
-// reduce pairs. Only this pass and the finest level of the traversal read the
-// shadow map. Twin: far::minmax. Rust: far::Far.
+// one texture: row `slice`, level l's node j at x = level_offset(l) + j.
+// Leaves take the min and max over every texel a 2x2 PCF lookup on their
+// stretch of line can touch, so traversal stays exact; levels above reduce
+// pairs, first in each thread over its run of leaves, then across the
+// workgroup in workgroup memory. Only this pass and the finest level of the
+// traversal read the shadow map. Twin: far::minmax. Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -17,11 +19,21 @@
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var<storage, read_write> shadow_lines: array<ShadowLine>;
-@group(1) @binding(2) var<storage, read_write> minmax_tree: array<vec2<f32>>;
+@group(1) @binding(2) var minmax_tree: texture_storage_2d<rg32float, write>;
 @group(1) @binding(3) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 @group(1) @binding(4) var<storage, read> slice_records: array<SliceRecord>;
 
 var<workgroup> line_shared: ShadowLine;
+// One node per thread, the level being reduced across the workgroup.
+var<workgroup> partial: array<vec2<f32>, MINMAX_WORKGROUP_SIZE>;
+
+fn combine(a: vec2<f32>, b: vec2<f32>) -> vec2<f32> {
+    return vec2<f32>(min(a.x, b.x), max(a.y, b.y));
+}
+
+fn store_node(slice: u32, level: u32, index: u32, node: vec2<f32>) {
+    textureStore(minmax_tree, vec2<u32>(level_offset(far.tree_leaves, level) + index, slice), vec4<f32>(node, 0.0, 0.0));
+}
 
 // Twin: far::minmax::slice_shadow_line. The line starts LINE_BACK_TEXELS
 // before the camera's projection where the map reaches that far.
@@ -61,34 +73,55 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     if line.valid == 0u {
         return;
     }
-    let base = slice * 2u * leaves;
     let hi = i32(frame.shadow_map_size) - 1;
+    // Each of the first `busy` threads takes a run of `run` consecutive leaves.
+    let run = max(leaves / MINMAX_WORKGROUP_SIZE, 1u);
+    let busy = leaves / run;
+    let run_levels = countTrailingZeros(run);
     var fetches = 0u;
-    for (var k = lid.x; k < leaves; k += MINMAX_WORKGROUP_SIZE) {
-        let a = line.origin + line.step * f32(k);
-        let b = a + line.step;
-        let lo = vec2<i32>(floor(min(a, b) - 0.5 - LEAF_MARGIN_TEXELS));
-        let up = vec2<i32>(floor(max(a, b) - 0.5 + LEAF_MARGIN_TEXELS)) + 1;
-        let x0 = clamp(lo, vec2<i32>(0), vec2<i32>(hi));
-        let x1 = clamp(up, vec2<i32>(0), vec2<i32>(hi));
-        var node = vec2<f32>(3.0e38, -3.0e38);
-        for (var y = x0.y; y <= x1.y; y += 1) {
-            for (var x = x0.x; x <= x1.x; x += 1) {
-                let d = textureLoad(shadow_map, vec2<i32>(x, y), 0);
-                node = vec2<f32>(min(node.x, d), max(node.y, d));
-                fetches += 1u;
+    if lid.x < busy {
+        var nodes: array<vec2<f32>, MAX_TREE_LEAVES_PER_THREAD>;
+        for (var i = 0u; i < run; i += 1u) {
+            let k = lid.x * run + i;
+            let a = line.origin + line.step * f32(k);
+            let b = a + line.step;
+            let lo = vec2<i32>(floor(min(a, b) - 0.5 - LEAF_MARGIN_TEXELS));
+            let up = vec2<i32>(floor(max(a, b) - 0.5 + LEAF_MARGIN_TEXELS)) + 1;
+            let x0 = clamp(lo, vec2<i32>(0), vec2<i32>(hi));
+            let x1 = clamp(up, vec2<i32>(0), vec2<i32>(hi));
+            var node = vec2<f32>(3.0e38, -3.0e38);
+            for (var y = x0.y; y <= x1.y; y += 1) {
+                for (var x = x0.x; x <= x1.x; x += 1) {
+                    let d = textureLoad(shadow_map, vec2<i32>(x, y), 0);
+                    node = vec2<f32>(min(node.x, d), max(node.y, d));
+                    fetches += 1u;
+                }
+            }
+            nodes[i] = node;
+            store_node(slice, 0u, k, node);
+        }
+        // The levels inside the run.
+        for (var l = 1u; l <= run_levels; l += 1u) {
+            let count = run >> l;
+            for (var j = 0u; j < count; j += 1u) {
+                nodes[j] = combine(nodes[2u * j], nodes[2u * j + 1u]);
+                store_node(slice, l, lid.x * count + j, nodes[j]);
             }
         }
-        minmax_tree[base + k] = node;
+        partial[lid.x] = nodes[0];
     }
-    for (var l = 1u; l <= far.tree_levels; l += 1u) {
-        storageBarrier();
-        let src = base + level_offset(leaves, l - 1u);
-        let dst = base + level_offset(leaves, l);
-        for (var j = lid.x; j < (leaves >> l); j += MINMAX_WORKGROUP_SIZE) {
-            let a = minmax_tree[src + 2u * j];
-            let b = minmax_tree[src + 2u * j + 1u];
-            minmax_tree[dst + j] = vec2<f32>(min(a.x, b.x), max(a.y, b.y));
+    // The levels across runs, halving the busy threads each time.
+    for (var l = run_levels + 1u; l <= far.tree_levels; l += 1u) {
+        workgroupBarrier();
+        let count = leaves >> l;
+        var node = vec2<f32>(0.0);
+        if lid.x < count {
+            node = combine(partial[2u * lid.x], partial[2u * lid.x + 1u]);
+        }
+        workgroupBarrier();
+        if lid.x < count {
+            partial[lid.x] = node;
+            store_node(slice, l, lid.x, node);
         }
     }
     atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], fetches);

@@ -22,6 +22,9 @@ use glam::DVec2;
 
 pub const REFINE_WORKGROUP_SIZE: u32 = 256;
 pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
+/// Most leaves of a slice's tree: its texture row holds 2 x leaves nodes,
+/// within WebGPU's guaranteed 8192 texels.
+pub const MAX_TREE_LEAVES: u32 = 4096;
 pub const MARCH_WORKGROUP_SIZE: u32 = 64;
 /// WebGPU's guaranteed limit on workgroups per dispatch dimension; the
 /// fallback pass spreads larger counts over y.
@@ -100,9 +103,10 @@ impl FarSetup {
 }
 
 /// Leaves per slice's tree: one per shadow-map texel along the line (the
-/// map size rounded down to a power of two).
+/// map size rounded down to a power of two), at most MAX_TREE_LEAVES (an
+/// 8192-texel map then has leaves two texels long; they stay conservative).
 pub fn tree_leaves(shadow_map_size: u32) -> u32 {
-    1 << (31 - shadow_map_size.leading_zeros())
+    (1 << (31 - shadow_map_size.leading_zeros())).min(MAX_TREE_LEAVES)
 }
 
 /// What the far level did in one frame (the stats JSON's `samples`).
@@ -139,7 +143,8 @@ struct Resources {
     fallback_list: wgpu::Buffer,
     fallback_args: wgpu::Buffer,
     shadow_lines: wgpu::Buffer,
-    minmax_tree: wgpu::Buffer,
+    /// All levels of every slice's tree: row `slice`, (min, max) per node.
+    minmax_tree: wgpu::TextureView,
     slice_records: wgpu::Buffer,
     /// The frame's GpuFar, written by `encode` and read by every far pass
     /// (and by the debug view and tree check of the same frame).
@@ -190,7 +195,14 @@ impl Resources {
                 std::mem::size_of::<GpuFar>() as u64,
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             ),
-            minmax_tree: buf("minmax_tree", slices as u64 * 2 * leaves as u64 * 8, storage),
+            minmax_tree: texture_2d(
+                d,
+                "minmax_tree",
+                (2 * leaves, slices),
+                wgpu::TextureFormat::Rg32Float,
+                wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            )
+            .create_view(&Default::default()),
         }
     }
 }
@@ -236,11 +248,6 @@ impl Far {
             fallback: compute_pipeline_with(&ctx.device, "fallback", &[("FAR_TREE_VISIBILITY", 0.0)]),
             resources: None,
         }
-    }
-
-    /// Bytes of the min-max tree buffer for these settings.
-    pub fn tree_bytes(slices: u32, leaves: u32) -> u64 {
-        slices as u64 * 2 * leaves as u64 * 8
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -319,7 +326,7 @@ impl Far {
             &[
                 (0, far.as_entire_binding()),
                 (1, r.shadow_lines.as_entire_binding()),
-                (2, r.minmax_tree.as_entire_binding()),
+                (2, tv(&r.minmax_tree)),
                 (3, r.counters.as_entire_binding()),
                 (4, r.slice_records.as_entire_binding()),
             ],
@@ -371,7 +378,7 @@ impl Far {
                     (1, tv(&r.epipolar_coordinates)),
                     (2, r.march_list.as_entire_binding()),
                     (3, r.shadow_lines.as_entire_binding()),
-                    (4, r.minmax_tree.as_entire_binding()),
+                    (4, tv(&r.minmax_tree)),
                     (5, tv(&r.marched_inscatter)),
                     (6, tv(&r.marched_transmittance)),
                     (7, r.counters.as_entire_binding()),
@@ -447,7 +454,7 @@ impl Far {
                 (4, tv(&volume.transmittance_view)),
                 (5, r.counters.as_entire_binding()),
                 (6, r.shadow_lines.as_entire_binding()),
-                (7, r.minmax_tree.as_entire_binding()),
+                (7, tv(&r.minmax_tree)),
             ],
             Dispatch::Indirect(&r.fallback_args),
             timer.compute("fallback"),
@@ -540,7 +547,7 @@ impl Far {
                 (1, tv(&r.epipolar_coordinates)),
                 (2, r.march_list.as_entire_binding()),
                 (3, r.shadow_lines.as_entire_binding()),
-                (4, r.minmax_tree.as_entire_binding()),
+                (4, tv(&r.minmax_tree)),
                 (5, r.counters.as_entire_binding()),
                 (6, check.as_entire_binding()),
             ],

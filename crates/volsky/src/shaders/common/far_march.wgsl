@@ -9,7 +9,7 @@
 // march stops once the transmittance is ~0.
 // Twin: far::march::integrate_far.
 //
-// Depends on: types, math, atmosphere, shadow, minmax, scattering, and the globals atmosphere, frame, far,
+// Depends on: types, math, atmosphere, shadow, minmax, tree_walk, scattering, and the globals atmosphere, frame, far,
 // optical_depth_lut, shadow_map.
 
 // Which visibility the steps take: true the slice's tree (the march

@@ -1,9 +1,8 @@
-// Visible factor culling: traversal of a slice's 1D min-max tree over a
-// march step (tree_lit_fraction). Twin: far::minmax::tree_lit_fraction.
+// The slices' 1D min-max trees: their lines in the shadow map and the
+// trees' layout, shared by the pass that builds them (far/minmax_tree.wgsl)
+// and the traversal (common::tree_walk). Twin: far::minmax.
 //
-// Depends on: types, shadow, and these globals of the entry file:
-//   far: FarParams, shadow_lines: array<ShadowLine>, minmax_tree: array<vec2<f32>>,
-//   shadow_map (common::bindings).
+// Depends on: types.
 
 const LEAF_MARGIN_TEXELS: f32 = 0.01;
 // Twin: far::minmax::LINE_BACK_TEXELS.
@@ -19,153 +18,7 @@ struct ShadowLine {
     _pad2: u32,
 }
 
-// The last decisive node, reused while samples stay inside it.
-struct NodeCache {
-    level: u32,
-    index: u32,
-    min_depth: f32,
-    max_depth: f32,
-    valid: bool,
-}
-
-struct TreeCounters {
-    nodes_visited: u32,
-    shadow_map_fetches: u32,
-    // Sum over decisions of (deciding level + 1), 0 for the PCF: the debug
-    // view's "how coarse was the tree's answer".
-    level_sum: f32,
-    decisions: u32,
-}
-
-fn tree_counters() -> TreeCounters {
-    return TreeCounters(0u, 0u, 0.0, 0u);
-}
-
-// Mean deciding level over the tree's levels + 1, in [0, 1]; -1 if none.
-fn mean_decision_level(c: TreeCounters) -> f32 {
-    if c.decisions == 0u {
-        return -1.0;
-    }
-    return c.level_sum / f32(c.decisions) / f32(far.tree_levels + 1u);
-}
-
+// Where level `level` starts in a tree's row (leaves first).
 fn level_offset(leaves: u32, level: u32) -> u32 {
     return 2u * leaves - ((2u * leaves) >> level);
-}
-
-// A section shorter than this (in leaves) along the line (a very short step,
-// or one that runs nearly along the sun's rays) is taken as this long around
-// its middle's projection, at its middle's depth, and inside the tree if
-// that projection is.
-const SECTION_POINT_LEAVES: f32 = 1e-3;
-
-// A ray section on a slice's line, in leaves: s0 .. s0 + ds with the depth
-// linear along it, and the part lo .. hi of it that the tree covers. Not
-// `valid` where the line is not: the line misses the map, and so do all of
-// the slice's rays (they project onto it), so the section is lit.
-// Twin: far::minmax::LineSection.
-struct LineSection {
-    s0: f32,
-    ds: f32,
-    z0: f32,
-    slope: f32,
-    lo: f32,
-    hi: f32,
-    valid: bool,
-}
-
-fn line_section(line: ShadowLine, a: vec3<f32>, b: vec3<f32>) -> LineSection {
-    let inv = 1.0 / dot(line.step, line.step);
-    let s_a = dot(a.xy - line.origin, line.step) * inv;
-    let s_b = dot(b.xy - line.origin, line.step) * inv;
-    var sec: LineSection;
-    sec.valid = line.valid != 0u;
-    let backwards = s_b < s_a;
-    sec.ds = abs(s_b - s_a);
-    sec.s0 = min(s_a, s_b);
-    sec.z0 = select(a.z, b.z, backwards);
-    sec.slope = (select(b.z, a.z, backwards) - sec.z0) / max(sec.ds, SECTION_POINT_LEAVES);
-    let n = f32(far.tree_leaves);
-    if sec.ds < SECTION_POINT_LEAVES {
-        // Kept on the tree when the point is: a point at the line's very
-        // start (the camera's projection) must not be half off it.
-        let s_m = 0.5 * (s_a + s_b);
-        sec.s0 = select(s_m - 0.5 * SECTION_POINT_LEAVES, clamp(s_m - 0.5 * SECTION_POINT_LEAVES, 0.0,
-            n - SECTION_POINT_LEAVES), s_m >= 0.0 && s_m <= n);
-        sec.ds = SECTION_POINT_LEAVES;
-        sec.z0 = 0.5 * (a.z + b.z);
-        sec.slope = 0.0;
-    }
-    sec.lo = clamp(sec.s0, 0.0, n);
-    sec.hi = clamp(sec.s0 + sec.ds, 0.0, n);
-    return sec;
-}
-
-fn section_depth(sec: LineSection, s: f32) -> f32 {
-    return sec.z0 + sec.slope * (s - sec.s0);
-}
-
-// Fraction of the ray section from shadow-map coordinates a to b (texels xy,
-// biased depth z) that the sun lights, from the tree: walking the section
-// along the line, a node whose [min, max] decides the depths over its stretch
-// of the section settles that stretch, and an undecided leaf takes the PCF at
-// the middle of its stretch. Stretches off the tree are off the map, so lit.
-// The cache carries the last deciding node from one section of a ray to the
-// next. Equals per_leaf_lit_fraction (far/tree_check.wgsl).
-// Twin: far::minmax::tree_lit_fraction.
-fn tree_lit_fraction(
-    slice: u32,
-    a: vec3<f32>,
-    b: vec3<f32>,
-    cache: ptr<function, NodeCache>,
-    counters: ptr<function, TreeCounters>,
-) -> f32 {
-    let line = shadow_lines[slice];
-    let sec = line_section(line, a, b);
-    if !sec.valid {
-        return 1.0;
-    }
-    let leaves = far.tree_leaves;
-    let lo = sec.lo;
-    let hi = sec.hi;
-    var lit = sec.ds - (hi - lo);
-    let base = slice * 2u * leaves;
-    var c = lo;
-    var leaf = min(u32(lo), leaves - 1u);
-    var level = far.tree_levels;
-    if (*cache).valid && (leaf >> (*cache).level) == (*cache).index {
-        level = min((*cache).level + 1u, far.tree_levels);
-    }
-    for (var iterations = 0u; c < hi && iterations < 8u * leaves; iterations += 1u) {
-        let index = leaf >> level;
-        let node = minmax_tree[base + level_offset(leaves, level) + index];
-        (*counters).nodes_visited += 1u;
-        let e = min(f32((index + 1u) << level), hi);
-        let zc = section_depth(sec, c);
-        let ze = section_depth(sec, e);
-        var v: f32;
-        var deciding_level = f32(level + 1u);
-        if max(zc, ze) <= node.x {
-            v = 1.0;
-        } else if min(zc, ze) > node.y {
-            v = 0.0;
-        } else if level == 0u {
-            let m = 0.5 * (c + e);
-            (*counters).shadow_map_fetches += 4u;
-            v = shadow_map_pcf(shadow_map, frame.shadow_map_size, line.origin + line.step * m, section_depth(sec, m));
-            deciding_level = 0.0;
-        } else {
-            level -= 1u;
-            continue;
-        }
-        *cache = NodeCache(level, index, node.x, node.y, true);
-        (*counters).decisions += 1u;
-        (*counters).level_sum += deciding_level;
-        lit += v * (e - c);
-        c = e;
-        leaf = (index + 1u) << level;
-        level = min(far.tree_levels, countTrailingZeros(leaf));
-    }
-    // The stretches' lengths may sum to an ulp past the section's.
-    return clamp(lit / sec.ds, 0.0, 1.0);
 }
