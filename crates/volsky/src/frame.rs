@@ -320,6 +320,7 @@ impl Renderer {
             &bindings,
             terrain,
             &scene_ranges,
+            setup.ground_scissor(scene.atmosphere.bottom_radius_m),
             &targets.scene,
             self.timer.render("scene"),
         );

@@ -133,7 +133,47 @@ impl FrameSetup {
         let p = self.camera_from_clip * DVec4::new(ndc.x, ndc.y, 1.0, 1.0);
         (p.truncate() / p.w).normalize()
     }
+
+    /// A screen rectangle (x, y, width, height in pixels) that holds every
+    /// pixel whose ray meets the planet's sphere of radius `bottom_radius`
+    /// (the ground pass draws nothing elsewhere), or None where no ray does.
+    /// The rays at the corners of a 32 x 18 grid are tested against the cone
+    /// of directions towards the sphere, widened by a cell's angular size, so
+    /// that no pixel of a cell that the cone touches is left out.
+    pub fn ground_scissor(&self, bottom_radius: f64) -> Option<(u32, u32, u32, u32)> {
+        let distance = self.planet_center.length();
+        if distance <= bottom_radius {
+            return Some((0, 0, self.width, self.height));
+        }
+        let to_center = self.planet_center / distance;
+        let cone = (bottom_radius / distance).asin();
+        let (gx, gy) = (GROUND_SCISSOR_CELLS.0, GROUND_SCISSOR_CELLS.1);
+        let (cw, ch) = (self.width as f64 / gx as f64, self.height as f64 / gy as f64);
+        let corner = |i: u32, j: u32| self.camera_ray_direction(DVec2::new(i as f64 * cw, j as f64 * ch));
+        // The widest cell is the centre one (the projection is perspective).
+        let (ci, cj) = (gx / 2, gy / 2);
+        let cell = corner(ci, cj).angle_between(corner(ci + 1, cj + 1));
+        let (mut lo, mut hi) = ((gx, gy), (0, 0));
+        for j in 0..=gy {
+            for i in 0..=gx {
+                if corner(i, j).angle_between(to_center) < cone + cell {
+                    lo = (lo.0.min(i.saturating_sub(1)), lo.1.min(j.saturating_sub(1)));
+                    hi = (hi.0.max((i + 1).min(gx)), hi.1.max((j + 1).min(gy)));
+                }
+            }
+        }
+        if lo.0 >= hi.0 || lo.1 >= hi.1 {
+            return None;
+        }
+        let px = |c: u32, step: f64, size: u32| ((c as f64 * step).round() as u32).min(size);
+        let (x0, y0) = (px(lo.0, cw, self.width), px(lo.1, ch, self.height));
+        let (x1, y1) = (px(hi.0, cw, self.width), px(hi.1, ch, self.height));
+        Some((x0, y0, x1 - x0, y1 - y0))
+    }
 }
+
+/// Grid of the ground pass's scissor test (FrameSetup::ground_scissor).
+const GROUND_SCISSOR_CELLS: (u32, u32) = (32, 18);
 
 /// Fits the orthographic sun projection to the part of the terrain that the
 /// view can see within `distance` metres, keeping every possible caster
@@ -443,6 +483,7 @@ impl ScenePass {
         frame_bindings: &crate::frame::FrameBindings<'_>,
         terrain: &TerrainBuffer,
         terrain_ranges: &[Range<u32>],
+        ground_scissor: Option<(u32, u32, u32, u32)>,
         targets: &SceneTargets,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
@@ -480,9 +521,13 @@ impl ScenePass {
         pass.set_pipeline(&self.terrain);
         pass.set_bind_group(0, &terrain_group, &[]);
         terrain.draw(&mut pass, terrain_ranges);
-        pass.set_pipeline(&self.ground);
-        pass.set_bind_group(0, &ground_group, &[]);
-        pass.draw(0..3, 0..1);
+        // The planet's sphere, only where it may be on screen.
+        if let Some((x, y, w, h)) = ground_scissor {
+            pass.set_scissor_rect(x, y, w, h);
+            pass.set_pipeline(&self.ground);
+            pass.set_bind_group(0, &ground_group, &[]);
+            pass.draw(0..3, 0..1);
+        }
     }
 }
 
@@ -558,6 +603,59 @@ mod tests {
         // the tile from its southern part).
         let kept = camera.iter().filter(|&&k| k).count();
         assert!(kept * 10 < chunks.len() * 8, "the camera keeps {kept} of {} chunks", chunks.len());
+    }
+
+    /// The ground pass's scissor holds every pixel whose ray meets the
+    /// planet's sphere, in views from 40 m to orbit, level, down and up; it
+    /// leaves out the sky above the horizon in the default view, and is
+    /// empty looking up.
+    #[test]
+    fn ground_scissor_holds_every_pixel_that_sees_the_planet() {
+        let mut views = Vec::new();
+        for (pos, pitch) in [
+            ([0.0, -21_000.0, 3_000.0], 0.0),
+            ([3_000.0, -21_000.0, 40.0], 0.5),
+            ([0.0, -30_000.0, 100_000.0], -20.0),
+            ([0.0, 0.0, 800_000.0], -89.0),
+            ([0.0, 0.0, 2_000.0], -60.0),
+            ([0.0, 0.0, 2_000.0], 60.0),
+        ] {
+            let mut scene = Scene::default_scene();
+            (scene.output.width, scene.output.height) = (320, 180);
+            scene.camera.position_m = pos;
+            scene.camera.pitch_deg = pitch;
+            views.push(scene);
+        }
+        let hf = Heightfield::generate(&Terrain { resolution: 32, ..Terrain::default() }, 6.36e6);
+        for (v, scene) in views.iter().enumerate() {
+            let setup = FrameSetup::new(scene, &hf);
+            let atm = &scene.atmosphere;
+            let scissor = setup.ground_scissor(atm.bottom_radius_m);
+            let mut ground = 0;
+            for y in 0..180 {
+                for x in 0..320 {
+                    let dir = setup.camera_ray_direction(DVec2::new(x as f64 + 0.5, y as f64 + 0.5));
+                    let seg = crate::reference::ray::get_ray_segment(atm, setup.planet_center, DVec3::ZERO, dir);
+                    if seg.hits_ground {
+                        ground += 1;
+                        let (x0, y0, w, h) =
+                            scissor.unwrap_or_else(|| panic!("view {v}: pixel ({x}, {y}) sees ground"));
+                        assert!(
+                            x >= x0 && x < x0 + w && y >= y0 && y < y0 + h,
+                            "view {v}: pixel ({x}, {y}) sees ground outside {scissor:?}"
+                        );
+                    }
+                }
+            }
+            match v {
+                0 => {
+                    let (_, y0, _, _) = scissor.unwrap();
+                    assert!(y0 > 45, "view {v}: the sky's rows are drawn: {scissor:?}");
+                }
+                5 => assert!(scissor.is_none() && ground == 0, "view {v}: {scissor:?}"),
+                _ => assert!(ground > 0, "view {v} sees no ground"),
+            }
+        }
     }
 
     /// Moving the camera a little (here 7.3 m east, 2.9 m north, 1.1 m up,
