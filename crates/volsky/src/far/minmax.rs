@@ -194,9 +194,13 @@ pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut Node
     let mut lit = sec.off_tree();
     let mut c = lo;
     let mut leaf = (lo as u32).min(leaves - 1);
-    let mut level = levels;
+    // Start no higher than the smallest node that holds the whole stretch
+    // (an ancestor decides only where it would), nor than the parent of the
+    // last deciding node while the stretch starts inside that node.
+    let last = ((hi.ceil().max(1.0) as u32) - 1).min(leaves - 1);
+    let mut level = levels.min(32 - (leaf ^ last.max(leaf)).leading_zeros());
     if cache.valid && (leaf >> cache.level) == cache.index {
-        level = (cache.level + 1).min(levels);
+        level = (cache.level + 1).min(level);
     }
     let mut iterations = 0;
     while c < hi && iterations < 8 * leaves {

@@ -114,9 +114,13 @@ fn tree_lit_fraction(
     var lit = sec.ds - (hi - lo);
     var c = lo;
     var leaf = min(u32(lo), leaves - 1u);
-    var level = far.tree_levels;
+    // Start no higher than the smallest node that holds the whole stretch
+    // (an ancestor decides only where it would), nor than the parent of the
+    // last deciding node while the stretch starts inside that node.
+    let last = min(u32(max(ceil(hi), 1.0)) - 1u, leaves - 1u);
+    var level = min(far.tree_levels, 32u - countLeadingZeros(leaf ^ max(last, leaf)));
     if (*cache).valid && (leaf >> (*cache).level) == (*cache).index {
-        level = min((*cache).level + 1u, far.tree_levels);
+        level = min((*cache).level + 1u, level);
     }
     for (var iterations = 0u; c < hi && iterations < 8u * leaves; iterations += 1u) {
         let index = leaf >> level;
