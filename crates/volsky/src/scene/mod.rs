@@ -571,38 +571,78 @@ mod tests {
         let c = setup.light_from_camera * p.extend(1.0);
         assert!(c.x.abs() <= 1.0 && c.y.abs() <= 1.0 && (0.0..=1.0).contains(&c.z), "{c}");
     }
-    /// Culling keeps every chunk that the camera's pixels see and that the
-    /// sun sees them through, and drops part of the tile in the default
-    /// view.
+    /// Culling keeps every chunk that the camera's pixels see, drops no
+    /// chunk with a vertex inside the camera's or the shadow map's clip
+    /// volume, and drops part of the tile in the default view and most of
+    /// it looking down.
     #[test]
     fn terrain_culling_keeps_what_the_views_see() {
-        let mut scene = Scene::default_scene();
-        (scene.output.width, scene.output.height) = (320, 180);
-        let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
-        let setup = FrameSetup::new(&scene, &hf);
-        let chunks = hf.mesh().chunks;
-        let per_row = (hf.resolution - 1).div_ceil(terrain::TERRAIN_CHUNK_CELLS);
-        let seen = |m: &DMat4| chunks.iter().map(|c| c.may_be_visible(m, setup.camera_position)).collect::<Vec<_>>();
-        let (camera, sun) = (seen(&setup.clip_from_camera), seen(&setup.light_from_camera));
-        let mut hits = 0;
-        for py in (0..180).step_by(4) {
-            for px in (0..320).step_by(4) {
-                let dir = setup.camera_ray_direction(DVec2::new(px as f64 + 0.5, py as f64 + 0.5));
-                let Some(t) = hf.intersect_ray(setup.camera_position, dir, 0.0, 1e6) else { continue };
-                let p = setup.camera_position + dir * t;
-                let cell = |x: f64| (((x + 0.5 * hf.size_m) / hf.cell_m) as u32).min(hf.resolution - 2);
-                let chunk = (cell(p.y) / terrain::TERRAIN_CHUNK_CELLS * per_row
-                    + cell(p.x) / terrain::TERRAIN_CHUNK_CELLS) as usize;
-                assert!(camera[chunk], "pixel ({px}, {py}) sees chunk {chunk}, which was culled");
-                assert!(sun[chunk], "the sun's view culled chunk {chunk}, which pixel ({px}, {py}) sees");
-                hits += 1;
+        // The default view, the horizon view, 50 km up, and straight down from 6 km.
+        let views = [
+            (None, None, None),
+            (Some([3_000.0, -21_000.0, 40.0]), Some(0.5), Some(3.0)),
+            (Some([0.0, -30_000.0, 50_000.0]), Some(-60.0), None),
+            (Some([2_000.0, 1_000.0, 6_000.0]), Some(-89.0), None),
+        ];
+        for (v, (position, pitch, sun)) in views.into_iter().enumerate() {
+            let mut scene = Scene::default_scene();
+            (scene.output.width, scene.output.height) = (320, 180);
+            if let Some(p) = position {
+                scene.camera.position_m = p;
+            }
+            if let Some(p) = pitch {
+                scene.camera.pitch_deg = p;
+            }
+            if let Some(e) = sun {
+                scene.sun.elevation_deg = e;
+            }
+            let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
+            let setup = FrameSetup::new(&scene, &hf);
+            let chunks = hf.mesh().chunks;
+            let per_row = (hf.resolution - 1).div_ceil(terrain::TERRAIN_CHUNK_CELLS);
+            let seen =
+                |m: &DMat4| chunks.iter().map(|c| c.may_be_visible(m, setup.camera_position)).collect::<Vec<_>>();
+            let (camera, sun) = (seen(&setup.clip_from_camera), seen(&setup.light_from_camera));
+            let mut hits = 0;
+            for py in (0..180).step_by(4) {
+                for px in (0..320).step_by(4) {
+                    let dir = setup.camera_ray_direction(DVec2::new(px as f64 + 0.5, py as f64 + 0.5));
+                    let Some(t) = hf.intersect_ray(setup.camera_position, dir, 0.0, 1e6) else { continue };
+                    let p = setup.camera_position + dir * t;
+                    let cell = |x: f64| (((x + 0.5 * hf.size_m) / hf.cell_m) as u32).min(hf.resolution - 2);
+                    let chunk = (cell(p.y) / terrain::TERRAIN_CHUNK_CELLS * per_row
+                        + cell(p.x) / terrain::TERRAIN_CHUNK_CELLS) as usize;
+                    assert!(camera[chunk], "view {v}: pixel ({px}, {py}) sees chunk {chunk}, which was culled");
+                    hits += 1;
+                }
+            }
+            // No vertex of a culled chunk is inside the view's clip volume,
+            // for the camera and for the shadow map (which covers only the
+            // terrain within shadow_distance_m, so it may drop seen chunks).
+            let inside = |m: &DMat4, p: DVec3| {
+                let c = *m * (p - setup.camera_position).extend(1.0);
+                c.x.abs() <= c.w && c.y.abs() <= c.w && c.z >= 0.0 && c.z <= c.w
+            };
+            let mesh = hf.mesh();
+            for (m, kept) in [(&setup.clip_from_camera, &camera), (&setup.light_from_camera, &sun)] {
+                for (chunk, _) in mesh.chunks.iter().zip(kept.iter()).filter(|(_, &k)| !k) {
+                    for &i in &mesh.indices[chunk.indices.start as usize..chunk.indices.end as usize] {
+                        let p = hf.vertex_position(i % hf.resolution, i / hf.resolution);
+                        assert!(!inside(m, p), "view {v}: vertex {i} of a culled chunk is in view");
+                    }
+                }
+            }
+            assert!(hits > 500, "view {v}: {hits} pixels hit the terrain");
+            let kept = camera.iter().filter(|&&k| k).count();
+            match v {
+                // Measured: the default view keeps 182 of the 256 chunks (it
+                // looks across the tile from its southern part).
+                0 => assert!(kept * 10 < chunks.len() * 8, "the camera keeps {kept} of {} chunks", chunks.len()),
+                // Straight down from 6 km sees a few kilometres of the tile.
+                3 => assert!(kept * 4 < chunks.len(), "looking down keeps {kept} of {} chunks", chunks.len()),
+                _ => {}
             }
         }
-        assert!(hits > 1000, "{hits} pixels hit the terrain");
-        // Measured: the camera keeps 182 of the 256 chunks (it looks across
-        // the tile from its southern part).
-        let kept = camera.iter().filter(|&&k| k).count();
-        assert!(kept * 10 < chunks.len() * 8, "the camera keeps {kept} of {} chunks", chunks.len());
     }
 
     /// The ground pass's scissor holds every pixel whose ray meets the
