@@ -14,8 +14,9 @@
 
 // Which visibility the steps take: true the slice's tree (the march
 // pipelines), false the PCF (the fallback pipeline sets it). An override so
-// that neither pipeline carries the other's code: lavapipe runs both sides of
-// a branch, and on a GPU the unused side still costs registers.
+// that neither pipeline carries the other's code: lavapipe was measured to
+// pay for an untaken branch, and on a GPU the unused side still costs
+// registers.
 override FAR_TREE_VISIBILITY: bool = true;
 
 const FAR_MIN_TRANSMITTANCE: f32 = 1e-4;
