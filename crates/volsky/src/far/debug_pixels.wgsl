@@ -5,6 +5,7 @@
 // no tree step was taken. Rust: far::Far::encode_debug.
 
 #import common::types
+#import common::math
 #import common::bindings
 #import common::tonemap
 
@@ -36,11 +37,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         }
     } else {
         let level = textureLoad(inscatter, id.xy, 0).a;
-        let luminance = dot(image, vec3<f32>(0.2126, 0.7152, 0.0722));
+        let image_luminance = luminance(image);
         if fallback || level < 0.0 {
-            colour = vec3<f32>(0.25 + 0.5 * luminance);
+            colour = vec3<f32>(0.25 + 0.5 * image_luminance);
         } else {
-            colour = level_colour(clamp(level, 0.0, 1.0)) * (0.55 + 0.45 * luminance);
+            colour = level_colour(clamp(level, 0.0, 1.0)) * (0.55 + 0.45 * image_luminance);
         }
     }
     textureStore(ldr, id.xy, vec4<f32>(colour, 1.0));

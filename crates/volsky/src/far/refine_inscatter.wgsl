@@ -7,6 +7,7 @@
 // Every sample's mark is written, 0 elsewhere. Rust: far::Far.
 
 #import common::types
+#import common::math
 #import common::epipolar
 
 @group(1) @binding(0) var<uniform> far: FarParams;
@@ -16,8 +17,9 @@
 @group(1) @binding(4) var<storage, read_write> march_list: array<u32>;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 
-fn luminance(c: vec3<f32>) -> f32 {
-    return max(dot(c, vec3<f32>(0.2126, 0.7152, 0.0722)), 1e-12);
+// Kept positive for the log.
+fn positive_luminance(c: vec3<f32>) -> f32 {
+    return max(luminance(c), 1e-12);
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
@@ -30,8 +32,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
     var mark = 0u;
     if far.inscatter_threshold > 0.0 && source.z == KIND_INTERPOLATED && source.x != source.y {
-        let a = luminance(textureLoad(marched_inscatter, vec2<u32>(source.x, slice), 0).rgb);
-        let b = luminance(textureLoad(marched_inscatter, vec2<u32>(source.y, slice), 0).rgb);
+        let a = positive_luminance(textureLoad(marched_inscatter, vec2<u32>(source.x, slice), 0).rgb);
+        let b = positive_luminance(textureLoad(marched_inscatter, vec2<u32>(source.y, slice), 0).rgb);
         if abs(log(a) - log(b)) > log(1.0 + far.inscatter_threshold) {
             mark = 1u;
             let slot = atomicAdd(&counters[COUNTER_RAY_MARCHED], 1u);

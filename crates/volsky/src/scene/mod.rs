@@ -598,7 +598,8 @@ mod tests {
             }
             let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
             let setup = FrameSetup::new(&scene, &hf);
-            let chunks = hf.mesh().chunks;
+            let mesh = hf.mesh();
+            let chunks = &mesh.chunks;
             let per_row = (hf.resolution - 1).div_ceil(terrain::TERRAIN_CHUNK_CELLS);
             let seen =
                 |m: &DMat4| chunks.iter().map(|c| c.may_be_visible(m, setup.camera_position)).collect::<Vec<_>>();
@@ -623,7 +624,6 @@ mod tests {
                 let c = *m * (p - setup.camera_position).extend(1.0);
                 c.x.abs() <= c.w && c.y.abs() <= c.w && c.z >= 0.0 && c.z <= c.w
             };
-            let mesh = hf.mesh();
             for (m, kept) in [(&setup.clip_from_camera, &camera), (&setup.light_from_camera, &sun)] {
                 for (chunk, _) in mesh.chunks.iter().zip(kept.iter()).filter(|(_, &k)| !k) {
                     for &i in &mesh.indices[chunk.indices.start as usize..chunk.indices.end as usize] {

@@ -31,16 +31,14 @@ impl TerrainChunk {
     /// `clip_from_camera` (camera-relative position -> clip space, depth 0 to
     /// w): false only when all eight corners lie outside one of its planes.
     pub fn may_be_visible(&self, clip_from_camera: &glam::DMat4, camera_position: DVec3) -> bool {
-        let corners: Vec<glam::DVec4> = (0..8)
-            .map(|k| {
-                let p = DVec3::new(
-                    if k & 1 == 0 { self.min.x } else { self.max.x },
-                    if k & 2 == 0 { self.min.y } else { self.max.y },
-                    if k & 4 == 0 { self.min.z } else { self.max.z },
-                );
-                *clip_from_camera * (p - camera_position).extend(1.0)
-            })
-            .collect();
+        let corners: [glam::DVec4; 8] = std::array::from_fn(|k| {
+            let p = DVec3::new(
+                if k & 1 == 0 { self.min.x } else { self.max.x },
+                if k & 2 == 0 { self.min.y } else { self.max.y },
+                if k & 4 == 0 { self.min.z } else { self.max.z },
+            );
+            *clip_from_camera * (p - camera_position).extend(1.0)
+        });
         let planes: [fn(&glam::DVec4) -> f64; 6] =
             [|c| c.w + c.x, |c| c.w - c.x, |c| c.w + c.y, |c| c.w - c.y, |c| c.z, |c| c.w - c.z];
         !planes.iter().any(|plane| corners.iter().all(|c| plane(c) < 0.0))

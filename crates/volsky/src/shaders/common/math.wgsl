@@ -10,6 +10,12 @@ fn safe_sqrt(a: f32) -> f32 {
     return sqrt(max(a, 0.0));
 }
 
+// Relative luminance of linear RGB (Rec. 709 weights). GPU-only: the debug
+// view and refinement on in-scattering use it, no CPU code does.
+fn luminance(c: vec3<f32>) -> f32 {
+    return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
+}
+
 // Texture coordinate of the centre-aligned unit-range value x in a texture of
 // n texels: x = 0 maps to the centre of the first texel, x = 1 to the last,
 // so bilinear lookups never blend with the border.
