@@ -56,6 +56,15 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("probe_sky", include_str!("probe/probe_sky.wgsl")),
 ];
 
+/// The f64 constants that CPU twins share with WGSL.
+const FLOAT_CONSTANTS: &[(&str, f64)] = &[
+    ("EPIPOLAR_DENSITY_GAIN", far::epipolar::EPIPOLAR_DENSITY_GAIN),
+    ("LEAF_MARGIN_TEXELS", far::minmax::LEAF_MARGIN_TEXELS),
+    ("LINE_BACK_TEXELS", far::minmax::LINE_BACK_TEXELS),
+    ("SECTION_POINT_LEAVES", far::minmax::SECTION_POINT_LEAVES),
+    ("FAR_MIN_TRANSMITTANCE", far::march::FAR_MIN_TRANSMITTANCE),
+];
+
 /// The constants every module sees.
 fn prelude() -> String {
     let consts: &[(&str, u32)] = &[
@@ -83,6 +92,10 @@ fn prelude() -> String {
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {
         s.push_str(&format!("const {name}: u32 = {value}u;\n"));
+    }
+    // As f32 literals: Debug keeps a point or an exponent.
+    for (name, value) in FLOAT_CONSTANTS {
+        s.push_str(&format!("const {name}: f32 = {:?}f;\n", *value as f32));
     }
     s
 }
@@ -152,6 +165,24 @@ mod tests {
                 naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
             if let Err(e) = validator.validate(&module) {
                 panic!("{label}: {}", e.emit_to_string(&compose(label)));
+            }
+        }
+    }
+
+    /// The prelude's float literals read back as the Rust constants' f32
+    /// values, and no WGSL library defines one of them again.
+    #[test]
+    fn float_constants_reach_wgsl_unchanged() {
+        let prelude = prelude();
+        for &(name, value) in FLOAT_CONSTANTS {
+            let line = prelude
+                .lines()
+                .find(|l| l.starts_with(&format!("const {name}: f32 = ")))
+                .unwrap_or_else(|| panic!("{name} not in the prelude"));
+            let literal = line.rsplit(" = ").next().unwrap().trim_end_matches(';').trim_end_matches('f');
+            assert_eq!(literal.parse::<f32>().unwrap(), value as f32, "{line}");
+            for (lib, src) in LIBRARIES.iter().chain(ENTRIES) {
+                assert!(!src.contains(&format!("const {name}")), "{lib} defines {name} again");
             }
         }
     }

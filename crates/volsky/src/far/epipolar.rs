@@ -14,7 +14,7 @@ use glam::{DMat4, DVec2, DVec3, DVec4};
 
 /// Gain `a` of the sample distribution u = x (1 - a + a x): samples are
 /// (1 - a) times the uniform spacing apart at the epipole and (1 + a) times
-/// at the far end.
+/// at the far end. WGSL gets it from the shader prelude.
 pub const EPIPOLAR_DENSITY_GAIN: f64 = 0.5;
 /// Farthest the epipole may sit from the screen centre, in screen diagonals.
 /// Beyond, slices are parallel to a pixel's precision anyway.

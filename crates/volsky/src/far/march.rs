@@ -7,7 +7,8 @@ use crate::reference::atmosphere::{
 use crate::reference::single_scattering::{segment_integral, sun_in_scattering, Scattering};
 use glam::DVec3;
 
-/// Below this transmittance in every channel the march stops.
+/// Below this transmittance in every channel the march stops (WGSL gets it
+/// from the shader prelude).
 pub const FAR_MIN_TRANSMITTANCE: f64 = 1e-4;
 
 /// Distance from the start of step i's beginning: Algorithm 1's level L2,

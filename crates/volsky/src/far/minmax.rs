@@ -21,7 +21,8 @@
 use crate::reference::shadow::{shadow_map_pcf, ShadowMapData};
 use glam::{DVec2, DVec3};
 
-/// Slack (texels) added around each leaf's stretch of line.
+/// Slack (texels) added around each leaf's stretch of line. WGSL gets this
+/// and the two constants below from the shader prelude (volsky::shaders).
 pub const LEAF_MARGIN_TEXELS: f64 = 0.01;
 
 /// The line of one slice in shadow-map texel coordinates: leaf k covers

@@ -3,7 +3,7 @@
 //
 // Depends on: types.
 
-const EPIPOLAR_DENSITY_GAIN: f32 = 0.5;
+// EPIPOLAR_DENSITY_GAIN comes from far::epipolar (prelude).
 
 // Kinds of epipolar samples (interpolation_source.z, written by refine.wgsl).
 const KIND_INVALID: u32 = 0u;

@@ -19,7 +19,7 @@
 // registers.
 override FAR_TREE_VISIBILITY: bool = true;
 
-const FAR_MIN_TRANSMITTANCE: f32 = 1e-4;
+// FAR_MIN_TRANSMITTANCE comes from far::march (prelude).
 
 fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
     return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));

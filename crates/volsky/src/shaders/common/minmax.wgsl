@@ -4,9 +4,7 @@
 //
 // Depends on: types.
 
-const LEAF_MARGIN_TEXELS: f32 = 0.01;
-// Twin: far::minmax::LINE_BACK_TEXELS.
-const LINE_BACK_TEXELS: f32 = 2.0;
+// LEAF_MARGIN_TEXELS and LINE_BACK_TEXELS come from far::minmax (prelude).
 
 // A slice's line in shadow-map texels: leaf k covers origin + [k, k + 1] * step.
 struct ShadowLine {

@@ -36,11 +36,10 @@ fn mean_decision_level(c: TreeCounters) -> f32 {
 }
 
 
-// A section shorter than this (in leaves) along the line (a very short step,
-// or one that runs nearly along the sun's rays) is taken as this long around
-// its middle's projection, at its middle's depth, and inside the tree if
-// that projection is.
-const SECTION_POINT_LEAVES: f32 = 1e-3;
+// A section shorter than SECTION_POINT_LEAVES (far::minmax, prelude) along
+// the line (a very short step, or one that runs nearly along the sun's rays)
+// is taken as this long around its middle's projection, at its middle's
+// depth, and inside the tree if that projection is.
 
 // A ray section on a slice's line, in leaves: s0 .. s0 + ds with the depth
 // linear along it, and the part lo .. hi of it that the tree covers. Not
