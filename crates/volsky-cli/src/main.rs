@@ -581,6 +581,11 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             "wall_speedup_of_volsky": timed.zip(wall_of(Method::Volsky)).map(|(t, v)| t.wall_ms / v),
             "volumetric_speedup_of_volsky":
                 timed.and_then(|t| volumetric_ms(&t.passes).zip(volsky_volumetric).map(|(b, v)| b / v)),
+            // What volsky's frame speedup would be if its volumetric passes
+            // took no time: the passes both methods run (SHARED_PASSES) bound
+            // it on this adapter.
+            "volsky_shared_ms": volsky_volumetric.map(|v| volsky_ms - v),
+            "frame_speedup_ceiling": timed.zip(volsky_volumetric).map(|(t, v)| t.total_ms / (volsky_ms - v)),
         });
     }
 
@@ -635,6 +640,13 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             equal_quality["speedup_of_volsky"].as_f64().unwrap_or(f64::NAN),
             equal_quality["volumetric_speedup_of_volsky"].as_f64().unwrap_or(f64::NAN)
         );
+        if let Some(ceiling) = equal_quality["frame_speedup_ceiling"].as_f64() {
+            println!(
+                "frame speedup ceiling here: the passes both methods run ({}) take {:.3} ms of volsky's frame, so with free volumetric passes it would be {ceiling:.2}x",
+                SHARED_PASSES.join(", "),
+                equal_quality["volsky_shared_ms"].as_f64().unwrap_or(f64::NAN)
+            );
+        }
     }
     if let Some(path) = &args.json {
         write_json(

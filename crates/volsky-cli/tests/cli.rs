@@ -309,5 +309,12 @@ fn bench_writes_the_documented_json() {
     } else {
         assert_eq!(eq["brute_steps"], last["steps"], "{eq}");
         assert!(last["flip_mean"].as_f64().unwrap() <= target, "{eq}");
+        // Free volumetric passes would make volsky faster than it is.
+        let shared = eq["volsky_shared_ms"].as_f64().unwrap();
+        let volsky_total = v["methods"]["volsky"]["total_ms"].as_f64().unwrap();
+        assert!(shared > 0.0 && shared < volsky_total, "{eq}");
+        let ceiling = eq["frame_speedup_ceiling"].as_f64().unwrap();
+        assert!(ceiling > eq["speedup_of_volsky"].as_f64().unwrap(), "{eq}");
+        assert!(table.contains("frame speedup ceiling here"), "{table}");
     }
 }
