@@ -194,6 +194,22 @@ pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut Node
     let (lo, hi) = (sec.lo, sec.hi);
     let mut lit = sec.off_tree();
     let mut c = lo;
+    // The last deciding node settles a stretch that lies inside it without
+    // a fetch, wherever its min-max decides the stretch's depths: any node
+    // the walk would reach is that node or a descendant, which decides
+    // alike.
+    if cache.valid && c < hi {
+        let (node_lo, node_hi) = ((cache.index << cache.level) as f64, ((cache.index + 1) << cache.level) as f64);
+        let (zc, ze) = (sec.depth_at(c), sec.depth_at(hi));
+        if lo >= node_lo && hi <= node_hi {
+            if zc.max(ze) <= cache.min as f64 {
+                lit += hi - c;
+                c = hi;
+            } else if zc.min(ze) > cache.max as f64 {
+                c = hi;
+            }
+        }
+    }
     let mut leaf = (lo as u32).min(leaves - 1);
     // Start no higher than the smallest node that holds the whole stretch
     // (an ancestor decides only where it would), nor than the parent of the

@@ -112,6 +112,25 @@ fn tree_lit_fraction(
     let hi = sec.hi;
     var lit = sec.ds - (hi - lo);
     var c = lo;
+    // The last deciding node settles a stretch that lies inside it without
+    // a fetch, wherever its min-max decides the stretch's depths: any node
+    // the walk would reach is that node or a descendant, which decides
+    // alike. Selects, not branches: on lavapipe the walk below then runs no
+    // iteration when every lane is settled.
+    if (*cache).valid {
+        let node_lo = f32((*cache).index << (*cache).level);
+        let node_hi = f32(((*cache).index + 1u) << (*cache).level);
+        let zc = section_depth(sec, lo);
+        let ze = section_depth(sec, hi);
+        let inside = c < hi && lo >= node_lo && hi <= node_hi;
+        let all_lit = inside && max(zc, ze) <= (*cache).min_depth;
+        let all_shadowed = inside && min(zc, ze) > (*cache).max_depth;
+        lit += select(0.0, hi - lo, all_lit);
+        let settled = all_lit || all_shadowed;
+        c = select(c, hi, settled);
+        (*counters).decisions += select(0u, 1u, settled);
+        (*counters).level_sum += select(0.0, f32((*cache).level + 1u), settled);
+    }
     var leaf = min(u32(lo), leaves - 1u);
     // Start no higher than the smallest node that holds the whole stretch
     // (an ancestor decides only where it would), nor than the parent of the
