@@ -57,7 +57,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var level = 0.0;
     for (var side = 0u; side < 2u; side += 1u) {
         let slice_f = s0 + f32(side);
-        let slice = u32(slice_f - floor(slice_f / f32(far.slices)) * f32(far.slices)) % far.slices;
+        // Wrapped into 0 .. slices - 1; the float wrap can round up to
+        // `slices` itself, which is slice 0. A select, not `%`: lavapipe
+        // divides integers lane by lane.
+        let wrapped = u32(slice_f - floor(slice_f / f32(far.slices)) * f32(far.slices));
+        let slice = select(wrapped, wrapped - far.slices, wrapped >= far.slices);
         let w_slice = select(1.0 - (s - s0), s - s0, side == 1u);
         let ends = slice_ends_from_record(slice_records[slice]);
         if !ends.valid || w_slice <= 0.0 {
