@@ -89,7 +89,7 @@ struct RenderArgs {
     #[arg(long, allow_negative_numbers = true)]
     sun_azimuth_deg: Option<f64>,
     /// Camera position X,Y,Z in metres (east, north, up).
-    #[arg(long, allow_negative_numbers = true)]
+    #[arg(long, allow_hyphen_values = true)]
     camera_pos: Option<String>,
     /// Camera heading (clockwise from north), degrees.
     #[arg(long, allow_negative_numbers = true)]

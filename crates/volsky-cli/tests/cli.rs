@@ -47,6 +47,9 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--sun-azimuth-deg", "nan"], "sun.azimuth_deg");
     assert_bad_input(&["render", "--camera-pos", "1,2"], "--camera-pos");
     assert_bad_input(&["render", "--camera-pos", "0,0,-50"], "camera.position_m");
+    // A leading minus is a coordinate, not a flag.
+    assert_bad_input(&["render", "--camera-pos", "-1,2"], "--camera-pos");
+    assert_bad_input(&["render", "--camera-pos", "-100,0,-50"], "camera.position_m");
     assert_bad_input(&["render", "--camera-pitch-deg", "-100"], "camera.pitch_deg");
     assert_bad_input(&["render", "--fov-deg", "180"], "camera.fov_y_deg");
     assert_bad_input(&["render", "--steps", "0"], "quality.steps");
