@@ -569,6 +569,10 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         let volsky = results.iter().find(|r| r.0 == Method::Volsky);
         let volsky_ms = volsky.map(|r| r.1).unwrap_or(f64::NAN);
         let volsky_volumetric = volsky.and_then(|r| volumetric_ms(&r.2));
+        // The passes both methods run (SHARED_PASSES): with free volumetric
+        // passes volsky's frame would take this, which bounds its frame
+        // speedup on this adapter.
+        let volsky_shared = volsky_volumetric.map(|v| volsky_ms - v);
         let timed = chosen_index.map(|i| &timings[i]);
         equal_quality = json!({
             "target_flip_mean": target,
@@ -581,11 +585,8 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
             "wall_speedup_of_volsky": timed.zip(wall_of(Method::Volsky)).map(|(t, v)| t.wall_ms / v),
             "volumetric_speedup_of_volsky":
                 timed.and_then(|t| volumetric_ms(&t.passes).zip(volsky_volumetric).map(|(b, v)| b / v)),
-            // What volsky's frame speedup would be if its volumetric passes
-            // took no time: the passes both methods run (SHARED_PASSES) bound
-            // it on this adapter.
-            "volsky_shared_ms": volsky_volumetric.map(|v| volsky_ms - v),
-            "frame_speedup_ceiling": timed.zip(volsky_volumetric).map(|(t, v)| t.total_ms / (volsky_ms - v)),
+            "volsky_shared_ms": volsky_shared,
+            "frame_speedup_ceiling": timed.zip(volsky_shared).map(|(t, shared)| t.total_ms / shared),
         });
     }
 

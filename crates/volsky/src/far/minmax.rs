@@ -2,7 +2,8 @@
 //! over the shadow-map depths along the line that all of the slice's camera
 //! rays project onto. No rectification: the line is simply sampled in
 //! shadow-map space from the camera's projection O_uv along D_uv.
-//! Twin of shaders/common/minmax.wgsl and far/minmax_tree.wgsl.
+//! Twin of shaders/common/minmax.wgsl, shaders/common/tree_walk.wgsl and
+//! far/minmax_tree.wgsl.
 //!
 //! Exactness: a leaf holds the min and max of every texel that any 2x2 PCF
 //! lookup on its stretch of the line can touch (with a small margin for
@@ -133,6 +134,9 @@ impl SliceTree<'_> {
 /// `depth` (both as the per-step test computes them), from the tree: 1 or 0
 /// where a node decides, else the PCF at the finest level. Returns the value
 /// and the level that decided (levels + 1 for the PCF, 0 outside the map).
+/// No shader runs this point query (the march walks whole steps with
+/// `tree_lit_fraction`); it is the per-sample statement of the tree's
+/// exactness that the property test checks against the PCF.
 pub fn tree_visibility(
     t: &SliceTree<'_>,
     texel: DVec2,
@@ -200,8 +204,8 @@ pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut Node
     // alike.
     if cache.valid && c < hi {
         let (node_lo, node_hi) = ((cache.index << cache.level) as f64, ((cache.index + 1) << cache.level) as f64);
-        let (zc, ze) = (sec.depth_at(c), sec.depth_at(hi));
         if lo >= node_lo && hi <= node_hi {
+            let (zc, ze) = (sec.depth_at(c), sec.depth_at(hi));
             if zc.max(ze) <= cache.min as f64 {
                 lit += hi - c;
                 c = hi;
