@@ -26,7 +26,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Render a scene (the embedded default scene unless --scene is given).
-    Render(RenderArgs),
+    Render(Box<RenderArgs>),
     /// Evaluate the atmosphere model at one point, on the GPU and the CPU.
     #[command(subcommand)]
     Probe(ProbeCommand),
@@ -34,6 +34,39 @@ enum Command {
     Compare(CompareArgs),
     /// Time methods on one adapter and compare each with a converged reference.
     Bench(BenchArgs),
+    /// Score volsky against converged brute force over seeded random views.
+    Sweep(SweepArgs),
+}
+
+#[derive(Args)]
+struct SweepArgs {
+    /// Random views to render.
+    #[arg(long, default_value_t = 24)]
+    views: u32,
+    /// Seed of the views (the same seed gives the same views).
+    #[arg(long, default_value_t = 1)]
+    seed: u64,
+    #[arg(long, default_value_t = 320)]
+    width: u32,
+    #[arg(long, default_value_t = 180)]
+    height: u32,
+    /// Steps of the converged brute-force reference.
+    #[arg(long, default_value_t = 512)]
+    reference_steps: u32,
+    /// Steps of the brute force scored beside volsky.
+    #[arg(long, default_value_t = 128)]
+    brute_steps: u32,
+    /// Scene (embedded name or file) whose terrain, atmosphere and quality
+    /// the views use (the default scene otherwise); its camera and sun are
+    /// replaced.
+    #[arg(long)]
+    scene: Option<String>,
+    /// Worst views to list with their render command lines.
+    #[arg(long, default_value_t = 5)]
+    worst: usize,
+    /// Write every view's results as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
 }
 
 #[derive(Args)]
@@ -41,27 +74,29 @@ struct BenchArgs {
     /// Methods to time, comma-separated (brute, volsky).
     #[arg(long, default_value = "brute,volsky")]
     methods: String,
-    /// Scene file (TOML); the embedded default scene otherwise.
-    #[arg(long)]
-    scene: Option<PathBuf>,
+    /// Scenes to bench, comma-separated: embedded names (default, side-lit,
+    /// sun-behind, horizon, high-altitude, high-sun) or scene files.
+    #[arg(long, alias = "scene", default_value = "default,side-lit,sun-behind,horizon,high-altitude,high-sun")]
+    scenes: String,
     #[arg(long, default_value_t = 1920)]
     width: u32,
     #[arg(long, default_value_t = 1080)]
     height: u32,
-    /// Timed frames per method, interleaved round-robin with the other methods
-    /// (and the equal-quality brute force), after the frame that measured its
-    /// quality, which is its warm-up; the median is reported.
+    /// Timed frames per configuration, interleaved round-robin with the
+    /// scene's other configurations (and its equal-quality brute force),
+    /// after the frame that measured its quality, which is its warm-up; the
+    /// median is reported.
     #[arg(long, default_value_t = 5)]
     frames: u32,
     /// Steps of the converged brute-force reference that FLIP is measured against.
     #[arg(long, default_value_t = 512)]
     reference_steps: u32,
     /// Brute-force step counts to search, cheapest first, for the first one at
-    /// least as good as volsky (equal quality); empty to skip. The search stops
-    /// there: the step count below it is the one that fell short. Counts from
-    /// --reference-steps up are skipped. The default list is about 12 % apart
+    /// least as good as volsky on each scene (equal quality); empty to skip.
+    /// The search stops there: the step count below it is the one that fell
+    /// short. Counts from --reference-steps up are skipped. About 12 % apart
     /// from 128 up, so that brute force is not charged much more than it needs.
-    #[arg(long, default_value = "16,24,32,48,64,80,96,112,128,144,160,176,192,224,256")]
+    #[arg(long, default_value = "8,12,16,24,32,48,64,80,96,112,128,144,160,176,192,224,256,320,384,448")]
     equal_quality_steps: String,
     /// Write the results as JSON.
     #[arg(long)]
@@ -70,9 +105,11 @@ struct BenchArgs {
 
 #[derive(Args)]
 struct RenderArgs {
-    /// Scene file (TOML); see crates/volsky/src/params/default_scene.toml.
+    /// Scene: an embedded name (default, side-lit, sun-behind, horizon,
+    /// high-altitude, high-sun) or a scene file (TOML); see
+    /// crates/volsky/src/params/default_scene.toml.
     #[arg(long)]
-    scene: Option<PathBuf>,
+    scene: Option<String>,
     /// Volumetric method: volsky (epipolar sampling with min-max trees) or brute.
     #[arg(long, default_value = "volsky")]
     method: String,
@@ -91,6 +128,10 @@ struct RenderArgs {
     /// Camera position X,Y,Z in metres (east, north, up).
     #[arg(long, allow_hyphen_values = true)]
     camera_pos: Option<String>,
+    /// Camera height above the ground at its x, y in metres (camera.agl_m);
+    /// replaces the z of --camera-pos.
+    #[arg(long, allow_negative_numbers = true)]
+    camera_agl_m: Option<f64>,
     /// Camera heading (clockwise from north), degrees.
     #[arg(long, allow_negative_numbers = true)]
     camera_yaw_deg: Option<f64>,
@@ -213,7 +254,7 @@ fn write_json(path: &std::path::Path, value: &serde_json::Value) -> Result<(), E
 
 fn render(args: RenderArgs) -> Result<(), Error> {
     let mut scene = match &args.scene {
-        Some(path) => Scene::load(path)?,
+        Some(name) => Scene::named_or_file(name)?,
         None => Scene::default_scene(),
     };
     let method = Method::parse(&args.method)?;
@@ -235,6 +276,9 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     }
     if let Some(p) = &args.camera_pos {
         scene.camera.position_m = parse_camera_pos(p)?;
+    }
+    if let Some(h) = args.camera_agl_m {
+        scene.camera.agl_m = Some(h);
     }
     if let Some(y) = args.camera_yaw_deg {
         scene.camera.yaw_deg = y;
@@ -259,6 +303,10 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     }
     // Validate before touching the GPU so bad input fails fast with exit 2.
     scene.validate()?;
+    volsky::scene::check_camera_above_ground(
+        &scene,
+        &volsky::scene::Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m),
+    )?;
     let ctx = Context::new()?;
     let mut renderer = Renderer::new(&ctx);
     let frame = renderer.render(&scene, method, &RenderOptions { debug, ..Default::default() })?;
@@ -282,7 +330,9 @@ fn render(args: RenderArgs) -> Result<(), Error> {
                 "timing": s.timing,
                 "steps": scene.quality.steps,
                 "shadow_map_size": scene.quality.shadow_map_size,
+                "camera_position_m": frame.setup.camera_position.to_array(),
                 "samples": s.samples,
+                "work": s.work,
             }),
         )?;
     }
@@ -399,269 +449,221 @@ fn compare(args: CompareArgs) -> Result<(), Error> {
     Ok(())
 }
 
-fn median(mut v: Vec<f64>) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
-
-/// One method's timing: median GPU ms per frame, per pass, and the last frame.
-struct Timing {
-    total_ms: f64,
-    passes: Vec<(String, f64)>,
-    /// Median CPU wall clock of `Renderer::render` (submit, wait, read back):
-    /// a check on the timestamps, which some drivers place badly.
-    wall_ms: f64,
-}
-
-/// Times each (scene, method) over `frames` rounds, round-robin: frame k of
-/// every configuration runs before frame k + 1 of any, so a machine that
-/// speeds up or slows down during the run (a shared CPU adapter does) moves
-/// all of them alike. Medians per configuration. Every configuration must
-/// have been rendered once already (the bench's quality frames), which is
-/// its warm-up.
-fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames: u32) -> Result<Vec<Timing>, Error> {
-    let mut totals = vec![Vec::new(); configs.len()];
-    let mut walls = vec![Vec::new(); configs.len()];
-    let mut passes: Vec<Vec<(String, Vec<f64>)>> = vec![Vec::new(); configs.len()];
-    for _ in 0..frames {
-        for (c, (scene, method)) in configs.iter().enumerate() {
-            let start = std::time::Instant::now();
-            let f = renderer.render(scene, *method, &RenderOptions::default())?;
-            walls[c].push(start.elapsed().as_secs_f64() * 1e3);
-            totals[c].push(f.stats.total_ms);
-            for (name, ms) in &f.stats.passes {
-                match passes[c].iter_mut().find(|(n, _)| n == name) {
-                    Some((_, v)) => v.push(*ms),
-                    None => passes[c].push((name.clone(), vec![*ms])),
-                }
-            }
-        }
-    }
-    Ok(totals
-        .into_iter()
-        .zip(passes)
-        .zip(walls)
-        .map(|((t, p), w)| Timing {
-            total_ms: median(t),
-            passes: p.into_iter().map(|(n, v)| (n, median(v))).collect(),
-            wall_ms: median(w),
-        })
-        .collect())
-}
-
-/// Passes that belong to the volumetric method itself (not the shared
-/// shadow map, scene, tables and composite).
-const SHARED_PASSES: &[&str] = &["optical_depth_lut", "shadow_map", "scene", "composite"];
-
-fn volumetric_ms(passes: &[(String, f64)]) -> Option<f64> {
-    let v: f64 = passes.iter().filter(|(n, _)| !SHARED_PASSES.contains(&n.as_str())).map(|(_, ms)| ms).sum();
-    (!passes.is_empty()).then_some(v)
-}
-
-fn flip_of(reference: &[u8], frame: &volsky::Frame) -> (f64, f64) {
-    let rgb = |rgba: &[u8]| -> Vec<u8> { rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect() };
-    metrics::flip_stats(&metrics::flip_map(frame.width, frame.height, &rgb(reference), &rgb(&frame.ldr)))
-}
-
 fn bench(args: BenchArgs) -> Result<(), Error> {
-    let mut scene = match &args.scene {
-        Some(path) => Scene::load(path)?,
-        None => Scene::default_scene(),
-    };
-    scene.output.width = args.width;
-    scene.output.height = args.height;
+    use volsky::bench;
     check_range("--frames", args.frames as f64, 1.0, 1000.0)?;
     check_range("--reference-steps", args.reference_steps as f64, 1.0, 4096.0)?;
     let methods: Vec<Method> = args.methods.split(',').map(|m| Method::parse(m.trim())).collect::<Result<_, _>>()?;
-    let parse_steps = |s: &str| -> Result<Vec<u32>, Error> {
-        s.split(',')
-            .filter(|t| !t.trim().is_empty())
-            .map(|t| {
-                t.trim()
-                    .parse::<u32>()
-                    .ok()
-                    .filter(|n| (1..=4096).contains(n))
-                    .ok_or_else(|| param("--equal-quality-steps", s, "comma-separated step counts in 1 ..= 4096"))
-            })
-            .collect()
-    };
-    let mut equal_steps = parse_steps(&args.equal_quality_steps)?;
-    equal_steps.sort_unstable();
-    equal_steps.dedup();
+    let mut equal_quality_steps = bench::parse_steps("--equal-quality-steps", &args.equal_quality_steps)?;
     // At the reference's own step count brute force matches it by definition.
-    if equal_steps.iter().any(|&n| n >= args.reference_steps) {
+    if equal_quality_steps.iter().any(|&n| n >= args.reference_steps) {
         eprintln!(
             "volsky bench: equal-quality step counts of {} and more are skipped (the reference has {} steps)",
             args.reference_steps, args.reference_steps
         );
-        equal_steps.retain(|&n| n < args.reference_steps);
+        equal_quality_steps.retain(|&n| n < args.reference_steps);
     }
-    scene.validate()?;
+    let mut scenes = Vec::new();
+    for name in args.scenes.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        let mut scene = Scene::named_or_file(name)?;
+        scene.output.width = args.width;
+        scene.output.height = args.height;
+        scene.validate()?;
+        volsky::scene::check_camera_above_ground(
+            &scene,
+            &volsky::scene::Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m),
+        )?;
+        scenes.push((name.to_string(), scene));
+    }
+    if scenes.is_empty() {
+        return Err(param("--scenes", &args.scenes, "one or more embedded scene names or scene files"));
+    }
     let ctx = Context::new()?;
-    let adapter = ctx.adapter_name();
     let mut renderer = Renderer::new(&ctx);
-    eprintln!("volsky bench: {}x{} on {adapter}", args.width, args.height);
-
-    let mut reference_scene = scene.clone();
-    reference_scene.quality.steps = args.reference_steps;
-    let reference = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr;
-
-    // Quality first, one frame each: the methods, then the equal-quality
-    // search (Fig. 12 of the paper), brute-force step counts cheapest first
-    // up to the first whose FLIP is at most volsky's.
-    let mut quality = Vec::new();
-    for &method in &methods {
-        let frame = renderer.render(&scene, method, &RenderOptions::default())?;
-        let (flip_mean, flip_p99) = flip_of(&reference, &frame);
-        eprintln!("  {:<8} FLIP {flip_mean:.4}", method.name());
-        quality.push((flip_mean, flip_p99, frame.stats.samples));
+    eprintln!("volsky bench: {}x{} on {}", args.width, args.height, ctx.adapter_name());
+    let config = bench::BenchConfig {
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        reference_steps: args.reference_steps,
+        equal_quality_steps,
+        methods,
+    };
+    let report = bench::run(&mut renderer, &scenes, &config, |line| eprintln!("{line}"))?;
+    print_bench(&report);
+    if let Some(path) = &args.json {
+        write_json(path, &serde_json::to_value(&report).expect("the report serialises"))?;
     }
-    let volsky_flip = methods.iter().position(|&m| m == Method::Volsky).map(|i| quality[i].0);
-    let mut tried = Vec::new();
-    let mut chosen = None;
-    if let (Some(target), false) = (volsky_flip, equal_steps.is_empty()) {
-        for &steps in &equal_steps {
-            let mut s = scene.clone();
-            s.quality.steps = steps;
-            let (flip_mean, _) = flip_of(&reference, &renderer.render(&s, Method::Brute, &RenderOptions::default())?);
-            eprintln!("  brute {steps:>4} steps  FLIP {flip_mean:.4}");
-            tried.push(json!({ "steps": steps, "flip_mean": flip_mean }));
-            if flip_mean <= target {
-                chosen = Some(steps);
-                break;
-            }
-        }
-    }
+    Ok(())
+}
 
-    // Then time everything in one interleaved run.
-    let mut configs: Vec<(Scene, Method)> = methods.iter().map(|&m| (scene.clone(), m)).collect();
-    let brute_index = methods.iter().position(|&m| m == Method::Brute);
-    let chosen_index = chosen.map(|steps| match brute_index {
-        Some(b) if steps == scene.quality.steps => b,
-        _ => {
-            let mut s = scene.clone();
-            s.quality.steps = steps;
-            configs.push((s, Method::Brute));
-            configs.len() - 1
-        }
-    });
-    eprintln!("  timing {} configurations x {} frames, interleaved", configs.len(), args.frames);
-    let timings = time_interleaved(&mut renderer, &configs, args.frames)?;
-    let results: Vec<_> = methods
-        .iter()
-        .zip(&timings)
-        .zip(quality)
-        .map(|((&m, t), (flip_mean, flip_p99, samples))| {
-            (m, t.total_ms, t.passes.clone(), flip_mean, flip_p99, samples)
-        })
-        .collect();
-    let wall_of = |m: Method| methods.iter().position(|&x| x == m).map(|i| timings[i].wall_ms);
-    let brute_ms = results.iter().find(|r| r.0 == Method::Brute).map(|r| r.1);
-    let brute_volumetric = results.iter().find(|r| r.0 == Method::Brute).and_then(|r| volumetric_ms(&r.2));
-
-    let mut equal_quality = serde_json::Value::Null;
-    if let Some(target) = volsky_flip.filter(|_| !equal_steps.is_empty()) {
-        let volsky = results.iter().find(|r| r.0 == Method::Volsky);
-        let volsky_ms = volsky.map(|r| r.1).unwrap_or(f64::NAN);
-        let volsky_volumetric = volsky.and_then(|r| volumetric_ms(&r.2));
-        // The passes both methods run (SHARED_PASSES): with free volumetric
-        // passes volsky's frame would take this, which bounds its frame
-        // speedup on this adapter.
-        let volsky_shared = volsky_volumetric.map(|v| volsky_ms - v);
-        let timed = chosen_index.map(|i| &timings[i]);
-        equal_quality = json!({
-            "target_flip_mean": target,
-            "tried": tried,
-            "brute_steps": chosen,
-            "brute_total_ms": timed.map(|t| t.total_ms),
-            "brute_volumetric_ms": timed.and_then(|t| volumetric_ms(&t.passes)),
-            "speedup_of_volsky": timed.map(|t| t.total_ms / volsky_ms),
-            "brute_wall_ms": timed.map(|t| t.wall_ms),
-            "wall_speedup_of_volsky": timed.zip(wall_of(Method::Volsky)).map(|(t, v)| t.wall_ms / v),
-            "volumetric_speedup_of_volsky":
-                timed.and_then(|t| volumetric_ms(&t.passes).zip(volsky_volumetric).map(|(b, v)| b / v)),
-            "volsky_shared_ms": volsky_shared,
-            "frame_speedup_ceiling": timed.zip(volsky_shared).map(|(t, shared)| t.total_ms / shared),
-        });
-    }
-
-    println!("adapter: {adapter}");
+/// The bench's tables: per scene and method, then equal quality per scene.
+fn print_bench(r: &volsky::bench::BenchReport) {
+    let f = |v: Option<f64>, unit: &str| v.map(|s| format!("{s:.2}{unit}")).unwrap_or_else(|| "-".into());
+    println!("adapter: {} ({})", r.adapter, r.timing);
     println!(
         "{}x{}, median of {} interleaved frames, FLIP against brute force with {} steps",
-        args.width, args.height, args.frames, args.reference_steps
+        r.width, r.height, r.frames, r.reference_steps
     );
-    println!("| method | frame ms | volumetric ms | FLIP mean | FLIP p99 | frame speedup | volumetric speedup |");
-    println!("|---|---:|---:|---:|---:|---:|---:|");
-    let mut methods_json = serde_json::Map::new();
-    for (method, total, passes, flip_mean, flip_p99, samples) in &results {
-        let speedup = brute_ms.map(|b| b / total);
-        let volumetric = volumetric_ms(passes);
-        let volumetric_speedup = brute_volumetric.zip(volumetric).map(|(b, v)| b / v);
-        let fmt = |v: Option<f64>, unit: &str| v.map(|s| format!("{s:.2}{unit}")).unwrap_or_else(|| "-".into());
-        println!(
-            "| {} | {total:.3} | {} | {flip_mean:.4} | {flip_p99:.4} | {} | {} |",
-            method.name(),
-            fmt(volumetric, ""),
-            fmt(speedup, "x"),
-            fmt(volumetric_speedup, "x")
-        );
-        let passes: serde_json::Map<String, serde_json::Value> =
-            passes.iter().map(|(n, ms)| (n.clone(), json!(ms))).collect();
-        methods_json.insert(
-            method.name().to_string(),
-            json!({
-                "total_ms": total,
-                "passes": passes,
-                "flip_mean": flip_mean,
-                "flip_p99": flip_p99,
-                "speedup_vs_brute": speedup,
-                "volumetric_ms": volumetric,
-                "volumetric_speedup_vs_brute": volumetric_speedup,
-                "wall_ms": wall_of(*method),
-                "wall_speedup_vs_brute": wall_of(Method::Brute).zip(wall_of(*method)).map(|(b, v)| b / v),
-                "samples": samples,
-            }),
-        );
-    }
-    let walls: Vec<String> =
-        methods.iter().filter_map(|&m| wall_of(m).map(|w| format!("{} {w:.1} ms", m.name()))).collect();
-    println!("wall clock per frame (render call, read-back included): {}", walls.join(", "));
-    if !equal_quality.is_null() && equal_quality["brute_steps"].is_null() {
-        println!("equal quality: no brute-force step count tried ({}) reached volsky's FLIP", args.equal_quality_steps);
-    }
-    if let Some(chosen) = equal_quality.get("brute_steps").and_then(|v| v.as_u64()) {
-        println!(
-            "equal quality: brute force needs {chosen} steps ({:.3} ms) to match volsky's FLIP; volsky is {:.2}x faster per frame, {:.2}x in the volumetric passes",
-            equal_quality["brute_total_ms"].as_f64().unwrap_or(f64::NAN),
-            equal_quality["speedup_of_volsky"].as_f64().unwrap_or(f64::NAN),
-            equal_quality["volumetric_speedup_of_volsky"].as_f64().unwrap_or(f64::NAN)
-        );
-        if let Some(ceiling) = equal_quality["frame_speedup_ceiling"].as_f64() {
+    println!(
+        "| scene | method | steps | frame ms | volumetric ms | FLIP mean | FLIP p99 | rays/pixel | fetches/pixel |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    for s in &r.scenes {
+        let eq = s.equal_quality.as_ref().and_then(|e| e.brute.as_ref());
+        for m in s.methods.iter().chain(eq) {
             println!(
-                "frame speedup ceiling here: the passes both methods run ({}) take {:.3} ms of volsky's frame, so with free volumetric passes it would be {ceiling:.2}x",
-                SHARED_PASSES.join(", "),
-                equal_quality["volsky_shared_ms"].as_f64().unwrap_or(f64::NAN)
+                "| {} | {} | {} | {:.1} | {} | {:.4} | {:.4} | {:.4} | {:.2} |",
+                s.scene,
+                m.method,
+                m.steps,
+                m.timing.total_ms,
+                f(m.timing.volumetric_ms, ""),
+                m.flip.mean,
+                m.flip.p99,
+                m.rays_per_pixel,
+                m.fetches_per_pixel
             );
+        }
+    }
+    println!();
+    println!("Equal quality: brute force's step count that reaches volsky's mean FLIP, and volsky's speed-ups over it");
+    println!("| scene | volsky FLIP | brute steps | brute FLIP | volumetric speedup | frame speedup | fewer fetches | frame ceiling |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    for s in &r.scenes {
+        let Some(e) = &s.equal_quality else { continue };
+        let (steps, flip) = match &e.brute {
+            Some(b) => (b.steps.to_string(), format!("{:.4}", b.flip.mean)),
+            None => (
+                format!("> {}", e.tried.last().map(|t| t.0).unwrap_or(0)),
+                e.tried.last().map(|t| format!("{:.4}", t.1)).unwrap_or_default(),
+            ),
+        };
+        println!(
+            "| {} | {:.4} | {steps} | {flip} | {} | {} | {} | {} |",
+            s.scene,
+            e.target_flip_mean,
+            f(e.volumetric_speedup, "x"),
+            f(e.frame_speedup, "x"),
+            f(e.fetch_ratio, "x"),
+            f(e.frame_speedup_ceiling, "x")
+        );
+    }
+    println!(
+        "geometric mean over the scenes: {} in the volumetric passes, {} per frame, {} fewer shadow-map fetches",
+        f(r.geomean_volumetric_speedup, "x"),
+        f(r.geomean_frame_speedup, "x"),
+        f(r.geomean_fetch_ratio, "x")
+    );
+    if !r.scenes_without_equal_quality.is_empty() {
+        println!(
+            "no brute force tried reached volsky's quality on: {} (left out of the means; volsky's advantage there is larger than any ratio shown)",
+            r.scenes_without_equal_quality.join(", ")
+        );
+    }
+}
+
+fn sweep(args: SweepArgs) -> Result<(), Error> {
+    use volsky::sweep;
+    let base = match &args.scene {
+        Some(name) => Scene::named_or_file(name)?,
+        None => Scene::default_scene(),
+    };
+    check_range("--views", args.views as f64, 1.0, 10_000.0)?;
+    check_range("--reference-steps", args.reference_steps as f64, 1.0, 4096.0)?;
+    check_range("--brute-steps", args.brute_steps as f64, 1.0, 4096.0)?;
+    let config = sweep::SweepConfig {
+        views: args.views,
+        seed: args.seed,
+        width: args.width,
+        height: args.height,
+        reference_steps: args.reference_steps,
+        comparison_steps: args.brute_steps,
+    };
+    let views = sweep::random_views(args.views, args.seed, base.terrain.size_m, base.atmosphere.bottom_radius_m);
+    for v in &views {
+        let mut s = v.apply(&base);
+        s.output.width = args.width;
+        s.output.height = args.height;
+        s.validate()?;
+    }
+    let ctx = Context::new()?;
+    let mut renderer = Renderer::new(&ctx);
+    println!(
+        "sweep: {} views, seed {}, {}x{} on {}; FLIP against brute force with {} steps",
+        args.views,
+        args.seed,
+        args.width,
+        args.height,
+        ctx.adapter_name(),
+        args.reference_steps
+    );
+    println!(
+        "| view | kind | agl m | pitch | sun el | volsky mean | volsky p99 | brute {} mean | brute {} p99 | rays marched |",
+        args.brute_steps, args.brute_steps
+    );
+    println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
+    let results = sweep::run(&mut renderer, &base, &config, &views, |r| {
+        let v = &r.view;
+        println!(
+            "| {} | {} | {:.0} | {:.1} | {:.1} | {:.4} | {:.4} | {:.4} | {:.4} | {} |",
+            v.index,
+            v.kind,
+            v.agl_m,
+            v.pitch_deg,
+            v.sun_elevation_deg,
+            r.volsky.mean,
+            r.volsky.p99,
+            r.brute.mean,
+            r.brute.p99,
+            r.samples.map(|s| s.ray_marched).unwrap_or(0)
+        );
+    })?;
+    let (median, brute_median) = sweep::medians(&results);
+    let worst = results.iter().map(|r| r.volsky.mean).fold(0.0, f64::max);
+    println!(
+        "median mean FLIP: volsky {median:.4}, brute force {} steps {brute_median:.4}; worst volsky {worst:.4}",
+        args.brute_steps
+    );
+    let mut by_error: Vec<&sweep::ViewResult> = results.iter().collect();
+    by_error.sort_by(|a, b| b.volsky.mean.total_cmp(&a.volsky.mean));
+    println!("worst views:");
+    for r in by_error.iter().take(args.worst) {
+        println!(
+            "  view {} (mean {:.4}, p99 {:.4}): volsky render {}",
+            r.view.index,
+            r.volsky.mean,
+            r.volsky.p99,
+            r.view.render_flags(args.width, args.height)
+        );
+    }
+    let failures = sweep::failures(&results, &sweep::Goals::default());
+    let goals = sweep::Goals::default();
+    if failures.is_empty() {
+        println!(
+            "goals met: every view mean <= {}, p99 <= {}, median <= {}",
+            goals.max_view_mean, goals.max_view_p99, goals.max_median
+        );
+    } else {
+        println!("goals missed:");
+        for f in &failures {
+            println!("  {f}");
         }
     }
     if let Some(path) = &args.json {
         write_json(
             path,
             &json!({
-                "adapter": adapter,
+                "adapter": ctx.adapter_name(),
+                "seed": args.seed,
                 "width": args.width,
                 "height": args.height,
-                "frames": args.frames,
                 "reference_steps": args.reference_steps,
-                "brute_steps": scene.quality.steps,
-                "timing": results.first().map(|_| if ctx.timestamps { "gpu_timestamps" } else { "cpu_wall_clock" }),
-                "methods": methods_json,
-                "equal_quality": equal_quality,
+                "brute_steps": args.brute_steps,
+                "median_volsky_flip_mean": median,
+                "median_brute_flip_mean": brute_median,
+                "failures": failures,
+                "views": results,
             }),
         )?;
     }
@@ -671,10 +673,11 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Render(a) => render(a),
+        Command::Render(a) => render(*a),
         Command::Probe(p) => probe(p),
         Command::Compare(c) => compare(c),
         Command::Bench(b) => bench(b),
+        Command::Sweep(s) => sweep(s),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

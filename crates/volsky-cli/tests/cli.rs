@@ -97,6 +97,9 @@ fn bad_scene_files_exit_2() {
     std::fs::write(&out_of_range, "[atmosphere]\nmie_g = 1.2\n").unwrap();
     assert_bad_input(&["render", "--scene", out_of_range.to_str().unwrap()], "atmosphere.mie_g");
     assert_bad_input(&["render", "--scene", "/nonexistent/scene.toml"], "/nonexistent/scene.toml");
+    // An unknown name lists the embedded scenes.
+    assert_bad_input(&["render", "--scene", "side-lot"], "side-lit");
+    assert_bad_input(&["bench", "--scenes", "default,nowhere"], "nowhere");
 }
 
 #[test]
@@ -254,10 +257,12 @@ fn debug_views_paint_over_the_image() {
         |x: &image::RgbImage, y: &image::RgbImage| x.pixels().zip(y.pixels()).filter(|(p, q)| p != q).count();
     assert!(differing(&a, &b) > 160 * 90 / 2, "the epipolar view paints most pixels");
     assert!(differing(&a, &c) > 160 * 90 / 2, "the tree view paints most pixels");
-    // Initial samples are green, refined red, interpolated blue.
+    // Initial samples are green, refined red, interpolated blue; all three
+    // kinds appear (refinement on in-scattering marches many at this size).
     let greens = b.pixels().filter(|p| p.0[1] > 200 && p.0[0] < 60 && p.0[2] < 90).count();
     let blues = b.pixels().filter(|p| p.0[2] > 200 && p.0[0] < 90).count();
-    assert!(greens > 50 && blues > greens, "greens {greens}, blues {blues}");
+    let reds = b.pixels().filter(|p| p.0[0] > 200 && p.0[1] < 90 && p.0[2] < 90).count();
+    assert!(greens > 50 && blues > 50 && reds > 50, "greens {greens}, blues {blues}, reds {reds}");
 }
 
 #[test]
@@ -268,6 +273,8 @@ fn bench_writes_the_documented_json() {
     let json = tmp("bench.json");
     let o = volsky(&[
         "bench",
+        "--scenes",
+        "default,side-lit",
         "--width",
         "64",
         "--height",
@@ -283,41 +290,143 @@ fn bench_writes_the_documented_json() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let table = String::from_utf8_lossy(&o.stdout);
-    assert!(table.contains("| brute |") && table.contains("| volsky |"), "{table}");
+    assert!(table.contains("| default | brute |") && table.contains("| side-lit | volsky |"), "{table}");
+    assert!(table.contains("geometric mean over the scenes"), "{table}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(v["adapter"].is_string());
-    for method in ["brute", "volsky"] {
-        let m = &v["methods"][method];
-        for key in ["total_ms", "passes", "flip_mean", "speedup_vs_brute", "wall_ms"] {
-            assert!(m.get(key).is_some(), "methods.{method} lacks {key}: {v}");
+    let scenes = v["scenes"].as_array().unwrap();
+    assert_eq!(scenes.len(), 2, "{v}");
+    for s in scenes {
+        let methods = s["methods"].as_array().unwrap();
+        for m in methods {
+            for key in ["method", "steps", "flip", "timing", "work", "rays_per_pixel", "fetches_per_pixel"] {
+                assert!(m.get(key).is_some(), "{} lacks {key}: {m}", s["scene"]);
+            }
+            let t = &m["timing"];
+            assert!(t["total_ms"].as_f64().unwrap() > 0.0);
+            // The wall clock holds the GPU work, so it cannot be shorter.
+            assert!(t["wall_ms"].as_f64().unwrap() >= t["total_ms"].as_f64().unwrap(), "{m}");
+            assert!(m["work"]["shadow_map_fetches"].as_u64().unwrap() > 0, "{m}");
         }
-        assert!(m["total_ms"].as_f64().unwrap() > 0.0);
-        // The wall clock holds the GPU work, so it cannot be shorter.
-        assert!(m["wall_ms"].as_f64().unwrap() >= m["total_ms"].as_f64().unwrap(), "{method}: {m}");
+        let brute = methods.iter().find(|m| m["method"] == "brute").unwrap();
+        assert_eq!(brute["rays_per_pixel"], 1.0, "{brute}");
+        let volsky = methods.iter().find(|m| m["method"] == "volsky").unwrap();
+        assert!(volsky["samples"]["ray_marched"].as_u64().unwrap() > 0);
+        // The search tries step counts cheapest first and stops at the first
+        // one whose FLIP is at most volsky's; every one before it fell short.
+        let eq = &s["equal_quality"];
+        let target = eq["target_flip_mean"].as_f64().unwrap();
+        assert_eq!(target, volsky["flip"]["mean"].as_f64().unwrap());
+        let tried = eq["tried"].as_array().unwrap();
+        assert!((1..=2).contains(&tried.len()), "{eq}");
+        assert_eq!(tried[0][0], 8, "{eq}");
+        let (last, before) = tried.split_last().unwrap();
+        assert!(before.iter().all(|t| t[1].as_f64().unwrap() > target), "{eq}");
+        if eq["brute"].is_null() {
+            assert_eq!(tried.len(), 2, "{eq}");
+            assert!(last[1].as_f64().unwrap() > target, "{eq}");
+            assert!(v["scenes_without_equal_quality"].as_array().unwrap().contains(&s["scene"]), "{v}");
+        } else {
+            assert_eq!(eq["brute"]["steps"], last[0], "{eq}");
+            assert!(last[1].as_f64().unwrap() <= target, "{eq}");
+            // Free volumetric passes would make volsky faster than it is.
+            let shared = eq["volsky_shared_ms"].as_f64().unwrap();
+            assert!(shared > 0.0 && shared < volsky["timing"]["total_ms"].as_f64().unwrap(), "{eq}");
+            assert!(eq["frame_speedup_ceiling"].as_f64().unwrap() > eq["frame_speedup"].as_f64().unwrap(), "{eq}");
+            let fetches = eq["brute"]["work"]["shadow_map_fetches"].as_f64().unwrap()
+                / volsky["work"]["shadow_map_fetches"].as_f64().unwrap();
+            assert!((eq["fetch_ratio"].as_f64().unwrap() - fetches).abs() < 1e-9 * fetches, "{eq}");
+        }
     }
-    assert_eq!(v["methods"]["brute"]["speedup_vs_brute"], 1.0);
-    assert!(v["methods"]["volsky"]["samples"]["ray_marched"].as_u64().unwrap() > 0);
-    // The search tries step counts cheapest first and stops at the first one
-    // whose FLIP is at most volsky's; every one before it fell short.
-    let eq = &v["equal_quality"];
-    let target = eq["target_flip_mean"].as_f64().unwrap();
-    let tried = eq["tried"].as_array().unwrap();
-    assert!((1..=2).contains(&tried.len()), "{eq}");
-    assert_eq!(tried[0]["steps"], 8, "{eq}");
-    let (last, before) = tried.split_last().unwrap();
-    assert!(before.iter().all(|t| t["flip_mean"].as_f64().unwrap() > target), "{eq}");
-    if eq["brute_steps"].is_null() {
-        assert_eq!(tried.len(), 2, "{eq}");
-        assert!(last["flip_mean"].as_f64().unwrap() > target, "{eq}");
-    } else {
-        assert_eq!(eq["brute_steps"], last["steps"], "{eq}");
-        assert!(last["flip_mean"].as_f64().unwrap() <= target, "{eq}");
-        // Free volumetric passes would make volsky faster than it is.
-        let shared = eq["volsky_shared_ms"].as_f64().unwrap();
-        let volsky_total = v["methods"]["volsky"]["total_ms"].as_f64().unwrap();
-        assert!(shared > 0.0 && shared < volsky_total, "{eq}");
-        let ceiling = eq["frame_speedup_ceiling"].as_f64().unwrap();
-        assert!(ceiling > eq["speedup_of_volsky"].as_f64().unwrap(), "{eq}");
-        assert!(table.contains("frame speedup ceiling here"), "{table}");
+}
+
+/// The camera is placed by its height above the ground, and refused under
+/// the ground with the camera's height and the ground's in the message.
+#[test]
+fn camera_placement_above_the_ground() {
+    // The ground at (0, 0) is about 1375 m high.
+    let o = volsky(&["render", "--camera-pos", "0,0,1200", "--sun-elevation-deg", "2"]);
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{msg}");
+    assert!(msg.contains("camera.position_m.z") && msg.contains("1200.0 m") && msg.contains("1374."), "{msg}");
+    assert!(msg.contains("--camera-agl-m"), "the message names the fix: {msg}");
+    let file = tmp("under.toml");
+    std::fs::write(&file, "[camera]\nposition_m = [0.0, 0.0, 1000.0]\n").unwrap();
+    assert_bad_input(&["render", "--scene", file.to_str().unwrap()], "camera.position_m.z");
+    assert_bad_input(&["render", "--camera-agl-m", "0.1"], "camera.agl_m");
+    assert_bad_input(&["render", "--camera-agl-m", "-20"], "camera.agl_m");
+    if !gpu() {
+        return;
     }
+    let png = tmp("agl.png");
+    let stats = tmp("agl.json");
+    let o = volsky(&[
+        "render",
+        "--camera-pos",
+        "0,0,1200",
+        "--camera-agl-m",
+        "50",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "-o",
+        png.to_str().unwrap(),
+        "--stats-json",
+        stats.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let z = v["camera_position_m"][2].as_f64().unwrap();
+    assert!((1374.0..1376.0).contains(&(z - 50.0)), "camera at z {z}: {v}");
+}
+
+/// A small sweep prints its table, the worst views' command lines and
+/// whether the goals were met, and writes every view to JSON.
+#[test]
+fn sweep_prints_views_and_worst_command_lines() {
+    assert_bad_input(&["sweep", "--views", "0"], "--views");
+    if !gpu() {
+        return;
+    }
+    let json = tmp("sweep.json");
+    let o = volsky(&[
+        "sweep",
+        "--views",
+        "2",
+        "--seed",
+        "5",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--reference-steps",
+        "64",
+        "--brute-steps",
+        "16",
+        "--worst",
+        "1",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(out.contains("worst views:") && out.contains("volsky render --camera-pos"), "{out}");
+    assert!(out.contains("goals met") || out.contains("goals missed"), "{out}");
+    let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let views = v["views"].as_array().unwrap();
+    assert_eq!(views.len(), 2);
+    for r in views {
+        assert!(r["volsky"]["mean"].as_f64().unwrap() >= 0.0 && r["brute"]["p99"].as_f64().is_some(), "{r}");
+        assert!(r["view"]["agl_m"].as_f64().unwrap() >= 20.0, "{r}");
+    }
+    // The printed command line renders that view again.
+    let line = out.lines().find(|l| l.contains("volsky render --camera-pos")).unwrap();
+    let flags: Vec<&str> = line.split("volsky render ").nth(1).unwrap().split_whitespace().collect();
+    let png = tmp("worst.png");
+    let mut args = vec!["render"];
+    args.extend(&flags);
+    args.extend(["-o", png.to_str().unwrap()]);
+    let o = volsky(&args);
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
 }

@@ -126,6 +126,23 @@ pub struct FrameStats {
     pub timing: &'static str,
     /// The far level's sample counts (method volsky only).
     pub samples: Option<SampleStats>,
+    /// What the volumetric pass did, in counts that carry over from one
+    /// adapter to another.
+    pub work: WorkCounts,
+}
+
+/// The volumetric pass's work in one frame: what a GPU pays for whatever
+/// its speed, so that methods compare on any adapter (benchmarks report it
+/// beside times).
+#[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
+pub struct WorkCounts {
+    /// Rays marched: every pixel for brute force; epipolar samples and
+    /// fallback pixels for volsky.
+    pub rays_marched: u64,
+    /// Shadow-map texels read (4 per PCF lookup; volsky's tree builds too).
+    pub shadow_map_fetches: u64,
+    /// Min-max tree nodes read (volsky).
+    pub tree_nodes_visited: u64,
 }
 
 /// A rendered frame, read back.
@@ -287,6 +304,7 @@ impl Renderer {
             self.targets = Some(((width, height), t));
         }
         let (_, _, terrain) = self.terrain.as_ref().expect("terrain was just built");
+        crate::scene::check_camera_above_ground(scene, &terrain.heightfield)?;
         let shadow_map = self.shadow_map.as_ref().expect("shadow map was just built");
         let (_, targets) = self.targets.as_ref().expect("targets were just built");
 
@@ -382,6 +400,19 @@ impl Renderer {
             Some(f) => Some(self.far.read_stats(&ctx, f, scene.quality.steps)?),
             None => None,
         };
+        let work = match (&samples, method) {
+            (Some(s), _) => WorkCounts {
+                rays_marched: s.ray_marched + s.fallback_pixels,
+                shadow_map_fetches: s.shadow_map_fetches,
+                tree_nodes_visited: s.tree_nodes_visited,
+            },
+            (None, Method::Brute) => WorkCounts {
+                rays_marched: width as u64 * height as u64,
+                shadow_map_fetches: self.brute.read_shadow_map_fetches(&ctx)?,
+                tree_nodes_visited: 0,
+            },
+            (None, Method::Volsky) => WorkCounts::default(),
+        };
         let (total_ms, timing) = if passes.is_empty() {
             (started.elapsed().as_secs_f64() * 1e3, "cpu_wall_clock")
         } else {
@@ -403,6 +434,7 @@ impl Renderer {
                 total_ms,
                 timing,
                 samples,
+                work,
             },
         })
     }

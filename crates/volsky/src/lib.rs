@@ -9,6 +9,7 @@
 
 pub mod atmosphere;
 pub mod baselines;
+pub mod bench;
 pub mod composite;
 pub mod error;
 pub mod far;
@@ -19,8 +20,9 @@ pub mod probe;
 pub mod reference;
 pub mod scene;
 pub mod shaders;
+pub mod sweep;
 
 pub use error::{Error, ParamError, Result};
-pub use frame::{Frame, FrameStats, Method, RenderOptions, Renderer};
+pub use frame::{Frame, FrameStats, Method, RenderOptions, Renderer, WorkCounts};
 pub use gpu::Context;
 pub use params::Scene;

@@ -59,6 +59,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
 /// The f64 constants that CPU twins share with WGSL.
 const FLOAT_CONSTANTS: &[(&str, f64)] = &[
     ("EPIPOLAR_DENSITY_GAIN", far::epipolar::EPIPOLAR_DENSITY_GAIN),
+    ("EPIPOLE_MIN_W", far::epipolar::EPIPOLE_MIN_W),
     ("LEAF_MARGIN_TEXELS", far::minmax::LEAF_MARGIN_TEXELS),
     ("LINE_BACK_TEXELS", far::minmax::LINE_BACK_TEXELS),
     ("SECTION_POINT_LEAVES", far::minmax::SECTION_POINT_LEAVES),

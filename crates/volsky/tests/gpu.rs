@@ -391,18 +391,17 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
 /// The far level's image cases at 320x180: the sun on screen, off screen,
 /// behind the camera, a low view along the horizon, and the planet from
 /// 100 km; with the (mean, p99) FLIP bounds of volsky against converged brute
-/// force (FAR_REFERENCE_STEPS). Lavapipe measured (0.0114, 0.081), (0.0106,
-/// 0.054), (0.0058, 0.043), (0.0094, 0.063) and (0.0104, 0.103); the bounds
-/// are about 1.5 times that. The error is interpolation: between slices (168
-/// here, about 6 px apart at the border as 1024 are at 1080p) and along them
-/// across shaft edges, plus 96 growing steps (the far level's visibility over
-/// each step is exact at the tree's resolution, so its shaft edges do not
-/// alias with the steps). From orbit the limb is a thin band where the path
-/// length changes fastest, hence its p99 (fallback pixels cover most of it).
-/// For context, brute force at its default 128 steps measured 0.0011 to
-/// 0.0033 in the other views but 0.0222 along the horizon, where its equal
-/// steps are kilometres long on the sky's rays and miss the mountains'
-/// shadows in the haze: there volsky is the more accurate of the two.
+/// force (FAR_REFERENCE_STEPS). Lavapipe measured (0.0051, 0.032), (0.0051,
+/// 0.023), (0.0019, 0.015), (0.0072, 0.035) and (0.0048, 0.022) at the
+/// defaults (416 slices of 104 samples here, refinement on in-scattering and
+/// at the pixels); the bounds are about 1.5 times that. What error is left
+/// is interpolation across shaft edges and 96 growing steps (the far level's
+/// visibility over each step is exact at the tree's resolution, so its shaft
+/// edges do not alias with the steps). For context, brute force at its
+/// default 128 steps measured 0.0011 to 0.0033 in the other views but 0.0222
+/// along the horizon, where its equal steps are kilometres long on the sky's
+/// rays and miss the mountains' shadows in the haze: there volsky is the more
+/// accurate of the two.
 fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     let base = || {
         let mut s = small_scene(320, 180);
@@ -423,12 +422,69 @@ fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
     horizon.camera.yaw_deg = 25.0;
     horizon.sun.elevation_deg = 3.0;
     vec![
-        ("sun_on_screen", base(), (0.017, 0.12)),
-        ("sun_off_screen", off_screen, (0.016, 0.08)),
-        ("sun_behind", behind, (0.009, 0.065)),
-        ("horizon", horizon, (0.014, 0.095)),
-        ("orbit", orbit, (0.018, 0.155)),
+        ("sun_on_screen", base(), (0.008, 0.053)),
+        ("sun_off_screen", off_screen, (0.008, 0.034)),
+        ("sun_behind", behind, (0.0035, 0.024)),
+        ("horizon", horizon, (0.011, 0.052)),
+        ("orbit", orbit, (0.0072, 0.033)),
     ]
+}
+
+/// The views of the far-level defects, on the default scene at 320x180, each
+/// held to the sweep's goal for a single view (mean FLIP 0.008, p99 0.08):
+/// - side-lit, the sun perpendicular to the view (15 and 5 degrees up): the
+///   epipole at infinity had been clamped to 100 screen diagonals in a
+///   direction that ignored the aspect ratio, so the slices left the sun's
+///   planes and their trees read the wrong shadow-map lines (distant haze
+///   lost, a shaft missing). Measured before the fix (640x360): 0.110 and
+///   0.050; after, at 320x180: 0.0046 and 0.0051.
+/// - streaks in the sky along the horizon from 14.8 km: interpolation of the
+///   horizon's bright band across sparse slices. Before: 0.019; after:
+///   0.0056 (denser slices at this size, the band refined on in-scattering
+///   and at the pixels, and the planet's sphere at each sample's own
+///   distance).
+fn defect_cases() -> Vec<(&'static str, Scene)> {
+    let base = || {
+        let mut s = Scene::default_scene();
+        s.output.width = 320;
+        s.output.height = 180;
+        s
+    };
+    let side_lit = |elevation: f64| {
+        let mut s = base();
+        s.camera.position_m = [0.0, 0.0, 1_500.0];
+        s.camera.pitch_deg = 0.0;
+        s.sun.elevation_deg = elevation;
+        s.sun.azimuth_deg = 90.0;
+        s
+    };
+    let mut streaks = base();
+    streaks.camera.position_m = [-11_613.0, 7_518.0, 14_761.0];
+    streaks.camera.yaw_deg = 92.1;
+    streaks.camera.pitch_deg = -24.6;
+    streaks.sun.elevation_deg = 12.0;
+    streaks.sun.azimuth_deg = 51.6;
+    vec![("side_lit_15", side_lit(15.0)), ("side_lit_5", side_lit(5.0)), ("altitude_streaks", streaks)]
+}
+
+#[test]
+fn far_level_defects_stay_fixed() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let goals = volsky::sweep::Goals::default();
+    for (name, scene) in defect_cases() {
+        let mut reference_scene = scene.clone();
+        reference_scene.quality.steps = FAR_REFERENCE_STEPS;
+        let brute = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default()).unwrap();
+        let volsky = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+        let (w, h) = (scene.output.width, scene.output.height);
+        let flip = flip_map(w, h, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&volsky.ldr));
+        let (mean, p99) = flip_stats(&flip);
+        let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}", ctx.adapter_name());
+        write_report(&format!("far_defect_{name}"), w, h, &volsky.ldr, &brute.ldr, &flip, &summary);
+        eprintln!("{name}: {summary}");
+        assert!(mean <= goals.max_view_mean && p99 <= goals.max_view_p99, "{name}: {summary}");
+    }
 }
 
 /// Steps of the converged brute force that the far level's image cases are
@@ -521,9 +577,11 @@ fn gpu_tree_lit_fraction_equals_per_leaf_test() {
         s.quality.shadow_map_size = size;
         scenes.push((format!("sun_on_screen, {size}^2 shadow map"), s));
     }
-    // The second march batch too (refinement on in-scattering).
+    // The second march batch too (refinement on in-scattering, the default),
+    // against the first batch alone.
     let mut refined = scenes[0].1.clone();
-    refined.quality.inscatter_refinement_threshold = 0.1;
+    scenes[0].1.quality.inscatter_refinement_threshold = 0.0;
+    refined.quality.inscatter_refinement_threshold = 0.05;
     scenes.push(("sun_on_screen, refined on in-scattering".to_string(), refined));
     let mut total = 0;
     let mut first_checked = None;
@@ -535,8 +593,10 @@ fn gpu_tree_lit_fraction_equals_per_leaf_test() {
         total += check.checked;
         // Tree nodes should settle most steps without touching the map.
         assert!(check.decided_by_tree * 2 > check.checked, "{name}: {check:?}");
+        // The first scene marches one batch; its refined twin, the last
+        // scene, marches the same first batch and a second one.
         let first = *first_checked.get_or_insert(check.checked);
-        if scene.quality.inscatter_refinement_threshold > 0.0 {
+        if name.ends_with("refined on in-scattering") {
             assert!(check.checked > first, "the second batch was not checked: {check:?}");
         }
     }
@@ -553,16 +613,53 @@ fn inscatter_refinement_adds_samples_at_shaft_edges() {
     let mut scene = small_scene(320, 180);
     scene.quality.steps = 128;
     let brute = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
+    scene.quality.inscatter_refinement_threshold = 0.0;
     let plain = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
-    scene.quality.inscatter_refinement_threshold = 0.1;
+    scene.quality.inscatter_refinement_threshold = 0.05;
     let refined = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
     let (a, b) = (plain.stats.samples.unwrap(), refined.stats.samples.unwrap());
     assert!(b.ray_marched > a.ray_marched, "{a:?} vs {b:?}");
     let flip = |f: &Frame| flip_stats(&flip_map(320, 180, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&f.ldr))).0;
     let (fa, fb) = (flip(&plain), flip(&refined));
     eprintln!("in-scattering refinement: {} -> {} marched, FLIP {fa:.4} -> {fb:.4}", a.ray_marched, b.ray_marched);
-    // Lavapipe measured 3437 -> 8433 marched samples and FLIP 0.0120 ->
-    // 0.0097 (19 % less) at 96 far steps; the interpolation error along slices at shaft edges
-    // is most of what this view's error is, so ask for at least 10 %.
+    // Lavapipe measured 12 270 -> 36 130 marched samples and FLIP 0.0072 ->
+    // 0.0060 (17 % less) at 416 x 104 samples; the interpolation error along
+    // slices at shaft edges is most of what this view's error is, so ask for
+    // at least 10 %.
     assert!(fb <= fa * 0.9, "FLIP {fa} -> {fb}");
+}
+
+/// Refinement at the pixels (quality.pixel_refinement_threshold) marches the
+/// pixels whose neighbouring samples disagree once carried to the pixel's
+/// ray, which is where an edge runs along the slices: here the planet's limb
+/// from 173 km (view 14 of the seed-1 sweep), whose bright line the slices
+/// cross at a grazing angle.
+#[test]
+fn pixel_refinement_marches_pixels_across_unresolved_edges() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let base = Scene::default_scene();
+    let view = volsky::sweep::random_views(15, 1, base.terrain.size_m, base.atmosphere.bottom_radius_m).remove(14);
+    assert_eq!(view.kind, "orbit");
+    let mut scene = view.apply(&base);
+    scene.output.width = 320;
+    scene.output.height = 180;
+    let mut reference_scene = scene.clone();
+    reference_scene.quality.steps = FAR_REFERENCE_STEPS;
+    let brute = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default()).unwrap();
+    let refined = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+    scene.quality.pixel_refinement_threshold = 0.0;
+    let plain = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+    let (a, b) = (plain.stats.samples.unwrap(), refined.stats.samples.unwrap());
+    let flip = |f: &Frame| flip_stats(&flip_map(320, 180, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&f.ldr)));
+    let ((ma, pa), (mb, pb)) = (flip(&plain), flip(&refined));
+    eprintln!(
+        "pixel refinement: {} -> {} fallback pixels, FLIP mean {ma:.4} -> {mb:.4}, p99 {pa:.4} -> {pb:.4}",
+        a.fallback_pixels, b.fallback_pixels
+    );
+    assert!(b.fallback_pixels > a.fallback_pixels, "{a:?} vs {b:?}");
+    assert!(b.fallback_pixels * 5 < 320 * 180, "marches under a fifth of the pixels: {b:?}");
+    // Lavapipe measured 1849 -> 3258 fallback pixels, mean 0.0062 -> 0.0040
+    // and p99 0.0745 -> 0.0200.
+    assert!(pb <= 0.6 * pa && mb < ma, "FLIP mean {ma} -> {mb}, p99 {pa} -> {pb}");
 }

@@ -10,36 +10,28 @@
 //! they project onto one line of the orthographic shadow map (the basis of
 //! the per-slice 1D min-max tree).
 
-use glam::{DMat4, DVec2, DVec3, DVec4};
+use glam::{DMat4, DVec2, DVec3};
 
 /// Gain `a` of the sample distribution u = x (1 - a + a x): samples are
 /// (1 - a) times the uniform spacing apart at the epipole and (1 + a) times
 /// at the far end. WGSL gets it from the shader prelude.
 pub const EPIPOLAR_DENSITY_GAIN: f64 = 0.5;
-/// Farthest the epipole may sit from the screen centre, in screen diagonals.
-/// Beyond, slices are parallel to a pixel's precision anyway.
-pub const MAX_EPIPOLE_DISTANCE: f64 = 100.0;
 
 /// Per-frame epipolar setup (tier 3 twin: GpuFar).
 #[derive(Debug, Clone, Copy)]
 pub struct Epipolar {
     pub screen: DVec2,
-    pub epipole: DVec2,
+    /// The epipole (the sun's projection, or the antisolar point's) in
+    /// homogeneous pixel coordinates (x w, y w, w) with w >= 0 and unit
+    /// length: w = 0 is a point at infinity, where the sun is perpendicular
+    /// to the view and the slices are parallel. Homogeneous so that a
+    /// nearly perpendicular sun needs no clamp: every slice's line passes
+    /// through the true epipole, so its rays stay in one plane with the sun.
+    pub epipole: DVec3,
     /// Whether the epipole is the sun (true) or the antisolar point.
     pub sun_in_front: bool,
     pub slices: u32,
     pub samples_per_slice: u32,
-}
-
-/// Where the camera sees the direction `dir` (a point at infinity), in
-/// pixels; `None` if it is behind the camera.
-fn project_direction(clip_from_camera: &DMat4, dir: DVec3, screen: DVec2) -> Option<DVec2> {
-    let c = *clip_from_camera * DVec4::new(dir.x, dir.y, dir.z, 0.0);
-    if c.w <= 0.0 {
-        return None;
-    }
-    let ndc = DVec2::new(c.x, c.y) / c.w;
-    Some(DVec2::new((ndc.x * 0.5 + 0.5) * screen.x, (0.5 - ndc.y * 0.5) * screen.y))
 }
 
 impl Epipolar {
@@ -50,25 +42,32 @@ impl Epipolar {
         slices: u32,
         samples_per_slice: u32,
     ) -> Self {
-        let (sun_in_front, dir) = if (*clip_from_camera * sun_direction.extend(0.0)).w > 0.0 {
-            (true, sun_direction)
-        } else {
-            (false, -sun_direction)
-        };
-        let centre = screen * 0.5;
-        let max_distance = MAX_EPIPOLE_DISTANCE * screen.length();
-        let epipole = match project_direction(clip_from_camera, dir, screen) {
-            Some(p) if (p - centre).length() <= max_distance => p,
-            // Perpendicular to the view (w ~ 0): far away along the projected direction.
-            _ => {
-                let c = *clip_from_camera * dir.extend(0.0);
-                let d = DVec2::new(c.x, -c.y);
-                let d = if d.length() > 0.0 { d.normalize() } else { DVec2::X };
-                centre + d * max_distance
-            }
-        };
+        let c = *clip_from_camera * sun_direction.extend(0.0);
+        // The antisolar point where the sun is behind the camera: the same
+        // lines, with w >= 0.
+        let sun_in_front = c.w > 0.0;
+        let c = if sun_in_front { c } else { -c };
+        // Pixels from clip space: x = (x_c / w_c 0.5 + 0.5) W, y = (0.5 - y_c / w_c 0.5) H.
+        let h = DVec3::new((0.5 * c.x + 0.5 * c.w) * screen.x, (0.5 * c.w - 0.5 * c.y) * screen.y, c.w);
+        let epipole = if h.length() > 0.0 { h.normalize() } else { DVec3::X };
         Self { screen, epipole, sun_in_front, slices, samples_per_slice }
     }
+
+    /// The epipole in pixels where it is finite (None at infinity).
+    pub fn epipole_point(&self) -> Option<DVec2> {
+        (self.epipole.z > EPIPOLE_MIN_W).then(|| self.epipole.truncate() / self.epipole.z)
+    }
+}
+
+/// Below this w the epipole counts as infinitely far (it would lie more than
+/// about 1e30 pixels away).
+pub const EPIPOLE_MIN_W: f64 = 1e-30;
+
+/// Direction of the epipolar line through pixel `q`, pointing away from the
+/// epipole: q w - (x w, y w), which is (q - epipole) w for a finite epipole
+/// and the direction away from a point at infinity otherwise.
+pub fn epipolar_line_direction(e: &Epipolar, q: DVec2) -> DVec2 {
+    q * e.epipole.z - e.epipole.truncate()
 }
 
 pub fn perimeter(screen: DVec2) -> f64 {
@@ -135,13 +134,17 @@ pub struct SliceEnds {
 
 pub fn slice_ends(e: &Epipolar, slice: u32) -> SliceEnds {
     let exit = border_point_from_perimeter(e.screen, (slice as f64 + 0.5) / e.slices as f64 * perimeter(e.screen));
-    let dir = exit - e.epipole;
-    let (t_near, _) = screen_ray_interval(e.screen, e.epipole, dir);
-    let t_entry = t_near.max(0.0);
-    let entry = e.epipole + dir * t_entry;
+    // Back from the exit towards the epipole: t = 0 at the exit, t = -1 / w
+    // at a finite epipole; the slice starts at the epipole or where the line
+    // enters the screen, whichever comes later.
+    let dir = epipolar_line_direction(e, exit);
+    let (t_near, _) = screen_ray_interval(e.screen, exit, dir);
+    let t_epipole = if e.epipole.z > EPIPOLE_MIN_W { -1.0 / e.epipole.z } else { f64::MIN };
+    let t_entry = t_near.max(t_epipole).min(0.0);
+    let entry = exit + dir * t_entry;
     let length = (exit - entry).length();
     // Lines that meet the screen only at their exit point carry no pixel.
-    let valid = t_entry < 1.0 && length >= 1.0;
+    let valid = length >= 1.0;
     let min_length = e.samples_per_slice as f64;
     let exit = if valid && length < min_length { entry + (exit - entry) * (min_length / length) } else { exit };
     SliceEnds { entry, exit, valid }
@@ -169,12 +172,13 @@ pub fn sample_screen_position(e: &Epipolar, ends: &SliceEnds, k: u32) -> DVec2 {
 /// Fractional slice coordinate of a pixel: slice i's exit point sits at
 /// s = i; the pixel lies between slices floor(s) and floor(s) + 1 (mod slices).
 pub fn pixel_slice_coordinate(e: &Epipolar, pixel: DVec2) -> f64 {
-    let dir = pixel - e.epipole;
-    if dir.length() < 1e-6 {
+    let dir = epipolar_line_direction(e, pixel);
+    // At the epipole itself (|dir| = distance w) any slice will do.
+    if dir.length() < 1e-6 * e.epipole.z {
         return 0.0;
     }
-    let (_, t_far) = screen_ray_interval(e.screen, e.epipole, dir);
-    let exit = e.epipole + dir * t_far;
+    let (_, t_far) = screen_ray_interval(e.screen, pixel, dir);
+    let exit = pixel + dir * t_far;
     perimeter_from_border_point(e.screen, exit) / perimeter(e.screen) * e.slices as f64 - 0.5
 }
 
@@ -192,6 +196,7 @@ pub fn pixel_sample_coordinate(e: &Epipolar, ends: &SliceEnds, pixel: DVec2) -> 
 mod tests {
     use super::*;
     use crate::scene::{camera_basis, perspective_infinite_reverse};
+    use glam::DVec4;
 
     fn clip_from_camera(yaw: f64, pitch: f64, fov: f64, aspect: f64) -> DMat4 {
         let (r, u, f) = camera_basis(yaw, pitch, 0.0);
@@ -243,6 +248,46 @@ mod tests {
             ("straight down", cam, -DVec3::Z),
             ("looking up at the sun", clip_from_camera(0.0, 89.0, 60.0, aspect), DVec3::Z),
         ]
+    }
+
+    /// The property the min-max trees rest on: every camera ray of a slice
+    /// lies in one plane with the sun, whatever the sun's direction; the
+    /// perpendicular cases put the epipole at (or almost at) infinity.
+    #[test]
+    fn rays_of_a_slice_lie_in_one_plane_with_the_sun() {
+        let screen = DVec2::new(320.0, 180.0);
+        let mut all = cases();
+        let cam = all[0].1;
+        for tilt in [1e-9, 1e-6, 1e-3, -1e-6] {
+            all.push(("nearly perpendicular", cam, crate::scene::sun_direction(15.0, 90.0 + tilt)));
+        }
+        all.push(("perpendicular, raised", cam, crate::scene::sun_direction(15.0, 90.0)));
+        all.push(("perpendicular, left", cam, crate::scene::sun_direction(40.0, -90.0)));
+        for (name, clip, sun) in all {
+            let camera_from_clip = clip.inverse();
+            let ray = |p: DVec2| {
+                let ndc = DVec2::new(p.x / screen.x * 2.0 - 1.0, 1.0 - p.y / screen.y * 2.0);
+                let q = camera_from_clip * DVec4::new(ndc.x, ndc.y, 1.0, 1.0);
+                (q.truncate() / q.w).normalize()
+            };
+            let e = Epipolar::new(&clip, sun, screen, 64, 64);
+            for i in 0..e.slices {
+                let ends = slice_ends(&e, i);
+                if !ends.valid {
+                    continue;
+                }
+                let (a, b) = (ray(ends.entry), ray(ends.exit));
+                let normal = a.cross(b);
+                if normal.length() < 1e-9 {
+                    continue;
+                }
+                let sine = normal.normalize().dot(sun).abs();
+                // The slice's plane contains the sun to f64 rounding; the
+                // epipole clamped to 100 screen diagonals (and turned by the
+                // aspect ratio) that came before left sines up to 0.28 here.
+                assert!(sine < 1e-9, "{name}: slice {i} is {sine:e} out of the sun's plane");
+            }
+        }
     }
 
     #[test]

@@ -38,15 +38,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
         start_distance = max(seg.t_start, far.start_distance);
         end_distance = textureLoad(scene_distance, pixel, 0).x;
-        // Sky: the sample's own exit distance. The planet's sphere seen from
-        // above the atmosphere (the pixel's distance is the sphere's along
-        // nearly the same ray): the sample's own exact distance too, since a
-        // pixel-centre distance steps between samples and bands the ground.
-        // From inside the atmosphere the pixel's distance measured better
-        // (lavapipe, 1080p default view: mean FLIP 0.0060 against 0.0074),
-        // as the sphere is then only seen at grazing angles, where the
-        // exact distances of neighbouring samples differ too much to blend.
-        let on_sphere = seg.t_start > 0.0 && seg.hits_ground && abs(end_distance - seg.t_end) < 0.05 * seg.t_end;
+        // Sky, and the planet's sphere: the sample's own exact distance
+        // (the ray leaving the atmosphere, or meeting the sphere). The
+        // pixel's distance belongs to the pixel's centre, up to 0.7 pixels
+        // away, where the sphere seen at a grazing angle is much nearer or
+        // farther: marching the sample there drew rings on the sea. A pixel
+        // is on the sphere when its distance is the sphere's along its own
+        // centre ray (the ground pass computes it so); terrain that stands
+        // a little above the sphere keeps its own distance.
+        let pixel_seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0),
+            camera_ray_direction(frame, vec2<f32>(pixel) + 0.5));
+        let on_sphere = pixel_seg.hits_ground && abs(end_distance - pixel_seg.t_end) <= 1e-4 * pixel_seg.t_end;
         if end_distance <= 0.0 || on_sphere {
             end_distance = seg.t_end;
         }

@@ -6,6 +6,8 @@
 #import common::types
 #import common::math
 #import common::atmosphere
+#import common::bindings
+#import common::ray
 #import common::epipolar
 #import common::scattering
 #import common::sample_source
@@ -23,11 +25,11 @@ fn sample_u(far: FarParams, k: u32) -> f32 {
     return epipolar_u_from_x(f32(k) / f32(far.samples_per_slice - 1u));
 }
 
-fn carried_source(at: vec2<u32>, log_length: f32) -> Scattering {
+fn carried_inscatter(at: vec2<u32>, log_length: f32) -> vec3<f32> {
     var s: Scattering;
     s.inscatter = textureLoad(marched_inscatter, at, 0).rgb;
     s.transmittance = textureLoad(marched_transmittance, at, 0).rgb;
-    return carry_scattering(s, exp(log_length - textureLoad(epipolar_coordinates, at, 0).w));
+    return carry_scattering(s, exp(log_length - textureLoad(epipolar_coordinates, at, 0).w)).inscatter;
 }
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
@@ -41,6 +43,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var inscatter = vec3<f32>(0.0);
     var level = -1.0;
     var transmittance = vec3<f32>(1.0);
+    var surface = 0.0;
     if source.z != 0u {
         let l = vec2<u32>(source.x, slice);
         let r = vec2<u32>(source.y, slice);
@@ -48,13 +51,17 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         if source.y != source.x {
             w = (sample_u(far, k) - sample_u(far, source.x)) / (sample_u(far, source.y) - sample_u(far, source.x));
         }
-        let log_length = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0).w;
-        let a = carried_source(l, log_length);
-        let b = carried_source(r, log_length);
-        inscatter = mix(a.inscatter, b.inscatter, w);
+        let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
+        let dir = camera_ray_direction(frame, coords.xy);
+        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
+        transmittance = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir,
+            max(seg.t_start, far.start_distance), coords.z);
+        // Whether the ray ends on a surface (terrain or the planet's sphere)
+        // rather than leaving the atmosphere: unwarp blends like with like.
+        surface = select(1.0, 0.0, !seg.hits_ground && coords.z >= 0.9999 * seg.t_end);
+        inscatter = mix(carried_inscatter(l, coords.w), carried_inscatter(r, coords.w), w);
         level = mix(textureLoad(marched_inscatter, l, 0).a, textureLoad(marched_inscatter, r, 0).a, w);
-        transmittance = mix(a.transmittance, b.transmittance, w);
     }
     textureStore(epipolar_inscatter, vec2<u32>(k, slice), vec4<f32>(inscatter, level));
-    textureStore(epipolar_transmittance, vec2<u32>(k, slice), vec4<f32>(transmittance, 1.0));
+    textureStore(epipolar_transmittance, vec2<u32>(k, slice), vec4<f32>(transmittance, surface));
 }

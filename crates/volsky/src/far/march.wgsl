@@ -36,7 +36,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var counts = tree_counters();
     let s = integrate_far(m.dir, m.t_start, m.t_end, m.slice, far.far_steps, &counts);
     textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));
-    textureStore(marched_transmittance, vec2<u32>(m.k, m.slice), vec4<f32>(s.transmittance, 1.0));
+    // The table's transmittance, not the march's: interpolation carries
+    // L / (1 - T) between rays, and the pixels' own T comes from the table.
+    let t = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, m.dir, m.t_start, m.t_end);
+    textureStore(marched_transmittance, vec2<u32>(m.k, m.slice), vec4<f32>(t, 1.0));
     atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);
     atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
 }

@@ -81,7 +81,17 @@ pub struct FarSetup {
     pub far_point_distance: f64,
     pub debug_view: DebugView,
     pub inscatter_refinement_threshold: f64,
+    pub pixel_refinement_threshold: f64,
+    /// (min, max) cosine of the view zenith angle of the band along the
+    /// planet's horizon, HORIZON_BAND_PIXELS pixels either side, whose
+    /// pixels march their own rays.
+    pub horizon_mu: (f64, f64),
 }
+
+/// Pixels within this many pixels of the planet's horizon march their own
+/// rays: the sky's radiance and the ground's meet there in a step that no
+/// blend of neighbouring samples reproduces.
+pub const HORIZON_BAND_PIXELS: f64 = 1.5;
 
 impl FarSetup {
     pub fn new(scene: &Scene, frame: &FrameSetup, debug_view: DebugView) -> Self {
@@ -98,8 +108,19 @@ impl FarSetup {
             far_point_distance: q.shadow_distance_m,
             debug_view,
             inscatter_refinement_threshold: q.inscatter_refinement_threshold,
+            pixel_refinement_threshold: q.pixel_refinement_threshold,
+            horizon_mu: horizon_band_mu(scene, frame),
         }
     }
+}
+
+/// The band of view zenith cosines within HORIZON_BAND_PIXELS pixels (at
+/// the screen's centre) of the planet's horizon seen from the camera.
+fn horizon_band_mu(scene: &Scene, frame: &FrameSetup) -> (f64, f64) {
+    let band = HORIZON_BAND_PIXELS * scene.camera.fov_y_deg.to_radians() / frame.height as f64;
+    let r = frame.planet_center.length();
+    let horizon = std::f64::consts::PI - (scene.atmosphere.bottom_radius_m / r).min(1.0).asin();
+    ((horizon + band).min(std::f64::consts::PI).cos(), (horizon - band).cos())
 }
 
 /// Leaves per slice's tree: one per shadow-map texel along the line (the
@@ -393,7 +414,7 @@ impl Far {
             frame_bindings,
             "interpolate",
             &self.interpolate,
-            &[],
+            &[0, 1, 2],
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.interpolation_source)),

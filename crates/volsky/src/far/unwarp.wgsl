@@ -43,18 +43,23 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let pixel = vec2<f32>(id.xy) + 0.5;
     let dir = camera_ray_direction(frame, pixel);
-    let extent = far_ray_extent(atmosphere, frame.planet_center, dir, far.start_distance,
-        textureLoad(scene_distance, id.xy, 0).x);
+    let surface_distance = textureLoad(scene_distance, id.xy, 0).x;
+    let extent = far_ray_extent(atmosphere, frame.planet_center, dir, far.start_distance, surface_distance);
+    let pixel_surface = select(0.0, 1.0, surface_distance > 0.0);
     let start_distance = extent.x;
     let end_distance = extent.y;
     let log_length = log(max(end_distance - start_distance, 1e-3));
     let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
+    let t_pixel = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir,
+        start_distance, end_distance);
     let s = pixel_slice_coordinate(far, pixel);
     let s0 = floor(s);
     var l = vec3<f32>(0.0);
     var t = vec3<f32>(1.0);
     var total = 0.0;
     var level = 0.0;
+    var lum_min = 3.0e38;
+    var lum_max = 0.0;
     for (var side = 0u; side < 2u; side += 1u) {
         let slice_f = s0 + f32(side);
         // Wrapped into 0 .. slices - 1; the float wrap can round up to
@@ -88,14 +93,19 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 continue;
             }
             let w = w_slice * w_sample * w_depth * w_depth;
-            let inscatter_level = textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0);
-            var sample: Scattering;
-            sample.inscatter = inscatter_level.rgb;
-            sample.transmittance = textureLoad(epipolar_transmittance, vec2<u32>(k, slice), 0).rgb;
-            if abs(log_ratio) > 1e-4 {
-                sample = carry_scattering(sample, exp(log_ratio));
+            let t_sample = textureLoad(epipolar_transmittance, vec2<u32>(k, slice), 0);
+            // A sky sample never stands in for a surface pixel, nor the
+            // reverse: along the planet's limb their lengths can match while
+            // their in-scattering does not.
+            if t_sample.a != pixel_surface {
+                continue;
             }
-            l += w * sample.inscatter;
+            let inscatter_level = textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0);
+            let carried = carry_scattering(Scattering(inscatter_level.rgb, t_sample.rgb), exp(log_ratio)).inscatter;
+            l += w * carried;
+            let y = luminance(carried);
+            lum_min = min(lum_min, y);
+            lum_max = max(lum_max, y);
             level += w * inscatter_level.a;
             total += w;
         }
@@ -103,14 +113,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     // Alphas for the debug views: inscatter.a the tree level, transmittance.a
     // 2 for fallback pixels.
     var fallback = 1.0;
-    if total >= MIN_TOTAL_WEIGHT {
+    // Near the planet's horizon: the view zenith's cosine in the band.
+    let mu = -dot(dir, frame.planet_center) / length(frame.planet_center);
+    let near_horizon = mu > far.horizon_mu_min && mu < far.horizon_mu_max;
+    // Refinement at the pixels: neighbours that disagree (far.pixel_threshold).
+    let disagree = far.pixel_threshold > 0.0 && lum_max > lum_min * (1.0 + far.pixel_threshold) && lum_max > 0.0;
+    if total >= MIN_TOTAL_WEIGHT && !near_horizon && !disagree {
         l /= total;
         level /= total;
-        let p0 = dir * start_distance - frame.planet_center;
-        let r0 = length(p0);
-        let mu0 = dot(p0, dir) / r0;
-        t = get_transmittance_along_ray(atmosphere, optical_depth_lut, r0, mu0, end_distance - start_distance,
-            ray_intersects_ground(atmosphere, r0, mu0));
+        t = t_pixel;
     } else if end_distance <= start_distance {
         // The ray misses the atmosphere (space): nothing to march (t is 1).
         l = vec3<f32>(0.0);

@@ -107,6 +107,7 @@ impl From<&FrameSetup> for GpuFrame {
 #[repr(C)]
 #[derive(Debug, Clone, Copy, Pod, Zeroable)]
 pub struct GpuFar {
+    /// x w, y w of the homogeneous epipole (far::epipolar::Epipolar::epipole).
     pub epipole: [f32; 2],
     pub screen_size: [f32; 2],
     pub slices: u32,
@@ -120,13 +121,22 @@ pub struct GpuFar {
     pub far_point_distance: f32,
     pub debug_view: u32,
     pub inscatter_threshold: f32,
-    pub _pad0: u32,
+    /// w of the homogeneous epipole: 0 at infinity.
+    pub epipole_w: f32,
+    /// Cosines of the view zenith angle between which a pixel's ray passes
+    /// within the horizon band and marches its own ray.
+    pub horizon_mu_min: f32,
+    pub horizon_mu_max: f32,
+    /// Relative in-scattering difference between a pixel's neighbouring
+    /// samples above which it marches its own ray; 0 off.
+    pub pixel_threshold: f32,
+    pub _pad2: f32,
 }
 
 impl From<&FarSetup> for GpuFar {
     fn from(f: &FarSetup) -> Self {
         Self {
-            epipole: f.epipolar.epipole.as_vec2().to_array(),
+            epipole: f.epipolar.epipole.truncate().as_vec2().to_array(),
             screen_size: f.epipolar.screen.as_vec2().to_array(),
             slices: f.epipolar.slices,
             samples_per_slice: f.epipolar.samples_per_slice,
@@ -139,7 +149,11 @@ impl From<&FarSetup> for GpuFar {
             far_point_distance: f.far_point_distance as f32,
             debug_view: f.debug_view as u32,
             inscatter_threshold: f.inscatter_refinement_threshold as f32,
-            _pad0: 0,
+            epipole_w: f.epipolar.epipole.z as f32,
+            horizon_mu_min: f.horizon_mu.0 as f32,
+            horizon_mu_max: f.horizon_mu.1 as f32,
+            pixel_threshold: f.pixel_refinement_threshold as f32,
+            _pad2: 0.0,
         }
     }
 }
@@ -177,7 +191,7 @@ mod tests {
     fn gpu_far_matches_wgsl() {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
-            tree_levels, far_point_distance, debug_view, inscatter_threshold, _pad0);
+            tree_levels, far_point_distance, debug_view, inscatter_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_threshold, _pad2);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }
 }

@@ -15,6 +15,17 @@ use serde::{Deserialize, Serialize};
 /// The embedded default scene, so `volsky render` needs no file.
 pub const DEFAULT_SCENE_TOML: &str = include_str!("default_scene.toml");
 
+/// The bench scenes of the repository's scenes/ folder, embedded so that
+/// `--scene NAME` and `bench --scenes` need no file: (name, TOML).
+pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
+    ("default", DEFAULT_SCENE_TOML),
+    ("side-lit", include_str!("../../../../scenes/side-lit.toml")),
+    ("sun-behind", include_str!("../../../../scenes/sun-behind.toml")),
+    ("horizon", include_str!("../../../../scenes/horizon.toml")),
+    ("high-altitude", include_str!("../../../../scenes/high-altitude.toml")),
+    ("high-sun", include_str!("../../../../scenes/high-sun.toml")),
+];
+
 /// Physical description of the atmosphere. Defaults: Bruneton 2017 Earth.
 /// RGB channels are the wavelengths 680, 550 and 440 nm.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -82,11 +93,23 @@ pub struct Camera {
     pub roll_deg: f64,
     /// Vertical field of view. units: deg
     pub fov_y_deg: f64,
+    /// Height above the ground (the terrain, or the planet's sphere past the
+    /// terrain's edge) at the camera's x, y. When set, it replaces
+    /// position_m's z. units: m
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub agl_m: Option<f64>,
 }
 
 impl Default for Camera {
     fn default() -> Self {
-        Self { position_m: [0.0, -17_000.0, 1_200.0], yaw_deg: 0.0, pitch_deg: 3.0, roll_deg: 0.0, fov_y_deg: 60.0 }
+        Self {
+            position_m: [0.0, -17_000.0, 1_200.0],
+            yaw_deg: 0.0,
+            pitch_deg: 3.0,
+            roll_deg: 0.0,
+            fov_y_deg: 60.0,
+            agl_m: None,
+        }
     }
 }
 
@@ -136,10 +159,10 @@ pub struct Quality {
     /// Farthest view distance the shadow map is fitted to. units: m
     pub shadow_distance_m: f64,
     /// Epipolar slices of the far level; 0 picks 1024 at 1080p, scaled with
-    /// the screen diagonal.
+    /// the square root of the screen diagonal (epipolar_resolution).
     pub slices: u32,
     /// Samples per epipolar slice; 0 picks 256 at 1080p, scaled with the
-    /// screen diagonal.
+    /// square root of the screen diagonal (epipolar_resolution).
     pub samples_per_slice: u32,
     /// Samples between the initially ray-marched ones along a slice.
     pub initial_sample_step: u32,
@@ -154,11 +177,21 @@ pub struct Quality {
     /// Refinement on in-scattering: after the first march, the interpolated
     /// samples between two marched neighbours whose in-scattered luminance
     /// differs by more than this (relative) are marched too, in a second
-    /// batch (light shaft edges along the slices). 0 (the default) turns it
-    /// off. Measured on lavapipe, default view, 0.1, 64 far steps: at
-    /// 960x540 mean FLIP 0.0057 -> 0.0047 for 66 % more marched samples; at
-    /// 1920x1080 0.0041 -> 0.0040 for 7 % more. units: 1
+    /// batch (light shaft edges along the slices, the bright band along the
+    /// horizon seen from altitude); 0 turns it off. Measured over the
+    /// 24-view sweep at 320x180 (seed 1, lavapipe), median mean FLIP
+    /// against 512-step brute force: off 0.0041, 0.05 0.0026 (twice the
+    /// marched samples), 0.02 0.0023 (2.9 times). units: 1
     pub inscatter_refinement_threshold: f64,
+    /// Refinement at the pixels: a pixel whose neighbouring samples'
+    /// in-scattered luminance, each carried to the pixel's ray, differs by
+    /// more than this (relative) lies across an edge that the samples do not
+    /// resolve (a shaft's edge running along the slices, the planet's limb)
+    /// and marches its own ray; 0 turns it off. Same sweep as above, with
+    /// in-scattering refinement at 0.05: off: median 0.0025, worst view
+    /// 0.0070 and worst p99 0.108; 0.1: 0.0022, 0.0060 and 0.042, for
+    /// 2 to 11 % of the pixels. units: 1
+    pub pixel_refinement_threshold: f64,
 }
 
 impl Default for Quality {
@@ -172,7 +205,8 @@ impl Default for Quality {
             initial_sample_step: 4,
             refinement_threshold: 0.1,
             far_steps: 96,
-            inscatter_refinement_threshold: 0.0,
+            inscatter_refinement_threshold: 0.05,
+            pixel_refinement_threshold: 0.1,
         }
     }
 }
@@ -288,13 +322,19 @@ impl Quality {
     /// (slices, samples per slice) for a screen: the fields, or where 0, 1024
     /// and 256 at 1920x1080 scaled with the screen diagonal.
     pub fn epipolar_resolution(&self, width: u32, height: u32) -> (u32, u32) {
-        let scale = ((width as f64).hypot(height as f64)) / 1920f64.hypot(1080.0);
+        // The square root of the diagonal's ratio to 1080p's, for both
+        // counts: the samples, and with them the rays marched and the tree
+        // nodes walked, grow with the diagonal (twice the work at 4K as at
+        // 1080p, for four times the pixels), while small images get samples
+        // closer together in pixels (416 x 104 at 320x180, where linear
+        // scaling gave 168 x 64 and a sweep median FLIP of 0.0062).
+        let scale = (((width as f64).hypot(height as f64)) / 1920f64.hypot(1080.0)).sqrt();
         let auto = |base: f64, multiple: f64, lo: u32, hi: u32| {
             (((base * scale / multiple).round() * multiple) as u32).clamp(lo, hi)
         };
         let slices = if self.slices == 0 { auto(1024.0, 8.0, 64, 4096) } else { self.slices };
         let samples = if self.samples_per_slice == 0 {
-            auto(256.0, 32.0, 64, MAX_SAMPLES_PER_SLICE)
+            auto(256.0, 8.0, 64, MAX_SAMPLES_PER_SLICE)
         } else {
             self.samples_per_slice
         };
@@ -304,7 +344,8 @@ impl Quality {
 
 /// Highest camera altitude accepted. units: m
 pub const MAX_CAMERA_ALTITUDE_M: f64 = 1.0e6;
-/// Lowest camera altitude above the planet's sphere accepted. units: m
+/// Lowest camera altitude above the planet's sphere, and above the
+/// terrain, accepted. units: m
 pub const MIN_CAMERA_ALTITUDE_M: f64 = 0.5;
 
 impl Scene {
@@ -319,6 +360,23 @@ impl Scene {
         let text = std::fs::read_to_string(path)
             .map_err(|e| Error::Input { path: path.display().to_string(), message: e.to_string() })?;
         Self::from_toml(&text, &path.display().to_string())
+    }
+
+    /// An embedded scene by name (EMBEDDED_SCENES), else the scene file at
+    /// that path.
+    pub fn named_or_file(name: &str) -> Result<Scene> {
+        if let Some((_, text)) = EMBEDDED_SCENES.iter().find(|(n, _)| *n == name) {
+            return Self::from_toml(text, &format!("<embedded scene {name}>"));
+        }
+        let path = std::path::Path::new(name);
+        if !path.exists() {
+            let names: Vec<&str> = EMBEDDED_SCENES.iter().map(|(n, _)| *n).collect();
+            return Err(Error::Input {
+                path: name.to_string(),
+                message: format!("no such file, nor an embedded scene ({})", names.join(", ")),
+            });
+        }
+        Self::load(path)
     }
 
     pub fn default_scene() -> Scene {
@@ -338,8 +396,11 @@ impl Scene {
         for (axis, v) in ["x", "y", "z"].iter().zip(c.position_m) {
             check_range(&format!("camera.position_m.{axis}"), v, -1.0e7, 1.0e7)?;
         }
+        if let Some(agl) = c.agl_m {
+            check_range("camera.agl_m", agl, MIN_CAMERA_ALTITUDE_M, MAX_CAMERA_ALTITUDE_M)?;
+        }
         let alt = self.camera_altitude_m();
-        if !(MIN_CAMERA_ALTITUDE_M..=MAX_CAMERA_ALTITUDE_M).contains(&alt) {
+        if c.agl_m.is_none() && !(MIN_CAMERA_ALTITUDE_M..=MAX_CAMERA_ALTITUDE_M).contains(&alt) {
             return Err(err(
                 "camera.position_m",
                 format!("{:?} (altitude {alt:.1} m)", c.position_m),
@@ -374,6 +435,7 @@ impl Scene {
         check_range("quality.refinement_threshold", q.refinement_threshold, 1e-3, 10.0)?;
         check_range_u32("quality.far_steps", q.far_steps, 1, 1024)?;
         check_range("quality.inscatter_refinement_threshold", q.inscatter_refinement_threshold, 0.0, 10.0)?;
+        check_range("quality.pixel_refinement_threshold", q.pixel_refinement_threshold, 0.0, 10.0)?;
         let o = &self.output;
         check_range_u32("output.width", o.width, 16, 8192)?;
         check_range_u32("output.height", o.height, 16, 8192)?;
@@ -406,7 +468,18 @@ mod tests {
                 n += 1;
             }
         }
-        assert!(n >= 1, "no scenes in {}", dir.display());
+        assert!(n >= 6, "only {n} scenes in {}", dir.display());
+        // Each embedded scene is its file in scenes/, and "default" is the
+        // default scene, which an empty file also gives.
+        for (name, _) in EMBEDDED_SCENES {
+            let embedded = Scene::named_or_file(name).unwrap();
+            embedded.validate().unwrap();
+            let file = Scene::load(&dir.join(format!("{name}.toml"))).unwrap();
+            assert_eq!(embedded, file, "{name}");
+        }
+        assert_eq!(Scene::named_or_file("default").unwrap(), Scene::default_scene());
+        assert_eq!(Scene::from_toml("", "empty").unwrap(), Scene::default_scene());
+        assert!(Scene::named_or_file("no-such-scene").unwrap_err().to_string().contains("side-lit"));
     }
 
     #[test]
@@ -452,6 +525,8 @@ mod tests {
             ("atmosphere.sun_angular_radius_rad", Box::new(|s| s.atmosphere.sun_angular_radius_rad = 1.0)),
             ("camera.position_m.x", Box::new(|s| s.camera.position_m[0] = f64::NAN)),
             ("camera.position_m", Box::new(|s| s.camera.position_m[2] = -100.0)),
+            ("camera.agl_m", Box::new(|s| s.camera.agl_m = Some(0.1))),
+            ("camera.agl_m", Box::new(|s| s.camera.agl_m = Some(f64::NAN))),
             ("camera.position_m", Box::new(|s| s.camera.position_m[2] = 2.0e6)),
             ("camera.yaw_deg", Box::new(|s| s.camera.yaw_deg = 400.0)),
             ("camera.pitch_deg", Box::new(|s| s.camera.pitch_deg = 91.0)),
@@ -490,9 +565,11 @@ mod tests {
     fn epipolar_resolution_scales_with_the_screen() {
         let q = Quality::default();
         assert_eq!(q.epipolar_resolution(1920, 1080), (1024, 256));
-        assert_eq!(q.epipolar_resolution(3840, 2160), (2048, 512));
-        let (s, n) = q.epipolar_resolution(320, 180);
-        assert!(s >= 64 && s % 8 == 0 && n >= 64 && n % 32 == 0, "{s} x {n}");
+        // Twice the samples at 4K: 1024 sqrt(2) = 1448.2, 256 sqrt(2) = 362.
+        assert_eq!(q.epipolar_resolution(3840, 2160), (1448, 360));
+        let (s4, n4) = q.epipolar_resolution(3840, 2160);
+        assert!(s4 * n4 <= 2 * 1024 * 256, "{s4} x {n4}");
+        assert_eq!(q.epipolar_resolution(320, 180), (416, 104));
         let fixed = Quality { slices: 300, samples_per_slice: 100, ..Quality::default() };
         assert_eq!(fixed.epipolar_resolution(1920, 1080), (300, 100));
     }

@@ -3,8 +3,9 @@
 
 pub mod terrain;
 
+use crate::error::ParamError;
 use crate::gpu::{texture_2d, Context};
-use crate::params::{Scene, Tonemap};
+use crate::params::{Scene, Tonemap, MIN_CAMERA_ALTITUDE_M};
 use glam::{DMat4, DVec2, DVec3, DVec4};
 use std::ops::Range;
 pub use terrain::Heightfield;
@@ -53,6 +54,49 @@ pub fn perspective_infinite_reverse(fov_y: f64, aspect: f64, near: f64) -> DMat4
     )
 }
 
+/// Height of the ground under world (x, y): the terrain's surface on the
+/// tile, the planet's sphere of radius `bottom_radius` past its edge.
+/// units: m (world z)
+pub fn ground_z(hf: &Heightfield, bottom_radius: f64, x: f64, y: f64) -> f64 {
+    match hf.surface_at(x, y) {
+        Some((z, _)) => z,
+        None => (bottom_radius * bottom_radius - x * x - y * y).max(0.0).sqrt() - bottom_radius,
+    }
+}
+
+/// The camera's world position: position_m, or with `camera.agl_m` its x, y
+/// at that height above the ground.
+pub fn camera_world_position(scene: &Scene, hf: &Heightfield) -> DVec3 {
+    let [x, y, z] = scene.camera.position_m;
+    match scene.camera.agl_m {
+        Some(agl) => DVec3::new(x, y, ground_z(hf, scene.atmosphere.bottom_radius_m, x, y) + agl),
+        None => DVec3::new(x, y, z),
+    }
+}
+
+/// Refuses a camera under the ground (or within MIN_CAMERA_ALTITUDE_M of
+/// it), which would see the terrain from below or render black.
+pub fn check_camera_above_ground(scene: &Scene, hf: &Heightfield) -> Result<(), ParamError> {
+    let p = camera_world_position(scene, hf);
+    let ground = ground_z(hf, scene.atmosphere.bottom_radius_m, p.x, p.y);
+    let lowest = ground + MIN_CAMERA_ALTITUDE_M;
+    if p.z >= lowest {
+        return Ok(());
+    }
+    // With camera.agl_m the camera is at least that far above the ground,
+    // which validation keeps above the minimum; only position_m's z can fail.
+    Err(ParamError {
+        field: "camera.position_m.z".into(),
+        value: format!(
+            "{:.1} m, under the ground, which is at z = {ground:.1} m at x = {:.1}, y = {:.1}",
+            p.z, p.x, p.y
+        ),
+        allowed: format!(
+            "at least {lowest:.1} m here ({MIN_CAMERA_ALTITUDE_M} m above the ground), or a height above the ground with camera.agl_m (--camera-agl-m)"
+        ),
+    })
+}
+
 /// Everything about one frame that the CPU computes in f64: camera and light
 /// matrices, sun, terrain placement. The GPU gets it as `GpuFrame`; the CPU
 /// reference uses it directly.
@@ -88,7 +132,7 @@ impl FrameSetup {
     pub fn new(scene: &Scene, hf: &Heightfield) -> FrameSetup {
         let cam = &scene.camera;
         let (width, height) = (scene.output.width, scene.output.height);
-        let camera_position = DVec3::from_array(cam.position_m);
+        let camera_position = camera_world_position(scene, hf);
         let (right, up, forward) = camera_basis(cam.yaw_deg, cam.pitch_deg, cam.roll_deg);
         let view = DMat4::from_cols(
             DVec4::new(right.x, up.x, -forward.x, 0.0),

@@ -3,7 +3,7 @@
 //
 // Depends on: types.
 
-// EPIPOLAR_DENSITY_GAIN comes from far::epipolar (prelude).
+// EPIPOLAR_DENSITY_GAIN and EPIPOLE_MIN_W come from far::epipolar (prelude).
 
 // Kinds of epipolar samples (interpolation_source.z, written by refine.wgsl).
 const KIND_INVALID: u32 = 0u;
@@ -93,15 +93,24 @@ fn slice_ends_from_record(r: SliceRecord) -> SliceEnds {
     return SliceEnds(r.entry, r.exit, r.valid != 0u);
 }
 
+// Direction of the epipolar line through pixel q, away from the epipole:
+// q w - (x w, y w). Twin: far::epipolar::epipolar_line_direction.
+fn epipolar_line_direction(far: FarParams, q: vec2<f32>) -> vec2<f32> {
+    return q * far.epipole_w - far.epipole;
+}
+
 fn slice_ends(far: FarParams, slice: u32) -> SliceEnds {
     let exit = border_point_from_perimeter(far.screen_size,
         (f32(slice) + 0.5) / f32(far.slices) * perimeter(far.screen_size));
-    let dir = exit - far.epipole;
-    let t_entry = max(screen_ray_interval(far.screen_size, far.epipole, dir).x, 0.0);
+    // Back from the exit (t = 0) towards the epipole (t = -1 / w).
+    let dir = epipolar_line_direction(far, exit);
+    let t_near = screen_ray_interval(far.screen_size, exit, dir).x;
+    let t_epipole = select(-3.0e38, -1.0 / far.epipole_w, far.epipole_w > EPIPOLE_MIN_W);
+    let t_entry = min(max(t_near, t_epipole), 0.0);
     var ends: SliceEnds;
-    ends.entry = far.epipole + dir * t_entry;
+    ends.entry = exit + dir * t_entry;
     let length = distance(exit, ends.entry);
-    ends.valid = t_entry < 1.0 && length >= 1.0;
+    ends.valid = length >= 1.0;
     let min_length = f32(far.samples_per_slice);
     ends.exit = exit;
     if ends.valid && length < min_length {
@@ -127,12 +136,12 @@ fn sample_screen_position(far: FarParams, ends: SliceEnds, k: u32) -> vec2<f32> 
 }
 
 fn pixel_slice_coordinate(far: FarParams, pixel: vec2<f32>) -> f32 {
-    let dir = pixel - far.epipole;
-    if length(dir) < 1e-6 {
+    let dir = epipolar_line_direction(far, pixel);
+    if length(dir) < 1e-6 * far.epipole_w {
         return 0.0;
     }
-    let t_far = screen_ray_interval(far.screen_size, far.epipole, dir).y;
-    let exit = far.epipole + dir * t_far;
+    let t_far = screen_ray_interval(far.screen_size, pixel, dir).y;
+    let exit = pixel + dir * t_far;
     return perimeter_from_border_point(far.screen_size, exit) / perimeter(far.screen_size)
         * f32(far.slices) - 0.5;
 }

@@ -67,3 +67,14 @@ fn far_ray_extent(atm: AtmosphereParams, planet_center: vec3<f32>, dir: vec3<f32
     }
     return extent;
 }
+
+// Transmittance of the far level's stretch start .. end (metres) of the
+// camera ray along dir, from two optical depth table lookups
+// (get_transmittance_along_ray). Twin: reference::ray::get_far_ray_transmittance.
+fn get_far_ray_transmittance(atm: AtmosphereParams, lut: texture_2d<f32>, planet_center: vec3<f32>,
+    dir: vec3<f32>, start: f32, end: f32) -> vec3<f32> {
+    let p0 = dir * start - planet_center;
+    let r0 = length(p0);
+    let mu0 = dot(p0, dir) / r0;
+    return get_transmittance_along_ray(atm, lut, r0, mu0, max(end - start, 0.0), ray_intersects_ground(atm, r0, mu0));
+}

@@ -50,7 +50,7 @@ struct FrameParams {
 
 // Twin: params::gpu::GpuFar. The far level's per-frame setup.
 struct FarParams {
-    epipole: vec2<f32>,               // pixels, the sun's (or antisolar point's) projection
+    epipole: vec2<f32>,               // pixels times epipole_w: the sun's (or antisolar point's) projection
     screen_size: vec2<f32>,           // pixels
     slices: u32,
     samples_per_slice: u32,
@@ -63,5 +63,9 @@ struct FarParams {
     far_point_distance: f32,          // m, along the slice's exit ray, defines D_uv
     debug_view: u32,                  // 0 none, 1 epipolar, 2 tree
     inscatter_threshold: f32,         // relative in-scattering break between marched neighbours, 0 off
-    _pad0: u32,
+    epipole_w: f32,                   // homogeneous w of the epipole (x w, y w, w), unit length; 0 at infinity
+    horizon_mu_min: f32,              // cos of view zenith: pixels between these two, near the
+    horizon_mu_max: f32,              //   planet's horizon, march their own rays
+    pixel_threshold: f32,             // relative in-scattering difference of a pixel's samples that marches it, 0 off
+    _pad2: f32,
 }
