@@ -79,6 +79,7 @@ fn prelude() -> String {
         ("REFINE_WORKGROUP_SIZE", far::REFINE_WORKGROUP_SIZE),
         ("MINMAX_WORKGROUP_SIZE", far::MINMAX_WORKGROUP_SIZE),
         ("MARCH_WORKGROUP_SIZE", far::MARCH_WORKGROUP_SIZE),
+        ("LEAF_BOX_TEXELS", far::LEAF_BOX_TEXELS),
         ("MAX_WORKGROUPS_PER_DIMENSION", far::MAX_WORKGROUPS_PER_DIMENSION),
         ("MAX_TREE_LEAVES_PER_THREAD", far::MAX_TREE_LEAVES / far::MINMAX_WORKGROUP_SIZE),
         ("FAR_COUNTERS", far::FAR_COUNTERS),
@@ -89,6 +90,8 @@ fn prelude() -> String {
         ("COUNTER_SHADOW_MAP_FETCHES", far::Counter::ShadowMapFetches as u32),
         ("COUNTER_MARCH_BASE", far::Counter::MarchBase as u32),
         ("COUNTER_NEXT_MARCH_BASE", far::Counter::NextMarchBase as u32),
+        ("COUNTER_TREE_BUILD_FETCHES", far::Counter::TreeBuildFetches as u32),
+        ("COUNTER_FALLBACK_FETCHES", far::Counter::FallbackFetches as u32),
     ];
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {

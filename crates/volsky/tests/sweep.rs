@@ -26,8 +26,8 @@ fn gpu() -> Option<Context> {
     }
 }
 
-/// Lavapipe (llvmpipe, LLVM 15.0.6) measured, seed 1: median 0.0026, worst
-/// view 0.0059 (view 18, 7.5 km up into a sun 1.6 degrees high), worst p99
+/// Lavapipe (llvmpipe, LLVM 15.0.6) measured, seed 1: median 0.0025, worst
+/// view 0.0051 (view 18, 7.5 km up into a sun 1.6 degrees high), worst p99
 /// 0.028; brute force at 128 steps had a median of 0.0005.
 #[test]
 fn far_level_meets_its_goals_over_random_views() {

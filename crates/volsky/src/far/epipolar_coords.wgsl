@@ -19,6 +19,42 @@
 @group(1) @binding(2) var epipolar_coordinates: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(6) var<storage, read> slice_records: array<SliceRecord>;
 
+// A surface sample's distance along its own ray, from the four pixel
+// centres around it: view-space depth's reciprocal is affine in screen
+// space across a plane (the terrain's triangles), so it is interpolated
+// bilinearly where all four centres see the same surface (their depths
+// within SAME_SURFACE of each other); elsewhere (silhouettes) the pixel's
+// own distance `fallback` stands.
+fn surface_distance_at(pos: vec2<f32>, dir: vec3<f32>, fallback: f32) -> f32 {
+    let forward = camera_ray_direction(frame, 0.5 * far.screen_size);
+    let x = pos - 0.5;
+    let i0 = vec2<i32>(floor(x));
+    let f = x - floor(x);
+    let hi = vec2<i32>(far.screen_size) - 1;
+    var inv = array<f32, 4>(0.0, 0.0, 0.0, 0.0);
+    var lo_z = 3.0e38;
+    var hi_z = 0.0;
+    for (var c = 0; c < 4; c += 1) {
+        let p = clamp(i0 + vec2<i32>(c & 1, c >> 1), vec2<i32>(0), hi);
+        let d = textureLoad(scene_distance, vec2<u32>(p), 0).x;
+        let z = d * dot(camera_ray_direction(frame, vec2<f32>(p) + 0.5), forward);
+        if d <= 0.0 || z <= 0.0 {
+            return fallback;
+        }
+        inv[c] = 1.0 / z;
+        lo_z = min(lo_z, z);
+        hi_z = max(hi_z, z);
+    }
+    if hi_z > lo_z * (1.0 + SAME_SURFACE) {
+        return fallback;
+    }
+    let w = mix(mix(inv[0], inv[1], f.x), mix(inv[2], inv[3], f.x), f.y);
+    return 1.0 / (w * dot(dir, forward));
+}
+
+// Relative depth spread of four pixel centres on one surface.
+const SAME_SURFACE: f32 = 0.05;
+
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let k = id.x;
@@ -51,6 +87,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let on_sphere = pixel_seg.hits_ground && abs(end_distance - pixel_seg.t_end) <= 1e-4 * pixel_seg.t_end;
         if end_distance <= 0.0 || on_sphere {
             end_distance = seg.t_end;
+        } else {
+            end_distance = surface_distance_at(pos, dir, end_distance);
         }
     }
     let log_length = log(max(end_distance - start_distance, 1e-3));

@@ -1,7 +1,9 @@
-// Compute pass: every valid sample of every slice gets in-scattering and
-// transmittance, ray-marched or interpolated linearly (in screen distance
-// along the slice) between its nearest ray-marched neighbours, each first
-// carried to this sample's ray length (carry_scattering). Rust: far::Far.
+// Compute pass: every valid sample of every slice gets in-scattering,
+// ray-marched or interpolated linearly (in screen distance along the slice)
+// between its nearest ray-marched neighbours, each first carried to this
+// sample's ray length (carry_scattering), and its transmittance from the
+// optical depth table; both are stored as the unwarp's CarrySource, with
+// whether the ray ends on a surface. Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -25,7 +27,7 @@ fn sample_u(far: FarParams, k: u32) -> f32 {
     return epipolar_u_from_x(f32(k) / f32(far.samples_per_slice - 1u));
 }
 
-fn carried_inscatter(at: vec2<u32>, log_length: f32) -> vec3<f32> {
+fn neighbour_inscatter(at: vec2<u32>, log_length: f32) -> vec3<f32> {
     var s: Scattering;
     s.inscatter = textureLoad(marched_inscatter, at, 0).rgb;
     s.transmittance = textureLoad(marched_transmittance, at, 0).rgb;
@@ -59,9 +61,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         // Whether the ray ends on a surface (terrain or the planet's sphere)
         // rather than leaving the atmosphere: unwarp blends like with like.
         surface = select(1.0, 0.0, !seg.hits_ground && coords.z >= 0.9999 * seg.t_end);
-        inscatter = mix(carried_inscatter(l, coords.w), carried_inscatter(r, coords.w), w);
+        inscatter = mix(neighbour_inscatter(l, coords.w), neighbour_inscatter(r, coords.w), w);
         level = mix(textureLoad(marched_inscatter, l, 0).a, textureLoad(marched_inscatter, r, 0).a, w);
     }
-    textureStore(epipolar_inscatter, vec2<u32>(k, slice), vec4<f32>(inscatter, level));
-    textureStore(epipolar_transmittance, vec2<u32>(k, slice), vec4<f32>(transmittance, surface));
+    // Stored prepared for the unwarp, which carries each sample to every
+    // pixel around it (CarrySource).
+    let c = carry_source(Scattering(inscatter, transmittance));
+    textureStore(epipolar_inscatter, vec2<u32>(k, slice), vec4<f32>(c.per_opacity, level));
+    textureStore(epipolar_transmittance, vec2<u32>(k, slice), vec4<f32>(c.log2_transmittance, surface));
 }

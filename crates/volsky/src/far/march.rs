@@ -18,8 +18,9 @@ pub fn far_step_boundary(i: u32, steps: u32, span: f64) -> f64 {
 }
 
 /// `light_visibility(p0, p1)` is the lit fraction of the step from p0 to p1:
-/// the tree's walk (`minmax::tree_lit_fraction`) on a slice, or the point
-/// test at the step's middle for a fallback pixel.
+/// on the GPU the walk of a slice's tree (`minmax::tree_lit_fraction`), the
+/// sample's own slice or, for a fallback pixel, the nearer of the two
+/// around it.
 #[allow(clippy::too_many_arguments)]
 pub fn integrate_far(
     atm: &Atmosphere,

@@ -81,6 +81,11 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     var fetches = 0u;
     if lid.x < busy {
         var nodes: array<vec2<f32>, MAX_TREE_LEAVES_PER_THREAD>;
+        // The previous leaf's texels: consecutive leaves' footprints
+        // overlap by about half, and each texel is fetched once per run.
+        var previous: array<f32, LEAF_BOX_TEXELS>;
+        var previous_lo = vec2<i32>(1);
+        var previous_hi = vec2<i32>(0);
         for (var i = 0u; i < run; i += 1u) {
             let k = lid.x * run + i;
             let a = line.origin + line.step * f32(k);
@@ -89,14 +94,30 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
             let up = vec2<i32>(floor(max(a, b) - 0.5 + LEAF_MARGIN_TEXELS)) + 1;
             let x0 = clamp(lo, vec2<i32>(0), vec2<i32>(hi));
             let x1 = clamp(up, vec2<i32>(0), vec2<i32>(hi));
+            let width = x1.x - x0.x + 1;
+            // At most LEAF_BOX_TEXELS (tree_leaves keeps leaves short enough).
+            let cached = width * (x1.y - x0.y + 1) <= i32(LEAF_BOX_TEXELS);
+            var current: array<f32, LEAF_BOX_TEXELS>;
             var node = vec2<f32>(3.0e38, -3.0e38);
             for (var y = x0.y; y <= x1.y; y += 1) {
                 for (var x = x0.x; x <= x1.x; x += 1) {
-                    let d = textureLoad(shadow_map, vec2<i32>(x, y), 0);
+                    let p = vec2<i32>(x, y);
+                    var d: f32;
+                    if all(p >= previous_lo) && all(p <= previous_hi) {
+                        d = previous[(y - previous_lo.y) * (previous_hi.x - previous_lo.x + 1) + x - previous_lo.x];
+                    } else {
+                        d = textureLoad(shadow_map, p, 0);
+                        fetches += 1u;
+                    }
+                    if cached {
+                        current[(y - x0.y) * width + x - x0.x] = d;
+                    }
                     node = vec2<f32>(min(node.x, d), max(node.y, d));
-                    fetches += 1u;
                 }
             }
+            previous = current;
+            previous_lo = select(vec2<i32>(1), x0, cached);
+            previous_hi = select(vec2<i32>(0), x1, cached);
             nodes[i] = node;
             store_node(slice, 0u, k, node);
         }
@@ -125,4 +146,5 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
         }
     }
     atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], fetches);
+    atomicAdd(&counters[COUNTER_TREE_BUILD_FETCHES], fetches);
 }

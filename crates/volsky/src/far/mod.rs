@@ -11,9 +11,7 @@ pub mod march;
 pub mod minmax;
 
 use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{
-    bind_group, compute_pipeline, compute_pipeline_with, texture_2d, workgroups, Context, Readback, Timer,
-};
+use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Context, Readback, Timer};
 use crate::params::gpu::GpuFar;
 use crate::params::Scene;
 use crate::scene::{FrameSetup, SceneTargets};
@@ -26,11 +24,15 @@ pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
 /// within WebGPU's guaranteed 8192 texels.
 pub const MAX_TREE_LEAVES: u32 = 4096;
 pub const MARCH_WORKGROUP_SIZE: u32 = 64;
+/// Texels of the largest box of texels that one leaf's PCF footprints
+/// touch: a leaf is at most 2 sqrt(2) texels long (tree_leaves), so its box
+/// spans at most 5 texels a side.
+pub const LEAF_BOX_TEXELS: u32 = 25;
 /// WebGPU's guaranteed limit on workgroups per dispatch dimension; the
 /// fallback pass spreads larger counts over y.
 pub const MAX_WORKGROUPS_PER_DIMENSION: u32 = 65_535;
 /// Slots of the far level's counter buffer.
-pub const FAR_COUNTERS: u32 = 8;
+pub const FAR_COUNTERS: u32 = 9;
 
 /// The far level's GPU counters, by slot.
 #[derive(Debug, Clone, Copy)]
@@ -44,6 +46,10 @@ pub enum Counter {
     MarchBase = 5,
     /// Where the next batch will start (march_args.wgsl).
     NextMarchBase = 6,
+    /// Of ShadowMapFetches, those of the tree build.
+    TreeBuildFetches = 7,
+    /// Of ShadowMapFetches, those of the fallback pixels' marches.
+    FallbackFetches = 8,
 }
 
 /// Debug views of the far level (`--debug`).
@@ -141,6 +147,10 @@ pub struct SampleStats {
     pub tree_nodes_visited: u64,
     /// Shadow-map texels read: tree leaves, undecided march steps, fallbacks.
     pub shadow_map_fetches: u64,
+    /// Of those, the tree build's (every texel a leaf's PCF footprints touch).
+    pub tree_build_fetches: u64,
+    /// Of those, the fallback pixels' (4 per step inside the map).
+    pub fallback_fetches: u64,
     /// What brute force reads: pixels x steps x 4 PCF taps.
     pub brute_force_shadow_map_fetches: u64,
 }
@@ -266,7 +276,7 @@ impl Far {
             interpolate: p("interpolate"),
             unwarp: p("unwarp"),
             fallback_args: p("fallback_args"),
-            fallback: compute_pipeline_with(&ctx.device, "fallback", &[("FAR_TREE_VISIBILITY", 0.0)]),
+            fallback: p("fallback"),
             resources: None,
         }
     }
@@ -476,6 +486,7 @@ impl Far {
                 (5, r.counters.as_entire_binding()),
                 (6, r.shadow_lines.as_entire_binding()),
                 (7, tv(&r.minmax_tree)),
+                (8, r.slice_records.as_entire_binding()),
             ],
             Dispatch::Indirect(&r.fallback_args),
             timer.compute("fallback"),
@@ -596,6 +607,8 @@ impl Far {
             fallback_pixels: c[Counter::FallbackPixels as usize] as u64,
             tree_nodes_visited: c[Counter::TreeNodesVisited as usize] as u64,
             shadow_map_fetches: c[Counter::ShadowMapFetches as usize] as u64,
+            tree_build_fetches: c[Counter::TreeBuildFetches as usize] as u64,
+            fallback_fetches: c[Counter::FallbackFetches as usize] as u64,
             brute_force_shadow_map_fetches: (e.screen.x * e.screen.y) as u64 * brute_steps as u64 * 4,
         })
     }

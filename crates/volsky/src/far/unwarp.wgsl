@@ -101,7 +101,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 continue;
             }
             let inscatter_level = textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0);
-            let carried = carry_scattering(Scattering(inscatter_level.rgb, t_sample.rgb), exp(log_ratio)).inscatter;
+            let carried = carried_inscatter(CarrySource(inscatter_level.rgb, t_sample.rgb), exp(log_ratio));
             l += w * carried;
             let y = luminance(carried);
             lum_min = min(lum_min, y);

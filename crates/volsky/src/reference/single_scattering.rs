@@ -53,6 +53,28 @@ pub fn carry_scattering(s: Scattering, ratio: f64) -> Scattering {
     Scattering { inscatter, transmittance }
 }
 
+/// Twin of WGSL CarrySource: (L / (1 - T), log2 T) of a ray.
+#[derive(Debug, Clone, Copy)]
+pub struct CarrySource {
+    pub per_opacity: DVec3,
+    pub log2_transmittance: DVec3,
+}
+
+/// Twin of WGSL carry_source.
+pub fn carry_source(s: Scattering) -> CarrySource {
+    let t = s.transmittance.max(DVec3::splat(1e-6));
+    CarrySource {
+        per_opacity: s.inscatter / (DVec3::ONE - s.transmittance).max(DVec3::splat(1e-30)),
+        log2_transmittance: DVec3::new(t.x.log2(), t.y.log2(), t.z.log2()),
+    }
+}
+
+/// Twin of WGSL carried_inscatter: carry_scattering's L from a CarrySource.
+pub fn carried_inscatter(c: CarrySource, ratio: f64) -> DVec3 {
+    let l = c.log2_transmittance * ratio;
+    c.per_opacity * (DVec3::ONE - DVec3::new(l.x.exp2(), l.y.exp2(), l.z.exp2()))
+}
+
 /// `lut` supplies sun transmittance (table twin or exact integration);
 /// `light_visibility` is the entry file's visibility function.
 pub fn integrate_single_scattering(
@@ -160,6 +182,24 @@ mod tests {
         let carried = carry_scattering(exact(3_000.0), 5_000.0 / 3_000.0);
         assert!((carried.inscatter - exact(5_000.0).inscatter).abs().max_element() < 1e-12);
         assert!((carried.transmittance - exact(5_000.0).transmittance).abs().max_element() < 1e-12);
+    }
+
+    /// The prepared carry gives carry_scattering's in-scattering wherever the
+    /// ray is not nearly transparent, and L times the ratio where it is.
+    #[test]
+    fn prepared_carry_equals_carry_scattering() {
+        let l = DVec3::new(3e-3, 2e-3, 1e-3);
+        for t in [0.9, 0.5, 0.02, 1e-7] {
+            for ratio in [0.8, 1.0, 1.21] {
+                let s = Scattering { inscatter: l, transmittance: DVec3::new(t, t * 0.9, t * 0.7) };
+                let a = carried_inscatter(carry_source(s), ratio);
+                let b = carry_scattering(s, ratio).inscatter;
+                assert!(((a - b) / b).abs().max_element() < 1e-12, "T {t}, ratio {ratio}: {a} vs {b}");
+            }
+        }
+        let thin = Scattering { inscatter: l, transmittance: DVec3::splat(1.0 - 1e-6) };
+        let a = carried_inscatter(carry_source(thin), 1.5);
+        assert!(((a - l * 1.5) / (l * 1.5)).abs().max_element() < 1e-5, "{a}");
     }
 
     #[test]

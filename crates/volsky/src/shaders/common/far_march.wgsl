@@ -1,23 +1,16 @@
 // The far level's ray march (Algorithm 1, level L2): far.far_steps steps that
 // grow linearly and sum exactly to t_end - t_start,
 //   step_i = (t_end - t_start) 2 (i + 1) / (T2 (T2 + 1)),
-// each weighted by its lit fraction: for a sample on a slice (the march) the
-// walk of the slice's min-max tree over the step's whole stretch of shadow
-// map (tree_lit_fraction), so shafts are resolved at the shadow map's
-// resolution whatever the step length; for a fallback pixel, which lies on
-// no slice, the PCF at the step's middle. Shadowed steps only attenuate; the
-// march stops once the transmittance is ~0.
+// each weighted by its lit fraction: the walk of a slice's min-max tree over
+// the step's whole stretch of shadow map (tree_lit_fraction), so shafts are
+// resolved at the shadow map's resolution whatever the step length. A
+// sample on a slice walks its own slice's tree; a fallback pixel, which lies
+// between two slices, walks the nearer one's. Shadowed steps only
+// attenuate; the march stops once the transmittance is ~0.
 // Twin: far::march::integrate_far.
 //
 // Depends on: types, math, atmosphere, shadow, minmax, tree_walk, scattering, and the globals atmosphere, frame, far,
 // optical_depth_lut, shadow_map.
-
-// Which visibility the steps take: true the slice's tree (the march
-// pipelines), false the PCF (the fallback pipeline sets it). An override so
-// that neither pipeline carries the other's code: lavapipe was measured to
-// pay for an untaken branch, and on a GPU the unused side still costs
-// registers.
-override FAR_TREE_VISIBILITY: bool = true;
 
 // FAR_MIN_TRANSMITTANCE comes from far::march (prelude).
 
@@ -54,18 +47,9 @@ fn integrate_far(
         let to_p = p - frame.planet_center;
         let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
         let sigma_t = get_extinction(atmosphere, densities);
-        var visibility = 1.0;
-        if FAR_TREE_VISIBILITY {
-            let c1 = shadow_map_coords(frame, dir * t1);
-            visibility = tree_lit_fraction(slice, c0.xyz, c1.xyz, &cache, counters);
-            c0 = c1;
-        } else {
-            let c = shadow_map_coords(frame, p);
-            if c.w != 0.0 {
-                (*counters).shadow_map_fetches += 4u;
-                visibility = shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
-            }
-        }
+        let c1 = shadow_map_coords(frame, dir * t1);
+        let visibility = tree_lit_fraction(slice, c0.xyz, c1.xyz, &cache, counters);
+        c0 = c1;
         if visibility > 0.0 {
             let j = sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
                 phase_r, phase_m) * visibility;

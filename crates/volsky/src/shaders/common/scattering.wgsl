@@ -29,6 +29,28 @@ fn carry_scattering(s: Scattering, ratio: f32) -> Scattering {
     return out;
 }
 
+// A ray's result prepared once for carrying to many neighbours (the
+// unwarp carries each sample to every pixel around it): L / (1 - T), the
+// in-scattering per unit opacity, and log2 T. carried_inscatter then gives
+// carry_scattering's L with one exp2 per channel instead of a pow and a
+// division. Twins: reference::single_scattering.
+struct CarrySource {
+    per_opacity: vec3<f32>,        // W m^-2 sr^-1 nm^-1 per unit opacity
+    log2_transmittance: vec3<f32>,
+}
+
+fn carry_source(s: Scattering) -> CarrySource {
+    return CarrySource(s.inscatter / max(1.0 - s.transmittance, vec3<f32>(1e-30)),
+        log2(max(s.transmittance, vec3<f32>(1e-6))));
+}
+
+// L (1 - T^ratio) / (1 - T): carry_scattering's in-scattering. For a nearly
+// transparent ray (1 - T under 1e-4, where carry_scattering keeps L) this
+// is L times the ratio, as for a thin medium.
+fn carried_inscatter(c: CarrySource, ratio: f32) -> vec3<f32> {
+    return c.per_opacity * (1.0 - exp2(c.log2_transmittance * ratio));
+}
+
 // Sunlight scattered towards the viewer per metre at a point, before the
 // sun's visibility: E_sun T_sun (sigma_s_R P_R + sigma_s_M P_M), with the
 // point given by its offset from the planet centre and its layer densities.
