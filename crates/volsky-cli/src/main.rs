@@ -526,6 +526,10 @@ fn print_bench(r: &volsky::bench::BenchReport) {
             );
         }
     }
+    if r.scenes.iter().all(|s| s.equal_quality.is_none()) {
+        println!("equal quality: not searched (no volsky, or --equal-quality-steps empty)");
+        return;
+    }
     println!();
     println!("Equal quality: brute force's step count that reaches volsky's mean FLIP, and volsky's speed-ups over it");
     println!("| scene | volsky FLIP | brute steps | brute FLIP | volumetric speedup | frame speedup | fewer fetches | frame ceiling |");

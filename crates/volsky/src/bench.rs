@@ -205,10 +205,12 @@ pub fn run(
             log(&format!("  {:<8} FLIP {:.4}", method.name(), flip.mean));
             quality.push((flip, frame.stats.work, frame.stats.samples));
         }
+        // The equal-quality search needs volsky and step counts to try.
         let volsky_index = config.methods.iter().position(|&m| m == Method::Volsky);
+        let searched = volsky_index.filter(|_| !config.equal_quality_steps.is_empty());
         let mut tried = Vec::new();
         let mut chosen: Option<(u32, Flip, WorkCounts)> = None;
-        if let Some(v) = volsky_index {
+        if let Some(v) = searched {
             let target = quality[v].0.mean;
             for &steps in config.equal_quality_steps.iter().filter(|&&n| n < config.reference_steps) {
                 let mut s = scene.clone();
@@ -253,7 +255,7 @@ pub fn run(
                 result(m, steps, *flip, *work, *samples, t)
             })
             .collect();
-        let equal_quality = volsky_index.map(|v| {
+        let equal_quality = searched.map(|v| {
             let volsky = &methods[v];
             let brute = chosen
                 .map(|(steps, flip, work)| result(Method::Brute, steps, flip, work, None, &timings[configs.len() - 1]));
