@@ -391,8 +391,8 @@ fn cpu_exact_visibility_agrees_with_the_shadow_map() {
 /// The far level's image cases at 320x180: the sun on screen, off screen,
 /// behind the camera, a low view along the horizon, and the planet from
 /// 100 km; with the (mean, p99) FLIP bounds of volsky against converged brute
-/// force (FAR_REFERENCE_STEPS). Lavapipe measured (0.0041, 0.026), (0.0045,
-/// 0.024), (0.0017, 0.015), (0.0080, 0.046) and (0.0048, 0.022) at the
+/// force (FAR_REFERENCE_STEPS). Lavapipe measured (0.0040, 0.026), (0.0043,
+/// 0.024), (0.0016, 0.015), (0.0080, 0.046) and (0.0048, 0.022) at the
 /// defaults (416 slices of 104 samples here, refinement on in-scattering and
 /// at the pixels); the bounds are about 1.5 times the measurements before
 /// the fallback pixels took their visibility from the nearer slice's tree
@@ -441,10 +441,10 @@ fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
 ///   direction that ignored the aspect ratio, so the slices left the sun's
 ///   planes and their trees read the wrong shadow-map lines (distant haze
 ///   lost, a shaft missing). Measured before the fix (640x360): 0.110 and
-///   0.050; after, at 320x180: 0.0043 and 0.0056.
+///   0.050; after, at 320x180: 0.0041 and 0.0054.
 /// - streaks in the sky along the horizon from 14.8 km: interpolation of the
 ///   horizon's bright band across sparse slices. Before: 0.019; after:
-///   0.0051 (denser slices at this size, the band refined on in-scattering
+///   0.0050 (denser slices at this size, the band refined on in-scattering
 ///   and at the pixels, and the planet's sphere and the terrain at each
 ///   sample's own distance).
 fn defect_cases() -> Vec<(&'static str, Scene)> {
@@ -626,8 +626,8 @@ fn inscatter_refinement_adds_samples_at_shaft_edges() {
     let flip = |f: &Frame| flip_stats(&flip_map(320, 180, &rgba_to_rgb(&brute.ldr), &rgba_to_rgb(&f.ldr))).0;
     let (fa, fb) = (flip(&plain), flip(&refined));
     eprintln!("in-scattering refinement: {} -> {} marched, FLIP {fa:.4} -> {fb:.4}", a.ray_marched, b.ray_marched);
-    // Lavapipe measured 12 280 -> 36 131 marched samples and FLIP 0.0067 ->
-    // 0.0051 (24 % less) at 416 x 104 samples; the interpolation error along
+    // Lavapipe measured 12 280 -> 36 131 marched samples and FLIP 0.0066 ->
+    // 0.0050 (24 % less) at 416 x 104 samples; the interpolation error along
     // slices at shaft edges is most of what this view's error is, so ask for
     // at least 10 %.
     assert!(fb <= fa * 0.9, "FLIP {fa} -> {fb}");
@@ -663,7 +663,7 @@ fn pixel_refinement_marches_pixels_across_unresolved_edges() {
     );
     assert!(b.fallback_pixels > a.fallback_pixels, "{a:?} vs {b:?}");
     assert!(b.fallback_pixels * 5 < 320 * 180, "marches under a fifth of the pixels: {b:?}");
-    // Lavapipe measured 1849 -> 3258 fallback pixels, mean 0.0062 -> 0.0040
-    // and p99 0.0745 -> 0.0200.
+    // Lavapipe measured 1849 -> 3074 fallback pixels, mean 0.0074 -> 0.0041
+    // and p99 0.1066 -> 0.0212.
     assert!(pb <= 0.6 * pa && mb < ma, "FLIP mean {ma} -> {mb}, p99 {pa} -> {pb}");
 }

@@ -2,12 +2,16 @@
 // and, on each, the two samples around its projection; it blends their
 // in-scattering with bilinear weights times a bilateral weight on the rays'
 // lengths in the atmosphere (log ratio, zero beyond twice the refinement
-// threshold), each sample first carried to the pixel's length
-// (carry_scattering). Shadows do not change transmittance, so the pixel's
-// own comes exact from the optical depth table (get_transmittance_along_ray)
-// rather than from its neighbours. A pixel left with too little weight
-// (MIN_TOTAL_WEIGHT) goes on the fallback list (counted), and the fallback
-// pass ray-marches it on its own. Rust: far::Far.
+// threshold), skipping samples whose ray ends otherwise (sky against
+// surface), each sample first carried to the pixel's ray: on surfaces as
+// along a homogeneous ray (carried_inscatter), in the sky at equal
+// in-scattering per unit opacity. Shadows do not change transmittance, so
+// the pixel's own comes exact from the optical depth table
+// (get_far_ray_transmittance) rather than from its neighbours. A pixel goes
+// on the fallback list (counted), which the fallback pass ray-marches, when
+// it is left with too little weight (MIN_TOTAL_WEIGHT), lies in the band
+// along the planet's horizon, or its samples disagree (far.pixel_threshold).
+// Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -101,7 +105,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
                 continue;
             }
             let inscatter_level = textureLoad(epipolar_inscatter, vec2<u32>(k, slice), 0);
-            let carried = carried_inscatter(CarrySource(inscatter_level.rgb, t_sample.rgb), exp(log_ratio));
+            // A sky sample keeps its in-scattering per unit opacity and takes
+            // the pixel's own (exact) opacity: the sky's steep parts, such as
+            // the band along the horizon, come with the opacity. On surfaces
+            // the homogeneous carry did better: 1080p default view 0.00259
+            // with it, 0.00303 with the opacity carry everywhere; this split
+            // measured 0.00256 there, and on the 320x180 sweep (seed 1) a
+            // median of 0.0023 against 0.0025.
+            let carried = select(carried_inscatter(CarrySource(inscatter_level.rgb, t_sample.rgb), exp(log_ratio)),
+                inscatter_level.rgb * (1.0 - t_pixel), pixel_surface == 0.0);
             l += w * carried;
             let y = luminance(carried);
             lum_min = min(lum_min, y);
