@@ -11,6 +11,10 @@ use volsky::composite::{image_io, metrics};
 use volsky::params::check_range;
 use volsky::reference::atmosphere::{
     compute_optical_depth_to_top_atmosphere_boundary, transmittance_from_optical_depth, ExactTransmittance,
+    OpticalDepthTable,
+};
+use volsky::reference::multiple_scattering::{
+    AtmosphereTables, SkyTable, MULTIPLE_SCATTERING_LUT_SIZE, SKY_IRRADIANCE_LUT_SIZE,
 };
 use volsky::reference::ray::get_ray_segment;
 use volsky::reference::single_scattering::integrate_single_scattering;
@@ -135,6 +139,9 @@ struct RenderArgs {
     /// Camera heading (clockwise from north), degrees.
     #[arg(long, allow_negative_numbers = true)]
     camera_yaw_deg: Option<f64>,
+    /// Single scattering alone (atmosphere.multiple_scattering = false).
+    #[arg(long)]
+    single_scattering: bool,
     /// Camera pitch above the horizontal, degrees.
     #[arg(long, allow_negative_numbers = true)]
     camera_pitch_deg: Option<f64>,
@@ -197,12 +204,25 @@ enum ProbeCommand {
         /// View azimuth measured from the sun's azimuth, degrees.
         #[arg(long, allow_negative_numbers = true)]
         view_azimuth_deg: f64,
-        /// Single scattering only (the only order implemented so far).
+        /// Single scattering alone; without it, single plus multiple scattering.
         #[arg(long)]
         single_scattering: bool,
         /// Ray-march steps.
         #[arg(long, default_value_t = 256)]
         steps: u32,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Irradiance on a horizontal surface from the sun and from the sky,
+    /// W m^-2 nm^-1: the GPU's tables against the CPU twin's.
+    Irradiance {
+        /// Altitude above the ground, metres.
+        #[arg(long, allow_negative_numbers = true)]
+        altitude_m: f64,
+        /// Sun zenith angle, degrees (90 is on the horizon).
+        #[arg(long, allow_negative_numbers = true)]
+        sun_zenith_deg: f64,
         /// Print one JSON object instead of text.
         #[arg(long)]
         json: bool,
@@ -282,6 +302,9 @@ fn render(args: RenderArgs) -> Result<(), Error> {
     }
     if let Some(y) = args.camera_yaw_deg {
         scene.camera.yaw_deg = y;
+    }
+    if args.single_scattering {
+        scene.atmosphere.multiple_scattering = false;
     }
     if let Some(p) = args.camera_pitch_deg {
         scene.camera.pitch_deg = p;
@@ -384,10 +407,11 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
             sun_zenith_deg,
             view_zenith_deg,
             view_azimuth_deg,
-            single_scattering: _,
+            single_scattering,
             steps,
             json,
         } => {
+            let atm = volsky::params::Atmosphere { multiple_scattering: !single_scattering, ..atm };
             check_range("--altitude-m", altitude_m, 0.0, 1.0e6)?;
             check_range("--sun-zenith-deg", sun_zenith_deg, 0.0, 180.0)?;
             check_range("--view-zenith-deg", view_zenith_deg, 0.0, 180.0)?;
@@ -402,10 +426,20 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
             let dir = glam::DVec3::new(vz.sin() * va.sin(), vz.sin() * va.cos(), vz.cos());
             let sun = glam::DVec3::new(0.0, sz.sin(), sz.cos());
             let seg = get_ray_segment(&atm, planet_center, glam::DVec3::ZERO, dir);
+            // Single scattering against direct integration of the sun's
+            // transmittance; with multiple scattering, against the CPU twins
+            // of all three tables.
             let exact = ExactTransmittance { steps: 1000 };
+            let tables;
+            let lut: &dyn volsky::reference::atmosphere::SunTransmittance = if single_scattering {
+                &exact
+            } else {
+                tables = AtmosphereTables::build(&atm);
+                &tables
+            };
             let s = integrate_single_scattering(
                 &atm,
-                &exact,
+                lut,
                 planet_center,
                 sun,
                 glam::DVec3::ZERO,
@@ -421,8 +455,53 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
                 s.inscatter.to_array(),
                 "W m^-2 sr^-1 nm^-1",
                 json,
-                json!({ "scattering": "single", "steps": steps }),
+                json!({ "scattering": if single_scattering { "single" } else { "single+multiple" }, "steps": steps }),
             );
+        }
+        ProbeCommand::Irradiance { altitude_m, sun_zenith_deg, json } => {
+            check_range("--altitude-m", altitude_m, 0.0, thickness)?;
+            check_range("--sun-zenith-deg", sun_zenith_deg, 0.0, 180.0)?;
+            let ctx = Context::new()?;
+            let probe = volsky::probe::Probe::new(&ctx, &atm)?;
+            // The GPU's tables, read back and looked up by the CPU twin of the
+            // lookup; the CPU's built by the twins of the passes.
+            let (ms, irradiance) = probe.sky_luts().read(&ctx)?;
+            let gpu = AtmosphereTables {
+                optical_depth: OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into())?),
+                multiple_scattering: SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, &ms),
+                sky_irradiance: SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, &irradiance),
+            };
+            let cpu = AtmosphereTables::build(&atm);
+            let (r, mu_s) = (atm.bottom_radius_m + altitude_m, sun_zenith_deg.to_radians().cos());
+            use volsky::reference::atmosphere::SunTransmittance;
+            let direct = |t: &AtmosphereTables| {
+                (glam::DVec3::from_array(atm.solar_irradiance)
+                    * t.get_transmittance_to_sun(&atm, r, mu_s)
+                    * mu_s.max(0.0))
+                .to_array()
+            };
+            let sky = |t: &AtmosphereTables| t.get_sky_irradiance(&atm, r, mu_s).to_array();
+            if json {
+                println!(
+                    "{}",
+                    json!({
+                        "wavelengths_nm": [680, 550, 440],
+                        "units": "W m^-2 nm^-1",
+                        "direct": { "gpu": direct(&gpu), "cpu": direct(&cpu) },
+                        "sky": { "gpu": sky(&gpu), "cpu": sky(&cpu) },
+                    })
+                );
+            } else {
+                print_rgb(
+                    "direct irradiance (horizontal)",
+                    direct(&gpu),
+                    direct(&cpu),
+                    "W m^-2 nm^-1",
+                    false,
+                    json!({}),
+                );
+                print_rgb("sky irradiance (horizontal)", sky(&gpu), sky(&cpu), "W m^-2 nm^-1", false, json!({}));
+            }
         }
     }
     Ok(())

@@ -2,7 +2,7 @@
 //! composite, readback. `Renderer` keeps the state that survives frames
 //! (pipelines, the optical depth table, terrain, targets).
 
-use crate::atmosphere::OpticalDepthLut;
+use crate::atmosphere::{OpticalDepthLut, SkyLuts};
 use crate::baselines::brute::Brute;
 use crate::composite::{Composite, OutputTargets};
 use crate::error::{Error, ParamError, Result};
@@ -48,6 +48,8 @@ pub struct FrameBindings<'a> {
     pub optical_depth_lut: &'a wgpu::TextureView,
     pub shadow_map: &'a wgpu::TextureView,
     pub terrain_heights: &'a wgpu::Buffer,
+    pub multiple_scattering_lut: &'a wgpu::TextureView,
+    pub sky_irradiance_lut: &'a wgpu::TextureView,
 }
 
 impl FrameBindings<'_> {
@@ -68,6 +70,8 @@ impl FrameBindings<'_> {
                     2 => wgpu::BindingResource::TextureView(self.optical_depth_lut),
                     3 => wgpu::BindingResource::TextureView(self.shadow_map),
                     4 => self.terrain_heights.as_entire_binding(),
+                    5 => wgpu::BindingResource::TextureView(self.multiple_scattering_lut),
+                    6 => wgpu::BindingResource::TextureView(self.sky_irradiance_lut),
                     _ => panic!("group 0 has no binding {b}"),
                 };
                 (b, resource)
@@ -162,6 +166,7 @@ pub struct Frame {
 pub struct Renderer {
     ctx: Context,
     lut: OpticalDepthLut,
+    sky_luts: SkyLuts,
     lut_atmosphere: Option<Atmosphere>,
     scene_pass: ScenePass,
     brute: Brute,
@@ -187,6 +192,7 @@ impl Renderer {
         Self {
             ctx: ctx.clone(),
             lut: OpticalDepthLut::new(ctx),
+            sky_luts: SkyLuts::new(ctx),
             lut_atmosphere: None,
             scene_pass: ScenePass::new(ctx),
             brute: Brute::new(ctx),
@@ -195,7 +201,7 @@ impl Renderer {
             terrain: None,
             shadow_map: None,
             targets: None,
-            timer: Timer::new(ctx, 16),
+            timer: Timer::new(ctx, 32),
             last: None,
         }
     }
@@ -223,6 +229,8 @@ impl Renderer {
             optical_depth_lut: &self.lut.view,
             shadow_map: &self.shadow_map.as_ref().expect("a frame was rendered").view,
             terrain_heights: &terrain.buffer,
+            multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
+            sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
         };
         self.far.check_tree(&self.ctx, &bindings)
     }
@@ -317,6 +325,8 @@ impl Renderer {
             optical_depth_lut: &self.lut.view,
             shadow_map: &shadow_map.view,
             terrain_heights: &terrain.buffer,
+            multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
+            sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
         };
 
         let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
@@ -324,6 +334,7 @@ impl Renderer {
         // 1. Tables, when the atmosphere changed.
         if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {
             self.lut.encode(&ctx, &mut encoder, &atmosphere, self.timer.compute("optical_depth_lut"));
+            self.sky_luts.encode(&ctx, &mut encoder, &atmosphere, &self.lut.view, Some(&mut self.timer));
             self.lut_atmosphere = Some(scene.atmosphere.clone());
         }
         // 2. Sun shadow map.

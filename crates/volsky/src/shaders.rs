@@ -3,7 +3,11 @@
 //! size and count and injects them as WGSL `const`s in a prelude, so no
 //! literal appears twice.
 
-use crate::atmosphere::{OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH};
+use crate::atmosphere::{
+    MULTIPLE_SCATTERING_LUT_HEIGHT, MULTIPLE_SCATTERING_LUT_WIDTH, MULTIPLE_SCATTERING_RINGS,
+    MULTIPLE_SCATTERING_STEPS, OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH,
+    SKY_IRRADIANCE_LUT_HEIGHT, SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_RINGS, SKY_IRRADIANCE_STEPS,
+};
 use crate::far;
 use crate::probe::PROBE_OUTPUTS;
 
@@ -29,11 +33,14 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::far_march", include_str!("shaders/common/far_march.wgsl")),
     ("common::marked_sample", include_str!("shaders/common/marked_sample.wgsl")),
     ("common::sample_source", include_str!("shaders/common/sample_source.wgsl")),
+    ("common::multiple_scattering", include_str!("shaders/common/multiple_scattering.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.
 pub const ENTRIES: &[(&str, &str)] = &[
     ("optical_depth_lut", include_str!("atmosphere/optical_depth_lut.wgsl")),
+    ("multiple_scattering_lut", include_str!("atmosphere/multiple_scattering_lut.wgsl")),
+    ("sky_irradiance_lut", include_str!("atmosphere/sky_irradiance_lut.wgsl")),
     ("shadow_map", include_str!("scene/shadow_map.wgsl")),
     ("scene_pass", include_str!("scene/scene_pass.wgsl")),
     ("brute", include_str!("baselines/brute.wgsl")),
@@ -72,6 +79,14 @@ fn prelude() -> String {
         ("OPTICAL_DEPTH_LUT_WIDTH", OPTICAL_DEPTH_LUT_WIDTH),
         ("OPTICAL_DEPTH_LUT_HEIGHT", OPTICAL_DEPTH_LUT_HEIGHT),
         ("OPTICAL_DEPTH_LUT_STEPS", OPTICAL_DEPTH_LUT_STEPS),
+        ("MULTIPLE_SCATTERING_LUT_WIDTH", MULTIPLE_SCATTERING_LUT_WIDTH),
+        ("MULTIPLE_SCATTERING_LUT_HEIGHT", MULTIPLE_SCATTERING_LUT_HEIGHT),
+        ("MULTIPLE_SCATTERING_RINGS", MULTIPLE_SCATTERING_RINGS),
+        ("MULTIPLE_SCATTERING_STEPS", MULTIPLE_SCATTERING_STEPS),
+        ("SKY_IRRADIANCE_LUT_WIDTH", SKY_IRRADIANCE_LUT_WIDTH),
+        ("SKY_IRRADIANCE_LUT_HEIGHT", SKY_IRRADIANCE_LUT_HEIGHT),
+        ("SKY_IRRADIANCE_RINGS", SKY_IRRADIANCE_RINGS),
+        ("SKY_IRRADIANCE_STEPS", SKY_IRRADIANCE_STEPS),
         ("WORKGROUP_SIZE_X", WORKGROUP_SIZE.0),
         ("WORKGROUP_SIZE_Y", WORKGROUP_SIZE.1),
         ("PROBE_OUTPUTS", PROBE_OUTPUTS as u32),

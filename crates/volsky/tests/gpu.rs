@@ -10,6 +10,9 @@ use volsky::params::{Atmosphere, Scene};
 use volsky::probe::{Probe, PROBE_OUTPUTS};
 use volsky::reference::atmosphere::{self as ra, OpticalDepthTable};
 use volsky::reference::math::safe_sqrt;
+use volsky::reference::multiple_scattering::{
+    AtmosphereTables, SkyTable, MULTIPLE_SCATTERING_LUT_SIZE, SKY_IRRADIANCE_LUT_SIZE,
+};
 use volsky::reference::render::{render as reference_render, Visibility};
 use volsky::reference::shadow::ShadowMapData;
 use volsky::scene::Heightfield;
@@ -71,11 +74,22 @@ fn write_report(
 
 /// Renders `scene` by brute force on the GPU, reading the shadow map back,
 /// and returns what the CPU reference needs to render the same view.
-fn render_for_reference(renderer: &mut Renderer, scene: &Scene) -> (Frame, Heightfield, OpticalDepthTable) {
+fn render_for_reference(renderer: &mut Renderer, scene: &Scene) -> (Frame, Heightfield, AtmosphereTables) {
     let options = RenderOptions { read_shadow_map: true, ..Default::default() };
     let frame = renderer.render(scene, Method::Brute, &options).unwrap();
     let hf = renderer.heightfield().unwrap().clone();
-    (frame, hf, OpticalDepthTable::build(&scene.atmosphere))
+    (frame, hf, AtmosphereTables::build(&scene.atmosphere))
+}
+
+/// The tables the GPU built for `probe`'s atmosphere, read back: the CPU
+/// twins then look up exactly what the GPU does.
+fn gpu_tables(ctx: &Context, probe: &Probe, atm: &Atmosphere) -> AtmosphereTables {
+    let (ms, irradiance) = probe.sky_luts().read(ctx).unwrap();
+    AtmosphereTables {
+        optical_depth: OpticalDepthTable::from_gpu(&probe.lut().build_and_read(ctx, &atm.into()).unwrap()),
+        multiple_scattering: SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, &ms),
+        sky_irradiance: SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, &irradiance),
+    }
 }
 
 fn shadow_map_of<'a>(frame: &'a Frame, scene: &Scene) -> ShadowMapData<'a> {
@@ -106,6 +120,74 @@ fn gpu_optical_depth_table_matches_direct_integration() {
         for k in 0..3 {
             let (a, b) = (-tau_g[k].ln(), -tau_c[k].ln());
             assert!((a - b).abs() <= 1e-3 * b + 1e-5, "{g} vs {c}: optical depth {a} vs {b}");
+        }
+    }
+}
+
+/// The multiple-scattering and sky irradiance tables the GPU builds are
+/// their CPU twins' (built from the GPU's optical depth table) to f32
+/// precision: 64 directions x 20 steps per texel, and 64 x 24 for the
+/// irradiance, summed in f32.
+#[test]
+fn gpu_sky_tables_match_their_cpu_twins() {
+    use volsky::reference::multiple_scattering::{
+        build_multiple_scattering_table, build_sky_irradiance_table, SkyTable, MULTIPLE_SCATTERING_LUT_SIZE,
+        SKY_IRRADIANCE_LUT_SIZE,
+    };
+    let Some(ctx) = gpu() else { return };
+    for atm in [Atmosphere::default(), Atmosphere { ground_albedo: 0.8, mie_g: 0.5, ..Atmosphere::default() }] {
+        let probe = Probe::new(&ctx, &atm).unwrap();
+        let table = OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
+        let (ms, irradiance) = probe.sky_luts().read(&ctx).unwrap();
+        let gpu_ms = SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, &ms);
+        let gpu_irradiance = SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, &irradiance);
+        let cpu_ms = build_multiple_scattering_table(&atm, &table);
+        let cpu_irradiance = build_sky_irradiance_table(&atm, &table, &cpu_ms);
+        for (name, g, c) in
+            [("multiple scattering", &gpu_ms, &cpu_ms), ("sky irradiance", &gpu_irradiance, &cpu_irradiance)]
+        {
+            let peak = c.texels.iter().map(|t| t.max_element()).fold(0.0, f64::max);
+            assert!(peak > 0.0 && peak.is_finite(), "{name}: peak {peak}");
+            let mut worst: f64 = 0.0;
+            for (i, (a, b)) in g.texels.iter().zip(&c.texels).enumerate() {
+                for k in 0..3 {
+                    let e = (a[k] - b[k]).abs() / (b[k].abs() + 1e-4 * peak);
+                    assert!(e <= 2e-3, "{name} texel {i}, channel {k}: GPU {} CPU {} ({e})", a[k], b[k]);
+                    worst = worst.max(e);
+                }
+            }
+            eprintln!("{name} (g {}, albedo {}): worst relative difference {worst:.2e}", atm.mie_g, atm.ground_albedo);
+        }
+    }
+}
+
+/// Twilight, where light scattered twice or more is nearly all there is:
+/// the zenith sky 200 m up with the sun 2, 4 and 6 degrees below the
+/// horizon is non-zero, finite and falls as the sun sinks, and multiple
+/// scattering adds to single scattering at every sun angle from noon down.
+#[test]
+fn twilight_zenith_sky_is_lit_and_falls_with_the_sun() {
+    let Some(ctx) = gpu() else { return };
+    let zenith_sky = |atm: &Atmosphere, sun_elevation_deg: f64| -> [f32; 3] {
+        let probe = Probe::new(&ctx, atm).unwrap();
+        let sun_zenith = (90.0 - sun_elevation_deg).to_radians() as f32;
+        probe.sky(&[[200.0, 0.0, 0.0, sun_zenith]], 256).unwrap()[0]
+    };
+    let multiple = Atmosphere::default();
+    let single = Atmosphere { multiple_scattering: false, ..Atmosphere::default() };
+    let mut last = [f32::INFINITY; 3];
+    for elevation in [-2.0, -4.0, -6.0] {
+        let l = zenith_sky(&multiple, elevation);
+        for k in 0..3 {
+            assert!(l[k].is_finite() && l[k] > 0.0, "sun {elevation} deg: {l:?}");
+            assert!(l[k] < last[k], "sun {elevation} deg: {l:?} not below {last:?}");
+        }
+        last = l;
+    }
+    for elevation in [60.0, 20.0, 5.0, 1.0, -2.0] {
+        let (m, s) = (zenith_sky(&multiple, elevation), zenith_sky(&single, elevation));
+        for k in 0..3 {
+            assert!(m[k] > s[k], "sun {elevation} deg, channel {k}: multiple {m:?} single {s:?}");
         }
     }
 }
@@ -179,13 +261,14 @@ fn shared_wgsl_functions_match_their_rust_twins() {
     }
 }
 
-/// The GPU sky integral against its CPU twin with the same table and steps.
+/// The GPU sky integral (single and multiple scattering) against its CPU
+/// twin with the same tables and steps.
 #[test]
 fn gpu_sky_matches_cpu_twin() {
     let Some(ctx) = gpu() else { return };
     let atm = Atmosphere::default();
     let probe = Probe::new(&ctx, &atm).unwrap();
-    let table = OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
+    let table = gpu_tables(&ctx, &probe, &atm);
     let steps = 128;
     let mut rays = Vec::new();
     for &h in &[2.0f64, 1_500.0, 12_000.0, 80_000.0] {
@@ -315,10 +398,16 @@ fn pictures_have_the_expected_look() {
     sunset.camera.pitch_deg = 1.0;
     sunset.camera.yaw_deg = sunset.sun.azimuth_deg + 25.0;
     let f = renderer.render(&sunset, Method::Brute, &RenderOptions::default()).unwrap();
-    // Just above the horizon, beside the sun.
+    // Just above the horizon, beside the sun: the lowest row whose ray
+    // meets neither the terrain nor the planet (the terrain is no longer
+    // black at sunset: the sky lights it).
+    let hf = renderer.heightfield().unwrap().clone();
     let horizon_row = (0..90).rev().find(|&y| {
-        let p = pixel(&f, 20, y);
-        p[0] > 0.0 && f.setup.camera_ray_direction(DVec2::new(20.5, y as f64 + 0.5)).z > 0.01
+        let dir = f.setup.camera_ray_direction(DVec2::new(20.5, y as f64 + 0.5));
+        let seg = volsky::reference::ray::get_ray_segment(&sunset.atmosphere, f.setup.planet_center, DVec3::ZERO, dir);
+        dir.z > 0.01
+            && !seg.hits_ground
+            && hf.intersect_ray(f.setup.camera_position, dir, volsky::scene::CAMERA_NEAR_M, f64::INFINITY).is_none()
     });
     let p = pixel(&f, 20, horizon_row.expect("a sky row"));
     assert!(p[0] > p[1] && p[1] > p[2], "sunset horizon is red-orange: {p:?}");
@@ -346,10 +435,21 @@ fn stats_name_the_passes_when_timestamps_exist() {
     assert!(f.stats.total_ms > 0.0);
     if ctx.timestamps {
         let names: Vec<&str> = f.stats.passes.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, ["optical_depth_lut", "shadow_map", "scene", "brute", "composite"]);
-        // The table is cached: the second frame does not rebuild it.
+        assert_eq!(
+            names,
+            [
+                "optical_depth_lut",
+                "multiple_scattering_lut",
+                "sky_irradiance_lut",
+                "shadow_map",
+                "scene",
+                "brute",
+                "composite"
+            ]
+        );
+        // The tables are cached: the second frame does not rebuild them.
         let g = renderer.render(&small_scene(160, 90), Method::Brute, &RenderOptions::default()).unwrap();
-        assert!(!g.stats.passes.iter().any(|(n, _)| n == "optical_depth_lut"));
+        assert!(!g.stats.passes.iter().any(|(n, _)| n.ends_with("_lut")));
     }
 }
 

@@ -46,7 +46,7 @@ impl Brute {
         }
         let counts = self.counts.as_ref().expect("counts were just made");
         let frame_group =
-            frame_bindings.group(ctx, "brute frame", &self.pipeline.get_bind_group_layout(0), &[0, 1, 2, 3]);
+            frame_bindings.group(ctx, "brute frame", &self.pipeline.get_bind_group_layout(0), &[0, 1, 2, 3, 5]);
         let group = crate::gpu::bind_group(
             &ctx.device,
             "brute",

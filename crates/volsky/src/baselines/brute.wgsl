@@ -12,6 +12,7 @@
 #import common::shadow
 #import common::ray
 #import common::scattering
+#import common::multiple_scattering
 #import common::single_scattering
 
 @group(1) @binding(0) var scene_distance: texture_2d<f32>;
@@ -48,7 +49,7 @@ fn main(
         if surface > 0.0 {
             t_end = surface;
         }
-        let s = integrate_single_scattering(atmosphere, optical_depth_lut, frame.planet_center,
+        let s = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut, frame.planet_center,
             frame.sun_direction, vec3<f32>(0.0), dir, seg.t_start, t_end, frame.steps);
         textureStore(inscatter, id.xy, vec4<f32>(s.inscatter, 1.0));
         textureStore(transmittance, id.xy, vec4<f32>(s.transmittance, 1.0));

@@ -20,6 +20,7 @@
 #import common::minmax
 #import common::tree_walk
 #import common::scattering
+#import common::multiple_scattering
 #import common::far_march
 
 @group(1) @binding(0) var<uniform> far: FarParams;

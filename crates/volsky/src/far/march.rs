@@ -4,6 +4,7 @@ use crate::params::Atmosphere;
 use crate::reference::atmosphere::{
     get_extinction, get_layer_densities, mie_phase_function, rayleigh_phase_function, SunTransmittance,
 };
+use crate::reference::multiple_scattering::multiple_scattering_in_scattering;
 use crate::reference::single_scattering::{segment_integral, sun_in_scattering, Scattering};
 use glam::DVec3;
 
@@ -49,10 +50,11 @@ pub fn integrate_far(
         let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
         let visibility = light_visibility(dir * t0, dir * t1);
+        let mut j = multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction);
         if visibility > 0.0 {
-            let j = sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * visibility;
-            result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+            j += sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * visibility;
         }
+        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         let x = -sigma_t * dt;
         result.transmittance *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
         if result.transmittance.max_element() < FAR_MIN_TRANSMITTANCE {

@@ -13,6 +13,7 @@
 #import common::minmax
 #import common::tree_walk
 #import common::scattering
+#import common::multiple_scattering
 #import common::far_march
 #import common::marked_sample
 

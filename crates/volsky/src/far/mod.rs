@@ -403,7 +403,7 @@ impl Far {
                 frame_bindings,
                 batch,
                 &self.march,
-                &[0, 1, 2, 3],
+                &[0, 1, 2, 3, 5],
                 &[
                     (0, far.as_entire_binding()),
                     (1, tv(&r.epipolar_coordinates)),
@@ -476,7 +476,7 @@ impl Far {
             frame_bindings,
             "fallback",
             &self.fallback,
-            &[0, 1, 2, 3],
+            &[0, 1, 2, 3, 5],
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),

@@ -28,7 +28,12 @@ pub struct GpuAtmosphere {
     pub ozone_center_altitude: f32,
     pub ozone_half_width: f32,
     pub sun_angular_radius: f32,
+    pub ground_albedo: f32,
+    /// 1 with multiple scattering, 0 without.
+    pub multiple_scattering: f32,
     pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
 }
 
 impl From<&Atmosphere> for GpuAtmosphere {
@@ -47,7 +52,11 @@ impl From<&Atmosphere> for GpuAtmosphere {
             ozone_center_altitude: a.ozone_center_altitude_m as f32,
             ozone_half_width: a.ozone_half_width_m as f32,
             sun_angular_radius: a.sun_angular_radius_rad as f32,
+            ground_albedo: a.ground_albedo as f32,
+            multiple_scattering: if a.multiple_scattering { 1.0 } else { 0.0 },
             _pad0: 0.0,
+            _pad1: 0.0,
+            _pad2: 0.0,
         }
     }
 }
@@ -174,7 +183,8 @@ mod tests {
     fn gpu_atmosphere_matches_wgsl() {
         let rust = fields!(GpuAtmosphere; rayleigh_scattering, bottom_radius, mie_scattering,
             top_radius, mie_extinction, rayleigh_scale_height, ozone_absorption, mie_scale_height,
-            solar_irradiance, mie_g, ozone_center_altitude, ozone_half_width, sun_angular_radius, _pad0);
+            solar_irradiance, mie_g, ozone_center_altitude, ozone_half_width, sun_angular_radius, ground_albedo,
+            multiple_scattering, _pad0, _pad1, _pad2);
         assert_layout("brute", "AtmosphereParams", rust, size_of::<GpuAtmosphere>());
     }
 

@@ -57,6 +57,12 @@ pub struct Atmosphere {
     pub solar_irradiance: [f64; 3],
     /// Angular radius of the sun disk. units: rad
     pub sun_angular_radius_rad: f64,
+    /// Lambertian albedo of the ground (the planet's sphere) for light that
+    /// the multiple-scattering table bounces off it. units: 1
+    pub ground_albedo: f64,
+    /// Light scattered twice or more (Hillaire 2020's table) on top of
+    /// single scattering; false gives single scattering alone.
+    pub multiple_scattering: bool,
 }
 
 impl Default for Atmosphere {
@@ -75,6 +81,8 @@ impl Default for Atmosphere {
             ozone_half_width_m: 15_000.0,
             solar_irradiance: [1.474, 1.8504, 1.91198],
             sun_angular_radius_rad: 0.004675,
+            ground_albedo: 0.1,
+            multiple_scattering: true,
         }
     }
 }
@@ -311,6 +319,7 @@ impl Atmosphere {
         check_range("atmosphere.ozone_half_width_m", self.ozone_half_width_m, 1.0, 1.0e5)?;
         check_rgb("atmosphere.solar_irradiance", self.solar_irradiance, 0.0, 1.0e3)?;
         check_range("atmosphere.sun_angular_radius_rad", self.sun_angular_radius_rad, 1.0e-4, 0.1)?;
+        check_range("atmosphere.ground_albedo", self.ground_albedo, 0.0, 1.0)?;
         Ok(())
     }
 }
@@ -523,6 +532,7 @@ mod tests {
             ("atmosphere.ozone_half_width_m", Box::new(|s| s.atmosphere.ozone_half_width_m = 0.0)),
             ("atmosphere.solar_irradiance.b", Box::new(|s| s.atmosphere.solar_irradiance[2] = -2.0)),
             ("atmosphere.sun_angular_radius_rad", Box::new(|s| s.atmosphere.sun_angular_radius_rad = 1.0)),
+            ("atmosphere.ground_albedo", Box::new(|s| s.atmosphere.ground_albedo = 1.5)),
             ("camera.position_m.x", Box::new(|s| s.camera.position_m[0] = f64::NAN)),
             ("camera.position_m", Box::new(|s| s.camera.position_m[2] = -100.0)),
             ("camera.agl_m", Box::new(|s| s.camera.agl_m = Some(0.1))),

@@ -1,7 +1,7 @@
 //! GPU probes: tiny compute passes that evaluate shared WGSL functions at
 //! given inputs, for the probe tests and `volsky probe`.
 
-use crate::atmosphere::OpticalDepthLut;
+use crate::atmosphere::{OpticalDepthLut, SkyLuts};
 use crate::error::Result;
 use crate::gpu::{bind_group, compute_pipeline, Context};
 use crate::params::gpu::{GpuAtmosphere, GpuFrame};
@@ -21,6 +21,7 @@ pub struct Probe {
     ctx: Context,
     atmosphere: wgpu::Buffer,
     lut: OpticalDepthLut,
+    sky_luts: SkyLuts,
     functions: wgpu::ComputePipeline,
     sky: wgpu::ComputePipeline,
 }
@@ -33,11 +34,14 @@ impl Probe {
         let lut = OpticalDepthLut::new(ctx);
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         lut.encode(ctx, &mut encoder, &atmosphere, None);
+        let sky_luts = SkyLuts::new(ctx);
+        sky_luts.encode(ctx, &mut encoder, &atmosphere, &lut.view, None);
         ctx.queue.submit([encoder.finish()]);
         Ok(Self {
             ctx: ctx.clone(),
             atmosphere,
             lut,
+            sky_luts,
             functions: compute_pipeline(&ctx.device, "probe_functions"),
             sky: compute_pipeline(&ctx.device, "probe_sky"),
         })
@@ -45,6 +49,11 @@ impl Probe {
 
     pub fn lut(&self) -> &OpticalDepthLut {
         &self.lut
+    }
+
+    /// The multiple-scattering and sky irradiance tables of the atmosphere.
+    pub fn sky_luts(&self) -> &SkyLuts {
+        &self.sky_luts
     }
 
     fn run(
@@ -115,6 +124,7 @@ impl Probe {
                 (0, self.atmosphere.as_entire_binding()),
                 (1, frame.as_entire_binding()),
                 (2, wgpu::BindingResource::TextureView(&self.lut.view)),
+                (5, wgpu::BindingResource::TextureView(&self.sky_luts.multiple_scattering_view)),
             ],
             rays,
             rays.len() * 4,

@@ -115,15 +115,31 @@ impl OpticalDepthTable {
     }
 }
 
-/// Sun transmittance as the single-scattering integral needs it: from the
-/// table (the GPU's twin) or by direct integration (ground truth).
+/// The sun's light at a point as the scattering integrals need it: its
+/// transmittance, from the table (the GPU's twin) or by direct integration
+/// (ground truth), and, from the multiple-scattering tables where the
+/// implementor has them (reference::multiple_scattering::AtmosphereTables),
+/// light scattered twice or more and the sky's irradiance on the ground.
 pub trait SunTransmittance: Sync {
     fn get_transmittance_to_sun(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3;
+    /// E_sun Psi_ms (per unit scattering coefficient); zero for single scattering alone.
+    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3;
+    /// Irradiance on a horizontal surface from the sky; zero without the tables.
+    fn get_sky_irradiance(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3;
 }
 
+/// The optical depth table alone: single scattering, no sky light.
 impl SunTransmittance for OpticalDepthTable {
     fn get_transmittance_to_sun(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3 {
         get_transmittance_to_sun(atm, self, r, mu_s)
+    }
+
+    fn get_multiple_scattering(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
+        DVec3::ZERO
+    }
+
+    fn get_sky_irradiance(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
+        DVec3::ZERO
     }
 }
 
@@ -133,10 +149,19 @@ pub struct ExactTransmittance {
     pub steps: u32,
 }
 
+/// Direct integration alone: single scattering, no sky light.
 impl SunTransmittance for ExactTransmittance {
     fn get_transmittance_to_sun(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3 {
         let column = compute_optical_depth_to_top_atmosphere_boundary(atm, r, mu_s, self.steps);
         transmittance_from_optical_depth(atm, column) * sun_visible_fraction(atm, r, mu_s)
+    }
+
+    fn get_multiple_scattering(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
+        DVec3::ZERO
+    }
+
+    fn get_sky_irradiance(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
+        DVec3::ZERO
     }
 }
 

@@ -5,6 +5,7 @@
 
 pub mod atmosphere;
 pub mod math;
+pub mod multiple_scattering;
 pub mod ray;
 pub mod render;
 pub mod shadow;

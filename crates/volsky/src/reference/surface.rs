@@ -19,14 +19,6 @@ pub fn terrain_albedo(h: f64, slope_cos: f64) -> DVec3 {
     mix3(mix3(grass, rock, rockiness), snow, snowiness)
 }
 
-pub fn sky_ambient_irradiance(atm: &Atmosphere, lut: &dyn SunTransmittance, r: f64, mu_s: f64) -> DVec3 {
-    // At mu = 1 the sun-horizon fade is exactly 1, so this is the WGSL's
-    // transmittance to the top of the atmosphere.
-    let t_zenith = lut.get_transmittance_to_sun(atm, r, 1.0);
-    let sun = rgb(atm.solar_irradiance) * lut.get_transmittance_to_sun(atm, r, mu_s) * mu_s.max(0.0);
-    0.5 * sun * (DVec3::ONE - t_zenith)
-}
-
 pub fn shade_surface(
     atm: &Atmosphere,
     lut: &dyn SunTransmittance,
@@ -44,6 +36,6 @@ pub fn shade_surface(
     let direct = rgb(atm.solar_irradiance)
         * lut.get_transmittance_to_sun(atm, r, mu_s)
         * (sun_visibility * n.dot(sun_direction).max(0.0));
-    let sky = sky_ambient_irradiance(atm, lut, r, mu_s) * (0.5 + 0.5 * n.dot(up));
+    let sky = lut.get_sky_irradiance(atm, r, mu_s) * (0.5 + 0.5 * n.dot(up));
     albedo / PI * (direct + sky)
 }

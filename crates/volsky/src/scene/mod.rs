@@ -531,10 +531,14 @@ impl ScenePass {
         targets: &SceneTargets,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let terrain_group =
-            frame_bindings.group(ctx, "scene_pass terrain", &self.terrain.get_bind_group_layout(0), &[0, 1, 2, 3, 4]);
+        let terrain_group = frame_bindings.group(
+            ctx,
+            "scene_pass terrain",
+            &self.terrain.get_bind_group_layout(0),
+            &[0, 1, 2, 3, 4, 6],
+        );
         let ground_group =
-            frame_bindings.group(ctx, "scene_pass ground", &self.ground.get_bind_group_layout(0), &[0, 1, 2, 3]);
+            frame_bindings.group(ctx, "scene_pass ground", &self.ground.get_bind_group_layout(0), &[0, 1, 2, 3, 6]);
         let clear =
             wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {

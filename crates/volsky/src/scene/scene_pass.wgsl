@@ -9,6 +9,7 @@
 #import common::atmosphere
 #import common::bindings
 #import common::shadow
+#import common::multiple_scattering
 #import common::surface
 #import common::ray
 #import common::terrain
@@ -38,7 +39,7 @@ fn vs_terrain(@builtin(vertex_index) vertex_index: u32) -> TerrainVarying {
 fn surface_targets(p: vec3<f32>, n: vec3<f32>) -> SceneTargets {
     let visibility = shadow_map_visibility(shadow_map, frame, p + n * frame.shadow_normal_offset);
     var out: SceneTargets;
-    out.color = vec4<f32>(shade_surface(atmosphere, optical_depth_lut, frame.planet_center,
+    out.color = vec4<f32>(shade_surface(atmosphere, optical_depth_lut, sky_irradiance_lut, frame.planet_center,
         frame.sun_direction, p, n, visibility), 1.0);
     out.distance = length(p);
     return out;

@@ -93,22 +93,28 @@ fn get_r_mu_from_optical_depth_lut_uv(atm: AtmosphereParams, uv: vec2<f32>) -> v
     return vec2<f32>(r, mu);
 }
 
-// Column densities from the table, bilinearly interpolated by hand so that the
-// table needs no filterable-float feature and the CPU twin is exact.
-fn get_optical_depth_to_top_atmosphere_boundary(
-    atm: AtmosphereParams, lut: texture_2d<f32>, r: f32, mu: f32
-) -> vec3<f32> {
-    let uv = optical_depth_lut_uv_from_r_mu(atm, r, mu);
-    let size = vec2<f32>(f32(OPTICAL_DEPTH_LUT_WIDTH), f32(OPTICAL_DEPTH_LUT_HEIGHT));
-    let x = clamp(uv * size - 0.5, vec2<f32>(0.0), size - 1.0);
+// A table's rgb at texture coordinate uv, bilinearly interpolated by hand so
+// that the tables need no filterable-float feature and the CPU twins are
+// exact.
+fn lut_bilinear(lut: texture_2d<f32>, uv: vec2<f32>, size: vec2<u32>) -> vec3<f32> {
+    let n = vec2<f32>(size);
+    let x = clamp(uv * n - 0.5, vec2<f32>(0.0), n - 1.0);
     let i0 = vec2<u32>(floor(x));
-    let i1 = min(i0 + 1u, vec2<u32>(OPTICAL_DEPTH_LUT_WIDTH - 1u, OPTICAL_DEPTH_LUT_HEIGHT - 1u));
+    let i1 = min(i0 + 1u, size - 1u);
     let f = x - floor(x);
     let c00 = textureLoad(lut, vec2<u32>(i0.x, i0.y), 0).xyz;
     let c10 = textureLoad(lut, vec2<u32>(i1.x, i0.y), 0).xyz;
     let c01 = textureLoad(lut, vec2<u32>(i0.x, i1.y), 0).xyz;
     let c11 = textureLoad(lut, vec2<u32>(i1.x, i1.y), 0).xyz;
     return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
+}
+
+// Column densities from the table (lut_bilinear).
+fn get_optical_depth_to_top_atmosphere_boundary(
+    atm: AtmosphereParams, lut: texture_2d<f32>, r: f32, mu: f32
+) -> vec3<f32> {
+    return lut_bilinear(lut, optical_depth_lut_uv_from_r_mu(atm, r, mu),
+        vec2<u32>(OPTICAL_DEPTH_LUT_WIDTH, OPTICAL_DEPTH_LUT_HEIGHT));
 }
 
 // Eq. 3: T = exp(-(beta_R * column_R + beta_M * column_M + beta_O * column_O)).

@@ -7,3 +7,5 @@
 @group(0) @binding(2) var optical_depth_lut: texture_2d<f32>;
 @group(0) @binding(3) var shadow_map: texture_depth_2d;
 @group(0) @binding(4) var<storage, read> terrain_heights: array<f32>;
+@group(0) @binding(5) var multiple_scattering_lut: texture_2d<f32>;
+@group(0) @binding(6) var sky_irradiance_lut: texture_2d<f32>;

@@ -1,7 +1,8 @@
 // The far level's ray march (Algorithm 1, level L2): far.far_steps steps that
 // grow linearly and sum exactly to t_end - t_start,
 //   step_i = (t_end - t_start) 2 (i + 1) / (T2 (T2 + 1)),
-// each weighted by its lit fraction: the walk of a slice's min-max tree over
+// each weighted by its lit fraction (the multiple-scattering term, added at
+// every step, is not): the walk of a slice's min-max tree over
 // the step's whole stretch of shadow map (tree_lit_fraction), so shafts are
 // resolved at the shadow map's resolution whatever the step length. A
 // sample on a slice walks its own slice's tree; a fallback pixel, which lies
@@ -9,8 +10,8 @@
 // attenuate; the march stops once the transmittance is ~0.
 // Twin: far::march::integrate_far.
 //
-// Depends on: types, math, atmosphere, shadow, minmax, tree_walk, scattering, and the globals atmosphere, frame, far,
-// optical_depth_lut, shadow_map.
+// Depends on: types, math, atmosphere, shadow, minmax, tree_walk, scattering, multiple_scattering, and the
+// globals atmosphere, frame, far, optical_depth_lut, shadow_map, multiple_scattering_lut.
 
 // FAR_MIN_TRANSMITTANCE comes from far::march (prelude).
 
@@ -50,11 +51,13 @@ fn integrate_far(
         let c1 = shadow_map_coords(frame, dir * t1);
         let visibility = tree_lit_fraction(slice, c0.xyz, c1.xyz, &cache, counters);
         c0 = c1;
+        var j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
+            frame.sun_direction);
         if visibility > 0.0 {
-            let j = sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
+            j += sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
                 phase_r, phase_m) * visibility;
-            result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         }
+        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         result.transmittance *= exp(-sigma_t * dt);
         if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z)) < FAR_MIN_TRANSMITTANCE {
             break;

@@ -1,6 +1,6 @@
 // Terrain and ground shading. Twin: reference::surface.
 //
-// Depends on: types, math, atmosphere.
+// Depends on: types, math, atmosphere, multiple_scattering.
 
 // Albedo from altitude (m) and slope (cos of the angle between the surface
 // normal and the local vertical): vegetation on gentle slopes, rock on steep
@@ -15,21 +15,14 @@ fn terrain_albedo(h: f32, slope_cos: f32) -> vec3<f32> {
     return mix(mix(grass, rock, rockiness), snow, snowiness);
 }
 
-// Irradiance from the sky on a horizontal surface, a single-scattering
-// estimate until the multiple-scattering LUT exists: half of the sunlight
-// scattered out of a vertical column above the point (1 - T_zenith) reaches
-// the ground. units: W m^-2 nm^-1
-fn sky_ambient_irradiance(atm: AtmosphereParams, lut: texture_2d<f32>, r: f32, mu_s: f32) -> vec3<f32> {
-    let t_zenith = get_transmittance_to_top_atmosphere_boundary(atm, lut, r, 1.0);
-    let sun = atm.solar_irradiance * get_transmittance_to_sun(atm, lut, r, mu_s) * max(mu_s, 0.0);
-    return 0.5 * sun * (1.0 - t_zenith);
-}
-
 // Radiance leaving a Lambertian surface at camera-relative p with unit normal
-// n, lit by the sun (visibility in [0, 1]) and the sky. W m^-2 sr^-1 nm^-1
+// n, lit by the sun (visibility in [0, 1]) and the sky: the sky irradiance
+// table's value on a horizontal surface, scaled by the fraction of the sky
+// that a tilted surface sees, (1 + n . up) / 2. W m^-2 sr^-1 nm^-1
 fn shade_surface(
     atm: AtmosphereParams,
     lut: texture_2d<f32>,
+    irradiance_lut: texture_2d<f32>,
     planet_center: vec3<f32>,
     sun_direction: vec3<f32>,
     p: vec3<f32>,
@@ -43,6 +36,6 @@ fn shade_surface(
     let albedo = terrain_albedo(r - atm.bottom_radius, dot(n, up));
     let direct = atm.solar_irradiance * get_transmittance_to_sun(atm, lut, r, mu_s)
         * (sun_visibility * max(dot(n, sun_direction), 0.0));
-    let sky = sky_ambient_irradiance(atm, lut, r, mu_s) * (0.5 + 0.5 * dot(n, up));
+    let sky = get_sky_irradiance(atm, irradiance_lut, r, mu_s) * (0.5 + 0.5 * dot(n, up));
     return albedo / PI * (direct + sky);
 }

@@ -22,7 +22,11 @@ struct AtmosphereParams {
     ozone_center_altitude: f32,       // m
     ozone_half_width: f32,            // m
     sun_angular_radius: f32,          // rad
+    ground_albedo: f32,
+    multiple_scattering: f32,         // 1 with multiple scattering, 0 without
     _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
 
 // Twin: params::gpu::GpuFrame
