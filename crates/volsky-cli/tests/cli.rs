@@ -192,6 +192,16 @@ fn render_writes_images_and_stats() {
     assert!(o.status.success(), "{}", stderr(&o));
 }
 
+/// A probe's "gpu" and "cpu" arrays, asserted to agree to 0.5 %.
+fn gpu_and_cpu(v: &serde_json::Value) -> (Vec<f64>, Vec<f64>) {
+    let gpu: Vec<f64> = serde_json::from_value(v["gpu"].clone()).unwrap();
+    let cpu: Vec<f64> = serde_json::from_value(v["cpu"].clone()).unwrap();
+    for (g, c) in gpu.iter().zip(&cpu) {
+        assert!((g - c).abs() <= 5e-3 * c, "gpu {gpu:?} cpu {cpu:?}");
+    }
+    (gpu, cpu)
+}
+
 #[test]
 fn probes_print_gpu_and_cpu_in_the_documented_shape() {
     if !gpu() {
@@ -226,12 +236,43 @@ fn probes_print_gpu_and_cpu_in_the_documented_shape() {
     let o = volsky(&["probe", "transmittance", "--altitude-m", "0", "--mu", "1", "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    let gpu: Vec<f64> = serde_json::from_value(v["gpu"].clone()).unwrap();
-    let cpu: Vec<f64> = serde_json::from_value(v["cpu"].clone()).unwrap();
-    for (g, c) in gpu.iter().zip(&cpu) {
-        assert!((g - c).abs() <= 5e-3 * c, "gpu {gpu:?} cpu {cpu:?}");
-    }
+    let (_, cpu) = gpu_and_cpu(&v);
     assert!(cpu[0] > cpu[1] && cpu[1] > cpu[2], "red passes best: {cpu:?}");
+
+    // Without --single-scattering the sky has multiple scattering too:
+    // brighter in every channel than single scattering alone.
+    let sky = |single: bool| {
+        let mut args = vec!["probe", "sky", "--altitude-m", "0", "--sun-zenith-deg", "30", "--view-zenith-deg", "60"];
+        args.extend(["--view-azimuth-deg", "90", "--json"]);
+        if single {
+            args.push("--single-scattering");
+        }
+        let o = volsky(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let (gpu, _) = gpu_and_cpu(&v);
+        (v["scattering"].as_str().unwrap().to_string(), gpu)
+    };
+    let (multiple, single) = (sky(false), sky(true));
+    assert_eq!((multiple.0.as_str(), single.0.as_str()), ("single+multiple", "single"));
+    assert!(multiple.1.iter().zip(&single.1).all(|(m, s)| m > s), "{multiple:?} vs {single:?}");
+
+    let o = volsky(&["probe", "irradiance", "--altitude-m", "0", "--sun-zenith-deg", "30", "--json"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["wavelengths_nm"], serde_json::json!([680, 550, 440]));
+    assert_eq!(v["units"], "W m^-2 nm^-1");
+    for part in ["direct", "sky"] {
+        let gpu: Vec<f64> = serde_json::from_value(v[part]["gpu"].clone()).unwrap();
+        let cpu: Vec<f64> = serde_json::from_value(v[part]["cpu"].clone()).unwrap();
+        for (g, c) in gpu.iter().zip(&cpu) {
+            assert!(*c > 0.0 && (g - c).abs() <= 2e-3 * c, "{part}: gpu {gpu:?} cpu {cpu:?}");
+        }
+    }
+    // The sky gives a blue light, weaker than the sun's.
+    let sky: Vec<f64> = serde_json::from_value(v["sky"]["cpu"].clone()).unwrap();
+    let direct: Vec<f64> = serde_json::from_value(v["direct"]["cpu"].clone()).unwrap();
+    assert!(sky[2] > sky[0] && (0..3).all(|k| sky[k] < direct[k]), "sky {sky:?} direct {direct:?}");
 }
 
 #[test]

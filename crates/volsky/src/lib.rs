@@ -18,6 +18,7 @@ pub mod gpu;
 pub mod params;
 pub mod probe;
 pub mod reference;
+pub mod rng;
 pub mod scene;
 pub mod shaders;
 pub mod sweep;

@@ -18,6 +18,7 @@ use crate::error::Result;
 use crate::far::SampleStats;
 use crate::frame::{Method, RenderOptions, Renderer};
 use crate::params::Scene;
+use crate::rng::SplitMix64;
 
 /// One random view: where the camera is, where it looks, where the sun is.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
@@ -62,25 +63,6 @@ impl View {
             self.sun_elevation_deg,
             self.sun_azimuth_deg
         )
-    }
-}
-
-/// SplitMix64 (Steele, Lea and Flood 2014): a tiny seeded generator, so
-/// that a seed names the same views on every machine and version of Rust.
-struct SplitMix64(u64);
-
-impl SplitMix64 {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-
-    /// Uniform in [lo, hi).
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next_u64() >> 11) as f64 / (1u64 << 53) as f64)
     }
 }
 

@@ -26,9 +26,10 @@ fn gpu() -> Option<Context> {
     }
 }
 
-/// Lavapipe (llvmpipe, LLVM 15.0.6) measured, seed 1: median 0.0023, worst
-/// view 0.0048 (view 18, 7.5 km up into a sun 1.6 degrees high), worst p99
-/// 0.027; brute force at 128 steps had a median of 0.0005.
+/// Lavapipe (llvmpipe, LLVM 15.0.6) measured, seed 1, with multiple
+/// scattering: median 0.0021, worst view 0.0044 (view 18, 7.5 km up into a
+/// sun 1.6 degrees high), worst p99 0.027; brute force at 128 steps had a
+/// median of 0.0005. (Single scattering: 0.0023, 0.0048, 0.027.)
 #[test]
 fn far_level_meets_its_goals_over_random_views() {
     let Some(ctx) = gpu() else { return };

@@ -5,6 +5,7 @@
 
 pub mod atmosphere;
 pub mod math;
+pub mod multi_order;
 pub mod multiple_scattering;
 pub mod ray;
 pub mod render;
