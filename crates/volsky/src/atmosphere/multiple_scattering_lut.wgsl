@@ -4,8 +4,10 @@
 // over MULTIPLE_SCATTERING_DIRECTIONS directions spread evenly over the
 // sphere, the light scattered once along each ray towards the point with an
 // isotropic phase (L_2, with the ground's Lambertian bounce where the ray
-// meets it) and the fraction of isotropic light that the ray scatters back
-// (f_ms); infinite orders are L_2 / (1 - f_ms). Rust: atmosphere::SkyLuts;
+// meets it) and the fraction of light of unit radiance from every direction
+// that the medium along the ray scatters back towards the point (f_ms,
+// Hillaire's eq. 7-8: no phase function inside the ray's integral, the
+// isotropic one outside); infinite orders are L_2 / (1 - f_ms). Rust: atmosphere::SkyLuts;
 // twin: reference::multiple_scattering::MultipleScatteringTable::build.
 
 #import common::types
@@ -46,8 +48,8 @@ fn multiple_scattering_ray(r: f32, dir: vec3<f32>, sun: vec3<f32>) -> array<vec3
         let densities = get_layer_densities(atmosphere, r_p - atmosphere.bottom_radius);
         let sigma_t = get_extinction(atmosphere, densities);
         let sigma_s = atmosphere.rayleigh_scattering * densities.x + atmosphere.mie_scattering * densities.y;
-        let w = t * sigma_s * segment_integral(sigma_t, dt) * isotropic;
-        l += w * get_transmittance_to_sun(atmosphere, optical_depth_lut, r_p, dot(p, sun) / r_p);
+        let w = t * sigma_s * segment_integral(sigma_t, dt);
+        l += w * isotropic * get_transmittance_to_sun(atmosphere, optical_depth_lut, r_p, dot(p, sun) / r_p);
         f += w;
         t *= exp(-sigma_t * dt);
     }
@@ -78,5 +80,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         l2 += lf[0] / f32(n);
         f_ms += lf[1] / f32(n);
     }
-    textureStore(multiple_scattering_lut, id.xy, vec4<f32>(l2 / (1.0 - f_ms), 0.0));
+    // f_ms < 1 (each ray scatters back at most sigma_s / sigma_t of the
+    // light); the floor only keeps f32 finite for an optically thick,
+    // non-absorbing atmosphere, where f_ms comes within rounding of 1.
+    textureStore(multiple_scattering_lut, id.xy, vec4<f32>(l2 / max(1.0 - f_ms, vec3<f32>(1e-3)), 0.0));
 }

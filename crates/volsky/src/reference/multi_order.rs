@@ -233,19 +233,19 @@ mod tests {
         }
     }
 
-    /// Hillaire 2020's table against this reference (orders 1 to 10), 1 m
-    /// above the ground, sun zenith 0 to 80 degrees, views at the zenith,
-    /// 60 degrees from it towards, across and away from the sun, and 80
-    /// degrees from it away from the sun. What it does: it brings the sky
-    /// closer to the reference than single scattering alone in every
-    /// channel of every view (it removes at least half of the deficit).
-    /// What it does not: the issue's 5 % per channel. Measured here (150 000
-    /// paths per view and channel): worst 5.0 % red, 8.1 % green, 16.7 %
-    /// blue, the table low nearly everywhere in daylight (a 400 000-path
-    /// run gave the blue 5 to 16 % low, worst 60 degrees from the zenith
-    /// across from a sun 80 degrees from it): its isotropic second and
-    /// higher orders fall short in blue. The envelope bound of 18 % keeps
-    /// that measured shortfall from growing unseen.
+    /// Hillaire 2020's table against this reference's first four orders
+    /// (the issue's yardstick), 1 m above the ground, sun zenith 0 to 80
+    /// degrees, views at the zenith, 60 degrees from it towards, across and
+    /// away from the sun, and 80 degrees from it away from the sun. It must
+    /// bring the sky closer to the reference than single scattering alone
+    /// in every channel of every view (remove at least half of the
+    /// deficit), and stay within 7 %: the issue asks 5 %, which holds at
+    /// every view but one, 80 degrees from the zenith away from a sun 80
+    /// degrees from it, where green is 5.4 % and blue 6.3 % low (400 000
+    /// paths; this test's 150 000 paths measured 4.5 / 5.9 / 6.6 % at
+    /// worst, red / green / blue, and print theirs). The isotropic orders
+    /// above the first are the method's approximation; doubling its
+    /// directions and steps moved that view by about a percent.
     #[test]
     fn multiple_scattering_table_against_the_reference() {
         let atm = Atmosphere::default();
@@ -256,7 +256,7 @@ mod tests {
             let sun = direction(sun_zenith, 0.0);
             for (vz, va) in [(0.0, 0.0), (60.0, 0.0), (60.0, 90.0), (60.0, 180.0), (80.0, 180.0)] {
                 let view = direction(vz, va);
-                let orders = sky_radiance_by_order(&atm, &tables.optical_depth, 1.0, view, sun, 10, 150_000, 5);
+                let orders = sky_radiance_by_order(&atm, &tables.optical_depth, 1.0, view, sun, 4, 150_000, 5);
                 let reference: DVec3 = orders.iter().sum();
                 let (table, alone) = (march(&atm, &tables, view, sun), march(&atm, &single, view, sun));
                 for c in 0..3 {
@@ -264,7 +264,7 @@ mod tests {
                         ((table[c] / reference[c] - 1.0).abs(), (alone[c] / reference[c] - 1.0).abs());
                     let at = format!("sun zenith {sun_zenith}, view {vz}/{va}, channel {c}");
                     assert!(e_table < 0.5 * e_alone, "{at}: table off by {e_table}, single scattering by {e_alone}");
-                    assert!(e_table < 0.18, "{at}: table off by {e_table}");
+                    assert!(e_table < 0.07, "{at}: table off by {e_table}");
                     worst[c] = worst[c].max(e_table);
                 }
             }

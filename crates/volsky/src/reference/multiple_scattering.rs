@@ -105,8 +105,8 @@ pub fn multiple_scattering_ray(
         let densities = get_layer_densities(atm, r_p - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
         let sigma_s = beta_r * densities.x + beta_m * densities.y;
-        let w = t * sigma_s * segment_integral(sigma_t, dt) * isotropic;
-        l += w * lut.get_transmittance_to_sun(atm, r_p, p.dot(sun) / r_p);
+        let w = t * sigma_s * segment_integral(sigma_t, dt);
+        l += w * isotropic * lut.get_transmittance_to_sun(atm, r_p, p.dot(sun) / r_p);
         f += w;
         let x = -sigma_t * dt;
         t *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
@@ -131,7 +131,7 @@ pub fn build_multiple_scattering_table(atm: &Atmosphere, lut: &dyn SunTransmitta
             l2 += l / n as f64;
             f_ms += f / n as f64;
         }
-        l2 / (DVec3::ONE - f_ms)
+        l2 / (DVec3::ONE - f_ms).max(DVec3::splat(1e-3))
     })
 }
 
