@@ -11,11 +11,8 @@ use volsky::composite::{image_io, metrics};
 use volsky::params::check_range;
 use volsky::reference::atmosphere::{
     compute_optical_depth_to_top_atmosphere_boundary, transmittance_from_optical_depth, ExactTransmittance,
-    OpticalDepthTable,
 };
-use volsky::reference::multiple_scattering::{
-    AtmosphereTables, SkyTable, MULTIPLE_SCATTERING_LUT_SIZE, SKY_IRRADIANCE_LUT_SIZE,
-};
+use volsky::reference::multiple_scattering::AtmosphereTables;
 use volsky::reference::ray::get_ray_segment;
 use volsky::reference::single_scattering::integrate_single_scattering;
 use volsky::{Context, Error, Method, ParamError, RenderOptions, Renderer, Scene};
@@ -466,11 +463,7 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
             // The GPU's tables, read back and looked up by the CPU twin of the
             // lookup; the CPU's built by the twins of the passes.
             let (ms, irradiance) = probe.sky_luts().read(&ctx)?;
-            let gpu = AtmosphereTables {
-                optical_depth: OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into())?),
-                multiple_scattering: SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, &ms),
-                sky_irradiance: SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, &irradiance),
-            };
+            let gpu = AtmosphereTables::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into())?, &ms, &irradiance);
             let cpu = AtmosphereTables::build(&atm);
             let (r, mu_s) = (atm.bottom_radius_m + altitude_m, sun_zenith_deg.to_radians().cos());
             use volsky::reference::atmosphere::SunTransmittance;

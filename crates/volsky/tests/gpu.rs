@@ -10,9 +10,7 @@ use volsky::params::{Atmosphere, Scene};
 use volsky::probe::{Probe, PROBE_OUTPUTS};
 use volsky::reference::atmosphere::{self as ra, OpticalDepthTable};
 use volsky::reference::math::safe_sqrt;
-use volsky::reference::multiple_scattering::{
-    AtmosphereTables, SkyTable, MULTIPLE_SCATTERING_LUT_SIZE, SKY_IRRADIANCE_LUT_SIZE,
-};
+use volsky::reference::multiple_scattering::AtmosphereTables;
 use volsky::reference::render::{render as reference_render, Visibility};
 use volsky::reference::shadow::ShadowMapData;
 use volsky::scene::Heightfield;
@@ -85,11 +83,7 @@ fn render_for_reference(renderer: &mut Renderer, scene: &Scene) -> (Frame, Heigh
 /// twins then look up exactly what the GPU does.
 fn gpu_tables(ctx: &Context, probe: &Probe, atm: &Atmosphere) -> AtmosphereTables {
     let (ms, irradiance) = probe.sky_luts().read(ctx).unwrap();
-    AtmosphereTables {
-        optical_depth: OpticalDepthTable::from_gpu(&probe.lut().build_and_read(ctx, &atm.into()).unwrap()),
-        multiple_scattering: SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, &ms),
-        sky_irradiance: SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, &irradiance),
-    }
+    AtmosphereTables::from_gpu(&probe.lut().build_and_read(ctx, &atm.into()).unwrap(), &ms, &irradiance)
 }
 
 fn shadow_map_of<'a>(frame: &'a Frame, scene: &Scene) -> ShadowMapData<'a> {
@@ -130,22 +124,17 @@ fn gpu_optical_depth_table_matches_direct_integration() {
 /// irradiance, summed in f32.
 #[test]
 fn gpu_sky_tables_match_their_cpu_twins() {
-    use volsky::reference::multiple_scattering::{
-        build_multiple_scattering_table, build_sky_irradiance_table, SkyTable, MULTIPLE_SCATTERING_LUT_SIZE,
-        SKY_IRRADIANCE_LUT_SIZE,
-    };
+    use volsky::reference::multiple_scattering::{build_multiple_scattering_table, build_sky_irradiance_table};
     let Some(ctx) = gpu() else { return };
     for atm in [Atmosphere::default(), Atmosphere { ground_albedo: 0.8, mie_g: 0.5, ..Atmosphere::default() }] {
         let probe = Probe::new(&ctx, &atm).unwrap();
-        let table = OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
-        let (ms, irradiance) = probe.sky_luts().read(&ctx).unwrap();
-        let gpu_ms = SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, &ms);
-        let gpu_irradiance = SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, &irradiance);
-        let cpu_ms = build_multiple_scattering_table(&atm, &table);
-        let cpu_irradiance = build_sky_irradiance_table(&atm, &table, &cpu_ms);
-        for (name, g, c) in
-            [("multiple scattering", &gpu_ms, &cpu_ms), ("sky irradiance", &gpu_irradiance, &cpu_irradiance)]
-        {
+        let gpu = gpu_tables(&ctx, &probe, &atm);
+        let cpu_ms = build_multiple_scattering_table(&atm, &gpu.optical_depth);
+        let cpu_irradiance = build_sky_irradiance_table(&atm, &gpu.optical_depth, &cpu_ms);
+        for (name, g, c) in [
+            ("multiple scattering", &gpu.multiple_scattering, &cpu_ms),
+            ("sky irradiance", &gpu.sky_irradiance, &cpu_irradiance),
+        ] {
             let peak = c.texels.iter().map(|t| t.max_element()).fold(0.0, f64::max);
             assert!(peak > 0.0 && peak.is_finite(), "{name}: peak {peak}");
             let mut worst: f64 = 0.0;

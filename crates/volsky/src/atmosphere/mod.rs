@@ -101,7 +101,8 @@ pub const SKY_IRRADIANCE_STEPS: u32 = 24;
 pub type Texels = Vec<[f32; 4]>;
 
 /// The multiple-scattering table (Hillaire 2020) and the sky irradiance
-/// table built from it, both per unit solar irradiance over (mu_s, r)
+/// table built from it, over (mu_s, r): the first per unit solar
+/// irradiance, the second in W m^-2 nm^-1
 /// (shaders/common/multiple_scattering.wgsl). Rebuilt with the optical
 /// depth table, only when the atmosphere changes.
 pub struct SkyLuts {

@@ -1,14 +1,14 @@
 // Compute pass: the multiple-scattering table Psi_ms(r, mu_s) of Hillaire
 // 2020 (common::multiple_scattering), per unit solar irradiance. Each texel
 // places a point at radius r on the z axis with the sun at mu_s and sums,
-// over MULTIPLE_SCATTERING_DIRECTIONS directions spread evenly over the
+// over MULTIPLE_SCATTERING_RINGS^2 directions spread evenly over the
 // sphere, the light scattered once along each ray towards the point with an
 // isotropic phase (L_2, with the ground's Lambertian bounce where the ray
 // meets it) and the fraction of light of unit radiance from every direction
 // that the medium along the ray scatters back towards the point (f_ms,
 // Hillaire's eq. 7-8: no phase function inside the ray's integral, the
 // isotropic one outside); infinite orders are L_2 / (1 - f_ms). Rust: atmosphere::SkyLuts;
-// twin: reference::multiple_scattering::MultipleScatteringTable::build.
+// twin: reference::multiple_scattering::build_multiple_scattering_table.
 
 #import common::types
 #import common::math

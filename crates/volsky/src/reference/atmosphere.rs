@@ -165,22 +165,27 @@ impl SunTransmittance for ExactTransmittance {
     }
 }
 
+/// Twin of WGSL lut_bilinear: a table of `size` texels, read through
+/// `load(x, y)`, at texture coordinate uv.
+pub fn lut_bilinear(load: &dyn Fn(u32, u32) -> DVec3, uv: DVec2, size: (u32, u32)) -> DVec3 {
+    let n = DVec2::new(size.0 as f64, size.1 as f64);
+    let x = (uv * n - 0.5).clamp(DVec2::ZERO, n - 1.0);
+    let (x0, y0) = (x.x.floor() as u32, x.y.floor() as u32);
+    let (x1, y1) = ((x0 + 1).min(size.0 - 1), (y0 + 1).min(size.1 - 1));
+    let f = x - x.floor();
+    let a = load(x0, y0).lerp(load(x1, y0), f.x);
+    let b = load(x0, y1).lerp(load(x1, y1), f.x);
+    a.lerp(b, f.y)
+}
+
 pub fn get_optical_depth_to_top_atmosphere_boundary(
     atm: &Atmosphere,
     lut: &OpticalDepthTable,
     r: f64,
     mu: f64,
 ) -> DVec3 {
-    let uv = optical_depth_lut_uv_from_r_mu(atm, r, mu);
-    let size = DVec2::new(OPTICAL_DEPTH_LUT_WIDTH as f64, OPTICAL_DEPTH_LUT_HEIGHT as f64);
-    let x = (uv * size - 0.5).clamp(DVec2::ZERO, size - 1.0);
-    let (x0, y0) = (x.x.floor() as u32, x.y.floor() as u32);
-    let x1 = (x0 + 1).min(OPTICAL_DEPTH_LUT_WIDTH - 1);
-    let y1 = (y0 + 1).min(OPTICAL_DEPTH_LUT_HEIGHT - 1);
-    let f = x - x.floor();
-    let a = lut.load(x0, y0).lerp(lut.load(x1, y0), f.x);
-    let b = lut.load(x0, y1).lerp(lut.load(x1, y1), f.x);
-    a.lerp(b, f.y)
+    let size = (OPTICAL_DEPTH_LUT_WIDTH, OPTICAL_DEPTH_LUT_HEIGHT);
+    lut_bilinear(&|x, y| lut.load(x, y), optical_depth_lut_uv_from_r_mu(atm, r, mu), size)
 }
 
 pub fn transmittance_from_optical_depth(atm: &Atmosphere, column: DVec3) -> DVec3 {

@@ -4,7 +4,7 @@
 
 use super::atmosphere::*;
 use super::math::{clamp_cosine, get_texture_coord_from_unit_range, get_unit_range_from_texture_coord, safe_sqrt, PI};
-use super::single_scattering::segment_integral;
+use super::single_scattering::{integrate_single_scattering, segment_integral};
 use crate::atmosphere::{
     MULTIPLE_SCATTERING_LUT_HEIGHT, MULTIPLE_SCATTERING_LUT_WIDTH, MULTIPLE_SCATTERING_RINGS,
     MULTIPLE_SCATTERING_STEPS, SKY_IRRADIANCE_LUT_HEIGHT, SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_RINGS,
@@ -54,17 +54,9 @@ impl SkyTable {
         Self { size, texels }
     }
 
-    /// Twin of WGSL lut_bilinear.
+    /// The table at texture coordinate uv (lut_bilinear).
     pub fn sample(&self, uv: DVec2) -> DVec3 {
-        let n = DVec2::new(self.size.0 as f64, self.size.1 as f64);
-        let x = (uv * n - 0.5).clamp(DVec2::ZERO, n - 1.0);
-        let (x0, y0) = (x.x.floor() as u32, x.y.floor() as u32);
-        let (x1, y1) = ((x0 + 1).min(self.size.0 - 1), (y0 + 1).min(self.size.1 - 1));
-        let f = x - x.floor();
-        let at = |x: u32, y: u32| self.texels[(y * self.size.0 + x) as usize];
-        let a = at(x0, y0).lerp(at(x1, y0), f.x);
-        let b = at(x0, y1).lerp(at(x1, y1), f.x);
-        a.lerp(b, f.y)
+        lut_bilinear(&|x, y| self.texels[(y * self.size.0 + x) as usize], uv, self.size)
     }
 }
 
@@ -135,43 +127,31 @@ pub fn build_multiple_scattering_table(atm: &Atmosphere, lut: &dyn SunTransmitta
     })
 }
 
-/// Twin of the sky_irradiance_lut pass's sky_ray_radiance.
-pub fn sky_ray_radiance(
-    atm: &Atmosphere,
-    lut: &dyn SunTransmittance,
-    ms: &SkyTable,
-    r: f64,
-    dir: DVec3,
-    sun: DVec3,
-) -> DVec3 {
-    let t_end = distance_to_top_atmosphere_boundary(atm, r, dir.z);
-    let dt = t_end / SKY_IRRADIANCE_STEPS as f64;
-    let nu = dir.dot(sun);
-    let (phase_r, phase_m) = (rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu));
-    let (beta_r, beta_m) = (rgb(atm.rayleigh_scattering), rgb(atm.mie_scattering));
-    let ms_on = if atm.multiple_scattering { 1.0 } else { 0.0 };
-    let (mut l, mut t) = (DVec3::ZERO, DVec3::ONE);
-    for i in 0..SKY_IRRADIANCE_STEPS {
-        let p = DVec3::new(0.0, 0.0, r) + dir * ((i as f64 + 0.5) * dt);
-        let r_p = p.length();
-        let mu_s = p.dot(sun) / r_p;
-        let densities = get_layer_densities(atm, r_p - atm.bottom_radius_m);
-        let sigma_t = get_extinction(atm, densities);
-        let single = lut.get_transmittance_to_sun(atm, r_p, mu_s)
-            * (beta_r * densities.x * phase_r + beta_m * densities.y * phase_m);
-        let multiple = (beta_r * densities.x + beta_m * densities.y)
-            * ms.sample(sky_lut_uv(atm, r_p, mu_s, MULTIPLE_SCATTERING_LUT_SIZE))
-            * ms_on;
-        l += t * (single + multiple) * segment_integral(sigma_t, dt);
-        let x = -sigma_t * dt;
-        t *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
-    }
-    l
+/// The sun's transmittance from one table and multiple scattering from
+/// another: what the sky irradiance pass binds while it builds its table.
+struct SunAndMultipleScattering<'a> {
+    lut: &'a dyn SunTransmittance,
+    ms: &'a SkyTable,
 }
 
-/// Twin of the sky_irradiance_lut pass: horizontal sky irradiance per unit
-/// solar irradiance.
+impl SunTransmittance for SunAndMultipleScattering<'_> {
+    fn get_transmittance_to_sun(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3 {
+        self.lut.get_transmittance_to_sun(atm, r, mu_s)
+    }
+
+    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3 {
+        get_multiple_scattering(atm, self.ms, r, mu_s)
+    }
+
+    fn get_sky_irradiance(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
+        DVec3::ZERO
+    }
+}
+
+/// Twin of the sky_irradiance_lut pass: horizontal sky irradiance, W m^-2
+/// nm^-1, the sky along each ray from integrate_single_scattering.
 pub fn build_sky_irradiance_table(atm: &Atmosphere, lut: &dyn SunTransmittance, ms: &SkyTable) -> SkyTable {
+    let sources = SunAndMultipleScattering { lut, ms };
     SkyTable::build(atm, SKY_IRRADIANCE_LUT_SIZE, |r, mu_s| {
         let sun = DVec3::new(safe_sqrt(1.0 - mu_s * mu_s), 0.0, mu_s);
         let n = SKY_IRRADIANCE_RINGS;
@@ -181,7 +161,21 @@ pub fn build_sky_irradiance_table(atm: &Atmosphere, lut: &dyn SunTransmittance, 
             let phi = 2.0 * PI * ((i % n) as f64 + 0.5) / n as f64;
             let sin_theta = safe_sqrt(1.0 - cos_theta * cos_theta);
             let dir = DVec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta);
-            e += sky_ray_radiance(atm, lut, ms, r, dir, sun) * (cos_theta * 2.0 * PI / (n * n) as f64);
+            let t_end = distance_to_top_atmosphere_boundary(atm, r, cos_theta);
+            let origin = DVec3::new(0.0, 0.0, r);
+            let sky = integrate_single_scattering(
+                atm,
+                &sources,
+                DVec3::ZERO,
+                sun,
+                origin,
+                dir,
+                0.0,
+                t_end,
+                SKY_IRRADIANCE_STEPS,
+                &|_| 1.0,
+            );
+            e += sky.inscatter * (cos_theta * 2.0 * PI / (n * n) as f64);
         }
         e
     })
@@ -204,6 +198,15 @@ impl AtmosphereTables {
         let multiple_scattering = build_multiple_scattering_table(atm, &optical_depth);
         let sky_irradiance = build_sky_irradiance_table(atm, &optical_depth, &multiple_scattering);
         Self { optical_depth, multiple_scattering, sky_irradiance }
+    }
+
+    /// The three tables the GPU built, read back (OpticalDepthLut and SkyLuts).
+    pub fn from_gpu(optical_depth: &[[f32; 4]], multiple_scattering: &[[f32; 4]], sky_irradiance: &[[f32; 4]]) -> Self {
+        Self {
+            optical_depth: OpticalDepthTable::from_gpu(optical_depth),
+            multiple_scattering: SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, multiple_scattering),
+            sky_irradiance: SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, sky_irradiance),
+        }
     }
 }
 
@@ -245,7 +248,7 @@ pub fn multiple_scattering_in_scattering(
 
 /// Twin of WGSL get_sky_irradiance.
 pub fn get_sky_irradiance(atm: &Atmosphere, table: &SkyTable, r: f64, mu_s: f64) -> DVec3 {
-    rgb(atm.solar_irradiance) * table.sample(sky_lut_uv(atm, r, mu_s, table.size))
+    table.sample(sky_lut_uv(atm, r, mu_s, table.size))
 }
 
 #[cfg(test)]

@@ -1,13 +1,13 @@
 // Multiple scattering after Hillaire 2020 ("A scalable and production ready
 // sky and atmosphere rendering technique", section 5.5), and the sky's
 // irradiance on the ground. Two small tables over (cos sun zenith mu_s,
-// radius r), both per unit solar irradiance and built when the atmosphere
-// changes (atmosphere::SkyLuts):
+// radius r), built when the atmosphere changes (atmosphere::SkyLuts):
 // - multiple_scattering_lut: Psi_ms, the radiance that light scattered twice
 //   or more adds per unit scattering coefficient, isotropic and unshadowed,
-//   with infinite orders summed as the geometric series L_2 / (1 - f_ms);
+//   with infinite orders summed as the geometric series L_2 / (1 - f_ms),
+//   per unit solar irradiance;
 // - sky_irradiance_lut: the irradiance on a horizontal surface from the sky
-//   hemisphere, single plus multiple scattering.
+//   hemisphere, single plus multiple scattering, W m^-2 nm^-1.
 // Twins: reference::multiple_scattering.
 //
 // Depends on: types, math, atmosphere.
@@ -62,5 +62,5 @@ fn multiple_scattering_in_scattering(
 // (single and multiple scattering), W m^-2 nm^-1.
 fn get_sky_irradiance(atm: AtmosphereParams, lut: texture_2d<f32>, r: f32, mu_s: f32) -> vec3<f32> {
     let size = sky_irradiance_lut_size();
-    return atm.solar_irradiance * lut_bilinear(lut, sky_lut_uv(atm, r, mu_s, size), size);
+    return lut_bilinear(lut, sky_lut_uv(atm, r, mu_s, size), size);
 }
