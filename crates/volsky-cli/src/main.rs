@@ -154,9 +154,21 @@ struct RenderArgs {
     /// Samples per epipolar slice (quality.samples_per_slice; 0 = auto).
     #[arg(long)]
     samples_per_slice: Option<u32>,
-    /// Exposure (output.exposure).
-    #[arg(long, allow_negative_numbers = true)]
+    /// Fixed exposure, a factor on radiance (output.exposure); default: auto
+    /// exposure from the frame's log-average luminance.
+    #[arg(long, allow_negative_numbers = true, conflicts_with_all = ["exposure_ev100", "auto_exposure"])]
     exposure: Option<f64>,
+    /// A physical camera's exposure value at ISO 100 (output.exposure_ev100;
+    /// sunny 16 is about 15).
+    #[arg(long, allow_negative_numbers = true, conflicts_with = "auto_exposure")]
+    exposure_ev100: Option<f64>,
+    /// Auto exposure even where the scene file fixes one.
+    #[arg(long)]
+    auto_exposure: bool,
+    /// Auto exposure's compensation in EV, positive brightens
+    /// (output.exposure_compensation_ev).
+    #[arg(long, allow_negative_numbers = true)]
+    exposure_compensation_ev: Option<f64>,
     /// sRGB PNG output.
     #[arg(short = 'o', long = "output", default_value = "out/default.png")]
     output: PathBuf,
@@ -233,7 +245,7 @@ struct CompareArgs {
     /// Test image (PNG or EXR).
     b: PathBuf,
     /// Exposure applied to EXR radiance before FLIP and PSNR.
-    #[arg(long, default_value_t = 12.0, allow_negative_numbers = true)]
+    #[arg(long, default_value_t = volsky::composite::metrics::COMPARISON_EXPOSURE, allow_negative_numbers = true)]
     exposure: f64,
     /// Print one JSON object instead of text (psnr_db is null for identical images).
     #[arg(long)]
@@ -313,7 +325,18 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         scene.quality.steps = s;
     }
     if let Some(e) = args.exposure {
-        scene.output.exposure = e;
+        scene.output.set_fixed_exposure(e);
+    }
+    if let Some(ev) = args.exposure_ev100 {
+        scene.output.exposure = None;
+        scene.output.exposure_ev100 = Some(ev);
+    }
+    if args.auto_exposure {
+        scene.output.exposure = None;
+        scene.output.exposure_ev100 = None;
+    }
+    if let Some(c) = args.exposure_compensation_ev {
+        scene.output.exposure_compensation_ev = c;
     }
     if let Some(n) = args.slices {
         scene.quality.slices = n;
@@ -353,17 +376,26 @@ fn render(args: RenderArgs) -> Result<(), Error> {
                 "camera_position_m": frame.setup.camera_position.to_array(),
                 "samples": s.samples,
                 "work": s.work,
+                "exposure": frame.exposure,
             }),
         )?;
     }
+    let mode = match scene.output.exposure_mode() {
+        volsky::params::Exposure::Auto { .. } => "auto exposure",
+        volsky::params::Exposure::Ev100(_) => "camera exposure",
+        volsky::params::Exposure::Fixed(_) => "fixed exposure",
+    };
     eprintln!(
-        "volsky: {}x{} {} on {} in {:.2} ms ({}) -> {}",
+        "volsky: {}x{} {} on {} in {:.2} ms ({}), {mode} EV100 {:.2} (x{:.3}, log-average {:.4} cd/m^2) -> {}",
         s.width,
         s.height,
         s.method,
         s.adapter,
         s.total_ms,
         s.timing,
+        frame.exposure.ev100,
+        frame.exposure.exposure,
+        frame.exposure.log_average_luminance,
         args.output.display()
     );
     Ok(())

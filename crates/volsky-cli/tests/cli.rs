@@ -54,6 +54,9 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--fov-deg", "180"], "camera.fov_y_deg");
     assert_bad_input(&["render", "--steps", "0"], "quality.steps");
     assert_bad_input(&["render", "--exposure", "-1"], "output.exposure");
+    assert_bad_input(&["render", "--exposure-ev100", "40"], "output.exposure_ev100");
+    assert_bad_input(&["render", "--exposure-compensation-ev", "nan"], "output.exposure_compensation_ev");
+    assert_bad_input(&["render", "--exposure", "12", "--exposure-ev100", "14"], "--exposure-ev100");
     assert_bad_input(&["render", "--method", "magic"], "--method");
     assert_bad_input(&["render", "--debug", "rays"], "--debug");
     assert_bad_input(&["render", "--width", "64", "--height", "36", "--method", "brute", "--debug", "tree"], "--debug");
@@ -160,6 +163,11 @@ fn render_writes_images_and_stats() {
         assert!(v["samples"].get(key).is_some(), "stats JSON lacks samples.{key}: {v}");
     }
     assert!(v["total_ms"].as_f64().unwrap() > 0.0);
+    // The default is auto exposure: metered, and the message says so.
+    let ev100 = v["exposure"]["ev100"].as_f64().unwrap();
+    assert!((5.0..18.0).contains(&ev100), "{v}");
+    assert!(v["exposure"]["log_average_luminance"].as_f64().unwrap() > 0.0, "{v}");
+    assert!(stderr(&o).contains("auto exposure EV100"), "{}", stderr(&o));
 
     // compare: an image against itself, and against a different render.
     let o = volsky(&["compare", png.to_str().unwrap(), png.to_str().unwrap(), "--json"]);

@@ -191,6 +191,7 @@ pub fn run(
         let mut scene = base.clone();
         scene.output.width = width;
         scene.output.height = height;
+        scene.output.set_fixed_exposure(crate::composite::metrics::COMPARISON_EXPOSURE);
         scene.validate()?;
         log(&format!("scene {name}"));
         let mut reference_scene = scene.clone();

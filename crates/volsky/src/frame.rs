@@ -10,6 +10,7 @@ use crate::far::{DebugView, Far, FarSetup, SampleStats};
 use crate::gpu::{texture_2d, Context, Readback, Timer};
 use crate::params::gpu::{GpuAtmosphere, GpuFrame};
 use crate::params::{Atmosphere, Scene, Terrain};
+use crate::reference::tonemap::ExposureReading;
 use crate::scene::{FrameSetup, Heightfield, ScenePass, SceneTargets, ShadowMap, TerrainBuffer};
 
 /// The volumetric method that fills in-scattering and transmittance.
@@ -157,6 +158,8 @@ pub struct Frame {
     pub hdr: Vec<f32>,
     /// Display image, sRGB RGBA8, row-major.
     pub ldr: Vec<u8>,
+    /// The exposure the display image was made at.
+    pub exposure: ExposureReading,
     pub setup: FrameSetup,
     /// Shadow-map depths, row-major, if asked for.
     pub shadow_map: Option<Vec<f32>>,
@@ -213,6 +216,11 @@ impl Renderer {
     /// The terrain of the last frame (for the CPU reference).
     pub fn heightfield(&self) -> Option<&Heightfield> {
         self.terrain.as_ref().map(|(_, _, t)| &t.heightfield)
+    }
+
+    /// The sky-view table of the last volsky frame that used it.
+    pub fn read_sky_view_lut(&self) -> Result<Vec<f32>> {
+        self.far.read_sky_view_lut(&self.ctx)
     }
 
     /// Compares, at every march step of the last frame (method volsky), the
@@ -354,7 +362,8 @@ impl Renderer {
             self.timer.render("scene"),
         );
         // 4. Volumetric light.
-        let far_setup = (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, options.debug));
+        let far_setup =
+            (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug));
         match method {
             Method::Brute => self.brute.encode(
                 &ctx,
@@ -374,7 +383,7 @@ impl Renderer {
                 &mut self.timer,
             ),
         }
-        // 5. Composite and tone map.
+        // 5. Composite, exposure and tone map.
         self.composite.encode(
             &ctx,
             &mut encoder,
@@ -382,7 +391,7 @@ impl Renderer {
             &targets.scene,
             &targets.volume,
             &targets.output,
-            self.timer.compute("composite"),
+            &mut self.timer,
         );
         if let Some(f) = &far_setup {
             self.far.encode_debug(&ctx, &mut encoder, &bindings, f, &targets.volume, &targets.output);
@@ -400,6 +409,7 @@ impl Renderer {
 
         let hdr: Vec<f32> = bytemuck::cast_slice(&targets.hdr_readback.read(&ctx)?).to_vec();
         let ldr = targets.ldr_readback.read(&ctx)?;
+        let exposure = targets.output.read_exposure(&ctx)?;
         let shadow_map = match shadow_readback {
             Some(r) => Some(bytemuck::cast_slice(&r.read(&ctx)?).to_vec()),
             None => None,
@@ -434,6 +444,7 @@ impl Renderer {
             height,
             hdr,
             ldr,
+            exposure,
             setup,
             shadow_map,
             stats: FrameStats {

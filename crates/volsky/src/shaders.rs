@@ -10,6 +10,7 @@ use crate::atmosphere::{
 };
 use crate::far;
 use crate::probe::PROBE_OUTPUTS;
+use crate::reference::tonemap;
 
 /// Workgroup size of the per-pixel compute passes.
 pub const WORKGROUP_SIZE: (u32, u32) = (8, 8);
@@ -34,6 +35,7 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::marked_sample", include_str!("shaders/common/marked_sample.wgsl")),
     ("common::sample_source", include_str!("shaders/common/sample_source.wgsl")),
     ("common::multiple_scattering", include_str!("shaders/common/multiple_scattering.wgsl")),
+    ("common::sky_view", include_str!("shaders/common/sky_view.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.
@@ -45,6 +47,8 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("scene_pass", include_str!("scene/scene_pass.wgsl")),
     ("brute", include_str!("baselines/brute.wgsl")),
     ("composite", include_str!("composite/composite.wgsl")),
+    ("exposure", include_str!("composite/exposure.wgsl")),
+    ("tonemap", include_str!("composite/tonemap.wgsl")),
     ("slice_ends", include_str!("far/slice_ends.wgsl")),
     ("epipolar_coords", include_str!("far/epipolar_coords.wgsl")),
     ("refine", include_str!("far/refine.wgsl")),
@@ -56,6 +60,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("unwarp", include_str!("far/unwarp.wgsl")),
     ("fallback_args", include_str!("far/fallback_args.wgsl")),
     ("fallback", include_str!("far/fallback.wgsl")),
+    ("sky_view_lut", include_str!("far/sky_view_lut.wgsl")),
     ("tree_check", include_str!("far/tree_check.wgsl")),
     ("debug_pixels", include_str!("far/debug_pixels.wgsl")),
     ("debug_samples", include_str!("far/debug_samples.wgsl")),
@@ -71,6 +76,14 @@ const FLOAT_CONSTANTS: &[(&str, f64)] = &[
     ("LINE_BACK_TEXELS", far::minmax::LINE_BACK_TEXELS),
     ("SECTION_POINT_LEAVES", far::minmax::SECTION_POINT_LEAVES),
     ("FAR_MIN_TRANSMITTANCE", far::march::FAR_MIN_TRANSMITTANCE),
+    ("LUMINOUS_EFFICACY_R", tonemap::LUMINOUS_EFFICACY_RGB[0]),
+    ("LUMINOUS_EFFICACY_G", tonemap::LUMINOUS_EFFICACY_RGB[1]),
+    ("LUMINOUS_EFFICACY_B", tonemap::LUMINOUS_EFFICACY_RGB[2]),
+    ("LUMINANCE_PER_RADIANCE", tonemap::LUMINANCE_PER_RADIANCE),
+    ("SATURATION_LUMINANCE_FACTOR", tonemap::SATURATION_LUMINANCE_FACTOR),
+    ("METER_CALIBRATION_K", tonemap::METER_CALIBRATION_K),
+    ("LUMINANCE_FLOOR", tonemap::LUMINANCE_FLOOR),
+    ("SKY_VIEW_HORIZON_MARGIN", far::sky_view::SKY_VIEW_HORIZON_MARGIN),
 ];
 
 /// The constants every module sees.
@@ -89,6 +102,7 @@ fn prelude() -> String {
         ("SKY_IRRADIANCE_STEPS", SKY_IRRADIANCE_STEPS),
         ("WORKGROUP_SIZE_X", WORKGROUP_SIZE.0),
         ("WORKGROUP_SIZE_Y", WORKGROUP_SIZE.1),
+        ("EXPOSURE_WORKGROUP_SIZE", crate::composite::EXPOSURE_WORKGROUP_SIZE),
         ("PROBE_OUTPUTS", PROBE_OUTPUTS as u32),
         ("MAX_SAMPLES_PER_SLICE", crate::params::MAX_SAMPLES_PER_SLICE),
         ("REFINE_WORKGROUP_SIZE", far::REFINE_WORKGROUP_SIZE),
@@ -107,6 +121,11 @@ fn prelude() -> String {
         ("COUNTER_NEXT_MARCH_BASE", far::Counter::NextMarchBase as u32),
         ("COUNTER_TREE_BUILD_FETCHES", far::Counter::TreeBuildFetches as u32),
         ("COUNTER_FALLBACK_FETCHES", far::Counter::FallbackFetches as u32),
+        ("COUNTER_SKY_VIEW_SAMPLES", far::Counter::SkyViewSamples as u32),
+        ("COUNTER_SKY_VIEW_PIXELS", far::Counter::SkyViewPixels as u32),
+        ("SKY_VIEW_LUT_WIDTH", far::sky_view::SKY_VIEW_LUT_WIDTH),
+        ("SKY_VIEW_LUT_HEIGHT", far::sky_view::SKY_VIEW_LUT_HEIGHT),
+        ("SKY_VIEW_STEPS", far::sky_view::SKY_VIEW_STEPS),
     ];
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {

@@ -182,6 +182,7 @@ pub fn run(
         let mut scene = view.apply(base);
         scene.output.width = config.width;
         scene.output.height = config.height;
+        scene.output.set_fixed_exposure(metrics::COMPARISON_EXPOSURE);
         let options = RenderOptions::default();
         let mut reference_scene = scene.clone();
         reference_scene.quality.steps = config.reference_steps;

@@ -32,9 +32,17 @@ fn gpu() -> Option<Context> {
     }
 }
 
+/// The default scene at the fixed exposure that image comparisons use (its
+/// own default is auto exposure).
+fn default_scene() -> Scene {
+    let mut s = Scene::default_scene();
+    s.output.set_fixed_exposure(volsky::composite::metrics::COMPARISON_EXPOSURE);
+    s
+}
+
 /// A small, quick version of the default scene.
 fn small_scene(width: u32, height: u32) -> Scene {
-    let mut s = Scene::default_scene();
+    let mut s = default_scene();
     s.output.width = width;
     s.output.height = height;
     s.quality.steps = 64;
@@ -433,7 +441,9 @@ fn stats_name_the_passes_when_timestamps_exist() {
                 "shadow_map",
                 "scene",
                 "brute",
-                "composite"
+                "composite",
+                "exposure",
+                "tonemap"
             ]
         );
         // The tables are cached: the second frame does not rebuild them.
@@ -538,7 +548,7 @@ fn far_cases() -> Vec<(&'static str, Scene, (f64, f64))> {
 ///   sample's own distance).
 fn defect_cases() -> Vec<(&'static str, Scene)> {
     let base = || {
-        let mut s = Scene::default_scene();
+        let mut s = default_scene();
         s.output.width = 320;
         s.output.height = 180;
         s
@@ -623,7 +633,7 @@ fn volsky_matches_brute_force() {
 fn far_level_marches_few_rays_at_1080p() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
-    let mut scene = Scene::default_scene();
+    let mut scene = default_scene();
     scene.output.width = 1920;
     scene.output.height = 1080;
     let frame = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
@@ -731,7 +741,7 @@ fn inscatter_refinement_adds_samples_at_shaft_edges() {
 fn pixel_refinement_marches_pixels_across_unresolved_edges() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
-    let base = Scene::default_scene();
+    let base = default_scene();
     let view = volsky::sweep::random_views(15, 1, base.terrain.size_m, base.atmosphere.bottom_radius_m).remove(14);
     assert_eq!(view.kind, "orbit");
     let mut scene = view.apply(&base);
@@ -755,4 +765,223 @@ fn pixel_refinement_marches_pixels_across_unresolved_edges() {
     // Lavapipe measured 1849 -> 3074 fallback pixels, mean 0.0074 -> 0.0041
     // and p99 0.1066 -> 0.0212.
     assert!(pb <= 0.6 * pa && mb < ma, "FLIP mean {ma} -> {mb}, p99 {pa} -> {pb}");
+}
+
+/// Auto exposure (the default): the exposure pass's log-average luminance
+/// and EV100 equal its CPU twin's on the frame's own HDR image, the display
+/// image is that HDR at that exposure, the metered EV100 falls as the sun
+/// sets, and a fixed factor and a camera's EV100 pass through.
+#[test]
+fn exposure_pass_meters_the_frame_like_its_twin() {
+    use volsky::params::Exposure;
+    use volsky::reference::tonemap::{display_encode, exposure_from_ev100, log_average_luminance, resolve_exposure};
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scene = small_scene(160, 90);
+    let mut last_ev = f64::INFINITY;
+    let modes = [
+        (60.0, None, None),
+        (6.0, None, None),
+        (1.0, None, None),
+        (-3.0, None, None),
+        (6.0, Some(7.5), None),
+        (6.0, None, Some(14.0)),
+    ];
+    for (elevation, fixed, ev100) in modes {
+        scene.sun.elevation_deg = elevation;
+        scene.output.exposure = fixed;
+        scene.output.exposure_ev100 = ev100;
+        let frame = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
+        let pixels = || frame.hdr.chunks(4).map(|p| [p[0] as f64, p[1] as f64, p[2] as f64]);
+        let cpu = resolve_exposure(scene.output.exposure_mode(), log_average_luminance(pixels()));
+        let gpu = frame.exposure;
+        eprintln!("sun {elevation} {:?}: gpu {gpu:?}, cpu {cpu:?}", scene.output.exposure_mode());
+        // f32 sums of 14 400 logarithms: 1e-4 relative.
+        assert!((gpu.log_average_luminance / cpu.log_average_luminance - 1.0).abs() < 1e-4, "{gpu:?} vs {cpu:?}");
+        assert!((gpu.ev100 - cpu.ev100).abs() < 1e-3 && (gpu.exposure / cpu.exposure - 1.0).abs() < 1e-3);
+        match scene.output.exposure_mode() {
+            Exposure::Auto { .. } => {
+                assert!(gpu.ev100 < last_ev, "sun {elevation}: EV100 {} after {last_ev}", gpu.ev100);
+                last_ev = gpu.ev100;
+            }
+            Exposure::Fixed(k) => assert!((gpu.exposure / k - 1.0).abs() < 1e-6, "{gpu:?}"),
+            Exposure::Ev100(ev) => {
+                assert!((gpu.ev100 - ev).abs() < 1e-4 && (gpu.exposure / exposure_from_ev100(ev) - 1.0).abs() < 1e-5)
+            }
+        }
+        // The tone-map pass: the HDR at the exposure, within an 8-bit step.
+        for (p, d) in pixels().zip(frame.ldr.chunks(4)) {
+            let e = display_encode(p, gpu.exposure, scene.output.tonemap);
+            for k in 0..3 {
+                assert!((e[k] * 255.0 - d[k] as f64).abs() <= 1.0, "{p:?}: {e:?} vs {d:?}");
+            }
+        }
+    }
+}
+
+/// With the default (auto) exposure, noon, sunset (sun 1 degree up) and
+/// dusk (3 degrees under) from the default camera and from 200 m above the
+/// ground neither wash out nor go black: the display image's mean lies in
+/// the middle of the range and most pixels are neither clipped nor black.
+/// At the old fixed exposure of 12, noon's mean was 206 to 211 of 255 and
+/// dusk's 18 to 22 (lavapipe): the "washes out noon and buries dusk";
+/// auto exposure gave 95 to 118 for all six.
+#[test]
+fn auto_exposure_keeps_noon_sunset_and_dusk_visible() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    for agl in [None, Some(200.0)] {
+        for elevation in [60.0, 1.0, -3.0] {
+            let mut scene = Scene::default_scene();
+            scene.output.width = 160;
+            scene.output.height = 90;
+            scene.quality.steps = 64;
+            scene.camera.agl_m = agl;
+            scene.sun.elevation_deg = elevation;
+            let frame = renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap();
+            let mean_value = |ldr: &[u8]| {
+                ldr.chunks(4).map(|p| (p[0] as f64 + p[1] as f64 + p[2] as f64) / 3.0).sum::<f64>()
+                    / (ldr.len() / 4) as f64
+            };
+            let mean = mean_value(&frame.ldr);
+            let mid = frame.ldr.chunks(4).filter(|p| p[..3].iter().any(|&c| (16..240).contains(&c))).count() as f64
+                / (frame.ldr.len() / 4) as f64;
+            scene.output.set_fixed_exposure(12.0);
+            let fixed = mean_value(&renderer.render(&scene, Method::Brute, &RenderOptions::default()).unwrap().ldr);
+            eprintln!(
+                "agl {agl:?} sun {elevation}: EV100 {:.2}, mean {mean:.1}, mid-tone share {mid:.2}; at exposure 12 mean {fixed:.1}",
+                frame.exposure.ev100
+            );
+            assert!((60.0..170.0).contains(&mean), "agl {agl:?} sun {elevation}: mean display value {mean:.1}");
+            assert!(mid > 0.8, "agl {agl:?} sun {elevation}: {mid:.2} of pixels in mid-tones");
+            if elevation < 0.0 {
+                assert!(fixed < 30.0, "dusk at exposure 12 is no longer dark ({fixed:.1}): revisit this test");
+            }
+            if elevation > 45.0 {
+                assert!(fixed > 190.0, "noon at exposure 12 is no longer washed out ({fixed:.1}): revisit this test");
+            }
+        }
+    }
+}
+
+/// A view from above the terrain with sky in most of the frame, for the
+/// sky-view table's tests: (name, scene) at `width` x `height`.
+fn sky_view_cases(width: u32, height: u32) -> Vec<(&'static str, Scene)> {
+    let view = |z: f64, pitch: f64, elevation: f64, azimuth: f64| {
+        let mut s = default_scene();
+        s.output.width = width;
+        s.output.height = height;
+        s.camera.position_m = [0.0, -17_000.0, z];
+        s.camera.pitch_deg = pitch;
+        s.sun.elevation_deg = elevation;
+        s.sun.azimuth_deg = azimuth;
+        s
+    };
+    vec![
+        ("6km_side_sun", view(6_000.0, 4.0, 20.0, 60.0)),
+        ("12km_low_sun_behind", view(12_000.0, 10.0, 5.0, 200.0)),
+        ("3km_high_sun", view(3_000.0, 8.0, 45.0, 300.0)),
+        ("40km_into_sun", view(40_000.0, -5.0, 2.0, 10.0)),
+    ]
+}
+
+/// The GPU's sky-view table against its CPU twin (f64, on the GPU's own
+/// atmosphere tables) on a grid of its texels: within 5 % (relative, with a
+/// floor of 1e-3 of the brightest texel's value). lavapipe measured the
+/// worst texel at 7e-4 from 3 km, 3e-3 from 6 km, 1.2e-2 from 12 km and
+/// 3.9e-2 from 40 km, all in the rows nearest the horizon towards a sun 2
+/// to 5 degrees up: rays 1000 km long that pass close to the ground near
+/// the planet's shadow, where f32 positions (0.5 m steps at the planet's
+/// radius) and the sunlight they look up differ most from f64's. The rays
+/// the table serves never look that low: from above the terrain, those that
+/// do not descend start 1.8 degrees (3 km up) or more above the horizon,
+/// and the image test below bounds what the table does to the picture.
+#[test]
+fn sky_view_table_matches_its_cpu_twin() {
+    use volsky::far::sky_view::{sky_view_texel, SKY_VIEW_LUT_HEIGHT, SKY_VIEW_LUT_WIDTH};
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    // The GPU's own atmosphere tables, read back: the twin then checks the
+    // table's integral and mapping, not the tables' build (near the
+    // planet's shadow a grazing ray amplifies their 1e-4 differences).
+    let atm = Atmosphere::default();
+    let probe = Probe::new(&ctx, &atm).unwrap();
+    let tables = gpu_tables(&ctx, &probe, &atm);
+    for (name, scene) in sky_view_cases(160, 90) {
+        let frame = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+        assert!(frame.stats.samples.unwrap().sky_view_texels > 0, "{name}: the table was not built");
+        let lut = renderer.read_sky_view_lut().unwrap();
+        let texel = |i: u32, j: u32| {
+            let k = 4 * (j * SKY_VIEW_LUT_WIDTH + i) as usize;
+            DVec3::new(lut[k] as f64, lut[k + 1] as f64, lut[k + 2] as f64)
+        };
+        let brightest = (0..SKY_VIEW_LUT_WIDTH * SKY_VIEW_LUT_HEIGHT)
+            .map(|n| texel(n % SKY_VIEW_LUT_WIDTH, n / SKY_VIEW_LUT_WIDTH).max_element())
+            .fold(0.0, f64::max);
+        let mut worst: f64 = 0.0;
+        for i in (0..SKY_VIEW_LUT_WIDTH).step_by(23) {
+            for j in [0, 1, 2, 5, 11, 30, 64, 100, SKY_VIEW_LUT_HEIGHT - 1] {
+                let cpu = sky_view_texel(
+                    &scene.atmosphere,
+                    &tables,
+                    frame.setup.planet_center,
+                    frame.setup.sun_direction,
+                    (i, j),
+                );
+                let gpu = texel(i, j);
+                let error = ((gpu - cpu).abs() / (cpu.abs() + DVec3::splat(1e-3 * brightest))).max_element();
+                worst = worst.max(error);
+                assert!(error < 0.05, "{name} texel ({i}, {j}): gpu {gpu:?} cpu {cpu:?}");
+            }
+        }
+        eprintln!("{name}: worst relative error {worst:.2e}");
+    }
+}
+
+/// The sky-view table serves the sky rays that no terrain shadow can reach
+/// at the marched sky's quality: over four views from above the terrain at
+/// 320x180, volsky's mean FLIP against 512-step brute force with the table
+/// is within 0.0006 of its FLIP without it, while the rays it marches fall
+/// by 46 to 61 %. lavapipe measured, with and without: 6 km 0.00373 and
+/// 0.00400, 12 km 0.00295 and 0.00253, 3 km 0.00229 and 0.00218, 40 km
+/// 0.00376 and 0.00329 (the bound is the worst difference, 0.00047, and a
+/// margin for other adapters).
+/// Where a shadow could reach (a camera below the peaks, a sun under the
+/// horizon) the table is neither built nor used.
+#[test]
+fn sky_view_table_serves_the_sky_at_the_marched_quality() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    for (name, scene) in sky_view_cases(320, 180) {
+        let mut reference = scene.clone();
+        reference.quality.steps = 512;
+        let reference = renderer.render(&reference, Method::Brute, &RenderOptions::default()).unwrap();
+        let with_table = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+        let mut marched = scene.clone();
+        marched.quality.sky_view_table = false;
+        let without = renderer.render(&marched, Method::Volsky, &RenderOptions::default()).unwrap();
+        let flip = |f: &Frame| flip_stats(&flip_map(320, 180, &rgba_to_rgb(&reference.ldr), &rgba_to_rgb(&f.ldr))).0;
+        let (a, b) = (flip(&with_table), flip(&without));
+        let (sa, sb) = (with_table.stats.samples.unwrap(), without.stats.samples.unwrap());
+        eprintln!(
+            "{name}: FLIP {a:.5} with the table, {b:.5} without; rays marched {} -> {}, sky-view pixels {}, samples {}",
+            sb.ray_marched + sb.fallback_pixels,
+            sa.ray_marched + sa.fallback_pixels,
+            sa.sky_view_pixels,
+            sa.sky_view_samples
+        );
+        assert!(a <= b + 0.0006, "{name}: FLIP {a:.5} with the sky-view table, {b:.5} without");
+        assert!(sa.sky_view_pixels > 320 * 180 / 10, "{name}: {sa:?}");
+        assert!(sa.ray_marched < sb.ray_marched, "{name}: {sa:?} vs {sb:?}");
+        assert_eq!((sb.sky_view_pixels, sb.sky_view_samples, sb.sky_view_texels), (0, 0, 0));
+    }
+    let mut below_peaks = default_scene();
+    below_peaks.output.width = 160;
+    below_peaks.output.height = 90;
+    let mut night = sky_view_cases(160, 90).remove(0).1;
+    night.sun.elevation_deg = -2.0;
+    for (name, scene) in [("below the peaks", below_peaks), ("sun under the horizon", night)] {
+        let s = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap().stats.samples.unwrap();
+        assert_eq!((s.sky_view_pixels, s.sky_view_samples, s.sky_view_texels), (0, 0, 0), "{name}");
+    }
 }

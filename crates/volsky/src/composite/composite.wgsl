@@ -1,6 +1,6 @@
-// Compute pass: out = scene * T + L, the sun disk behind sky pixels, then
-// exposure, tone curve and sRGB. Writes linear radiance (hdr) and the display
-// image (ldr). Rust: composite::Composite.
+// Compute pass: out = scene * T + L, the sun disk behind sky pixels. Writes
+// linear radiance (hdr) and, per workgroup, the sum of ln luminance over its
+// pixels for the exposure pass. Rust: composite::Composite.
 
 #import common::types
 #import common::math
@@ -14,20 +14,40 @@
 @group(1) @binding(2) var inscatter: texture_2d<f32>;
 @group(1) @binding(3) var transmittance: texture_2d<f32>;
 @group(1) @binding(4) var hdr: texture_storage_2d<rgba32float, write>;
-@group(1) @binding(5) var ldr: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(5) var<storage, read_write> log_luminance_sums: array<f32>;
+
+const WORKGROUP_PIXELS: u32 = WORKGROUP_SIZE_X * WORKGROUP_SIZE_Y;
+var<workgroup> partial_sums: array<f32, WORKGROUP_PIXELS>;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+    @builtin(workgroup_id) group: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+) {
     let size = vec2<u32>(frame.viewport_size);
-    if id.x >= size.x || id.y >= size.y {
-        return;
+    var log_luminance = 0.0;
+    if id.x < size.x && id.y < size.y {
+        var scene = textureLoad(scene_color, id.xy, 0).rgb;
+        if textureLoad(scene_distance, id.xy, 0).x <= 0.0 {
+            let dir = camera_ray_direction(frame, vec2<f32>(id.xy) + 0.5);
+            scene = sun_disk_radiance(atmosphere, dot(dir, frame.sun_direction));
+        }
+        let radiance = scene * textureLoad(transmittance, id.xy, 0).rgb + textureLoad(inscatter, id.xy, 0).rgb;
+        textureStore(hdr, id.xy, vec4<f32>(radiance, 1.0));
+        log_luminance = log(max(photometric_luminance(radiance), LUMINANCE_FLOOR));
     }
-    var scene = textureLoad(scene_color, id.xy, 0).rgb;
-    if textureLoad(scene_distance, id.xy, 0).x <= 0.0 {
-        let dir = camera_ray_direction(frame, vec2<f32>(id.xy) + 0.5);
-        scene = sun_disk_radiance(atmosphere, dot(dir, frame.sun_direction));
+    // Tree reduction over the workgroup (pixels outside the image add 0).
+    partial_sums[local] = log_luminance;
+    workgroupBarrier();
+    for (var stride = WORKGROUP_PIXELS / 2u; stride > 0u; stride = stride / 2u) {
+        if local < stride {
+            partial_sums[local] += partial_sums[local + stride];
+        }
+        workgroupBarrier();
     }
-    let radiance = scene * textureLoad(transmittance, id.xy, 0).rgb + textureLoad(inscatter, id.xy, 0).rgb;
-    textureStore(hdr, id.xy, vec4<f32>(radiance, 1.0));
-    textureStore(ldr, id.xy, vec4<f32>(display_encode(radiance, frame.exposure, frame.tonemap), 1.0));
+    if local == 0u {
+        log_luminance_sums[group.y * groups.x + group.x] = partial_sums[0];
+    }
 }

@@ -1,6 +1,13 @@
 //! Image comparison: NVIDIA FLIP (mean and 99th percentile), PSNR, maximum
 //! absolute difference, and non-finite pixel counts.
 
+/// The fixed exposure at which methods' display images are compared (FLIP
+/// in sweeps, benchmarks and tests, and `compare` on EXR files): the
+/// default before auto exposure, so that an exposure difference between two
+/// methods' frames never counts as error, and every bound measured before
+/// still holds. units: sr nm m^2 W^-1
+pub const COMPARISON_EXPOSURE: f64 = 12.0;
+
 use super::image_io::LoadedImage;
 use crate::error::{Error, Result};
 use crate::params::Tonemap;

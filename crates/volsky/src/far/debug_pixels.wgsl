@@ -14,6 +14,7 @@
 @group(1) @binding(2) var inscatter: texture_2d<f32>;
 @group(1) @binding(3) var transmittance: texture_2d<f32>;
 @group(1) @binding(4) var ldr: texture_storage_2d<rgba8unorm, write>;
+@group(1) @binding(5) var<storage, read> exposure_result: ExposureResult;
 
 fn level_colour(t: f32) -> vec3<f32> {
     let red = vec3<f32>(0.9, 0.1, 0.05);
@@ -28,7 +29,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= size.x || id.y >= size.y {
         return;
     }
-    let image = display_encode(textureLoad(hdr, id.xy, 0).rgb, frame.exposure, frame.tonemap);
+    let image = display_encode(textureLoad(hdr, id.xy, 0).rgb, exposure_result.exposure, frame.tonemap);
     let fallback = textureLoad(transmittance, id.xy, 0).a > 1.5;
     var colour = image * 0.35;
     if far.debug_view == 1u {

@@ -16,6 +16,7 @@
 #import common::multiple_scattering
 #import common::far_march
 #import common::marked_sample
+#import common::sky_view
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
@@ -25,6 +26,7 @@
 @group(1) @binding(5) var marched_inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(6) var marched_transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
+@group(1) @binding(8) var sky_view_lut: texture_2d<f32>;
 
 @compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -35,8 +37,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let m = marked_sample(march_list[index]);
     var counts = tree_counters();
-    let s = integrate_far(m.dir, m.t_start, m.t_end, m.slice, far.far_steps, &counts);
-    textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));
+    if sky_view_serves(far.sky_view, m.dir) {
+        // No shadow can reach the ray: the table's sky (tree level -1: none).
+        let f = sky_view_frame(atmosphere, frame.planet_center, frame.sun_direction);
+        textureStore(marched_inscatter, vec2<u32>(m.k, m.slice),
+            vec4<f32>(get_sky_view_inscatter(sky_view_lut, f, m.dir), -1.0));
+        atomicAdd(&counters[COUNTER_SKY_VIEW_SAMPLES], 1u);
+    } else {
+        let s = integrate_far(m.dir, m.t_start, m.t_end, m.slice, far.far_steps, &counts);
+        textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));
+    }
     // The table's transmittance, not the march's: interpolation carries
     // L / (1 - T) between rays, and the pixels' own T comes from the table.
     let t = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, m.dir, m.t_start, m.t_end);

@@ -9,6 +9,7 @@
 pub mod epipolar;
 pub mod march;
 pub mod minmax;
+pub mod sky_view;
 
 use crate::frame::{FrameBindings, VolumeTargets};
 use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Context, Readback, Timer};
@@ -17,6 +18,7 @@ use crate::params::Scene;
 use crate::scene::{FrameSetup, SceneTargets};
 use epipolar::Epipolar;
 use glam::DVec2;
+use sky_view::{SKY_VIEW_LUT_HEIGHT, SKY_VIEW_LUT_WIDTH};
 
 pub const REFINE_WORKGROUP_SIZE: u32 = 256;
 pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
@@ -32,7 +34,7 @@ pub const LEAF_BOX_TEXELS: u32 = 25;
 /// fallback pass spreads larger counts over y.
 pub const MAX_WORKGROUPS_PER_DIMENSION: u32 = 65_535;
 /// Slots of the far level's counter buffer.
-pub const FAR_COUNTERS: u32 = 9;
+pub const FAR_COUNTERS: u32 = 11;
 
 /// The far level's GPU counters, by slot.
 #[derive(Debug, Clone, Copy)]
@@ -50,6 +52,10 @@ pub enum Counter {
     TreeBuildFetches = 7,
     /// Of ShadowMapFetches, those of the fallback pixels' marches.
     FallbackFetches = 8,
+    /// Of RayMarched (the march list), those the sky-view table served.
+    SkyViewSamples = 9,
+    /// Pixels the sky-view table served (neither interpolated nor marched).
+    SkyViewPixels = 10,
 }
 
 /// Debug views of the far level (`--debug`).
@@ -92,7 +98,16 @@ pub struct FarSetup {
     /// planet's horizon, HORIZON_BAND_PIXELS pixels either side, whose
     /// pixels march their own rays.
     pub horizon_mu: (f64, f64),
+    /// Whether the sky-view table serves the rays that do not descend: the
+    /// camera is above the terrain's highest point and the sun above the
+    /// horizon, so every terrain shadow (points q - s L_sun, s >= 0, of a
+    /// terrain point q) lies below the camera, where such rays never go.
+    pub sky_view: bool,
 }
+
+/// The camera must be this far above the terrain's highest point for the
+/// sky-view table to serve (f32 positions and the shadow map's bias). units: m
+pub const SKY_VIEW_MIN_CLEARANCE_M: f64 = 10.0;
 
 /// Pixels within this many pixels of the planet's horizon march their own
 /// rays: the sky's radiance and the ground's meet there in a step that no
@@ -100,7 +115,8 @@ pub struct FarSetup {
 pub const HORIZON_BAND_PIXELS: f64 = 1.5;
 
 impl FarSetup {
-    pub fn new(scene: &Scene, frame: &FrameSetup, debug_view: DebugView) -> Self {
+    /// `terrain_top_z`: the world z of the terrain's highest vertex (m).
+    pub fn new(scene: &Scene, frame: &FrameSetup, terrain_top_z: f64, debug_view: DebugView) -> Self {
         let q = &scene.quality;
         let (slices, samples) = q.epipolar_resolution(frame.width, frame.height);
         let screen = DVec2::new(frame.width as f64, frame.height as f64);
@@ -116,6 +132,9 @@ impl FarSetup {
             inscatter_refinement_threshold: q.inscatter_refinement_threshold,
             pixel_refinement_threshold: q.pixel_refinement_threshold,
             horizon_mu: horizon_band_mu(scene, frame),
+            sky_view: q.sky_view_table
+                && frame.camera_position.z > terrain_top_z + SKY_VIEW_MIN_CLEARANCE_M
+                && frame.sun_direction.z > 0.0,
         }
     }
 }
@@ -153,6 +172,13 @@ pub struct SampleStats {
     pub fallback_fetches: u64,
     /// What brute force reads: pixels x steps x 4 PCF taps.
     pub brute_force_shadow_map_fetches: u64,
+    /// Marked samples that the sky-view table served instead of a march
+    /// (not in ray_marched).
+    pub sky_view_samples: u64,
+    /// Pixels that the sky-view table served.
+    pub sky_view_pixels: u64,
+    /// Rays marched to build the sky-view table (0 when it was not used).
+    pub sky_view_texels: u64,
 }
 
 struct Resources {
@@ -253,6 +279,10 @@ pub struct Far {
     unwarp: wgpu::ComputePipeline,
     fallback_args: wgpu::ComputePipeline,
     fallback: wgpu::ComputePipeline,
+    sky_view_pipeline: wgpu::ComputePipeline,
+    /// The sky-view table of the last frame that used it.
+    pub sky_view_lut: wgpu::Texture,
+    sky_view_lut_view: wgpu::TextureView,
     resources: Option<Resources>,
 }
 
@@ -263,6 +293,13 @@ fn tv(view: &wgpu::TextureView) -> wgpu::BindingResource<'_> {
 impl Far {
     pub fn new(ctx: &Context) -> Self {
         let p = |label| compute_pipeline(&ctx.device, label);
+        let sky_view_lut = texture_2d(
+            &ctx.device,
+            "sky_view_lut",
+            (SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT),
+            wgpu::TextureFormat::Rgba32Float,
+            wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
+        );
         Self {
             debug_pixels: p("debug_pixels"),
             debug_samples: p("debug_samples"),
@@ -277,6 +314,9 @@ impl Far {
             unwarp: p("unwarp"),
             fallback_args: p("fallback_args"),
             fallback: p("fallback"),
+            sky_view_pipeline: p("sky_view_lut"),
+            sky_view_lut_view: sky_view_lut.create_view(&Default::default()),
+            sky_view_lut,
             resources: None,
         }
     }
@@ -303,6 +343,20 @@ impl Far {
         encoder.clear_buffer(&r.counters, 0, None);
 
         let (sx, sy) = workgroups(n, s);
+        if setup.sky_view {
+            let (lx, ly) = workgroups(SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT);
+            far_pass(
+                ctx,
+                encoder,
+                frame_bindings,
+                "sky_view_lut",
+                &self.sky_view_pipeline,
+                &[0, 1, 2, 5],
+                &[(0, far.as_entire_binding()), (1, tv(&self.sky_view_lut_view))],
+                Dispatch::Direct(lx, ly),
+                timer.compute("sky_view_lut"),
+            );
+        }
         far_pass(
             ctx,
             encoder,
@@ -413,6 +467,7 @@ impl Far {
                     (5, tv(&r.marched_inscatter)),
                     (6, tv(&r.marched_transmittance)),
                     (7, r.counters.as_entire_binding()),
+                    (8, tv(&self.sky_view_lut_view)),
                 ],
                 Dispatch::Indirect(&r.march_args),
                 timer.compute(batch),
@@ -457,6 +512,7 @@ impl Far {
                 (7, r.counters.as_entire_binding()),
                 (8, r.fallback_list.as_entire_binding()),
                 (10, r.slice_records.as_entire_binding()),
+                (11, tv(&self.sky_view_lut_view)),
             ],
             Dispatch::Direct(px, py),
             timer.compute("unwarp"),
@@ -494,6 +550,17 @@ impl Far {
         r.counters_readback.copy_buffer(encoder, &r.counters);
     }
 
+    /// The sky-view table of the last frame that built it, RGBA f32 per
+    /// texel, row-major (SKY_VIEW_LUT_WIDTH x SKY_VIEW_LUT_HEIGHT).
+    pub fn read_sky_view_lut(&self, ctx: &Context) -> crate::Result<Vec<f32>> {
+        let readback = Readback::new(&ctx.device, "sky_view_lut readback", SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT, 16);
+        let mut encoder =
+            ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky_view_lut") });
+        readback.copy_from(&mut encoder, &self.sky_view_lut, wgpu::TextureAspect::All);
+        ctx.queue.submit([encoder.finish()]);
+        Ok(bytemuck::cast_slice(&readback.read(ctx)?).to_vec())
+    }
+
     /// Paints the debug view over the display image (after the composite).
     pub fn encode_debug(
         &self,
@@ -523,6 +590,7 @@ impl Far {
                 (2, tv(&volume.inscatter_view)),
                 (3, tv(&volume.transmittance_view)),
                 (4, tv(&output.ldr_view)),
+                (5, output.exposure.as_entire_binding()),
             ],
             Dispatch::Direct(px, py),
             None,
@@ -602,7 +670,7 @@ impl Far {
         Ok(SampleStats {
             slices: e.slices,
             samples_per_slice: e.samples_per_slice,
-            ray_marched: c[Counter::RayMarched as usize] as u64,
+            ray_marched: (c[Counter::RayMarched as usize] - c[Counter::SkyViewSamples as usize]) as u64,
             interpolated: c[Counter::Interpolated as usize] as u64,
             fallback_pixels: c[Counter::FallbackPixels as usize] as u64,
             tree_nodes_visited: c[Counter::TreeNodesVisited as usize] as u64,
@@ -610,6 +678,9 @@ impl Far {
             tree_build_fetches: c[Counter::TreeBuildFetches as usize] as u64,
             fallback_fetches: c[Counter::FallbackFetches as usize] as u64,
             brute_force_shadow_map_fetches: (e.screen.x * e.screen.y) as u64 * brute_steps as u64 * 4,
+            sky_view_samples: c[Counter::SkyViewSamples as usize] as u64,
+            sky_view_pixels: c[Counter::SkyViewPixels as usize] as u64,
+            sky_view_texels: if setup.sky_view { (SKY_VIEW_LUT_WIDTH * SKY_VIEW_LUT_HEIGHT) as u64 } else { 0 },
         })
     }
 }

@@ -20,6 +20,8 @@
 #import common::ray
 #import common::scattering
 #import common::epipolar
+#import common::multiple_scattering
+#import common::sky_view
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -31,6 +33,7 @@
 @group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 @group(1) @binding(8) var<storage, read_write> fallback_list: array<u32>;
 @group(1) @binding(10) var<storage, read> slice_records: array<SliceRecord>;
+@group(1) @binding(11) var sky_view_lut: texture_2d<f32>;
 
 // A pixel whose neighbours give it less bilateral support than a quarter of
 // one matching sample marches its own ray. Measured: from orbit, mean FLIP
@@ -39,11 +42,33 @@
 // fallback pixels.
 const MIN_TOTAL_WEIGHT: f32 = 0.25;
 
+// Sky-view pixels of this workgroup, counted once per workgroup: one
+// global atomic per pixel would serialise whole-sky frames.
+var<workgroup> sky_view_pixels: atomic<u32>;
+
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+    if local == 0u {
+        atomicStore(&sky_view_pixels, 0u);
+    }
+    workgroupBarrier();
+    if unwarp_pixel(id) {
+        atomicAdd(&sky_view_pixels, 1u);
+    }
+    workgroupBarrier();
+    if local == 0u {
+        let n = atomicLoad(&sky_view_pixels);
+        if n > 0u {
+            atomicAdd(&counters[COUNTER_SKY_VIEW_PIXELS], n);
+        }
+    }
+}
+
+// One pixel: true where the sky-view table served it.
+fn unwarp_pixel(id: vec3<u32>) -> bool {
     let size = vec2<u32>(far.screen_size);
     if id.x >= size.x || id.y >= size.y {
-        return;
+        return false;
     }
     let pixel = vec2<f32>(id.xy) + 0.5;
     let dir = camera_ray_direction(frame, pixel);
@@ -56,6 +81,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
     let t_pixel = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir,
         start_distance, end_distance);
+    // A sky pixel that no terrain shadow can reach takes the sky-view
+    // table's sky along its own ray (tree level -1: none decided).
+    if surface_distance <= 0.0 && sky_view_serves(far.sky_view, dir) {
+        let f = sky_view_frame(atmosphere, frame.planet_center, frame.sun_direction);
+        textureStore(inscatter, id.xy, vec4<f32>(get_sky_view_inscatter(sky_view_lut, f, dir), -1.0));
+        textureStore(transmittance, id.xy, vec4<f32>(t_pixel, 1.0));
+        return true;
+    }
     let s = pixel_slice_coordinate(far, pixel);
     let s0 = floor(s);
     var l = vec3<f32>(0.0);
@@ -147,4 +180,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     textureStore(inscatter, id.xy, vec4<f32>(l, level));
     textureStore(transmittance, id.xy, vec4<f32>(t, fallback));
+    return false;
 }

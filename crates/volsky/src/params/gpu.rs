@@ -2,7 +2,7 @@
 //! with `From`. Each mirrors a WGSL struct in shaders/common/types.wgsl field
 //! by field; the tests below check that with naga.
 
-use super::Atmosphere;
+use super::{Atmosphere, Exposure};
 use crate::far::FarSetup;
 use crate::scene::FrameSetup;
 use bytemuck::{Pod, Zeroable};
@@ -81,6 +81,14 @@ pub struct GpuFrame {
     pub steps: u32,
     pub shadow_map_size: u32,
     pub shadow_normal_offset: f32,
+    /// 1: the composite meters the exposure from the frame; 0: `exposure`.
+    pub auto_exposure: u32,
+    /// units: EV
+    pub exposure_compensation_ev: f32,
+    /// units: EV
+    pub auto_exposure_min_ev100: f32,
+    /// units: EV
+    pub auto_exposure_max_ev100: f32,
     pub _pad0: f32,
     pub _pad1: f32,
     pub _pad2: f32,
@@ -88,12 +96,19 @@ pub struct GpuFrame {
 
 impl From<&FrameSetup> for GpuFrame {
     fn from(s: &FrameSetup) -> Self {
+        let (exposure, auto, (compensation, min_ev, max_ev)) = match s.exposure {
+            Exposure::Fixed(k) => (k, 0, (0.0, 0.0, 0.0)),
+            Exposure::Ev100(ev) => (crate::reference::tonemap::exposure_from_ev100(ev), 0, (0.0, 0.0, 0.0)),
+            Exposure::Auto { compensation_ev, min_ev100, max_ev100 } => {
+                (0.0, 1, (compensation_ev, min_ev100, max_ev100))
+            }
+        };
         Self {
             clip_from_camera: s.clip_from_camera.as_mat4().to_cols_array_2d(),
             camera_from_clip: s.camera_from_clip.as_mat4().to_cols_array_2d(),
             light_from_camera: s.light_from_camera.as_mat4().to_cols_array_2d(),
             planet_center: s.planet_center.as_vec3().to_array(),
-            exposure: s.exposure as f32,
+            exposure: exposure as f32,
             sun_direction: s.sun_direction.as_vec3().to_array(),
             shadow_bias: s.shadow_bias as f32,
             camera_position: s.camera_position.as_vec3().to_array(),
@@ -105,6 +120,10 @@ impl From<&FrameSetup> for GpuFrame {
             steps: s.steps,
             shadow_map_size: s.shadow_map_size,
             shadow_normal_offset: s.shadow_normal_offset as f32,
+            auto_exposure: auto,
+            exposure_compensation_ev: compensation as f32,
+            auto_exposure_min_ev100: min_ev as f32,
+            auto_exposure_max_ev100: max_ev as f32,
             _pad0: 0.0,
             _pad1: 0.0,
             _pad2: 0.0,
@@ -139,7 +158,9 @@ pub struct GpuFar {
     /// Relative in-scattering difference between a pixel's neighbouring
     /// samples above which it marches its own ray; 0 off.
     pub pixel_threshold: f32,
-    pub _pad2: f32,
+    /// 1: sky rays that do not descend come from the sky-view table
+    /// (far::FarSetup::sky_view).
+    pub sky_view: u32,
 }
 
 impl From<&FarSetup> for GpuFar {
@@ -162,7 +183,7 @@ impl From<&FarSetup> for GpuFar {
             horizon_mu_min: f.horizon_mu.0 as f32,
             horizon_mu_max: f.horizon_mu.1 as f32,
             pixel_threshold: f.pixel_refinement_threshold as f32,
-            _pad2: 0.0,
+            sky_view: f.sky_view as u32,
         }
     }
 }
@@ -193,7 +214,8 @@ mod tests {
         let rust = fields!(GpuFrame; clip_from_camera, camera_from_clip, light_from_camera,
             planet_center, exposure, sun_direction, shadow_bias, camera_position, tonemap,
             terrain_origin, terrain_cell_size, terrain_resolution, viewport_size, steps,
-            shadow_map_size, shadow_normal_offset, _pad0, _pad1, _pad2);
+            shadow_map_size, shadow_normal_offset, auto_exposure, exposure_compensation_ev,
+            auto_exposure_min_ev100, auto_exposure_max_ev100, _pad0, _pad1, _pad2);
         assert_layout("brute", "FrameParams", rust, size_of::<GpuFrame>());
     }
 
@@ -201,7 +223,7 @@ mod tests {
     fn gpu_far_matches_wgsl() {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
-            tree_levels, far_point_distance, debug_view, inscatter_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_threshold, _pad2);
+            tree_levels, far_point_distance, debug_view, inscatter_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_threshold, sky_view);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }
 }

@@ -200,6 +200,11 @@ pub struct Quality {
     /// 0.0070 and worst p99 0.108; 0.1: 0.0022, 0.0060 and 0.042, for
     /// 2 to 11 % of the pixels. units: 1
     pub pixel_refinement_threshold: f64,
+    /// Serve the sky rays that no terrain shadow can reach from a per-frame
+    /// sky-view table instead of marching them (method volsky): those that
+    /// do not descend, from a camera above the highest terrain, with the
+    /// sun above the horizon.
+    pub sky_view_table: bool,
 }
 
 impl Default for Quality {
@@ -215,6 +220,7 @@ impl Default for Quality {
             far_steps: 96,
             inscatter_refinement_threshold: 0.05,
             pixel_refinement_threshold: 0.1,
+            sky_view_table: true,
         }
     }
 }
@@ -228,19 +234,80 @@ pub enum Tonemap {
     Clamp,
 }
 
+/// The output image. Exposure: a fixed factor (`exposure`), a physical
+/// camera (`exposure_ev100`), or, with neither set, auto exposure from the
+/// frame's log-average luminance (composite::exposure).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Output {
     pub width: u32,
     pub height: u32,
-    /// Multiplies radiance (W m^-2 sr^-1 nm^-1) before the tone curve. units: sr nm m^2 W^-1
-    pub exposure: f64,
+    /// Fixed exposure: multiplies radiance (W m^-2 sr^-1 nm^-1) before the
+    /// tone curve, so that images compare at one exposure (the tests and
+    /// benchmarks use 12). units: sr nm m^2 W^-1
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exposure: Option<f64>,
+    /// A physical camera's exposure value at ISO 100: the luminance that
+    /// saturates it is 1.2 * 2^EV100 cd m^-2 (Lagarde and de Rousiers 2014).
+    /// Sunny 16 is about 15. units: EV
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exposure_ev100: Option<f64>,
+    /// Auto exposure's compensation: positive brightens. units: EV
+    pub exposure_compensation_ev: f64,
+    /// Auto exposure's clamp on the metered EV100: below the minimum (about
+    /// the sky's when the sun is 8 degrees under the horizon) the image
+    /// darkens as night falls instead of being lifted to a grey day.
+    /// units: EV
+    pub auto_exposure_min_ev100: f64,
+    /// units: EV
+    pub auto_exposure_max_ev100: f64,
     pub tonemap: Tonemap,
 }
 
 impl Default for Output {
     fn default() -> Self {
-        Self { width: 1280, height: 720, exposure: 12.0, tonemap: Tonemap::Aces }
+        Self {
+            width: 1280,
+            height: 720,
+            exposure: None,
+            exposure_ev100: None,
+            exposure_compensation_ev: 0.0,
+            auto_exposure_min_ev100: 0.0,
+            auto_exposure_max_ev100: 18.0,
+            tonemap: Tonemap::Aces,
+        }
+    }
+}
+
+/// How the display image is exposed, from `Output`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Exposure {
+    /// Radiance times this factor. units: sr nm m^2 W^-1
+    Fixed(f64),
+    /// A physical camera at this EV100. units: EV
+    Ev100(f64),
+    /// Metered from the frame: EV100 = log2(L_avg S / K) - compensation,
+    /// clamped to [min, max]. units: EV
+    Auto { compensation_ev: f64, min_ev100: f64, max_ev100: f64 },
+}
+
+impl Output {
+    pub fn exposure_mode(&self) -> Exposure {
+        match (self.exposure, self.exposure_ev100) {
+            (Some(k), _) => Exposure::Fixed(k),
+            (None, Some(ev)) => Exposure::Ev100(ev),
+            (None, None) => Exposure::Auto {
+                compensation_ev: self.exposure_compensation_ev,
+                min_ev100: self.auto_exposure_min_ev100,
+                max_ev100: self.auto_exposure_max_ev100,
+            },
+        }
+    }
+
+    /// Sets a fixed exposure (and clears the physical camera's).
+    pub fn set_fixed_exposure(&mut self, exposure: f64) {
+        self.exposure = Some(exposure);
+        self.exposure_ev100 = None;
     }
 }
 
@@ -448,7 +515,29 @@ impl Scene {
         let o = &self.output;
         check_range_u32("output.width", o.width, 16, 8192)?;
         check_range_u32("output.height", o.height, 16, 8192)?;
-        check_range("output.exposure", o.exposure, 1.0e-6, 1.0e6)?;
+        if let Some(k) = o.exposure {
+            check_range("output.exposure", k, 1.0e-6, 1.0e6)?;
+            if let Some(ev) = o.exposure_ev100 {
+                return Err(err(
+                    "output.exposure_ev100",
+                    ev,
+                    "unset while output.exposure is set (set one of them, or neither for auto exposure)",
+                ));
+            }
+        }
+        if let Some(ev) = o.exposure_ev100 {
+            check_range("output.exposure_ev100", ev, -10.0, 25.0)?;
+        }
+        check_range("output.exposure_compensation_ev", o.exposure_compensation_ev, -10.0, 10.0)?;
+        check_range("output.auto_exposure_min_ev100", o.auto_exposure_min_ev100, -10.0, 25.0)?;
+        check_range("output.auto_exposure_max_ev100", o.auto_exposure_max_ev100, -10.0, 25.0)?;
+        if o.auto_exposure_max_ev100 < o.auto_exposure_min_ev100 {
+            return Err(err(
+                "output.auto_exposure_max_ev100",
+                o.auto_exposure_max_ev100,
+                &format!("at least output.auto_exposure_min_ev100 ({})", o.auto_exposure_min_ev100),
+            ));
+        }
         Ok(())
     }
 }
@@ -558,7 +647,18 @@ mod tests {
             ("quality.inscatter_refinement_threshold", Box::new(|s| s.quality.inscatter_refinement_threshold = -0.1)),
             ("output.width", Box::new(|s| s.output.width = 1)),
             ("output.height", Box::new(|s| s.output.height = 9000)),
-            ("output.exposure", Box::new(|s| s.output.exposure = 0.0)),
+            ("output.exposure", Box::new(|s| s.output.exposure = Some(0.0))),
+            (
+                "output.exposure_ev100",
+                Box::new(|s| {
+                    s.output.exposure = Some(12.0);
+                    s.output.exposure_ev100 = Some(14.0)
+                }),
+            ),
+            ("output.exposure_ev100", Box::new(|s| s.output.exposure_ev100 = Some(40.0))),
+            ("output.exposure_compensation_ev", Box::new(|s| s.output.exposure_compensation_ev = f64::NAN)),
+            ("output.auto_exposure_min_ev100", Box::new(|s| s.output.auto_exposure_min_ev100 = -20.0)),
+            ("output.auto_exposure_max_ev100", Box::new(|s| s.output.auto_exposure_max_ev100 = -1.0)),
         ];
         for (field, break_it) in cases {
             let mut s = Scene::default_scene();
@@ -582,6 +682,17 @@ mod tests {
         assert_eq!(q.epipolar_resolution(320, 180), (416, 104));
         let fixed = Quality { slices: 300, samples_per_slice: 100, ..Quality::default() };
         assert_eq!(fixed.epipolar_resolution(1920, 1080), (300, 100));
+    }
+
+    /// Neither exposure set: auto; either set: that one.
+    #[test]
+    fn exposure_modes_follow_the_fields_set() {
+        let auto = Scene::default_scene().output.exposure_mode();
+        assert_eq!(auto, Exposure::Auto { compensation_ev: 0.0, min_ev100: 0.0, max_ev100: 18.0 });
+        let fixed = Scene::from_toml("[output]\nexposure = 12.0\n", "t").unwrap();
+        assert_eq!(fixed.output.exposure_mode(), Exposure::Fixed(12.0));
+        let camera = Scene::from_toml("[output]\nexposure_ev100 = 14.5\n", "t").unwrap();
+        assert_eq!(camera.output.exposure_mode(), Exposure::Ev100(14.5));
     }
 
     #[test]

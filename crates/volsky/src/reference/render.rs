@@ -8,7 +8,7 @@ use super::ray::get_ray_segment;
 use super::shadow::{shadow_map_visibility, ShadowMapData};
 use super::single_scattering::integrate_single_scattering;
 use super::surface::shade_surface;
-use super::tonemap::display_encode;
+use super::tonemap::{display_encode, log_average_luminance, resolve_exposure, ExposureReading};
 use crate::params::Scene;
 use crate::scene::{FrameSetup, Heightfield};
 use glam::{DVec2, DVec3};
@@ -29,12 +29,19 @@ pub struct ReferenceImage {
 }
 
 impl ReferenceImage {
-    /// sRGB RGBA8 with the scene's exposure and tone curve (twin of the composite).
+    /// The exposure the scene's mode gives this image (twin of the exposure pass).
+    pub fn exposure(&self, frame: &FrameSetup) -> ExposureReading {
+        resolve_exposure(frame.exposure, log_average_luminance(self.radiance.iter().map(|p| p.to_array())))
+    }
+
+    /// sRGB RGBA8 with the scene's exposure and tone curve (twin of the
+    /// exposure and tone-map passes).
     pub fn to_ldr(&self, frame: &FrameSetup) -> Vec<u8> {
+        let exposure = self.exposure(frame).exposure;
         self.radiance
             .iter()
             .flat_map(|p| {
-                let d = display_encode(p.to_array(), frame.exposure, frame.tonemap);
+                let d = display_encode(p.to_array(), exposure, frame.tonemap);
                 [d[0], d[1], d[2], 1.0].map(|c| (c.clamp(0.0, 1.0) * 255.0 + 0.5) as u8)
             })
             .collect()

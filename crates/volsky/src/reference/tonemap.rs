@@ -1,6 +1,32 @@
-//! Twins of shaders/common/tonemap.wgsl.
+//! Twins of shaders/common/tonemap.wgsl: the tone curve, and the photometry
+//! and metering of exposure.
 
-use crate::params::Tonemap;
+use crate::params::{Exposure, Tonemap};
+
+/// Luminance per unit radiance in each channel (680, 550, 440 nm): 683 lm
+/// W^-1 times the integral of the photopic curve V(lambda) against the
+/// channel's hat function, the weight it has when the spectrum is
+/// interpolated linearly between the three wavelengths (and held constant
+/// beyond them). V is the Gaussian fit 1.019 exp(-285.4 (lambda/um -
+/// 0.559)^2); the test below recomputes the integrals. With the default
+/// solar irradiance they give 131 klx at the top of the atmosphere (the
+/// measured solar illuminance is 128 to 133 klx). units: cd m^-2 per W m^-2
+/// sr^-1 nm^-1, that is lm W^-1 nm
+pub const LUMINOUS_EFFICACY_RGB: [f64; 3] = [12_109.7, 52_576.1, 8_334.3];
+
+/// Luminance per unit radiance in all three channels (their sum). units: lm W^-1 nm
+pub const LUMINANCE_PER_RADIANCE: f64 = 12_109.7 + 52_576.1 + 8_334.3;
+
+/// The saturating luminance of a camera at ISO 100 is this times 2^EV100
+/// (78 / (S q) with S = 100 and lens transmission q = 0.65). units: cd m^-2
+pub const SATURATION_LUMINANCE_FACTOR: f64 = 1.2;
+
+/// Reflected-light meter calibration K (ISO 2720). units: cd s m^-2
+pub const METER_CALIBRATION_K: f64 = 12.5;
+
+/// Luminance below which a pixel meters as this (black pixels would make
+/// the log-average zero), a moonless night sky's. units: cd m^-2
+pub const LUMINANCE_FLOOR: f64 = 1.0e-4;
 
 pub fn tonemap_aces(x: f64) -> f64 {
     let (a, b, c, d, e) = (2.51, 0.03, 2.43, 0.59, 0.14);
@@ -24,4 +50,117 @@ pub fn display_encode(radiance: [f64; 3], exposure: f64, tonemap: Tonemap) -> [f
         };
         linear_to_srgb(mapped)
     })
+}
+
+/// Twin: WGSL photometric_luminance. units: cd m^-2
+pub fn photometric_luminance(radiance: [f64; 3]) -> f64 {
+    radiance.iter().zip(LUMINOUS_EFFICACY_RGB).map(|(c, w)| c.max(0.0) * w).sum()
+}
+
+/// Twin: WGSL exposure_from_ev100. units: sr nm m^2 W^-1
+pub fn exposure_from_ev100(ev100: f64) -> f64 {
+    LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * ev100.exp2())
+}
+
+/// Twin: WGSL metered_ev100. units: EV
+pub fn metered_ev100(l_avg: f64, compensation_ev: f64, min_ev100: f64, max_ev100: f64) -> f64 {
+    let ev = (l_avg.max(LUMINANCE_FLOOR) * 100.0 / METER_CALIBRATION_K).log2() - compensation_ev;
+    ev.clamp(min_ev100, max_ev100)
+}
+
+/// Log-average luminance of an image, exp(mean ln max(L, floor)): the twin
+/// of the composite's per-workgroup sums and the exposure pass's total.
+/// units: cd m^-2
+pub fn log_average_luminance(pixels: impl Iterator<Item = [f64; 3]>) -> f64 {
+    let (mut sum, mut n) = (0.0, 0usize);
+    for p in pixels {
+        sum += photometric_luminance(p).max(LUMINANCE_FLOOR).ln();
+        n += 1;
+    }
+    (sum / n.max(1) as f64).exp()
+}
+
+/// The exposure that a frame of log-average luminance `l_avg` gets, and
+/// the EV100 it corresponds to. Twin: composite/exposure.wgsl.
+pub fn resolve_exposure(mode: Exposure, l_avg: f64) -> ExposureReading {
+    let ev100 = match mode {
+        Exposure::Fixed(k) => (LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * k)).log2(),
+        Exposure::Ev100(ev) => ev,
+        Exposure::Auto { compensation_ev, min_ev100, max_ev100 } => {
+            metered_ev100(l_avg, compensation_ev, min_ev100, max_ev100)
+        }
+    };
+    let exposure = match mode {
+        Exposure::Fixed(k) => k,
+        _ => exposure_from_ev100(ev100),
+    };
+    ExposureReading { exposure, ev100, log_average_luminance: l_avg }
+}
+
+/// The exposure a frame was shown at.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct ExposureReading {
+    /// The factor on radiance. units: sr nm m^2 W^-1
+    pub exposure: f64,
+    /// The camera's EV100 that gives it. units: EV
+    pub ev100: f64,
+    /// The frame's log-average luminance. units: cd m^-2
+    pub log_average_luminance: f64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The efficacies are the integrals they claim (1 nm midpoint sums).
+    #[test]
+    fn luminous_efficacies_integrate_the_photopic_curve() {
+        let v = |nm: f64| 1.019 * (-285.4 * (nm / 1000.0 - 0.559).powi(2)).exp();
+        // Hat functions of linear interpolation through 440, 550, 680 nm.
+        let hat = |channel: usize, nm: f64| match channel {
+            2 => ((550.0 - nm) / 110.0).clamp(0.0, 1.0),
+            1 if nm <= 550.0 => ((nm - 440.0) / 110.0).clamp(0.0, 1.0),
+            1 => ((680.0 - nm) / 130.0).clamp(0.0, 1.0),
+            _ => ((nm - 550.0) / 130.0).clamp(0.0, 1.0),
+        };
+        for (channel, expected) in LUMINOUS_EFFICACY_RGB.iter().enumerate() {
+            let integral: f64 = (360..830).map(|i| 683.0 * v(i as f64 + 0.5) * hat(channel, i as f64 + 0.5)).sum();
+            assert!((integral / expected - 1.0).abs() < 1e-3, "channel {channel}: {integral} vs {expected}");
+        }
+        let sum: f64 = LUMINOUS_EFFICACY_RGB.iter().sum();
+        assert!((sum / LUMINANCE_PER_RADIANCE - 1.0).abs() < 1e-12);
+        // The sun above the atmosphere: 128 to 133 klx measured.
+        let e = crate::params::Atmosphere::default().solar_irradiance;
+        let lux = photometric_luminance(e);
+        assert!((128e3..134e3).contains(&lux), "{lux} lx");
+    }
+
+    /// A uniform grey frame meters to log2(L S / K); an 18 % grey card in
+    /// sunlight of 100 klx (L = 0.18 * 1e5 / pi cd m^-2) reads about EV100
+    /// 15.5, the sunny-16 rule's 15; ev100 and the exposure factor invert.
+    #[test]
+    fn metering_follows_the_reflected_light_meter_equation() {
+        let card = 0.18 * 1.0e5 / std::f64::consts::PI;
+        let ev = metered_ev100(card, 0.0, -10.0, 25.0);
+        assert!((ev - (card * 8.0).log2()).abs() < 1e-12);
+        assert!((15.0..16.0).contains(&ev), "{ev}");
+        assert_eq!(metered_ev100(card, 1.0, -10.0, 25.0), ev - 1.0);
+        assert_eq!(metered_ev100(1e-9, 0.0, 0.0, 18.0), 0.0);
+        assert_eq!(metered_ev100(1e12, 0.0, 0.0, 18.0), 18.0);
+        // The metered frame's average maps to 1 / (1.2 * 8) of saturation.
+        let grey = [card / LUMINANCE_PER_RADIANCE; 3];
+        let x = photometric_luminance(grey) / LUMINANCE_PER_RADIANCE * exposure_from_ev100(ev);
+        assert!((x - 1.0 / 9.6).abs() < 1e-9, "{x}");
+        let fixed = resolve_exposure(Exposure::Fixed(12.0), card);
+        assert!((exposure_from_ev100(fixed.ev100) - 12.0).abs() < 1e-9);
+    }
+
+    #[test]
+    fn log_average_is_the_geometric_mean_with_a_floor() {
+        let grey = |l: f64| [l / LUMINANCE_PER_RADIANCE; 3];
+        let avg = log_average_luminance([grey(10.0), grey(1000.0)].into_iter());
+        assert!((avg - 100.0).abs() < 1e-9, "{avg}");
+        let dark = log_average_luminance([grey(0.0), grey(1.0)].into_iter());
+        assert!((dark - LUMINANCE_FLOOR.sqrt()).abs() < 1e-12, "{dark}");
+    }
 }

@@ -5,7 +5,7 @@ pub mod terrain;
 
 use crate::error::ParamError;
 use crate::gpu::{texture_2d, Context};
-use crate::params::{Scene, Tonemap, MIN_CAMERA_ALTITUDE_M};
+use crate::params::{Exposure, Scene, Tonemap, MIN_CAMERA_ALTITUDE_M};
 use glam::{DMat4, DVec2, DVec3, DVec4};
 use std::ops::Range;
 pub use terrain::Heightfield;
@@ -124,7 +124,7 @@ pub struct FrameSetup {
     pub terrain_cell_size: f64,
     pub terrain_resolution: u32,
     pub steps: u32,
-    pub exposure: f64,
+    pub exposure: Exposure,
     pub tonemap: Tonemap,
 }
 
@@ -165,7 +165,7 @@ impl FrameSetup {
             terrain_cell_size: hf.cell_m,
             terrain_resolution: hf.resolution,
             steps: scene.quality.steps,
-            exposure: scene.output.exposure,
+            exposure: scene.output.exposure_mode(),
             tonemap: scene.output.tonemap,
         }
     }

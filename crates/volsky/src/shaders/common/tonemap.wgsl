@@ -25,3 +25,27 @@ fn display_encode(radiance: vec3<f32>, exposure: f32, tonemap: u32) -> vec3<f32>
     }
     return linear_to_srgb(mapped);
 }
+
+// Luminance of a radiance in the three channels (W m^-2 sr^-1 nm^-1), in
+// cd m^-2: 683 lm W^-1 times the photopic curve's integral against each
+// channel's share of the spectrum (reference::tonemap::LUMINOUS_EFFICACY_RGB).
+// Twin: reference::tonemap::photometric_luminance.
+fn photometric_luminance(radiance: vec3<f32>) -> f32 {
+    return dot(max(radiance, vec3<f32>(0.0)), vec3<f32>(LUMINOUS_EFFICACY_R, LUMINOUS_EFFICACY_G, LUMINOUS_EFFICACY_B));
+}
+
+// The factor on radiance of a camera at ISO 100 and exposure value ev100:
+// luminance over the luminance that saturates it, 1.2 * 2^ev100 cd m^-2
+// (saturation-based sensitivity; Lagarde and de Rousiers 2014, 5.1).
+// Twin: reference::tonemap::exposure_from_ev100.
+fn exposure_from_ev100(ev100: f32) -> f32 {
+    return LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * exp2(ev100));
+}
+
+// The EV100 a reflected-light meter reads for a scene whose log-average
+// luminance is l_avg (cd m^-2): log2(l_avg S / K) at S = 100 and calibration
+// K = 12.5, less the compensation, clamped. Twin: reference::tonemap::metered_ev100.
+fn metered_ev100(l_avg: f32, compensation_ev: f32, min_ev100: f32, max_ev100: f32) -> f32 {
+    let ev = log2(max(l_avg, LUMINANCE_FLOOR) * 100.0 / METER_CALIBRATION_K) - compensation_ev;
+    return clamp(ev, min_ev100, max_ev100);
+}

@@ -35,7 +35,7 @@ struct FrameParams {
     camera_from_clip: mat4x4<f32>,
     light_from_camera: mat4x4<f32>,   // camera-relative position -> shadow-map clip
     planet_center: vec3<f32>,         // camera-relative, m
-    exposure: f32,
+    exposure: f32,                    // fixed factor on radiance (auto_exposure 0), sr nm m^2 W^-1
     sun_direction: vec3<f32>,         // unit vector towards the sun
     shadow_bias: f32,                 // shadow-map depth units
     camera_position: vec3<f32>,       // world, m
@@ -47,6 +47,10 @@ struct FrameParams {
     steps: u32,                       // ray-march steps per pixel
     shadow_map_size: u32,             // texels per side
     shadow_normal_offset: f32,        // m
+    auto_exposure: u32,               // 1: metered from the frame; 0: exposure
+    exposure_compensation_ev: f32,    // EV
+    auto_exposure_min_ev100: f32,     // EV
+    auto_exposure_max_ev100: f32,     // EV
     _pad0: f32,
     _pad1: f32,
     _pad2: f32,
@@ -71,5 +75,14 @@ struct FarParams {
     horizon_mu_min: f32,              // cos of view zenith: pixels between these two, near the
     horizon_mu_max: f32,              //   planet's horizon, march their own rays
     pixel_threshold: f32,             // relative in-scattering difference of a pixel's samples that marches it, 0 off
-    _pad2: f32,
+    sky_view: u32,                    // 1: rays that do not descend come from the sky-view table
+}
+
+// The exposure a frame is shown at, written by the exposure pass.
+// Twin: composite::GpuExposure (reference::tonemap::ExposureReading in f64).
+struct ExposureResult {
+    exposure: f32,                    // factor on radiance, sr nm m^2 W^-1
+    ev100: f32,                       // EV
+    log_average_luminance: f32,       // cd m^-2
+    _pad0: f32,
 }

@@ -1,0 +1,148 @@
+//! Twins of shaders/common/sky_view.wgsl and far/sky_view_lut.wgsl: the
+//! per-frame sky-view table (Hillaire 2020, section 5.3) that serves the
+//! sky rays no terrain shadow can reach (`FarSetup::sky_view`).
+
+use crate::params::Atmosphere;
+use crate::reference::atmosphere::SunTransmittance;
+use crate::reference::math::{get_texture_coord_from_unit_range, get_unit_range_from_texture_coord};
+use crate::reference::ray::get_ray_segment;
+use crate::reference::single_scattering::integrate_single_scattering;
+use glam::{DVec2, DVec3};
+use std::f64::consts::PI;
+
+/// Texels over the azimuth from the sun, 0 .. pi: 0.95 degrees each.
+pub const SKY_VIEW_LUT_WIDTH: u32 = 192;
+/// Texels over the angle above the horizon (square-root spaced: from the
+/// ground, the first row above the horizon is 0.006 degrees up, the last
+/// row spacing 1.4 degrees).
+pub const SKY_VIEW_LUT_HEIGHT: u32 = 128;
+
+/// Equal steps per texel's ray. Against 512-step brute force at 640x360,
+/// a view from 6 km with three fifths of the frame served by the table
+/// (lavapipe): mean FLIP 0.00363 at 128 steps, 0.00341 at 256, 0.00337 at
+/// 512, 0.00338 at 1024; the march without the table 0.00328. 256 steps
+/// of 24 576 rays is a fifth of the far level's march at 1080p.
+pub const SKY_VIEW_STEPS: u32 = 256;
+
+/// The table's lowest row lies this far above the planet's horizon: the
+/// ray tangent to the sphere is where f32 and f64 disagree on whether it
+/// meets the ground (at 12 km, 23 % apart in red). At 1 m altitude the
+/// lowest row's ray still clears the ground by 3.6 m. units: rad
+pub const SKY_VIEW_HORIZON_MARGIN: f64 = 1.0e-3;
+
+/// The camera's local frame (twin of WGSL SkyViewFrame).
+#[derive(Debug, Clone, Copy)]
+pub struct SkyViewFrame {
+    pub up: DVec3,
+    pub towards_sun: DVec3,
+    pub side: DVec3,
+    /// units: rad
+    pub horizon_zenith: f64,
+}
+
+/// Twin: WGSL sky_view_frame.
+pub fn sky_view_frame(atm: &Atmosphere, planet_center: DVec3, sun_direction: DVec3) -> SkyViewFrame {
+    let r = planet_center.length();
+    let up = -planet_center / r;
+    let flat_sun = sun_direction - up * sun_direction.dot(up);
+    let fallback = if up.x.abs() > 0.9 { DVec3::Y } else { DVec3::X };
+    let horizontal = if flat_sun.length_squared() < 1e-10 { fallback - up * fallback.dot(up) } else { flat_sun };
+    let towards_sun = horizontal.normalize();
+    SkyViewFrame {
+        up,
+        towards_sun,
+        side: up.cross(towards_sun),
+        horizon_zenith: PI - (atm.bottom_radius_m / r).min(1.0).asin() - SKY_VIEW_HORIZON_MARGIN,
+    }
+}
+
+/// Twin: WGSL sky_view_uv.
+pub fn sky_view_uv(f: &SkyViewFrame, dir: DVec3) -> DVec2 {
+    let theta = dir.dot(f.up).clamp(-1.0, 1.0).acos();
+    let phi = dir.dot(f.side).abs().atan2(dir.dot(f.towards_sun));
+    let x_phi = (phi / PI).clamp(0.0, 1.0);
+    let x_elevation = ((f.horizon_zenith - theta) / f.horizon_zenith).clamp(0.0, 1.0).sqrt();
+    DVec2::new(
+        get_texture_coord_from_unit_range(x_phi, SKY_VIEW_LUT_WIDTH),
+        get_texture_coord_from_unit_range(x_elevation, SKY_VIEW_LUT_HEIGHT),
+    )
+}
+
+/// Twin: WGSL get_direction_from_sky_view_uv.
+pub fn get_direction_from_sky_view_uv(f: &SkyViewFrame, uv: DVec2) -> DVec3 {
+    let phi = PI * get_unit_range_from_texture_coord(uv.x, SKY_VIEW_LUT_WIDTH);
+    let x_elevation = get_unit_range_from_texture_coord(uv.y, SKY_VIEW_LUT_HEIGHT);
+    let theta = f.horizon_zenith * (1.0 - x_elevation * x_elevation);
+    let horizontal = f.towards_sun * phi.cos() + f.side * phi.sin();
+    (f.up * theta.cos() + horizontal * theta.sin()).normalize()
+}
+
+/// The table's texel (i, j): the unshadowed sky along its direction from
+/// the camera (camera-relative planet centre), SKY_VIEW_STEPS equal steps.
+/// Twin of far/sky_view_lut.wgsl (start distance 0).
+/// units: W m^-2 sr^-1 nm^-1
+pub fn sky_view_texel(
+    atm: &Atmosphere,
+    tables: &dyn SunTransmittance,
+    planet_center: DVec3,
+    sun_direction: DVec3,
+    (i, j): (u32, u32),
+) -> DVec3 {
+    let steps = SKY_VIEW_STEPS;
+    let f = sky_view_frame(atm, planet_center, sun_direction);
+    let uv = DVec2::new((i as f64 + 0.5) / SKY_VIEW_LUT_WIDTH as f64, (j as f64 + 0.5) / SKY_VIEW_LUT_HEIGHT as f64);
+    let dir = get_direction_from_sky_view_uv(&f, uv);
+    let seg = get_ray_segment(atm, planet_center, DVec3::ZERO, dir);
+    integrate_single_scattering(
+        atm,
+        tables,
+        planet_center,
+        sun_direction,
+        DVec3::ZERO,
+        dir,
+        seg.t_start,
+        seg.t_end,
+        steps,
+        &|_| 1.0,
+    )
+    .inscatter
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// uv and direction invert each other over the sky above the horizon;
+    /// the horizon is row 0's centre, the zenith the last row's, the sun's
+    /// azimuth column 0's; the sky is symmetric about the sun's plane.
+    #[test]
+    fn sky_view_mapping_inverts_and_keeps_the_horizon() {
+        let atm = Atmosphere::default();
+        let planet_center = DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + 9_000.0));
+        let sun = DVec3::new(0.3, 0.5, 0.2).normalize();
+        let f = sky_view_frame(&atm, planet_center, sun);
+        for i in 0..SKY_VIEW_LUT_WIDTH {
+            for j in 0..SKY_VIEW_LUT_HEIGHT {
+                let uv = DVec2::new(
+                    (i as f64 + 0.5) / SKY_VIEW_LUT_WIDTH as f64,
+                    (j as f64 + 0.5) / SKY_VIEW_LUT_HEIGHT as f64,
+                );
+                let dir = get_direction_from_sky_view_uv(&f, uv);
+                let back = sky_view_uv(&f, dir);
+                // The last row is the zenith, where the azimuth is undefined.
+                let error = if j + 1 == SKY_VIEW_LUT_HEIGHT { (back.y - uv.y).abs() } else { (back - uv).length() };
+                assert!(error < 1e-9, "texel {i} {j}: {back:?} vs {uv:?}");
+            }
+        }
+        let row = |v: f64| DVec2::new(0.5, v);
+        let horizon = get_direction_from_sky_view_uv(&f, row(0.5 / SKY_VIEW_LUT_HEIGHT as f64));
+        assert!((horizon.dot(f.up).acos() - f.horizon_zenith).abs() < 1e-12);
+        let zenith = get_direction_from_sky_view_uv(&f, row(1.0 - 0.5 / SKY_VIEW_LUT_HEIGHT as f64));
+        assert!((zenith.dot(f.up) - 1.0).abs() < 1e-12);
+        let toward = get_direction_from_sky_view_uv(&f, DVec2::new(0.5 / SKY_VIEW_LUT_WIDTH as f64, 0.7));
+        assert!(toward.dot(f.side).abs() < 1e-12 && toward.dot(f.towards_sun) > 0.0);
+        let d = DVec3::new(0.2, -0.7, 0.4).normalize();
+        let mirrored = d - 2.0 * d.dot(f.side) * f.side;
+        assert!((sky_view_uv(&f, d) - sky_view_uv(&f, mirrored)).length() < 1e-12);
+    }
+}
