@@ -886,16 +886,11 @@ fn sky_view_cases(width: u32, height: u32) -> Vec<(&'static str, Scene)> {
 }
 
 /// The GPU's sky-view table against its CPU twin (f64, on the GPU's own
-/// atmosphere tables) on a grid of its texels: within 5 % (relative, with a
-/// floor of 1e-3 of the brightest texel's value). lavapipe measured the
-/// worst texel at 7e-4 from 3 km, 3e-3 from 6 km, 1.2e-2 from 12 km and
-/// 3.9e-2 from 40 km, all in the rows nearest the horizon towards a sun 2
-/// to 5 degrees up: rays 1000 km long that pass close to the ground near
-/// the planet's shadow, where f32 positions (0.5 m steps at the planet's
-/// radius) and the sunlight they look up differ most from f64's. The rays
-/// the table serves never look that low: from above the terrain, those that
-/// do not descend start 1.8 degrees (3 km up) or more above the horizon,
-/// and the image test below bounds what the table does to the picture.
+/// atmosphere tables) on a grid of its texels: within 1e-3 (relative, with
+/// a floor of 1e-3 of the brightest texel's value). lavapipe measured 2.0e-5
+/// at worst over the four views. (When the GPU still worked the table's
+/// frame out in f32, asin(R / r) put the rows next to the horizon up to
+/// 3.9e-2 off; the frame now comes from Rust in f64.)
 #[test]
 fn sky_view_table_matches_its_cpu_twin() {
     use volsky::far::sky_view::{sky_view_texel, SKY_VIEW_LUT_HEIGHT, SKY_VIEW_LUT_WIDTH};
@@ -931,7 +926,7 @@ fn sky_view_table_matches_its_cpu_twin() {
                 let gpu = texel(i, j);
                 let error = ((gpu - cpu).abs() / (cpu.abs() + DVec3::splat(1e-3 * brightest))).max_element();
                 worst = worst.max(error);
-                assert!(error < 0.05, "{name} texel ({i}, {j}): gpu {gpu:?} cpu {cpu:?}");
+                assert!(error < 1e-3, "{name} texel ({i}, {j}): gpu {gpu:?} cpu {cpu:?}");
             }
         }
         eprintln!("{name}: worst relative error {worst:.2e}");
@@ -942,8 +937,8 @@ fn sky_view_table_matches_its_cpu_twin() {
 /// at the marched sky's quality: over four views from above the terrain at
 /// 320x180, volsky's mean FLIP against 512-step brute force with the table
 /// is within 0.0006 of its FLIP without it, while the rays it marches fall
-/// by 46 to 61 %. lavapipe measured, with and without: 6 km 0.00373 and
-/// 0.00400, 12 km 0.00295 and 0.00253, 3 km 0.00229 and 0.00218, 40 km
+/// by 46 to 61 %. lavapipe measured, with and without: 6 km 0.00375 and
+/// 0.00400, 12 km 0.00290 and 0.00253, 3 km 0.00230 and 0.00218, 40 km
 /// 0.00376 and 0.00329 (the bound is the worst difference, 0.00047, and a
 /// margin for other adapters).
 /// Where a shadow could reach (a camera below the peaks, a sun under the

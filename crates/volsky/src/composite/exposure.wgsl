@@ -42,7 +42,7 @@ fn main(@builtin(local_invocation_index) local: u32) {
             exposure = exposure_from_ev100(ev100);
         } else {
             exposure = frame.exposure;
-            ev100 = log2(LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * exposure));
+            ev100 = ev100_from_exposure(exposure);
         }
         exposure_result = ExposureResult(exposure, ev100, l_avg, 0.0);
     }

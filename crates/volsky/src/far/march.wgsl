@@ -39,7 +39,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var counts = tree_counters();
     if sky_view_serves(far.sky_view, m.dir) {
         // No shadow can reach the ray: the table's sky (tree level -1: none).
-        let f = sky_view_frame(atmosphere, frame.planet_center, frame.sun_direction);
+        let f = sky_view_frame(far);
         textureStore(marched_inscatter, vec2<u32>(m.k, m.slice),
             vec4<f32>(get_sky_view_inscatter(sky_view_lut, f, m.dir), -1.0));
         atomicAdd(&counters[COUNTER_SKY_VIEW_SAMPLES], 1u);

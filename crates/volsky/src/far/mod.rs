@@ -103,6 +103,8 @@ pub struct FarSetup {
     /// horizon, so every terrain shadow (points q - s L_sun, s >= 0, of a
     /// terrain point q) lies below the camera, where such rays never go.
     pub sky_view: bool,
+    /// The frame the sky-view table is laid out in.
+    pub sky_view_frame: sky_view::SkyViewFrame,
 }
 
 /// The camera must be this far above the terrain's highest point for the
@@ -135,6 +137,7 @@ impl FarSetup {
             sky_view: q.sky_view_table
                 && frame.camera_position.z > terrain_top_z + SKY_VIEW_MIN_CLEARANCE_M
                 && frame.sun_direction.z > 0.0,
+            sky_view_frame: sky_view::sky_view_frame(&scene.atmosphere, frame.planet_center, frame.sun_direction),
         }
     }
 }

@@ -30,17 +30,20 @@ pub const SKY_VIEW_STEPS: u32 = 256;
 /// lowest row's ray still clears the ground by 3.6 m. units: rad
 pub const SKY_VIEW_HORIZON_MARGIN: f64 = 1.0e-3;
 
-/// The camera's local frame (twin of WGSL SkyViewFrame).
+/// The camera's local frame (WGSL SkyViewFrame, which gets it through
+/// FarParams).
 #[derive(Debug, Clone, Copy)]
 pub struct SkyViewFrame {
     pub up: DVec3,
     pub towards_sun: DVec3,
     pub side: DVec3,
-    /// units: rad
+    /// Zenith angle of the table's lowest row, SKY_VIEW_HORIZON_MARGIN above
+    /// the planet's horizon. units: rad
     pub horizon_zenith: f64,
 }
 
-/// Twin: WGSL sky_view_frame.
+/// The frame at the camera (camera-relative planet centre): a sun at the
+/// zenith has no azimuth, and any horizontal will do.
 pub fn sky_view_frame(atm: &Atmosphere, planet_center: DVec3, sun_direction: DVec3) -> SkyViewFrame {
     let r = planet_center.length();
     let up = -planet_center / r;
@@ -77,6 +80,11 @@ pub fn get_direction_from_sky_view_uv(f: &SkyViewFrame, uv: DVec2) -> DVec3 {
     (f.up * theta.cos() + horizontal * theta.sin()).normalize()
 }
 
+/// Texture coordinates of texel (i, j)'s centre.
+pub fn sky_view_texel_uv(i: u32, j: u32) -> DVec2 {
+    DVec2::new((i as f64 + 0.5) / SKY_VIEW_LUT_WIDTH as f64, (j as f64 + 0.5) / SKY_VIEW_LUT_HEIGHT as f64)
+}
+
 /// The table's texel (i, j): the unshadowed sky along its direction from
 /// the camera (camera-relative planet centre), SKY_VIEW_STEPS equal steps.
 /// Twin of far/sky_view_lut.wgsl (start distance 0).
@@ -90,8 +98,7 @@ pub fn sky_view_texel(
 ) -> DVec3 {
     let steps = SKY_VIEW_STEPS;
     let f = sky_view_frame(atm, planet_center, sun_direction);
-    let uv = DVec2::new((i as f64 + 0.5) / SKY_VIEW_LUT_WIDTH as f64, (j as f64 + 0.5) / SKY_VIEW_LUT_HEIGHT as f64);
-    let dir = get_direction_from_sky_view_uv(&f, uv);
+    let dir = get_direction_from_sky_view_uv(&f, sky_view_texel_uv(i, j));
     let seg = get_ray_segment(atm, planet_center, DVec3::ZERO, dir);
     integrate_single_scattering(
         atm,
@@ -123,10 +130,7 @@ mod tests {
         let f = sky_view_frame(&atm, planet_center, sun);
         for i in 0..SKY_VIEW_LUT_WIDTH {
             for j in 0..SKY_VIEW_LUT_HEIGHT {
-                let uv = DVec2::new(
-                    (i as f64 + 0.5) / SKY_VIEW_LUT_WIDTH as f64,
-                    (j as f64 + 0.5) / SKY_VIEW_LUT_HEIGHT as f64,
-                );
+                let uv = sky_view_texel_uv(i, j);
                 let dir = get_direction_from_sky_view_uv(&f, uv);
                 let back = sky_view_uv(&f, dir);
                 // The last row is the zenith, where the azimuth is undefined.
@@ -134,12 +138,12 @@ mod tests {
                 assert!(error < 1e-9, "texel {i} {j}: {back:?} vs {uv:?}");
             }
         }
-        let row = |v: f64| DVec2::new(0.5, v);
-        let horizon = get_direction_from_sky_view_uv(&f, row(0.5 / SKY_VIEW_LUT_HEIGHT as f64));
+        let horizon = get_direction_from_sky_view_uv(&f, sky_view_texel_uv(SKY_VIEW_LUT_WIDTH / 2, 0));
         assert!((horizon.dot(f.up).acos() - f.horizon_zenith).abs() < 1e-12);
-        let zenith = get_direction_from_sky_view_uv(&f, row(1.0 - 0.5 / SKY_VIEW_LUT_HEIGHT as f64));
+        let zenith =
+            get_direction_from_sky_view_uv(&f, sky_view_texel_uv(SKY_VIEW_LUT_WIDTH / 2, SKY_VIEW_LUT_HEIGHT - 1));
         assert!((zenith.dot(f.up) - 1.0).abs() < 1e-12);
-        let toward = get_direction_from_sky_view_uv(&f, DVec2::new(0.5 / SKY_VIEW_LUT_WIDTH as f64, 0.7));
+        let toward = get_direction_from_sky_view_uv(&f, sky_view_texel_uv(0, 90));
         assert!(toward.dot(f.side).abs() < 1e-12 && toward.dot(f.towards_sun) > 0.0);
         let d = DVec3::new(0.2, -0.7, 0.4).normalize();
         let mirrored = d - 2.0 * d.dot(f.side) * f.side;

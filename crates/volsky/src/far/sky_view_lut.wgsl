@@ -29,7 +29,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= size.x || id.y >= size.y {
         return;
     }
-    let f = sky_view_frame(atmosphere, frame.planet_center, frame.sun_direction);
+    let f = sky_view_frame(far);
     let dir = get_direction_from_sky_view_uv(f, (vec2<f32>(id.xy) + 0.5) / vec2<f32>(size));
     let extent = far_ray_extent(atmosphere, frame.planet_center, dir, far.start_distance, -1.0);
     let sky = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut,

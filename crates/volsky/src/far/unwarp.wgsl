@@ -20,7 +20,6 @@
 #import common::ray
 #import common::scattering
 #import common::epipolar
-#import common::multiple_scattering
 #import common::sky_view
 
 @group(1) @binding(0) var<uniform> far: FarParams;
@@ -84,7 +83,7 @@ fn unwarp_pixel(id: vec3<u32>) -> bool {
     // A sky pixel that no terrain shadow can reach takes the sky-view
     // table's sky along its own ray (tree level -1: none decided).
     if surface_distance <= 0.0 && sky_view_serves(far.sky_view, dir) {
-        let f = sky_view_frame(atmosphere, frame.planet_center, frame.sun_direction);
+        let f = sky_view_frame(far);
         textureStore(inscatter, id.xy, vec4<f32>(get_sky_view_inscatter(sky_view_lut, f, dir), -1.0));
         textureStore(transmittance, id.xy, vec4<f32>(t_pixel, 1.0));
         return true;

@@ -161,6 +161,12 @@ pub struct GpuFar {
     /// 1: sky rays that do not descend come from the sky-view table
     /// (far::FarSetup::sky_view).
     pub sky_view: u32,
+    /// The sky-view table's frame (far::sky_view::SkyViewFrame).
+    pub sky_view_up: [f32; 3],
+    /// units: rad
+    pub sky_view_horizon_zenith: f32,
+    pub sky_view_towards_sun: [f32; 3],
+    pub _pad0: f32,
 }
 
 impl From<&FarSetup> for GpuFar {
@@ -184,6 +190,10 @@ impl From<&FarSetup> for GpuFar {
             horizon_mu_max: f.horizon_mu.1 as f32,
             pixel_threshold: f.pixel_refinement_threshold as f32,
             sky_view: f.sky_view as u32,
+            sky_view_up: f.sky_view_frame.up.as_vec3().to_array(),
+            sky_view_horizon_zenith: f.sky_view_frame.horizon_zenith as f32,
+            sky_view_towards_sun: f.sky_view_frame.towards_sun.as_vec3().to_array(),
+            _pad0: 0.0,
         }
     }
 }
@@ -223,7 +233,8 @@ mod tests {
     fn gpu_far_matches_wgsl() {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
-            tree_levels, far_point_distance, debug_view, inscatter_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_threshold, sky_view);
+            tree_levels, far_point_distance, debug_view, inscatter_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_threshold, sky_view,
+            sky_view_up, sky_view_horizon_zenith, sky_view_towards_sun, _pad0);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }
 }

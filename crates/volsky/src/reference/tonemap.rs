@@ -62,6 +62,11 @@ pub fn exposure_from_ev100(ev100: f64) -> f64 {
     LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * ev100.exp2())
 }
 
+/// Inverse of exposure_from_ev100. Twin: WGSL ev100_from_exposure. units: EV
+pub fn ev100_from_exposure(exposure: f64) -> f64 {
+    (LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * exposure)).log2()
+}
+
 /// Twin: WGSL metered_ev100. units: EV
 pub fn metered_ev100(l_avg: f64, compensation_ev: f64, min_ev100: f64, max_ev100: f64) -> f64 {
     let ev = (l_avg.max(LUMINANCE_FLOOR) * 100.0 / METER_CALIBRATION_K).log2() - compensation_ev;
@@ -83,16 +88,13 @@ pub fn log_average_luminance(pixels: impl Iterator<Item = [f64; 3]>) -> f64 {
 /// The exposure that a frame of log-average luminance `l_avg` gets, and
 /// the EV100 it corresponds to. Twin: composite/exposure.wgsl.
 pub fn resolve_exposure(mode: Exposure, l_avg: f64) -> ExposureReading {
-    let ev100 = match mode {
-        Exposure::Fixed(k) => (LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * k)).log2(),
-        Exposure::Ev100(ev) => ev,
+    let (exposure, ev100) = match mode {
+        Exposure::Fixed(k) => (k, ev100_from_exposure(k)),
+        Exposure::Ev100(ev) => (exposure_from_ev100(ev), ev),
         Exposure::Auto { compensation_ev, min_ev100, max_ev100 } => {
-            metered_ev100(l_avg, compensation_ev, min_ev100, max_ev100)
+            let ev = metered_ev100(l_avg, compensation_ev, min_ev100, max_ev100);
+            (exposure_from_ev100(ev), ev)
         }
-    };
-    let exposure = match mode {
-        Exposure::Fixed(k) => k,
-        _ => exposure_from_ev100(ev100),
     };
     ExposureReading { exposure, ev100, log_average_luminance: l_avg }
 }

@@ -9,33 +9,27 @@
 // The far level serves from it the sky rays that no terrain shadow can
 // reach (far.sky_view, sky_view_serves). Twins: far::sky_view.
 //
-// Depends on: types, math, atmosphere.
+// Depends on: types, math, atmosphere (lut_bilinear).
 
 fn sky_view_lut_size() -> vec2<u32> {
     return vec2<u32>(SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT);
 }
 
-// The camera's local frame: its vertical and the horizontal towards the sun.
+// The camera's local frame: its vertical, the horizontal towards the sun
+// and the one across. Rust computes it in f64 once per frame
+// (far::sky_view::sky_view_frame) and passes it in FarParams.
 struct SkyViewFrame {
     up: vec3<f32>,
     towards_sun: vec3<f32>,
     side: vec3<f32>,
-    // Zenith angle of the planet's horizon, pi - asin(R / r). units: rad
+    // Zenith angle of the table's lowest row, just above the planet's
+    // horizon. units: rad
     horizon_zenith: f32,
 }
 
-fn sky_view_frame(atm: AtmosphereParams, planet_center: vec3<f32>, sun_direction: vec3<f32>) -> SkyViewFrame {
-    var f: SkyViewFrame;
-    let r = length(planet_center);
-    f.up = -planet_center / r;
-    let flat_sun = sun_direction - f.up * dot(sun_direction, f.up);
-    // A sun at the zenith has no azimuth: any horizontal will do.
-    let fallback = select(vec3<f32>(1.0, 0.0, 0.0), vec3<f32>(0.0, 1.0, 0.0), abs(f.up.x) > 0.9);
-    let horizontal = select(flat_sun, fallback - f.up * dot(fallback, f.up), dot(flat_sun, flat_sun) < 1e-10);
-    f.towards_sun = normalize(horizontal);
-    f.side = cross(f.up, f.towards_sun);
-    f.horizon_zenith = PI - asin(min(atm.bottom_radius / r, 1.0)) - SKY_VIEW_HORIZON_MARGIN;
-    return f;
+fn sky_view_frame(far: FarParams) -> SkyViewFrame {
+    return SkyViewFrame(far.sky_view_up, far.sky_view_towards_sun, cross(far.sky_view_up, far.sky_view_towards_sun),
+        far.sky_view_horizon_zenith);
 }
 
 // Texture coordinates of a direction above the horizon.

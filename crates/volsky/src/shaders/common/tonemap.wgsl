@@ -42,6 +42,11 @@ fn exposure_from_ev100(ev100: f32) -> f32 {
     return LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * exp2(ev100));
 }
 
+// Inverse of exposure_from_ev100. Twin: reference::tonemap::ev100_from_exposure.
+fn ev100_from_exposure(exposure: f32) -> f32 {
+    return log2(LUMINANCE_PER_RADIANCE / (SATURATION_LUMINANCE_FACTOR * exposure));
+}
+
 // The EV100 a reflected-light meter reads for a scene whose log-average
 // luminance is l_avg (cd m^-2): log2(l_avg S / K) at S = 100 and calibration
 // K = 12.5, less the compensation, clamped. Twin: reference::tonemap::metered_ev100.

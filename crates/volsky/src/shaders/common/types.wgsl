@@ -76,6 +76,10 @@ struct FarParams {
     horizon_mu_max: f32,              //   planet's horizon, march their own rays
     pixel_threshold: f32,             // relative in-scattering difference of a pixel's samples that marches it, 0 off
     sky_view: u32,                    // 1: rays that do not descend come from the sky-view table
+    sky_view_up: vec3<f32>,           // the sky-view table's frame (far::sky_view::SkyViewFrame):
+    sky_view_horizon_zenith: f32,     //   the camera's vertical, the horizon's zenith angle (rad),
+    sky_view_towards_sun: vec3<f32>,  //   the horizontal towards the sun
+    _pad0: f32,
 }
 
 // The exposure a frame is shown at, written by the exposure pass.
