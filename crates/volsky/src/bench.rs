@@ -13,8 +13,18 @@ use crate::params::Scene;
 use crate::sweep::Flip;
 
 /// Passes that belong to the volumetric method itself are all but these,
-/// which both methods run (tables, shadow map, scene, composite).
-pub const SHARED_PASSES: &[&str] = &["optical_depth_lut", "shadow_map", "scene", "composite"];
+/// which both methods run (the atmosphere's tables, shadow map, scene, and
+/// the composite with its exposure and tone map).
+pub const SHARED_PASSES: &[&str] = &[
+    "optical_depth_lut",
+    "multiple_scattering_lut",
+    "sky_irradiance_lut",
+    "shadow_map",
+    "scene",
+    "composite",
+    "exposure",
+    "tonemap",
+];
 
 /// The bench's settings.
 #[derive(Debug, Clone)]
@@ -342,5 +352,9 @@ mod tests {
         assert!(parse_steps("--x", "a").is_err());
         assert_eq!(median(vec![3.0, 1.0, 2.0]), 2.0);
         assert_eq!(volumetric_ms(&[("scene".into(), 5.0), ("march".into(), 2.0), ("unwarp".into(), 1.0)]), Some(3.0));
+        assert_eq!(
+            volumetric_ms(&[("tonemap".into(), 5.0), ("exposure".into(), 1.0), ("march".into(), 2.0)]),
+            Some(2.0)
+        );
     }
 }
