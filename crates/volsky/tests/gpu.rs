@@ -128,28 +128,44 @@ fn gpu_optical_depth_table_matches_direct_integration() {
 
 /// The multiple-scattering and sky irradiance tables the GPU builds are
 /// their CPU twins' (built from the GPU's optical depth table) to f32
-/// precision: 64 directions x 20 steps per texel, and 64 x 24 for the
-/// irradiance, summed in f32.
+/// precision: 256 directions x 20 steps per texel, and 64 x 24 for the
+/// irradiance, summed in f32: every number within 2e-3 of itself plus 1e-4
+/// of its largest magnitude in the table. The multiple-scattering texel
+/// holds 12 numbers (the isotropic term, then three anisotropic factors,
+/// each rgb, in to_tiles order). The factors are sums over the sphere of
+/// terms of both signs, which cancel (exactly, where the sun is at the
+/// zenith), so f32 cannot give them to 2e-3 of themselves; what they are
+/// for is the source they add to the isotropic term (their shapes are at
+/// most 3 in size), so they are held to 2e-3 of the texel's isotropic term
+/// in their channel.
 #[test]
 fn gpu_sky_tables_match_their_cpu_twins() {
     use volsky::reference::multiple_scattering::{build_multiple_scattering_table, build_sky_irradiance_table};
     let Some(ctx) = gpu() else { return };
+    let ms_numbers = |t: &volsky::reference::multiple_scattering::MultipleScatteringTable| -> Vec<Vec<f64>> {
+        t.texels.iter().map(|x| x.to_tiles().iter().flat_map(|v| v.to_array()).collect()).collect()
+    };
+    let rgb_numbers = |t: &volsky::reference::multiple_scattering::SkyTable| -> Vec<Vec<f64>> {
+        t.texels.iter().map(|x| x.to_array().to_vec()).collect()
+    };
     for atm in [Atmosphere::default(), Atmosphere { ground_albedo: 0.8, mie_g: 0.5, ..Atmosphere::default() }] {
         let probe = Probe::new(&ctx, &atm).unwrap();
         let gpu = gpu_tables(&ctx, &probe, &atm);
         let cpu_ms = build_multiple_scattering_table(&atm, &gpu.optical_depth);
         let cpu_irradiance = build_sky_irradiance_table(&atm, &gpu.optical_depth, &cpu_ms);
         for (name, g, c) in [
-            ("multiple scattering", &gpu.multiple_scattering, &cpu_ms),
-            ("sky irradiance", &gpu.sky_irradiance, &cpu_irradiance),
+            ("multiple scattering", ms_numbers(&gpu.multiple_scattering), ms_numbers(&cpu_ms)),
+            ("sky irradiance", rgb_numbers(&gpu.sky_irradiance), rgb_numbers(&cpu_irradiance)),
         ] {
-            let peak = c.texels.iter().map(|t| t.max_element()).fold(0.0, f64::max);
-            assert!(peak > 0.0 && peak.is_finite(), "{name}: peak {peak}");
+            assert_eq!(g.len(), c.len(), "{name}: texel counts");
+            let peaks: Vec<f64> = (0..c[0].len()).map(|k| c.iter().map(|t| t[k].abs()).fold(0.0, f64::max)).collect();
+            assert!(peaks[0] > 0.0 && peaks.iter().all(|p| p.is_finite()), "{name}: peaks {peaks:?}");
             let mut worst: f64 = 0.0;
-            for (i, (a, b)) in g.texels.iter().zip(&c.texels).enumerate() {
-                for k in 0..3 {
-                    let e = (a[k] - b[k]).abs() / (b[k].abs() + 1e-4 * peak);
-                    assert!(e <= 2e-3, "{name} texel {i}, channel {k}: GPU {} CPU {} ({e})", a[k], b[k]);
+            for (i, (a, b)) in g.iter().zip(&c).enumerate() {
+                for k in 0..b.len() {
+                    let scale = if name == "multiple scattering" && k >= 3 { b[k % 3] } else { b[k].abs() };
+                    let e = (a[k] - b[k]).abs() / (scale + 1e-4 * peaks[k % 3]);
+                    assert!(e <= 2e-3, "{name} texel {i}, number {k}: GPU {} CPU {} ({e})", a[k], b[k]);
                     worst = worst.max(e);
                 }
             }

@@ -80,12 +80,15 @@ impl OpticalDepthLut {
 }
 
 /// Texels along mu_s (cos of the sun's zenith) of the multiple-scattering table.
-pub const MULTIPLE_SCATTERING_LUT_WIDTH: u32 = 32;
+pub const MULTIPLE_SCATTERING_LUT_WIDTH: u32 = 64;
 /// Texels along the altitude of the multiple-scattering table.
 pub const MULTIPLE_SCATTERING_LUT_HEIGHT: u32 = 32;
+/// rgba tiles per multiple-scattering texel, side by side along x in its
+/// texture (reference::multiple_scattering::MultipleScatteringTexel).
+pub const MULTIPLE_SCATTERING_LUT_TILES: u32 = 3;
 /// Rings of equal solid angle (and azimuths per ring) over which each
-/// multiple-scattering texel integrates: 64 directions, as in Hillaire 2020.
-pub const MULTIPLE_SCATTERING_RINGS: u32 = 8;
+/// multiple-scattering texel integrates.
+pub const MULTIPLE_SCATTERING_RINGS: u32 = 16;
 /// Midpoint steps along each of those rays (Hillaire 2020 uses 20).
 pub const MULTIPLE_SCATTERING_STEPS: u32 = 20;
 /// Texels along mu_s of the sky irradiance table (Bruneton 2017's 64 x 16).
@@ -100,9 +103,9 @@ pub const SKY_IRRADIANCE_STEPS: u32 = 24;
 /// Texels read back from a table: [r, g, b, a] each, row-major.
 pub type Texels = Vec<[f32; 4]>;
 
-/// The multiple-scattering table (Hillaire 2020) and the sky irradiance
-/// table built from it, over (mu_s, r): the first per unit solar
-/// irradiance, the second in W m^-2 nm^-1
+/// The multiple-scattering table (Hillaire 2020's, with the second order's
+/// Rayleigh anisotropy) and the sky irradiance table built from it, over
+/// (mu_s, r): the first per unit solar irradiance, the second in W m^-2 nm^-1
 /// (shaders/common/multiple_scattering.wgsl). Rebuilt with the optical
 /// depth table, only when the atmosphere changes.
 pub struct SkyLuts {
@@ -121,7 +124,7 @@ impl SkyLuts {
         let multiple_scattering = texture_2d(
             &ctx.device,
             "multiple_scattering_lut",
-            (MULTIPLE_SCATTERING_LUT_WIDTH, MULTIPLE_SCATTERING_LUT_HEIGHT),
+            (MULTIPLE_SCATTERING_LUT_WIDTH * MULTIPLE_SCATTERING_LUT_TILES, MULTIPLE_SCATTERING_LUT_HEIGHT),
             OPTICAL_DEPTH_LUT_FORMAT,
             usage,
         );
@@ -186,8 +189,9 @@ impl SkyLuts {
         );
     }
 
-    /// Both tables as built last, row-major [r, g, b, 0] texels:
-    /// (multiple scattering, sky irradiance), for tests and the CPU twin.
+    /// Both tables as built last, row-major rgba texels: (multiple
+    /// scattering, its MULTIPLE_SCATTERING_LUT_TILES tiles side by side;
+    /// sky irradiance, [r, g, b, 0]), for tests and the CPU twin.
     pub fn read(&self, ctx: &Context) -> crate::Result<(Texels, Texels)> {
         let read = |texture: &wgpu::Texture, label: &str, w: u32, h: u32| -> crate::Result<Texels> {
             let readback = crate::gpu::Readback::new(&ctx.device, label, w, h, 16);
@@ -200,7 +204,7 @@ impl SkyLuts {
             read(
                 &self.multiple_scattering,
                 "multiple_scattering_lut readback",
-                MULTIPLE_SCATTERING_LUT_WIDTH,
+                MULTIPLE_SCATTERING_LUT_WIDTH * MULTIPLE_SCATTERING_LUT_TILES,
                 MULTIPLE_SCATTERING_LUT_HEIGHT,
             )?,
             read(

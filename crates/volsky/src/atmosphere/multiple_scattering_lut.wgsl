@@ -1,14 +1,15 @@
-// Compute pass: the multiple-scattering table Psi_ms(r, mu_s) of Hillaire
-// 2020 (common::multiple_scattering), per unit solar irradiance. Each texel
-// places a point at radius r on the z axis with the sun at mu_s and sums,
-// over MULTIPLE_SCATTERING_RINGS^2 directions spread evenly over the
-// sphere, the light scattered once along each ray towards the point with an
-// isotropic phase (L_2, with the ground's Lambertian bounce where the ray
-// meets it) and the fraction of light of unit radiance from every direction
-// that the medium along the ray scatters back towards the point (f_ms,
-// Hillaire's eq. 7-8: no phase function inside the ray's integral, the
-// isotropic one outside); infinite orders are L_2 / (1 - f_ms). Rust: atmosphere::SkyLuts;
-// twin: reference::multiple_scattering::build_multiple_scattering_table.
+// Compute pass: the multiple-scattering table (common::multiple_scattering),
+// per unit solar irradiance. Each texel places a point at radius r on the z
+// axis with the sun at mu_s in the xz plane and sums, over
+// MULTIPLE_SCATTERING_RINGS^2 directions spread evenly over the sphere, the
+// sunlight scattered once along each ray towards the point (L_1) and the
+// fraction of light of unit radiance from every direction that the medium
+// along the ray scatters back towards the point (f_ms, Hillaire 2020's eq.
+// 7-8: no phase function inside the ray's integral, the isotropic one
+// outside). Orders above the second are isotropic, Hillaire's geometric
+// series: the second order's mean times 1 / (1 - f_ms). Rust:
+// atmosphere::SkyLuts; twin:
+// reference::multiple_scattering::build_multiple_scattering_table.
 
 #import common::types
 #import common::math
@@ -30,15 +31,21 @@ fn sphere_direction(i: u32) -> vec3<f32> {
     return vec3<f32>(sin_theta * cos(phi), sin_theta * sin(phi), cos_theta);
 }
 
-// (L', f') of one ray from (0, 0, r) along dir, per unit solar irradiance,
-// with MULTIPLE_SCATTERING_STEPS midpoint steps to the ground or the top.
+// (L_1, f') of one ray from (0, 0, r) along dir, per unit solar irradiance,
+// with MULTIPLE_SCATTERING_STEPS midpoint steps to the ground or the top:
+// the sunlight scattered once towards the point from dir (the phase
+// functions at dir . sun, and the ground's Lambertian bounce where the ray
+// meets it), and the fraction of light of unit radiance that the ray's
+// medium scatters (Hillaire's f_ms integrand, no phase function).
 fn multiple_scattering_ray(r: f32, dir: vec3<f32>, sun: vec3<f32>) -> array<vec3<f32>, 2> {
     let mu = dir.z;
     let hits_ground = ray_intersects_ground(atmosphere, r, mu);
     let t_end = select(distance_to_top_atmosphere_boundary(atmosphere, r, mu),
         distance_to_bottom_atmosphere_boundary(atmosphere, r, mu), hits_ground);
     let dt = t_end / f32(MULTIPLE_SCATTERING_STEPS);
-    let isotropic = 1.0 / (4.0 * PI);
+    let nu = dot(dir, sun);
+    let phase_r = rayleigh_phase_function(nu);
+    let phase_m = mie_phase_function(atmosphere.mie_g, nu);
     var l = vec3<f32>(0.0);
     var f = vec3<f32>(0.0);
     var t = vec3<f32>(1.0);
@@ -47,10 +54,12 @@ fn multiple_scattering_ray(r: f32, dir: vec3<f32>, sun: vec3<f32>) -> array<vec3
         let r_p = length(p);
         let densities = get_layer_densities(atmosphere, r_p - atmosphere.bottom_radius);
         let sigma_t = get_extinction(atmosphere, densities);
-        let sigma_s = atmosphere.rayleigh_scattering * densities.x + atmosphere.mie_scattering * densities.y;
-        let w = t * sigma_s * segment_integral(sigma_t, dt);
-        l += w * isotropic * get_transmittance_to_sun(atmosphere, optical_depth_lut, r_p, dot(p, sun) / r_p);
-        f += w;
+        let sigma_r = atmosphere.rayleigh_scattering * densities.x;
+        let sigma_m = atmosphere.mie_scattering * densities.y;
+        let w = t * segment_integral(sigma_t, dt);
+        l += w * (sigma_r * phase_r + sigma_m * phase_m)
+            * get_transmittance_to_sun(atmosphere, optical_depth_lut, r_p, dot(p, sun) / r_p);
+        f += w * (sigma_r + sigma_m);
         t *= exp(-sigma_t * dt);
     }
     if hits_ground {
@@ -72,16 +81,33 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let r_mu_s = get_r_mu_s_from_sky_lut_uv(atmosphere, uv, size);
     let sun = vec3<f32>(safe_sqrt(1.0 - r_mu_s.y * r_mu_s.y), 0.0, r_mu_s.y);
     let n = MULTIPLE_SCATTERING_RINGS * MULTIPLE_SCATTERING_RINGS;
-    var l2 = vec3<f32>(0.0);
+    // Each direction's solid angle is 4 pi / n; the mean over the sphere is
+    // the isotropic source of the second order, and L_1 projected on the
+    // degree-2 shapes (times the harmonics' constants squared, Rayleigh's
+    // 1/10 below) its anisotropic part.
+    let w = 4.0 * PI / f32(n);
+    var mean = vec3<f32>(0.0);
     var f_ms = vec3<f32>(0.0);
+    var l2_z = vec3<f32>(0.0);
+    var l2_xz = vec3<f32>(0.0);
+    var l2_x = vec3<f32>(0.0);
     for (var i = 0u; i < n; i += 1u) {
-        // Each direction's solid angle 4 pi / n times the isotropic phase 1 / (4 pi).
-        let lf = multiple_scattering_ray(r_mu_s.x, sphere_direction(i), sun);
-        l2 += lf[0] / f32(n);
+        let d = sphere_direction(i);
+        let lf = multiple_scattering_ray(r_mu_s.x, d, sun);
+        mean += lf[0] / f32(n);
         f_ms += lf[1] / f32(n);
+        l2_z += lf[0] * (w * SH_L2_Z * SH_L2_Z * (3.0 * d.z * d.z - 1.0));
+        l2_xz += lf[0] * (w * SH_L2_XZ * SH_L2_XZ * d.x * d.z);
+        l2_x += lf[0] * (w * SH_L2_X * SH_L2_X * (d.x * d.x - d.y * d.y));
     }
     // f_ms < 1 (each ray scatters back at most sigma_s / sigma_t of the
     // light); the floor only keeps f32 finite for an optically thick,
     // non-absorbing atmosphere, where f_ms comes within rounding of 1.
-    textureStore(multiple_scattering_lut, id.xy, vec4<f32>(l2 / max(1.0 - f_ms, vec3<f32>(1e-3)), 0.0));
+    let iso = mean / max(1.0 - f_ms, vec3<f32>(1e-3));
+    let a = l2_z * RAYLEIGH_PHASE_L2;
+    let b = l2_xz * RAYLEIGH_PHASE_L2;
+    let c = l2_x * RAYLEIGH_PHASE_L2;
+    textureStore(multiple_scattering_lut, id.xy, vec4<f32>(iso, a.x));
+    textureStore(multiple_scattering_lut, vec2<u32>(id.x + size.x, id.y), vec4<f32>(a.yz, b.xy));
+    textureStore(multiple_scattering_lut, vec2<u32>(id.x + 2u * size.x, id.y), vec4<f32>(b.z, c));
 }

@@ -50,7 +50,7 @@ pub fn integrate_far(
         let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
         let visibility = light_visibility(dir * t0, dir * t1);
-        let mut j = multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction);
+        let mut j = multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction, dir);
         if visibility > 0.0 {
             j += sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * visibility;
         }

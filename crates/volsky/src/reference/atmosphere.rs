@@ -2,6 +2,7 @@
 //! or (Rayleigh, Mie, ozone) as in the WGSL.
 
 use super::math::*;
+use super::multiple_scattering::MultipleScatteringTexel;
 use crate::atmosphere::{OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH};
 use crate::params::Atmosphere;
 use glam::{DVec2, DVec3};
@@ -122,8 +123,9 @@ impl OpticalDepthTable {
 /// light scattered twice or more and the sky's irradiance on the ground.
 pub trait SunTransmittance: Sync {
     fn get_transmittance_to_sun(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3;
-    /// E_sun Psi_ms (per unit scattering coefficient); zero for single scattering alone.
-    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3;
+    /// The multiple-scattering table's texel times E_sun; zero for single
+    /// scattering alone.
+    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> MultipleScatteringTexel;
     /// Irradiance on a horizontal surface from the sky; zero without the tables.
     fn get_sky_irradiance(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3;
 }
@@ -134,8 +136,8 @@ impl SunTransmittance for OpticalDepthTable {
         get_transmittance_to_sun(atm, self, r, mu_s)
     }
 
-    fn get_multiple_scattering(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
-        DVec3::ZERO
+    fn get_multiple_scattering(&self, _: &Atmosphere, _: f64, _: f64) -> MultipleScatteringTexel {
+        MultipleScatteringTexel::ZERO
     }
 
     fn get_sky_irradiance(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
@@ -156,8 +158,8 @@ impl SunTransmittance for ExactTransmittance {
         transmittance_from_optical_depth(atm, column) * sun_visible_fraction(atm, r, mu_s)
     }
 
-    fn get_multiple_scattering(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {
-        DVec3::ZERO
+    fn get_multiple_scattering(&self, _: &Atmosphere, _: f64, _: f64) -> MultipleScatteringTexel {
+        MultipleScatteringTexel::ZERO
     }
 
     fn get_sky_irradiance(&self, _: &Atmosphere, _: f64, _: f64) -> DVec3 {

@@ -233,43 +233,70 @@ mod tests {
         }
     }
 
-    /// Hillaire 2020's table against this reference's first four orders
-    /// (the issue's yardstick), 1 m above the ground, sun zenith 0 to 80
-    /// degrees, views at the zenith, 60 degrees from it towards, across and
-    /// away from the sun, and 80 degrees from it away from the sun. It must
-    /// bring the sky closer to the reference than single scattering alone
-    /// in every channel of every view (remove at least half of the
-    /// deficit), and stay within 7 %: the issue asks 5 %, which holds at
-    /// every view but one, 80 degrees from the zenith away from a sun 80
-    /// degrees from it, where green is 5.4 % and blue 6.3 % low (400 000
-    /// paths; this test's 150 000 paths measured 4.5 / 5.9 / 6.6 % at
-    /// worst, red / green / blue, and print theirs). The isotropic orders
-    /// above the first are the method's approximation; doubling its
-    /// directions and steps moved that view by about a percent.
+    /// The multiple-scattering table against this reference's first four
+    /// orders (the issue's yardstick), 1 m above the ground, sun zenith 0 to
+    /// 80 degrees, views at the zenith, 60 degrees from it towards, across
+    /// and away from the sun, and 80 degrees from it away from the sun:
+    /// within 5 % in every channel of every view, and at least half of
+    /// single scattering's shortfall removed. With 400 000 paths the worst
+    /// was 2.5 % (green, 80 degrees from the zenith away from a sun 80
+    /// degrees from it; `accuracy_report` prints every view); Hillaire's
+    /// isotropic second order was 6.3 % low there. This test's 150 000
+    /// paths measure 2.1 / 2.7 / 2.6 % at worst (red / green / blue).
     #[test]
     fn multiple_scattering_table_against_the_reference() {
-        let atm = Atmosphere::default();
-        let tables = AtmosphereTables::build(&atm);
-        let single = OpticalDepthTable::build(&atm);
         let mut worst = [0.0f64; 3];
-        for sun_zenith in [0.0f64, 40.0, 80.0] {
-            let sun = direction(sun_zenith, 0.0);
-            for (vz, va) in [(0.0, 0.0), (60.0, 0.0), (60.0, 90.0), (60.0, 180.0), (80.0, 180.0)] {
-                let view = direction(vz, va);
-                let orders = sky_radiance_by_order(&atm, &tables.optical_depth, 1.0, view, sun, 4, 150_000, 5);
-                let reference: DVec3 = orders.iter().sum();
-                let (table, alone) = (march(&atm, &tables, view, sun), march(&atm, &single, view, sun));
-                for c in 0..3 {
-                    let (e_table, e_alone) =
-                        ((table[c] / reference[c] - 1.0).abs(), (alone[c] / reference[c] - 1.0).abs());
-                    let at = format!("sun zenith {sun_zenith}, view {vz}/{va}, channel {c}");
-                    assert!(e_table < 0.5 * e_alone, "{at}: table off by {e_table}, single scattering by {e_alone}");
-                    assert!(e_table < 0.07, "{at}: table off by {e_table}");
-                    worst[c] = worst[c].max(e_table);
-                }
+        for (sun_zenith, (vz, va), table, alone) in over_the_reference(&[0.0, 40.0, 80.0], 150_000) {
+            for c in 0..3 {
+                let (e_table, e_alone) = ((table[c] - 1.0).abs(), (alone[c] - 1.0).abs());
+                let at = format!("sun zenith {sun_zenith}, view {vz}/{va}, channel {c}");
+                assert!(e_table < 0.5 * e_alone, "{at}: table off by {e_table}, single scattering by {e_alone}");
+                assert!(e_table < 0.05, "{at}: table off by {e_table}");
+                worst[c] = worst[c].max(e_table);
             }
         }
         eprintln!("worst relative difference of the table, red / green / blue: {worst:?}");
+    }
+
+    /// (sun zenith, view, sky with the table / reference, single scattering
+    /// / reference) for each sun zenith and each of ISSUE_VIEWS, against
+    /// the reference's orders 1 to 4 with `paths` paths.
+    fn over_the_reference(sun_zeniths: &[f64], paths: u64) -> Vec<(f64, (f64, f64), DVec3, DVec3)> {
+        let atm = Atmosphere::default();
+        let tables = AtmosphereTables::build(&atm);
+        let single = OpticalDepthTable::build(&atm);
+        let mut out = Vec::new();
+        for &sun_zenith in sun_zeniths {
+            let sun = direction(sun_zenith, 0.0);
+            for (vz, va) in ISSUE_VIEWS {
+                let view = direction(vz, va);
+                let orders = sky_radiance_by_order(&atm, &tables.optical_depth, 1.0, view, sun, 4, paths, 5);
+                let reference: DVec3 = orders.iter().sum();
+                let (table, alone) = (march(&atm, &tables, view, sun), march(&atm, &single, view, sun));
+                out.push((sun_zenith, (vz, va), table / reference, alone / reference));
+            }
+        }
+        out
+    }
+
+    /// The views of the issue's accuracy goal: (zenith, azimuth from the
+    /// sun) in degrees.
+    const ISSUE_VIEWS: [(f64, f64); 5] = [(0.0, 0.0), (60.0, 0.0), (60.0, 90.0), (60.0, 180.0), (80.0, 180.0)];
+
+    /// Prints BENCHMARKS.md's accuracy table: the table's sky over the
+    /// reference's orders 1 to 4 (400 000 paths per view and channel), and
+    /// single scattering's, from the noon sun to 6 degrees below the
+    /// horizon. About a minute on two cores:
+    /// `cargo test --release -p volsky --lib accuracy_report -- --ignored --nocapture`
+    #[test]
+    #[ignore]
+    fn accuracy_report() {
+        let cell = |x: DVec3| format!("{:.3} / {:.3} / {:.3}", x.x, x.y, x.z);
+        println!("| sun zenith | view | with the table | single scattering |");
+        println!("|---:|---|---|---|");
+        for (sun_zenith, (vz, va), table, alone) in over_the_reference(&[0.0, 40.0, 80.0, 90.0, 94.0, 96.0], 400_000) {
+            println!("| {sun_zenith}° | {vz}° / {va}° | {} | {} |", cell(table), cell(alone));
+        }
     }
 
     /// The first order is single scattering: the path tracer's order 1

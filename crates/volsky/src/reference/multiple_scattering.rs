@@ -6,52 +6,56 @@ use super::atmosphere::*;
 use super::math::{clamp_cosine, get_texture_coord_from_unit_range, get_unit_range_from_texture_coord, safe_sqrt, PI};
 use super::single_scattering::{integrate_single_scattering, segment_integral};
 use crate::atmosphere::{
-    MULTIPLE_SCATTERING_LUT_HEIGHT, MULTIPLE_SCATTERING_LUT_WIDTH, MULTIPLE_SCATTERING_RINGS,
-    MULTIPLE_SCATTERING_STEPS, SKY_IRRADIANCE_LUT_HEIGHT, SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_RINGS,
-    SKY_IRRADIANCE_STEPS,
+    MULTIPLE_SCATTERING_LUT_HEIGHT, MULTIPLE_SCATTERING_LUT_TILES, MULTIPLE_SCATTERING_LUT_WIDTH,
+    MULTIPLE_SCATTERING_RINGS, MULTIPLE_SCATTERING_STEPS, SKY_IRRADIANCE_LUT_HEIGHT, SKY_IRRADIANCE_LUT_WIDTH,
+    SKY_IRRADIANCE_RINGS, SKY_IRRADIANCE_STEPS,
 };
 use crate::params::Atmosphere;
-use glam::{DVec2, DVec3};
+use glam::{DVec2, DVec3, DVec4};
 
+/// Twin of WGSL sky_lut_uv: mu_s on a square-root scale either side of 0
+/// and the altitude on a square-root scale.
 pub fn sky_lut_uv(atm: &Atmosphere, r: f64, mu_s: f64, size: (u32, u32)) -> DVec2 {
-    let x_mu_s = (0.5 + 0.5 * mu_s).clamp(0.0, 1.0);
-    let x_r = ((r - atm.bottom_radius_m) / (atm.top_radius_m - atm.bottom_radius_m)).clamp(0.0, 1.0);
+    let mu_s = clamp_cosine(mu_s);
+    let x_mu_s = 0.5 + 0.5 * mu_s.signum() * mu_s.abs().sqrt();
+    let x_r = ((r - atm.bottom_radius_m) / (atm.top_radius_m - atm.bottom_radius_m)).clamp(0.0, 1.0).sqrt();
     DVec2::new(get_texture_coord_from_unit_range(x_mu_s, size.0), get_texture_coord_from_unit_range(x_r, size.1))
 }
 
+/// Twin of WGSL get_r_mu_s_from_sky_lut_uv.
 pub fn get_r_mu_s_from_sky_lut_uv(atm: &Atmosphere, uv: DVec2, size: (u32, u32)) -> DVec2 {
     let x_mu_s = get_unit_range_from_texture_coord(uv.x, size.0);
     let x_r = get_unit_range_from_texture_coord(uv.y, size.1);
-    DVec2::new(atm.bottom_radius_m + x_r * (atm.top_radius_m - atm.bottom_radius_m), clamp_cosine(2.0 * x_mu_s - 1.0))
+    let m = 2.0 * x_mu_s - 1.0;
+    DVec2::new(atm.bottom_radius_m + x_r * x_r * (atm.top_radius_m - atm.bottom_radius_m), clamp_cosine(m * m.abs()))
 }
 
-/// One of the two small tables: row-major rgb texels of `size`.
+/// The sky irradiance table: row-major rgb texels of `size`.
 #[derive(Debug, Clone)]
 pub struct SkyTable {
     pub size: (u32, u32),
     pub texels: Vec<DVec3>,
 }
 
+/// The texel centres of a table of `size` over (r, mu_s), row-major,
+/// each given to `texel` in parallel.
+fn build_over_r_mu_s<T: Send>(atm: &Atmosphere, size: (u32, u32), texel: impl Fn(f64, f64) -> T + Sync) -> Vec<T> {
+    use rayon::prelude::*;
+    (0..size.0 * size.1)
+        .into_par_iter()
+        .map(|i| {
+            let uv =
+                DVec2::new(((i % size.0) as f64 + 0.5) / size.0 as f64, ((i / size.0) as f64 + 0.5) / size.1 as f64);
+            let rm = get_r_mu_s_from_sky_lut_uv(atm, uv, size);
+            texel(rm.x, rm.y)
+        })
+        .collect()
+}
+
 impl SkyTable {
     /// A table the GPU built, read back.
     pub fn from_gpu(size: (u32, u32), texels: &[[f32; 4]]) -> Self {
         Self { size, texels: texels.iter().map(|t| DVec3::new(t[0] as f64, t[1] as f64, t[2] as f64)).collect() }
-    }
-
-    fn build(atm: &Atmosphere, size: (u32, u32), texel: impl Fn(f64, f64) -> DVec3 + Sync) -> Self {
-        use rayon::prelude::*;
-        let texels = (0..size.0 * size.1)
-            .into_par_iter()
-            .map(|i| {
-                let uv = DVec2::new(
-                    ((i % size.0) as f64 + 0.5) / size.0 as f64,
-                    ((i / size.0) as f64 + 0.5) / size.1 as f64,
-                );
-                let rm = get_r_mu_s_from_sky_lut_uv(atm, uv, size);
-                texel(rm.x, rm.y)
-            })
-            .collect();
-        Self { size, texels }
     }
 
     /// The table at texture coordinate uv (lut_bilinear).
@@ -63,6 +67,92 @@ impl SkyTable {
 pub const MULTIPLE_SCATTERING_LUT_SIZE: (u32, u32) = (MULTIPLE_SCATTERING_LUT_WIDTH, MULTIPLE_SCATTERING_LUT_HEIGHT);
 pub const SKY_IRRADIANCE_LUT_SIZE: (u32, u32) = (SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_LUT_HEIGHT);
 
+/// Rayleigh's phase function's second Legendre coefficient,
+/// 2 pi int P_R(mu) P_2(mu) dmu (its zeroth is 1, its first 0, and it has
+/// no others): the factor the phase function's convolution puts on a
+/// radiance field's l = 2 spherical harmonics (Funk-Hecke).
+pub const RAYLEIGH_PHASE_L2: f64 = 0.1;
+
+/// Constants of the real spherical harmonics Y_2^0 = C0 (3 z^2 - 1),
+/// Y_2^1 = C1 x z and Y_2^2 = C2 (x^2 - y^2), orthonormal over the sphere.
+pub const SH_L2: [f64; 3] = [0.315_391_565_252_520_1, 1.092_548_430_592_079, 0.546_274_215_296_039_5];
+
+/// One texel of the multiple-scattering table, per unit solar irradiance:
+/// the isotropic source of every order from the second on per unit
+/// scattering coefficient (W m^-2 sr^-1 nm^-1 per m^-1, like Hillaire's
+/// Psi_ms), and the second order's anisotropic part per unit Rayleigh
+/// scattering coefficient, as the factors on 3 z^2 - 1, x z and
+/// 2 x^2 + z^2 - 1 of the view direction (x, y, z) in the frame with z up
+/// and x horizontal towards the sun.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MultipleScatteringTexel {
+    pub isotropic: DVec3,
+    pub rayleigh_l2: [DVec3; 3],
+}
+
+impl MultipleScatteringTexel {
+    pub const ZERO: Self = Self { isotropic: DVec3::ZERO, rayleigh_l2: [DVec3::ZERO; 3] };
+
+    /// The texel's 12 numbers as the GPU stores them: three rgba tiles,
+    /// (iso.rgb, a.r), (a.gb, b.rg), (b.b, c.rgb) with a, b, c the
+    /// rayleigh_l2 factors.
+    pub fn to_tiles(&self) -> [DVec4; 3] {
+        let (i, [a, b, c]) = (self.isotropic, self.rayleigh_l2);
+        [DVec4::new(i.x, i.y, i.z, a.x), DVec4::new(a.y, a.z, b.x, b.y), DVec4::new(b.z, c.x, c.y, c.z)]
+    }
+
+    pub fn from_tiles(t: [DVec4; 3]) -> Self {
+        Self {
+            isotropic: t[0].truncate(),
+            rayleigh_l2: [
+                DVec3::new(t[0].w, t[1].x, t[1].y),
+                DVec3::new(t[1].z, t[1].w, t[2].x),
+                DVec3::new(t[2].y, t[2].z, t[2].w),
+            ],
+        }
+    }
+}
+
+/// The multiple-scattering table over (r, mu_s); on the GPU its three
+/// tiles lie side by side along x.
+#[derive(Debug, Clone)]
+pub struct MultipleScatteringTable {
+    pub size: (u32, u32),
+    pub texels: Vec<MultipleScatteringTexel>,
+}
+
+impl MultipleScatteringTable {
+    /// A table the GPU built, read back: MULTIPLE_SCATTERING_LUT_TILES
+    /// tiles of `size` side by side, row-major.
+    pub fn from_gpu(size: (u32, u32), texels: &[[f32; 4]]) -> Self {
+        let width = size.0 * MULTIPLE_SCATTERING_LUT_TILES;
+        let load = |x: u32, y: u32, tile: u32| {
+            let t = texels[(y * width + tile * size.0 + x) as usize];
+            DVec4::new(t[0] as f64, t[1] as f64, t[2] as f64, t[3] as f64)
+        };
+        let texels = (0..size.0 * size.1)
+            .map(|i| {
+                let (x, y) = (i % size.0, i / size.0);
+                MultipleScatteringTexel::from_tiles([load(x, y, 0), load(x, y, 1), load(x, y, 2)])
+            })
+            .collect();
+        Self { size, texels }
+    }
+
+    /// Twin of WGSL lut_bilinear_tile over the three tiles at uv.
+    pub fn sample(&self, uv: DVec2) -> MultipleScatteringTexel {
+        let n = DVec2::new(self.size.0 as f64, self.size.1 as f64);
+        let x = (uv * n - 0.5).clamp(DVec2::ZERO, n - 1.0);
+        let (x0, y0) = (x.x.floor() as u32, x.y.floor() as u32);
+        let (x1, y1) = ((x0 + 1).min(self.size.0 - 1), (y0 + 1).min(self.size.1 - 1));
+        let f = x - x.floor();
+        let load = |x: u32, y: u32| self.texels[(y * self.size.0 + x) as usize].to_tiles();
+        let (c00, c10, c01, c11) = (load(x0, y0), load(x1, y0), load(x0, y1), load(x1, y1));
+        let tile = |k: usize| c00[k].lerp(c10[k], f.x).lerp(c01[k].lerp(c11[k], f.x), f.y);
+        MultipleScatteringTexel::from_tiles([tile(0), tile(1), tile(2)])
+    }
+}
+
 /// Twin of the multiple_scattering_lut pass's sphere_direction.
 pub fn sphere_direction(i: u32) -> DVec3 {
     let n = MULTIPLE_SCATTERING_RINGS;
@@ -72,7 +162,10 @@ pub fn sphere_direction(i: u32) -> DVec3 {
     DVec3::new(sin_theta * phi.cos(), sin_theta * phi.sin(), cos_theta)
 }
 
-/// Twin of the pass's multiple_scattering_ray: (L', f') per unit solar irradiance.
+/// Twin of the pass's multiple_scattering_ray: (L_1, f') per unit solar
+/// irradiance, the sunlight scattered once towards the point from dir
+/// (with the phase functions, and the ground's bounce) and the fraction of
+/// light of unit radiance that the ray's medium scatters.
 pub fn multiple_scattering_ray(
     atm: &Atmosphere,
     lut: &dyn SunTransmittance,
@@ -88,7 +181,8 @@ pub fn multiple_scattering_ray(
         distance_to_top_atmosphere_boundary(atm, r, mu)
     };
     let dt = t_end / MULTIPLE_SCATTERING_STEPS as f64;
-    let isotropic = 1.0 / (4.0 * PI);
+    let nu = dir.dot(sun);
+    let (phase_r, phase_m) = (rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu));
     let (beta_r, beta_m) = (rgb(atm.rayleigh_scattering), rgb(atm.mie_scattering));
     let (mut l, mut f, mut t) = (DVec3::ZERO, DVec3::ZERO, DVec3::ONE);
     for i in 0..MULTIPLE_SCATTERING_STEPS {
@@ -96,10 +190,10 @@ pub fn multiple_scattering_ray(
         let r_p = p.length();
         let densities = get_layer_densities(atm, r_p - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
-        let sigma_s = beta_r * densities.x + beta_m * densities.y;
-        let w = t * sigma_s * segment_integral(sigma_t, dt);
-        l += w * isotropic * lut.get_transmittance_to_sun(atm, r_p, p.dot(sun) / r_p);
-        f += w;
+        let (sigma_r, sigma_m) = (beta_r * densities.x, beta_m * densities.y);
+        let w = t * segment_integral(sigma_t, dt);
+        l += w * (sigma_r * phase_r + sigma_m * phase_m) * lut.get_transmittance_to_sun(atm, r_p, p.dot(sun) / r_p);
+        f += w * (sigma_r + sigma_m);
         let x = -sigma_t * dt;
         t *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
     }
@@ -112,26 +206,38 @@ pub fn multiple_scattering_ray(
     (l, f)
 }
 
-/// Twin of the multiple_scattering_lut pass: Psi_ms per unit solar irradiance.
-pub fn build_multiple_scattering_table(atm: &Atmosphere, lut: &dyn SunTransmittance) -> SkyTable {
-    SkyTable::build(atm, MULTIPLE_SCATTERING_LUT_SIZE, |r, mu_s| {
+/// Twin of the multiple_scattering_lut pass: each texel from
+/// MULTIPLE_SCATTERING_RINGS^2 rays spread evenly over the sphere.
+pub fn build_multiple_scattering_table(atm: &Atmosphere, lut: &dyn SunTransmittance) -> MultipleScatteringTable {
+    let size = MULTIPLE_SCATTERING_LUT_SIZE;
+    let texels = build_over_r_mu_s(atm, size, |r, mu_s| {
         let sun = DVec3::new(safe_sqrt(1.0 - mu_s * mu_s), 0.0, mu_s);
         let n = MULTIPLE_SCATTERING_RINGS * MULTIPLE_SCATTERING_RINGS;
-        let (mut l2, mut f_ms) = (DVec3::ZERO, DVec3::ZERO);
+        let (mut mean, mut f_ms, mut l2) = (DVec3::ZERO, DVec3::ZERO, [DVec3::ZERO; 3]);
         for i in 0..n {
-            let (l, f) = multiple_scattering_ray(atm, lut, r, sphere_direction(i), sun);
-            l2 += l / n as f64;
+            let d = sphere_direction(i);
+            let (l, f) = multiple_scattering_ray(atm, lut, r, d, sun);
+            mean += l / n as f64;
             f_ms += f / n as f64;
+            // 4 pi / n sr each, times Y_2^m(d) / C_m: the factors' shapes.
+            let w = 4.0 * PI / n as f64;
+            l2[0] += l * (w * SH_L2[0] * SH_L2[0] * (3.0 * d.z * d.z - 1.0));
+            l2[1] += l * (w * SH_L2[1] * SH_L2[1] * d.x * d.z);
+            l2[2] += l * (w * SH_L2[2] * SH_L2[2] * (d.x * d.x - d.y * d.y));
         }
-        l2 / (DVec3::ONE - f_ms).max(DVec3::splat(1e-3))
-    })
+        MultipleScatteringTexel {
+            isotropic: mean / (DVec3::ONE - f_ms).max(DVec3::splat(1e-3)),
+            rayleigh_l2: l2.map(|c| c * RAYLEIGH_PHASE_L2),
+        }
+    });
+    MultipleScatteringTable { size, texels }
 }
 
 /// The sun's transmittance from one table and multiple scattering from
 /// another: what the sky irradiance pass binds while it builds its table.
 struct SunAndMultipleScattering<'a> {
     lut: &'a dyn SunTransmittance,
-    ms: &'a SkyTable,
+    ms: &'a MultipleScatteringTable,
 }
 
 impl SunTransmittance for SunAndMultipleScattering<'_> {
@@ -139,7 +245,7 @@ impl SunTransmittance for SunAndMultipleScattering<'_> {
         self.lut.get_transmittance_to_sun(atm, r, mu_s)
     }
 
-    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3 {
+    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> MultipleScatteringTexel {
         get_multiple_scattering(atm, self.ms, r, mu_s)
     }
 
@@ -150,9 +256,13 @@ impl SunTransmittance for SunAndMultipleScattering<'_> {
 
 /// Twin of the sky_irradiance_lut pass: horizontal sky irradiance, W m^-2
 /// nm^-1, the sky along each ray from integrate_single_scattering.
-pub fn build_sky_irradiance_table(atm: &Atmosphere, lut: &dyn SunTransmittance, ms: &SkyTable) -> SkyTable {
+pub fn build_sky_irradiance_table(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    ms: &MultipleScatteringTable,
+) -> SkyTable {
     let sources = SunAndMultipleScattering { lut, ms };
-    SkyTable::build(atm, SKY_IRRADIANCE_LUT_SIZE, |r, mu_s| {
+    let texels = build_over_r_mu_s(atm, SKY_IRRADIANCE_LUT_SIZE, |r, mu_s| {
         let sun = DVec3::new(safe_sqrt(1.0 - mu_s * mu_s), 0.0, mu_s);
         let n = SKY_IRRADIANCE_RINGS;
         let mut e = DVec3::ZERO;
@@ -178,7 +288,8 @@ pub fn build_sky_irradiance_table(atm: &Atmosphere, lut: &dyn SunTransmittance, 
             e += sky.inscatter * (cos_theta * 2.0 * PI / (n * n) as f64);
         }
         e
-    })
+    });
+    SkyTable { size: SKY_IRRADIANCE_LUT_SIZE, texels }
 }
 
 /// The optical depth table with the two tables built from it: what the GPU
@@ -187,7 +298,7 @@ pub fn build_sky_irradiance_table(atm: &Atmosphere, lut: &dyn SunTransmittance, 
 #[derive(Debug, Clone)]
 pub struct AtmosphereTables {
     pub optical_depth: OpticalDepthTable,
-    pub multiple_scattering: SkyTable,
+    pub multiple_scattering: MultipleScatteringTable,
     pub sky_irradiance: SkyTable,
 }
 
@@ -204,7 +315,7 @@ impl AtmosphereTables {
     pub fn from_gpu(optical_depth: &[[f32; 4]], multiple_scattering: &[[f32; 4]], sky_irradiance: &[[f32; 4]]) -> Self {
         Self {
             optical_depth: OpticalDepthTable::from_gpu(optical_depth),
-            multiple_scattering: SkyTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, multiple_scattering),
+            multiple_scattering: MultipleScatteringTable::from_gpu(MULTIPLE_SCATTERING_LUT_SIZE, multiple_scattering),
             sky_irradiance: SkyTable::from_gpu(SKY_IRRADIANCE_LUT_SIZE, sky_irradiance),
         }
     }
@@ -215,7 +326,7 @@ impl SunTransmittance for AtmosphereTables {
         get_transmittance_to_sun(atm, &self.optical_depth, r, mu_s)
     }
 
-    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> DVec3 {
+    fn get_multiple_scattering(&self, atm: &Atmosphere, r: f64, mu_s: f64) -> MultipleScatteringTexel {
         get_multiple_scattering(atm, &self.multiple_scattering, r, mu_s)
     }
 
@@ -224,26 +335,58 @@ impl SunTransmittance for AtmosphereTables {
     }
 }
 
-/// Twin of WGSL get_multiple_scattering: E_sun Psi_ms, zero with multiple
-/// scattering off.
-pub fn get_multiple_scattering(atm: &Atmosphere, table: &SkyTable, r: f64, mu_s: f64) -> DVec3 {
+/// Twin of WGSL get_multiple_scattering: the table's texel at (r, mu_s)
+/// times E_sun, zero with multiple scattering off.
+pub fn get_multiple_scattering(
+    atm: &Atmosphere,
+    table: &MultipleScatteringTable,
+    r: f64,
+    mu_s: f64,
+) -> MultipleScatteringTexel {
     if !atm.multiple_scattering {
-        return DVec3::ZERO;
+        return MultipleScatteringTexel::ZERO;
     }
-    rgb(atm.solar_irradiance) * table.sample(sky_lut_uv(atm, r, mu_s, table.size))
+    let e = rgb(atm.solar_irradiance);
+    let t = table.sample(sky_lut_uv(atm, r, mu_s, table.size));
+    MultipleScatteringTexel { isotropic: e * t.isotropic, rayleigh_l2: t.rayleigh_l2.map(|c| e * c) }
 }
 
-/// Twin of WGSL multiple_scattering_in_scattering.
+/// Twin of WGSL multiple_scattering_in_scattering: the source per metre of
+/// light scattered twice or more towards -dir at a point (offset to_p from
+/// the planet centre).
 pub fn multiple_scattering_in_scattering(
     atm: &Atmosphere,
     lut: &dyn SunTransmittance,
     to_p: DVec3,
     densities: DVec3,
     sun_direction: DVec3,
+    dir: DVec3,
 ) -> DVec3 {
     let r = to_p.length();
-    let sigma_s = rgb(atm.rayleigh_scattering) * densities.x + rgb(atm.mie_scattering) * densities.y;
-    sigma_s * lut.get_multiple_scattering(atm, r, to_p.dot(sun_direction) / r)
+    let (mu_s, z) = (to_p.dot(sun_direction) / r, to_p.dot(dir) / r);
+    let ms = lut.get_multiple_scattering(atm, r, mu_s);
+    let (sigma_r, sigma_m) = (rgb(atm.rayleigh_scattering) * densities.x, rgb(atm.mie_scattering) * densities.y);
+    let aniso = rayleigh_l2_shape(ms.rayleigh_l2, z, view_towards_sun(dir.dot(sun_direction), z, mu_s));
+    ((sigma_r + sigma_m) * ms.isotropic + sigma_r * aniso).max(DVec3::ZERO)
+}
+
+/// Twin of WGSL view_towards_sun: the view direction's component along the
+/// horizontal towards the sun, from nu = dir . sun, its vertical component
+/// z and mu_s; 0 when the sun is at the zenith or the nadir, where the
+/// table's texel is symmetric about the vertical.
+pub fn view_towards_sun(nu: f64, z: f64, mu_s: f64) -> f64 {
+    let s2 = 1.0 - mu_s * mu_s;
+    if s2 > 1e-6 {
+        ((nu - z * mu_s) / s2.sqrt()).clamp(-1.0, 1.0)
+    } else {
+        0.0
+    }
+}
+
+/// Twin of WGSL rayleigh_l2_shape: the anisotropic part of the second order
+/// per unit Rayleigh scattering coefficient, for the view direction (x, ., z).
+pub fn rayleigh_l2_shape(c: [DVec3; 3], z: f64, x: f64) -> DVec3 {
+    c[0] * (3.0 * z * z - 1.0) + c[1] * (x * z) + c[2] * (2.0 * x * x + z * z - 1.0)
 }
 
 /// Twin of WGSL get_sky_irradiance.
@@ -280,5 +423,151 @@ mod tests {
         let z2 = dirs.iter().map(|d| d.z * d.z).sum::<f64>() / n as f64;
         assert!((z2 - 1.0 / 3.0).abs() < 0.01, "{z2}");
         assert!(dirs.iter().all(|d| (d.length() - 1.0).abs() < 1e-12));
+    }
+}
+
+/// A colour study, not a test of the code: how well three spectral samples
+/// shown as the three sRGB channels (what the display transform does)
+/// reproduce the colour of the sky's full spectrum. Bruneton 2017's Earth
+/// at 18 wavelengths, 395 to 735 nm (his tables of solar irradiance and
+/// ozone cross-section, 10 nm bins, interpolated), through the same CPU
+/// twin in six batches of three, gives the sky's CIE 1931 chromaticity
+/// (the colour-matching functions of Wyman, Sloan and Shirley 2013); each
+/// channel set is the same atmosphere at its three wavelengths, its
+/// radiance read as linear sRGB. Prints u'v' distances from 200 m up.
+/// `cargo test --release -p volsky --lib spectral_colour_report -- --ignored --nocapture`
+#[cfg(test)]
+mod colour_study {
+    use super::*;
+    use crate::reference::single_scattering::integrate_single_scattering;
+
+    const SOLAR: [f64; 48] = [
+        1.11776, 1.14259, 1.01249, 1.14716, 1.72765, 1.73054, 1.6887, 1.61253, 1.91198, 2.03474, 2.02042, 2.02212,
+        1.93377, 1.95809, 1.91686, 1.8298, 1.8685, 1.8931, 1.85149, 1.8504, 1.8341, 1.8345, 1.8147, 1.78158, 1.7533,
+        1.6965, 1.68194, 1.64654, 1.6048, 1.52143, 1.55622, 1.5113, 1.474, 1.4482, 1.41018, 1.36775, 1.34188, 1.31429,
+        1.28303, 1.26758, 1.2367, 1.2082, 1.18737, 1.14683, 1.12362, 1.1058, 1.07124, 1.04992,
+    ];
+    const OZONE: [f64; 48] = [
+        1.18e-27, 2.182e-28, 2.818e-28, 6.636e-28, 1.527e-27, 2.763e-27, 5.52e-27, 8.451e-27, 1.582e-26, 2.316e-26,
+        3.669e-26, 4.924e-26, 7.752e-26, 9.016e-26, 1.48e-25, 1.602e-25, 2.139e-25, 2.755e-25, 3.091e-25, 3.5e-25,
+        4.266e-25, 4.672e-25, 4.398e-25, 4.701e-25, 5.019e-25, 4.305e-25, 3.74e-25, 3.215e-25, 2.662e-25, 2.238e-25,
+        1.852e-25, 1.473e-25, 1.209e-25, 9.423e-26, 7.455e-26, 6.566e-26, 5.105e-26, 4.15e-26, 4.228e-26, 3.237e-26,
+        2.451e-26, 2.801e-26, 2.534e-26, 1.624e-26, 1.465e-26, 2.078e-26, 1.383e-26, 7.105e-27,
+    ];
+
+    fn table(t: &[f64; 48], nm: f64) -> f64 {
+        let x = ((nm - 360.0) / 10.0).clamp(0.0, 47.0);
+        let i = (x.floor() as usize).min(46);
+        t[i] + (t[i + 1] - t[i]) * (x - i as f64)
+    }
+
+    /// Bruneton 2017's Earth at three wavelengths.
+    fn earth(nm: [f64; 3]) -> Atmosphere {
+        let ozone_density = 300.0 * 2.687e20 / 15_000.0;
+        Atmosphere {
+            rayleigh_scattering: nm.map(|l| 1.24062e-6 / (l / 1000.0).powi(4)),
+            ozone_absorption: nm.map(|l| table(&OZONE, l) * ozone_density),
+            solar_irradiance: nm.map(|l| table(&SOLAR, l)),
+            ..Atmosphere::default()
+        }
+    }
+
+    fn g(x: f64, mu: f64, s1: f64, s2: f64) -> f64 {
+        let s = if x < mu { s1 } else { s2 };
+        (-0.5 * ((x - mu) / s).powi(2)).exp()
+    }
+
+    fn cie_xyz(l: f64) -> DVec3 {
+        DVec3::new(
+            1.056 * g(l, 599.8, 37.9, 31.0) + 0.362 * g(l, 442.0, 16.0, 26.7) - 0.065 * g(l, 501.1, 20.4, 26.2),
+            0.821 * g(l, 568.8, 46.9, 40.5) + 0.286 * g(l, 530.9, 16.3, 31.1),
+            1.217 * g(l, 437.0, 11.8, 36.0) + 0.681 * g(l, 459.0, 26.0, 13.8),
+        )
+    }
+
+    fn srgb_to_xyz(c: DVec3) -> DVec3 {
+        DVec3::new(
+            0.4124 * c.x + 0.3576 * c.y + 0.1805 * c.z,
+            0.2126 * c.x + 0.7152 * c.y + 0.0722 * c.z,
+            0.0193 * c.x + 0.1192 * c.y + 0.9505 * c.z,
+        )
+    }
+
+    fn uv(xyz: DVec3) -> DVec2 {
+        let d = xyz.x + 15.0 * xyz.y + 3.0 * xyz.z;
+        DVec2::new(4.0 * xyz.x / d, 9.0 * xyz.y / d)
+    }
+
+    /// Sky radiance 200 m up at (elevation, azimuth from the sun) for the sun at `sun_elevation`, degrees.
+    fn sky(atm: &Atmosphere, tables: &AtmosphereTables, sun_elevation: f64, views: &[(f64, f64)]) -> Vec<DVec3> {
+        let dir = |e: f64, a: f64| {
+            let (e, a) = (e.to_radians(), a.to_radians());
+            DVec3::new(e.cos() * a.sin(), e.cos() * a.cos(), e.sin())
+        };
+        let sun = dir(sun_elevation, 0.0);
+        let planet_center = DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + 200.0));
+        views
+            .iter()
+            .map(|&(e, a)| {
+                let v = dir(e, a);
+                let seg = crate::reference::ray::get_ray_segment(atm, planet_center, DVec3::ZERO, v);
+                integrate_single_scattering(
+                    atm,
+                    tables,
+                    planet_center,
+                    sun,
+                    DVec3::ZERO,
+                    v,
+                    0.0,
+                    seg.t_end,
+                    600,
+                    &|_| 1.0,
+                )
+                .inscatter
+            })
+            .collect()
+    }
+
+    #[test]
+    #[ignore]
+    fn spectral_colour_report() {
+        let views = [(90.0, 0.0), (30.0, 0.0), (30.0, 180.0), (5.0, 0.0), (5.0, 180.0)];
+        let suns = [60.0, 10.0, 1.0, -3.0, -6.0];
+        let bands: Vec<f64> = (0..18).map(|i| 395.0 + 20.0 * i as f64).collect();
+        // truth[sun][view] in XYZ
+        let mut truth = vec![vec![DVec3::ZERO; views.len()]; suns.len()];
+        for batch in bands.chunks(3) {
+            let nm = [batch[0], batch[1], batch[2]];
+            let atm = earth(nm);
+            let tables = AtmosphereTables::build(&atm);
+            for (s, &sun) in suns.iter().enumerate() {
+                for (v, l) in sky(&atm, &tables, sun, &views).into_iter().enumerate() {
+                    for c in 0..3 {
+                        truth[s][v] += cie_xyz(nm[c]) * (l[c] * 20.0);
+                    }
+                }
+            }
+        }
+        for set in [[680.0, 550.0, 440.0], [610.0, 550.0, 440.0], [615.0, 545.0, 465.0], [600.0, 550.0, 450.0]] {
+            let atm = earth(set);
+            let tables = AtmosphereTables::build(&atm);
+            println!("channels {set:?} nm: u'v' distance from the spectrum (x 1000), views (elevation/azimuth from sun) {views:?}");
+            let mut worst: f64 = 0.0;
+            for (s, &sun) in suns.iter().enumerate() {
+                let rgb = sky(&atm, &tables, sun, &views);
+                let d: Vec<String> = rgb
+                    .iter()
+                    .zip(&truth[s])
+                    .map(|(c, t)| {
+                        let (a, b) = (uv(srgb_to_xyz(*c)), uv(*t));
+                        let e = (a - b).length() * 1000.0;
+                        worst = worst.max(e);
+                        format!("{e:5.1} (truth {:.3},{:.3} got {:.3},{:.3})", b.x, b.y, a.x, a.y)
+                    })
+                    .collect();
+                println!("  sun {sun:5.1}: {}", d.join(" | "));
+            }
+            println!("  worst {worst:.1}");
+        }
     }
 }

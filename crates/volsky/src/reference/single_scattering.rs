@@ -104,7 +104,14 @@ pub fn integrate_single_scattering(
         let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
         let sigma_t = get_extinction(atm, densities);
         let j = sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * light_visibility(p)
-            + super::multiple_scattering::multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction);
+            + super::multiple_scattering::multiple_scattering_in_scattering(
+                atm,
+                lut,
+                to_p,
+                densities,
+                sun_direction,
+                dir,
+            );
         result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         let seg_t = -sigma_t * dt;
         result.transmittance *= DVec3::new(seg_t.x.exp(), seg_t.y.exp(), seg_t.z.exp());

@@ -52,7 +52,7 @@ fn integrate_far(
         let visibility = tree_lit_fraction(slice, c0.xyz, c1.xyz, &cache, counters);
         c0 = c1;
         var j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
-            frame.sun_direction);
+            frame.sun_direction, dir);
         if visibility > 0.0 {
             j += sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
                 phase_r, phase_m) * visibility;

@@ -1,22 +1,39 @@
 // Multiple scattering after Hillaire 2020 ("A scalable and production ready
-// sky and atmosphere rendering technique", section 5.5), and the sky's
-// irradiance on the ground. Two small tables over (cos sun zenith mu_s,
-// radius r), built when the atmosphere changes (atmosphere::SkyLuts):
-// - multiple_scattering_lut: Psi_ms, the radiance that light scattered twice
-//   or more adds per unit scattering coefficient, isotropic and unshadowed,
-//   with infinite orders summed as the geometric series L_2 / (1 - f_ms),
-//   per unit solar irradiance;
+// sky and atmosphere rendering technique", section 5.5) with the second
+// order's Rayleigh anisotropy kept, and the sky's irradiance on the ground.
+// Two small tables over (cos sun zenith mu_s, radius r), built when the
+// atmosphere changes (atmosphere::SkyLuts):
+// - multiple_scattering_lut: at each (r, mu_s), per unit solar irradiance,
+//   (1) the isotropic source of every order from the second on per unit
+//   scattering coefficient: the mean over the sphere of L_1, the sunlight
+//   scattered once towards the point (with the phase functions and the
+//   ground's bounce), times Hillaire's 1 / (1 - f_ms) for the orders above;
+//   (2) the second order's anisotropic part per unit Rayleigh scattering
+//   coefficient. Rayleigh's phase function has Legendre terms 0 and 2 only,
+//   so its convolution with L_1 is exact from L_1's spherical harmonics of
+//   degree 0 and 2 (Funk-Hecke: degree 2 times 1/10). In the frame with z
+//   up and x horizontal towards the sun, L_1 is even in y, which leaves
+//   three degree-2 terms: factors on 3 z^2 - 1, x z and 2 x^2 + z^2 - 1 of
+//   the view direction. Mie's second order is taken as isotropic.
+//   Twelve numbers per texel, in three rgba tiles side by side along x.
 // - sky_irradiance_lut: the irradiance on a horizontal surface from the sky
 //   hemisphere, single plus multiple scattering, W m^-2 nm^-1.
-// Twins: reference::multiple_scattering.
+// Against reference::multi_order (orders 1 to 4, ground albedo 0.1, 1 m up)
+// the sky is within 2.5 % for sun zeniths 0 to 80 degrees, where Hillaire's
+// isotropic second order was up to 6.3 % low. Twins:
+// reference::multiple_scattering.
 //
 // Depends on: types, math, atmosphere.
 
-// Texture coordinates of (r, mu_s) in a table of `size` texels: mu_s and the
-// altitude both linear (Hillaire 2020), texel centres at the ends.
+// Texture coordinates of (r, mu_s) in a table of `size` texels: mu_s on a
+// square-root scale either side of 0 (texels crowd where the sun crosses
+// the horizon and the Earth's shadow moves fastest), the altitude on a
+// square-root scale (texels crowd near the ground, where the haze is),
+// texel centres at the ends.
 fn sky_lut_uv(atm: AtmosphereParams, r: f32, mu_s: f32, size: vec2<u32>) -> vec2<f32> {
-    let x_mu_s = clamp(0.5 + 0.5 * mu_s, 0.0, 1.0);
-    let x_r = clamp((r - atm.bottom_radius) / (atm.top_radius - atm.bottom_radius), 0.0, 1.0);
+    let m = clamp_cosine(mu_s);
+    let x_mu_s = 0.5 + 0.5 * sign(m) * sqrt(abs(m));
+    let x_r = sqrt(clamp((r - atm.bottom_radius) / (atm.top_radius - atm.bottom_radius), 0.0, 1.0));
     return vec2<f32>(get_texture_coord_from_unit_range(x_mu_s, size.x), get_texture_coord_from_unit_range(x_r, size.y));
 }
 
@@ -24,7 +41,8 @@ fn sky_lut_uv(atm: AtmosphereParams, r: f32, mu_s: f32, size: vec2<u32>) -> vec2
 fn get_r_mu_s_from_sky_lut_uv(atm: AtmosphereParams, uv: vec2<f32>, size: vec2<u32>) -> vec2<f32> {
     let x_mu_s = get_unit_range_from_texture_coord(uv.x, size.x);
     let x_r = get_unit_range_from_texture_coord(uv.y, size.y);
-    return vec2<f32>(atm.bottom_radius + x_r * (atm.top_radius - atm.bottom_radius), clamp_cosine(2.0 * x_mu_s - 1.0));
+    let m = 2.0 * x_mu_s - 1.0;
+    return vec2<f32>(atm.bottom_radius + x_r * x_r * (atm.top_radius - atm.bottom_radius), clamp_cosine(m * abs(m)));
 }
 
 fn multiple_scattering_lut_size() -> vec2<u32> {
@@ -35,27 +53,96 @@ fn sky_irradiance_lut_size() -> vec2<u32> {
     return vec2<u32>(SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_LUT_HEIGHT);
 }
 
-// Sunlight scattered twice or more towards any direction at (r, mu_s), per
-// unit scattering coefficient: E_sun Psi_ms, W m^-2 sr^-1 nm^-1 per m^-1.
-// Zero when the atmosphere has multiple scattering off.
-fn get_multiple_scattering(atm: AtmosphereParams, lut: texture_2d<f32>, r: f32, mu_s: f32) -> vec3<f32> {
-    let size = multiple_scattering_lut_size();
-    return atm.solar_irradiance * lut_bilinear(lut, sky_lut_uv(atm, r, mu_s, size), size) * atm.multiple_scattering;
+// The multiple-scattering table's texel at (r, mu_s) times E_sun
+// (twin: reference::multiple_scattering::MultipleScatteringTexel).
+struct MultipleScattering {
+    // Per unit scattering coefficient. W m^-2 sr^-1 nm^-1 per m^-1
+    isotropic: vec3<f32>,
+    // Per unit Rayleigh scattering coefficient, the factors on 3 z^2 - 1,
+    // x z and 2 x^2 + z^2 - 1. W m^-2 sr^-1 nm^-1 per m^-1
+    rayleigh_l2_z: vec3<f32>,
+    rayleigh_l2_xz: vec3<f32>,
+    rayleigh_l2_x: vec3<f32>,
 }
 
-// The multiple-scattering source per metre at a point (offset to_p from the
-// planet centre, layer densities given): sigma_s E_sun Psi_ms. It is added at
-// every step of a march, unshadowed. W m^-2 sr^-1 nm^-1 per m
+// lut_bilinear of the three tiles at uv, with one set of weights.
+fn multiple_scattering_bilinear(lut: texture_2d<f32>, uv: vec2<f32>) -> MultipleScattering {
+    let size = multiple_scattering_lut_size();
+    let n = vec2<f32>(size);
+    let x = clamp(uv * n - 0.5, vec2<f32>(0.0), n - 1.0);
+    let i0 = vec2<u32>(floor(x));
+    let i1 = min(i0 + 1u, size - 1u);
+    let f = x - floor(x);
+    var t: array<vec4<f32>, MULTIPLE_SCATTERING_LUT_TILES>;
+    for (var k = 0u; k < MULTIPLE_SCATTERING_LUT_TILES; k += 1u) {
+        let o = k * size.x;
+        let c00 = textureLoad(lut, vec2<u32>(o + i0.x, i0.y), 0);
+        let c10 = textureLoad(lut, vec2<u32>(o + i1.x, i0.y), 0);
+        let c01 = textureLoad(lut, vec2<u32>(o + i0.x, i1.y), 0);
+        let c11 = textureLoad(lut, vec2<u32>(o + i1.x, i1.y), 0);
+        t[k] = mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
+    }
+    var ms: MultipleScattering;
+    ms.isotropic = t[0].xyz;
+    ms.rayleigh_l2_z = vec3<f32>(t[0].w, t[1].xy);
+    ms.rayleigh_l2_xz = vec3<f32>(t[1].zw, t[2].x);
+    ms.rayleigh_l2_x = t[2].yzw;
+    return ms;
+}
+
+// The table at (r, mu_s) times E_sun. Callers skip it when the atmosphere
+// has multiple scattering off (multiple_scattering_in_scattering).
+fn get_multiple_scattering(atm: AtmosphereParams, lut: texture_2d<f32>, r: f32, mu_s: f32) -> MultipleScattering {
+    var ms = multiple_scattering_bilinear(lut, sky_lut_uv(atm, r, mu_s, multiple_scattering_lut_size()));
+    ms.isotropic *= atm.solar_irradiance;
+    ms.rayleigh_l2_z *= atm.solar_irradiance;
+    ms.rayleigh_l2_xz *= atm.solar_irradiance;
+    ms.rayleigh_l2_x *= atm.solar_irradiance;
+    return ms;
+}
+
+// The view direction's component along the horizontal towards the sun,
+// from nu = dir . sun, its vertical component z and mu_s; 0 when the sun is
+// at the zenith or the nadir, where the texel is symmetric about the
+// vertical. Twin: reference::multiple_scattering::view_towards_sun.
+fn view_towards_sun(nu: f32, z: f32, mu_s: f32) -> f32 {
+    let s2 = 1.0 - mu_s * mu_s;
+    return select(0.0, clamp((nu - z * mu_s) * inverseSqrt(max(s2, 1e-6)), -1.0, 1.0), s2 > 1e-6);
+}
+
+// The source per metre of light scattered twice or more towards -dir at a
+// point (offset to_p from the planet centre, layer densities given):
+// sigma_s times the isotropic term plus sigma_s_R times the second order's
+// Rayleigh anisotropy. It is added at every step of a march, unshadowed;
+// zero, without reading the table, when multiple scattering is off.
+// W m^-2 sr^-1 nm^-1 per m
 fn multiple_scattering_in_scattering(
     atm: AtmosphereParams,
     lut: texture_2d<f32>,
     to_p: vec3<f32>,
     densities: vec3<f32>,
     sun_direction: vec3<f32>,
+    dir: vec3<f32>,
 ) -> vec3<f32> {
+    if atm.multiple_scattering == 0.0 {
+        return vec3<f32>(0.0);
+    }
     let r = length(to_p);
-    let sigma_s = atm.rayleigh_scattering * densities.x + atm.mie_scattering * densities.y;
-    return sigma_s * get_multiple_scattering(atm, lut, r, dot(to_p, sun_direction) / r);
+    let mu_s = dot(to_p, sun_direction) / r;
+    let z = dot(to_p, dir) / r;
+    let x = view_towards_sun(dot(dir, sun_direction), z, mu_s);
+    let ms = get_multiple_scattering(atm, lut, r, mu_s);
+    let sigma_r = atm.rayleigh_scattering * densities.x;
+    let sigma_m = atm.mie_scattering * densities.y;
+    return max((sigma_r + sigma_m) * ms.isotropic + sigma_r * rayleigh_l2_shape(ms, z, x), vec3<f32>(0.0));
+}
+
+// The second order's anisotropic part per unit Rayleigh scattering
+// coefficient for the view direction (x, ., z) of the texel's frame.
+// Twin: reference::multiple_scattering::rayleigh_l2_shape.
+fn rayleigh_l2_shape(ms: MultipleScattering, z: f32, x: f32) -> vec3<f32> {
+    return ms.rayleigh_l2_z * (3.0 * z * z - 1.0) + ms.rayleigh_l2_xz * (x * z)
+        + ms.rayleigh_l2_x * (2.0 * x * x + z * z - 1.0);
 }
 
 // Irradiance on a horizontal surface at (r, mu_s) from the whole sky

@@ -7,8 +7,8 @@
 // (shadow map, or 1 for probes): WGSL has no function pointers.
 
 // L = sum_i T(0, t_i) J(t_i) (1 - exp(-sigma_t dt)) / sigma_t with
-// J = E_sun T_sun V (sigma_s_R P_R + sigma_s_M P_M) + sigma_s E_sun Psi_ms
-// (multiple_scattering_in_scattering): midpoint sampling of
+// J = E_sun T_sun V (sigma_s_R P_R + sigma_s_M P_M) + J_ms
+// (J_ms: multiple_scattering_in_scattering): midpoint sampling of
 // `steps` equal segments between t_start and t_end, each treated as
 // homogeneous. Sun transmittance comes from the optical depth table.
 fn integrate_single_scattering(
@@ -40,7 +40,7 @@ fn integrate_single_scattering(
         let densities = get_layer_densities(atm, length(to_p) - atm.bottom_radius);
         let sigma_t = get_extinction(atm, densities);
         let j = sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * light_visibility(p)
-            + multiple_scattering_in_scattering(atm, ms_lut, to_p, densities, sun_direction);
+            + multiple_scattering_in_scattering(atm, ms_lut, to_p, densities, sun_direction, dir);
         result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         result.transmittance *= exp(-sigma_t * dt);
     }
