@@ -13,8 +13,7 @@ use volsky::reference::atmosphere::{
     compute_optical_depth_to_top_atmosphere_boundary, transmittance_from_optical_depth, ExactTransmittance,
 };
 use volsky::reference::multiple_scattering::AtmosphereTables;
-use volsky::reference::ray::get_ray_segment;
-use volsky::reference::single_scattering::integrate_single_scattering;
+use volsky::reference::single_scattering::integrate_sky_ray;
 use volsky::{Context, Error, Method, ParamError, RenderOptions, Renderer, Scene};
 
 #[derive(Parser)]
@@ -454,7 +453,6 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
             let planet_center = glam::DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + altitude_m));
             let dir = glam::DVec3::new(vz.sin() * va.sin(), vz.sin() * va.cos(), vz.cos());
             let sun = glam::DVec3::new(0.0, sz.sin(), sz.cos());
-            let seg = get_ray_segment(&atm, planet_center, glam::DVec3::ZERO, dir);
             // Single scattering against direct integration of the sun's
             // transmittance; with multiple scattering, against the CPU twins
             // of all three tables.
@@ -466,18 +464,7 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
                 tables = AtmosphereTables::build(&atm);
                 &tables
             };
-            let s = integrate_single_scattering(
-                &atm,
-                lut,
-                planet_center,
-                sun,
-                glam::DVec3::ZERO,
-                dir,
-                seg.t_start,
-                seg.t_end,
-                steps,
-                &|_| 1.0,
-            );
+            let s = integrate_sky_ray(&atm, lut, planet_center, sun, dir, steps);
             print_rgb(
                 "sky radiance",
                 gpu,

@@ -300,19 +300,7 @@ fn gpu_sky_matches_cpu_twin() {
         let planet_center = DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + h));
         let dir = DVec3::new(vz.sin() * va.sin(), vz.sin() * va.cos(), vz.cos());
         let sun = DVec3::new(0.0, sz.sin(), sz.cos());
-        let seg = volsky::reference::ray::get_ray_segment(&atm, planet_center, DVec3::ZERO, dir);
-        let s = volsky::reference::single_scattering::integrate_single_scattering(
-            &atm,
-            &table,
-            planet_center,
-            sun,
-            DVec3::ZERO,
-            dir,
-            seg.t_start,
-            seg.t_end,
-            steps,
-            &|_| 1.0,
-        );
+        let s = volsky::reference::single_scattering::integrate_sky_ray(&atm, &table, planet_center, sun, dir, steps);
         // Relative 0.5 %, plus an absolute floor of 1e-3 of a bright sky
         // (0.05): f32 positions relative to the planet centre resolve 0.5 m,
         // which matters only for metre-long rays into the ground.

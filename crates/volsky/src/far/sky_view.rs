@@ -5,8 +5,7 @@
 use crate::params::Atmosphere;
 use crate::reference::atmosphere::SunTransmittance;
 use crate::reference::math::{get_texture_coord_from_unit_range, get_unit_range_from_texture_coord};
-use crate::reference::ray::get_ray_segment;
-use crate::reference::single_scattering::integrate_single_scattering;
+use crate::reference::single_scattering::integrate_sky_ray;
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
 
@@ -99,20 +98,7 @@ pub fn sky_view_texel(
     let steps = SKY_VIEW_STEPS;
     let f = sky_view_frame(atm, planet_center, sun_direction);
     let dir = get_direction_from_sky_view_uv(&f, sky_view_texel_uv(i, j));
-    let seg = get_ray_segment(atm, planet_center, DVec3::ZERO, dir);
-    integrate_single_scattering(
-        atm,
-        tables,
-        planet_center,
-        sun_direction,
-        DVec3::ZERO,
-        dir,
-        seg.t_start,
-        seg.t_end,
-        steps,
-        &|_| 1.0,
-    )
-    .inscatter
+    integrate_sky_ray(atm, tables, planet_center, sun_direction, dir, steps).inscatter
 }
 
 #[cfg(test)]

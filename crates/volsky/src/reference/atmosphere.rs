@@ -170,14 +170,27 @@ impl SunTransmittance for ExactTransmittance {
 /// Twin of WGSL lut_bilinear: a table of `size` texels, read through
 /// `load(x, y)`, at texture coordinate uv.
 pub fn lut_bilinear(load: &dyn Fn(u32, u32) -> DVec3, uv: DVec2, size: (u32, u32)) -> DVec3 {
+    let t = lut_bilinear_taps(uv, size);
+    let a = load(t.i0.0, t.i0.1).lerp(load(t.i1.0, t.i0.1), t.f.x);
+    let b = load(t.i0.0, t.i1.1).lerp(load(t.i1.0, t.i1.1), t.f.x);
+    a.lerp(b, t.f.y)
+}
+
+/// Twin of WGSL BilinearTaps: the corner texels (x, y) and the weights of a
+/// bilinear lookup.
+pub struct BilinearTaps {
+    pub i0: (u32, u32),
+    pub i1: (u32, u32),
+    pub f: DVec2,
+}
+
+/// Twin of WGSL lut_bilinear_taps: uv in a table of `size` texels, clamped
+/// to its edge texels.
+pub fn lut_bilinear_taps(uv: DVec2, size: (u32, u32)) -> BilinearTaps {
     let n = DVec2::new(size.0 as f64, size.1 as f64);
     let x = (uv * n - 0.5).clamp(DVec2::ZERO, n - 1.0);
     let (x0, y0) = (x.x.floor() as u32, x.y.floor() as u32);
-    let (x1, y1) = ((x0 + 1).min(size.0 - 1), (y0 + 1).min(size.1 - 1));
-    let f = x - x.floor();
-    let a = load(x0, y0).lerp(load(x1, y0), f.x);
-    let b = load(x0, y1).lerp(load(x1, y1), f.x);
-    a.lerp(b, f.y)
+    BilinearTaps { i0: (x0, y0), i1: ((x0 + 1).min(size.0 - 1), (y0 + 1).min(size.1 - 1)), f: x - x.floor() }
 }
 
 pub fn get_optical_depth_to_top_atmosphere_boundary(

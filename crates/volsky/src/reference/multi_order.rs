@@ -199,7 +199,7 @@ fn trace(
 mod tests {
     use super::*;
     use crate::reference::multiple_scattering::AtmosphereTables;
-    use crate::reference::single_scattering::integrate_single_scattering;
+    use crate::reference::single_scattering::integrate_sky_ray;
 
     fn direction(zenith_deg: f64, azimuth_deg: f64) -> DVec3 {
         let (z, a) = (zenith_deg.to_radians(), azimuth_deg.to_radians());
@@ -211,9 +211,7 @@ mod tests {
     /// with the multiple-scattering table (AtmosphereTables).
     fn march(atm: &Atmosphere, lut: &dyn SunTransmittance, view: DVec3, sun: DVec3) -> DVec3 {
         let planet_center = DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + 1.0));
-        let seg = crate::reference::ray::get_ray_segment(atm, planet_center, DVec3::ZERO, view);
-        integrate_single_scattering(atm, lut, planet_center, sun, DVec3::ZERO, view, 0.0, seg.t_end, 2000, &|_| 1.0)
-            .inscatter
+        integrate_sky_ray(atm, lut, planet_center, sun, view, 2000).inscatter
     }
 
     /// Orders converge: at noon the zenith's fifth order adds under 1 % in
@@ -312,20 +310,7 @@ mod tests {
         {
             let mc = sky_radiance_by_order(&atm, &lut, 1.0, view, sun, 1, 200_000, 7)[0];
             let planet_center = DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + 1.0));
-            let seg = crate::reference::ray::get_ray_segment(&atm, planet_center, DVec3::ZERO, view);
-            let exact = integrate_single_scattering(
-                &atm,
-                &lut,
-                planet_center,
-                sun,
-                DVec3::ZERO,
-                view,
-                0.0,
-                seg.t_end,
-                4000,
-                &|_| 1.0,
-            )
-            .inscatter;
+            let exact = integrate_sky_ray(&atm, &lut, planet_center, sun, view, 4000).inscatter;
             for c in 0..3 {
                 let e = (mc[c] / exact[c] - 1.0).abs();
                 assert!(e < 0.02, "view {view}, channel {c}: path tracer {} integral {} ({e})", mc[c], exact[c]);

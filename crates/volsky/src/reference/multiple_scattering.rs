@@ -139,16 +139,13 @@ impl MultipleScatteringTable {
         Self { size, texels }
     }
 
-    /// Twin of WGSL lut_bilinear_tile over the three tiles at uv.
+    /// Twin of WGSL multiple_scattering_bilinear: the three tiles at uv
+    /// with one set of taps.
     pub fn sample(&self, uv: DVec2) -> MultipleScatteringTexel {
-        let n = DVec2::new(self.size.0 as f64, self.size.1 as f64);
-        let x = (uv * n - 0.5).clamp(DVec2::ZERO, n - 1.0);
-        let (x0, y0) = (x.x.floor() as u32, x.y.floor() as u32);
-        let (x1, y1) = ((x0 + 1).min(self.size.0 - 1), (y0 + 1).min(self.size.1 - 1));
-        let f = x - x.floor();
-        let load = |x: u32, y: u32| self.texels[(y * self.size.0 + x) as usize].to_tiles();
-        let (c00, c10, c01, c11) = (load(x0, y0), load(x1, y0), load(x0, y1), load(x1, y1));
-        let tile = |k: usize| c00[k].lerp(c10[k], f.x).lerp(c01[k].lerp(c11[k], f.x), f.y);
+        let t = lut_bilinear_taps(uv, self.size);
+        let load = |(x, y): (u32, u32)| self.texels[(y * self.size.0 + x) as usize].to_tiles();
+        let (c00, c10, c01, c11) = (load(t.i0), load((t.i1.0, t.i0.1)), load((t.i0.0, t.i1.1)), load(t.i1));
+        let tile = |k: usize| c00[k].lerp(c10[k], t.f.x).lerp(c01[k].lerp(c11[k], t.f.x), t.f.y);
         MultipleScatteringTexel::from_tiles([tile(0), tile(1), tile(2)])
     }
 }
@@ -439,7 +436,7 @@ mod tests {
 #[cfg(test)]
 mod colour_study {
     use super::*;
-    use crate::reference::single_scattering::integrate_single_scattering;
+    use crate::reference::single_scattering::integrate_sky_ray;
 
     const SOLAR: [f64; 48] = [
         1.11776, 1.14259, 1.01249, 1.14716, 1.72765, 1.73054, 1.6887, 1.61253, 1.91198, 2.03474, 2.02042, 2.02212,
@@ -508,23 +505,7 @@ mod colour_study {
         let planet_center = DVec3::new(0.0, 0.0, -(atm.bottom_radius_m + 200.0));
         views
             .iter()
-            .map(|&(e, a)| {
-                let v = dir(e, a);
-                let seg = crate::reference::ray::get_ray_segment(atm, planet_center, DVec3::ZERO, v);
-                integrate_single_scattering(
-                    atm,
-                    tables,
-                    planet_center,
-                    sun,
-                    DVec3::ZERO,
-                    v,
-                    0.0,
-                    seg.t_end,
-                    600,
-                    &|_| 1.0,
-                )
-                .inscatter
-            })
+            .map(|&(e, a)| integrate_sky_ray(atm, tables, planet_center, sun, dir(e, a), 600).inscatter)
             .collect()
     }
 

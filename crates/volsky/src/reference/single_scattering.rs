@@ -119,6 +119,32 @@ pub fn integrate_single_scattering(
     result
 }
 
+/// The sky from the camera (the origin, `planet_center` relative to it)
+/// along dir, unshadowed: integrate_single_scattering over the ray's
+/// stretch inside the atmosphere (get_ray_segment).
+pub fn integrate_sky_ray(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    planet_center: DVec3,
+    sun_direction: DVec3,
+    dir: DVec3,
+    steps: u32,
+) -> Scattering {
+    let seg = super::ray::get_ray_segment(atm, planet_center, DVec3::ZERO, dir);
+    integrate_single_scattering(
+        atm,
+        lut,
+        planet_center,
+        sun_direction,
+        DVec3::ZERO,
+        dir,
+        seg.t_start,
+        seg.t_end,
+        steps,
+        &|_| 1.0,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

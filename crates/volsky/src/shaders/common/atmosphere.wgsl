@@ -97,16 +97,31 @@ fn get_r_mu_from_optical_depth_lut_uv(atm: AtmosphereParams, uv: vec2<f32>) -> v
 // that the tables need no filterable-float feature and the CPU twins are
 // exact.
 fn lut_bilinear(lut: texture_2d<f32>, uv: vec2<f32>, size: vec2<u32>) -> vec3<f32> {
+    return lut_bilinear_load(lut, lut_bilinear_taps(uv, size), 0u).xyz;
+}
+
+// The four texels and weights of a bilinear lookup at uv in a table of
+// `size` texels, clamped to its edge texels.
+struct BilinearTaps {
+    i0: vec2<u32>,
+    i1: vec2<u32>,
+    f: vec2<f32>,
+}
+
+fn lut_bilinear_taps(uv: vec2<f32>, size: vec2<u32>) -> BilinearTaps {
     let n = vec2<f32>(size);
     let x = clamp(uv * n - 0.5, vec2<f32>(0.0), n - 1.0);
     let i0 = vec2<u32>(floor(x));
-    let i1 = min(i0 + 1u, size - 1u);
-    let f = x - floor(x);
-    let c00 = textureLoad(lut, vec2<u32>(i0.x, i0.y), 0).xyz;
-    let c10 = textureLoad(lut, vec2<u32>(i1.x, i0.y), 0).xyz;
-    let c01 = textureLoad(lut, vec2<u32>(i0.x, i1.y), 0).xyz;
-    let c11 = textureLoad(lut, vec2<u32>(i1.x, i1.y), 0).xyz;
-    return mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
+    return BilinearTaps(i0, min(i0 + 1u, size - 1u), x - floor(x));
+}
+
+// The lookup with those taps in the tile that starts x_offset texels along x.
+fn lut_bilinear_load(lut: texture_2d<f32>, t: BilinearTaps, x_offset: u32) -> vec4<f32> {
+    let c00 = textureLoad(lut, vec2<u32>(x_offset + t.i0.x, t.i0.y), 0);
+    let c10 = textureLoad(lut, vec2<u32>(x_offset + t.i1.x, t.i0.y), 0);
+    let c01 = textureLoad(lut, vec2<u32>(x_offset + t.i0.x, t.i1.y), 0);
+    let c11 = textureLoad(lut, vec2<u32>(x_offset + t.i1.x, t.i1.y), 0);
+    return mix(mix(c00, c10, t.f.x), mix(c01, c11, t.f.x), t.f.y);
 }
 
 // Column densities from the table (lut_bilinear).

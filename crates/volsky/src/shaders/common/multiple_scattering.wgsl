@@ -65,28 +65,18 @@ struct MultipleScattering {
     rayleigh_l2_x: vec3<f32>,
 }
 
-// lut_bilinear of the three tiles at uv, with one set of weights.
+// lut_bilinear of the three tiles at uv, with one set of taps.
 fn multiple_scattering_bilinear(lut: texture_2d<f32>, uv: vec2<f32>) -> MultipleScattering {
     let size = multiple_scattering_lut_size();
-    let n = vec2<f32>(size);
-    let x = clamp(uv * n - 0.5, vec2<f32>(0.0), n - 1.0);
-    let i0 = vec2<u32>(floor(x));
-    let i1 = min(i0 + 1u, size - 1u);
-    let f = x - floor(x);
-    var t: array<vec4<f32>, MULTIPLE_SCATTERING_LUT_TILES>;
-    for (var k = 0u; k < MULTIPLE_SCATTERING_LUT_TILES; k += 1u) {
-        let o = k * size.x;
-        let c00 = textureLoad(lut, vec2<u32>(o + i0.x, i0.y), 0);
-        let c10 = textureLoad(lut, vec2<u32>(o + i1.x, i0.y), 0);
-        let c01 = textureLoad(lut, vec2<u32>(o + i0.x, i1.y), 0);
-        let c11 = textureLoad(lut, vec2<u32>(o + i1.x, i1.y), 0);
-        t[k] = mix(mix(c00, c10, f.x), mix(c01, c11, f.x), f.y);
-    }
+    let taps = lut_bilinear_taps(uv, size);
+    let t0 = lut_bilinear_load(lut, taps, 0u);
+    let t1 = lut_bilinear_load(lut, taps, size.x);
+    let t2 = lut_bilinear_load(lut, taps, 2u * size.x);
     var ms: MultipleScattering;
-    ms.isotropic = t[0].xyz;
-    ms.rayleigh_l2_z = vec3<f32>(t[0].w, t[1].xy);
-    ms.rayleigh_l2_xz = vec3<f32>(t[1].zw, t[2].x);
-    ms.rayleigh_l2_x = t[2].yzw;
+    ms.isotropic = t0.xyz;
+    ms.rayleigh_l2_z = vec3<f32>(t0.w, t1.xy);
+    ms.rayleigh_l2_xz = vec3<f32>(t1.zw, t2.x);
+    ms.rayleigh_l2_x = t2.yzw;
     return ms;
 }
 
