@@ -81,11 +81,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let r_mu_s = get_r_mu_s_from_sky_lut_uv(atmosphere, uv, size);
     let sun = vec3<f32>(safe_sqrt(1.0 - r_mu_s.y * r_mu_s.y), 0.0, r_mu_s.y);
     let n = MULTIPLE_SCATTERING_RINGS * MULTIPLE_SCATTERING_RINGS;
-    // Each direction's solid angle is 4 pi / n; the mean over the sphere is
-    // the isotropic source of the second order, and L_1 projected on the
-    // degree-2 shapes (times the harmonics' constants squared, Rayleigh's
-    // 1/10 below) its anisotropic part.
-    let w = 4.0 * PI / f32(n);
+    // The means over the sphere of L_1, f' and L_1 times the degree-2
+    // shapes. The first is the isotropic source of the second order; the
+    // shapes' means times 4 pi (the sphere's solid angle), the harmonics'
+    // constants squared and Rayleigh's 1/10 are its anisotropic factors.
     var mean = vec3<f32>(0.0);
     var f_ms = vec3<f32>(0.0);
     var l2_z = vec3<f32>(0.0);
@@ -94,19 +93,21 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var i = 0u; i < n; i += 1u) {
         let d = sphere_direction(i);
         let lf = multiple_scattering_ray(r_mu_s.x, d, sun);
-        mean += lf[0] / f32(n);
-        f_ms += lf[1] / f32(n);
-        l2_z += lf[0] * (w * SH_L2_Z * SH_L2_Z * (3.0 * d.z * d.z - 1.0));
-        l2_xz += lf[0] * (w * SH_L2_XZ * SH_L2_XZ * d.x * d.z);
-        l2_x += lf[0] * (w * SH_L2_X * SH_L2_X * (d.x * d.x - d.y * d.y));
+        mean += lf[0];
+        f_ms += lf[1];
+        l2_z += lf[0] * (3.0 * d.z * d.z - 1.0);
+        l2_xz += lf[0] * (d.x * d.z);
+        l2_x += lf[0] * (d.x * d.x - d.y * d.y);
     }
+    let per_direction = 1.0 / f32(n);
+    let k = 4.0 * PI * per_direction * RAYLEIGH_PHASE_L2;
     // f_ms < 1 (each ray scatters back at most sigma_s / sigma_t of the
     // light); the floor only keeps f32 finite for an optically thick,
     // non-absorbing atmosphere, where f_ms comes within rounding of 1.
-    let iso = mean / max(1.0 - f_ms, vec3<f32>(1e-3));
-    let a = l2_z * RAYLEIGH_PHASE_L2;
-    let b = l2_xz * RAYLEIGH_PHASE_L2;
-    let c = l2_x * RAYLEIGH_PHASE_L2;
+    let iso = mean * per_direction / max(1.0 - f_ms * per_direction, vec3<f32>(1e-3));
+    let a = l2_z * (k * SH_L2_Z * SH_L2_Z);
+    let b = l2_xz * (k * SH_L2_XZ * SH_L2_XZ);
+    let c = l2_x * (k * SH_L2_X * SH_L2_X);
     textureStore(multiple_scattering_lut, id.xy, vec4<f32>(iso, a.x));
     textureStore(multiple_scattering_lut, vec2<u32>(id.x + size.x, id.y), vec4<f32>(a.yz, b.xy));
     textureStore(multiple_scattering_lut, vec2<u32>(id.x + 2u * size.x, id.y), vec4<f32>(b.z, c));

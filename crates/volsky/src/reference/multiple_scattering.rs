@@ -214,17 +214,19 @@ pub fn build_multiple_scattering_table(atm: &Atmosphere, lut: &dyn SunTransmitta
         for i in 0..n {
             let d = sphere_direction(i);
             let (l, f) = multiple_scattering_ray(atm, lut, r, d, sun);
-            mean += l / n as f64;
-            f_ms += f / n as f64;
-            // 4 pi / n sr each, times Y_2^m(d) / C_m: the factors' shapes.
-            let w = 4.0 * PI / n as f64;
-            l2[0] += l * (w * SH_L2[0] * SH_L2[0] * (3.0 * d.z * d.z - 1.0));
-            l2[1] += l * (w * SH_L2[1] * SH_L2[1] * d.x * d.z);
-            l2[2] += l * (w * SH_L2[2] * SH_L2[2] * (d.x * d.x - d.y * d.y));
+            mean += l;
+            f_ms += f;
+            l2[0] += l * (3.0 * d.z * d.z - 1.0);
+            l2[1] += l * (d.x * d.z);
+            l2[2] += l * (d.x * d.x - d.y * d.y);
         }
+        // Means over the sphere; the shapes' times 4 pi, the harmonics'
+        // constants squared and Rayleigh's 1/10 (twin of the pass's k).
+        let per_direction = 1.0 / n as f64;
+        let k = 4.0 * PI * per_direction * RAYLEIGH_PHASE_L2;
         MultipleScatteringTexel {
-            isotropic: mean / (DVec3::ONE - f_ms).max(DVec3::splat(1e-3)),
-            rayleigh_l2: l2.map(|c| c * RAYLEIGH_PHASE_L2),
+            isotropic: mean * per_direction / (DVec3::ONE - f_ms * per_direction).max(DVec3::splat(1e-3)),
+            rayleigh_l2: [0, 1, 2].map(|m| l2[m] * (k * SH_L2[m] * SH_L2[m])),
         }
     });
     MultipleScatteringTable { size, texels }
