@@ -27,7 +27,8 @@ pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
 ];
 
 /// Physical description of the atmosphere. Defaults: Bruneton 2017 Earth.
-/// RGB channels are the wavelengths 680, 550 and 440 nm.
+/// RGB channels are spectral bands centred on 680, 550 and 440 nm
+/// (reference::spectral); the defaults are Bruneton 2017's Earth in those bands.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Atmosphere {
@@ -70,16 +71,16 @@ impl Default for Atmosphere {
         Self {
             bottom_radius_m: 6_360_000.0,
             top_radius_m: 6_420_000.0,
-            rayleigh_scattering: [5.802e-6, 13.558e-6, 33.1e-6],
+            rayleigh_scattering: [9.007e-6, 13.97e-6, 29.77e-6],
             rayleigh_scale_height_m: 8_000.0,
             mie_scattering: [3.996e-6; 3],
             mie_extinction: [4.44e-6; 3],
             mie_scale_height_m: 1_200.0,
             mie_g: 0.8,
-            ozone_absorption: [0.650e-6, 1.881e-6, 0.085e-6],
+            ozone_absorption: [2.060e-6, 1.821e-6, 0.2442e-6],
             ozone_center_altitude_m: 25_000.0,
             ozone_half_width_m: 15_000.0,
-            solar_irradiance: [1.474, 1.8504, 1.91198],
+            solar_irradiance: crate::reference::spectral::SOLAR_IRRADIANCE_BANDS,
             sun_angular_radius_rad: 0.004675,
             ground_albedo: 0.1,
             multiple_scattering: true,

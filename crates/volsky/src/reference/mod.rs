@@ -11,5 +11,6 @@ pub mod ray;
 pub mod render;
 pub mod shadow;
 pub mod single_scattering;
+pub mod spectral;
 pub mod surface;
 pub mod tonemap;

@@ -1,21 +1,69 @@
 //! Twins of shaders/common/tonemap.wgsl: the tone curve, and the photometry
 //! and metering of exposure.
 
+use super::spectral::{CHANNELS_TO_XYZ, SOLAR_IRRADIANCE_BANDS, XYZ_TO_LINEAR_SRGB};
 use crate::params::{Exposure, Tonemap};
 
-/// Luminance per unit radiance in each channel (680, 550, 440 nm): 683 lm
-/// W^-1 times the integral of the photopic curve V(lambda) against the
-/// channel's hat function, the weight it has when the spectrum is
-/// interpolated linearly between the three wavelengths (and held constant
-/// beyond them). V is the Gaussian fit 1.019 exp(-285.4 (lambda/um -
-/// 0.559)^2); the test below recomputes the integrals. With the default
-/// solar irradiance they give 131 klx at the top of the atmosphere (the
-/// measured solar illuminance is 128 to 133 klx). units: cd m^-2 per W m^-2
-/// sr^-1 nm^-1, that is lm W^-1 nm
-pub const LUMINOUS_EFFICACY_RGB: [f64; 3] = [12_109.7, 52_576.1, 8_334.3];
+/// Luminance per unit radiance in each channel: 683 lm W^-1 times the Y
+/// row of reference::spectral::CHANNELS_TO_XYZ (the channels are spectral
+/// bands; see that module). With the default solar irradiance they give
+/// 133 klx at the top of the atmosphere (the measured solar illuminance is
+/// 128 to 133 klx). units: cd m^-2 per W m^-2 sr^-1 nm^-1, that is lm W^-1 nm
+pub const LUMINOUS_EFFICACY_RGB: [f64; 3] =
+    [683.0 * CHANNELS_TO_XYZ[1][0], 683.0 * CHANNELS_TO_XYZ[1][1], 683.0 * CHANNELS_TO_XYZ[1][2]];
 
 /// Luminance per unit radiance in all three channels (their sum). units: lm W^-1 nm
-pub const LUMINANCE_PER_RADIANCE: f64 = 12_109.7 + 52_576.1 + 8_334.3;
+pub const LUMINANCE_PER_RADIANCE: f64 = LUMINOUS_EFFICACY_RGB[0] + LUMINOUS_EFFICACY_RGB[1] + LUMINOUS_EFFICACY_RGB[2];
+
+/// Linear sRGB of the channels' radiance: XYZ_TO_LINEAR_SRGB times
+/// CHANNELS_TO_XYZ, white-balanced to the sun above the atmosphere (a
+/// diagonal scale of the sRGB channels that shows the default solar
+/// irradiance as neutral, as a camera set to daylight would, and as
+/// Bruneton 2017's demo does), and scaled so that equal radiance in the
+/// three channels has luminance 1 before the balance. The display
+/// transform applies it before the exposure, so an exposure e shows
+/// luminance L at about e L / LUMINANCE_PER_RADIANCE. Rows R, G, B. units: 1
+pub const CHANNELS_TO_LINEAR_SRGB: [[f64; 3]; 3] = channels_to_linear_srgb();
+
+const fn channels_to_linear_srgb() -> [[f64; 3]; 3] {
+    let y = CHANNELS_TO_XYZ[1][0] + CHANNELS_TO_XYZ[1][1] + CHANNELS_TO_XYZ[1][2];
+    let mut m = [[0.0; 3]; 3];
+    let mut row = 0;
+    while row < 3 {
+        let mut col = 0;
+        while col < 3 {
+            let mut k = 0;
+            while k < 3 {
+                m[row][col] += XYZ_TO_LINEAR_SRGB[row][k] * CHANNELS_TO_XYZ[k][col] / y;
+                k += 1;
+            }
+            col += 1;
+        }
+        row += 1;
+    }
+    // The sun's sRGB colour, and its luminance.
+    let mut white = [0.0; 3];
+    let mut row = 0;
+    while row < 3 {
+        let mut col = 0;
+        while col < 3 {
+            white[row] += m[row][col] * SOLAR_IRRADIANCE_BANDS[col];
+            col += 1;
+        }
+        row += 1;
+    }
+    let luminance = 0.2126 * white[0] + 0.7152 * white[1] + 0.0722 * white[2];
+    let mut row = 0;
+    while row < 3 {
+        let mut col = 0;
+        while col < 3 {
+            m[row][col] *= luminance / white[row];
+            col += 1;
+        }
+        row += 1;
+    }
+    m
+}
 
 /// The saturating luminance of a camera at ISO 100 is this times 2^EV100
 /// (78 / (S q) with S = 100 and lens transmission q = 0.65). units: cd m^-2
@@ -41,8 +89,14 @@ pub fn linear_to_srgb(x: f64) -> f64 {
     }
 }
 
+/// Twin: WGSL channels_to_linear_srgb.
+pub fn channels_to_linear_srgb_of(radiance: [f64; 3]) -> [f64; 3] {
+    CHANNELS_TO_LINEAR_SRGB.map(|row| row[0] * radiance[0] + row[1] * radiance[1] + row[2] * radiance[2])
+}
+
+/// Twin: WGSL display_encode.
 pub fn display_encode(radiance: [f64; 3], exposure: f64, tonemap: Tonemap) -> [f64; 3] {
-    radiance.map(|c| {
+    channels_to_linear_srgb_of(radiance).map(|c| {
         let x = (c * exposure).max(0.0);
         let mapped = match tonemap {
             Tonemap::Aces => tonemap_aces(x),
@@ -114,27 +168,20 @@ pub struct ExposureReading {
 mod tests {
     use super::*;
 
-    /// The efficacies are the integrals they claim (1 nm midpoint sums).
+    /// The sun above the atmosphere has the illuminance measured, 128 to
+    /// 133 klx, and displays neutral with the luminance that the exposure
+    /// assumes (its photometric luminance over LUMINANCE_PER_RADIANCE).
     #[test]
-    fn luminous_efficacies_integrate_the_photopic_curve() {
-        let v = |nm: f64| 1.019 * (-285.4 * (nm / 1000.0 - 0.559).powi(2)).exp();
-        // Hat functions of linear interpolation through 440, 550, 680 nm.
-        let hat = |channel: usize, nm: f64| match channel {
-            2 => ((550.0 - nm) / 110.0).clamp(0.0, 1.0),
-            1 if nm <= 550.0 => ((nm - 440.0) / 110.0).clamp(0.0, 1.0),
-            1 => ((680.0 - nm) / 130.0).clamp(0.0, 1.0),
-            _ => ((nm - 550.0) / 130.0).clamp(0.0, 1.0),
-        };
-        for (channel, expected) in LUMINOUS_EFFICACY_RGB.iter().enumerate() {
-            let integral: f64 = (360..830).map(|i| 683.0 * v(i as f64 + 0.5) * hat(channel, i as f64 + 0.5)).sum();
-            assert!((integral / expected - 1.0).abs() < 1e-3, "channel {channel}: {integral} vs {expected}");
-        }
-        let sum: f64 = LUMINOUS_EFFICACY_RGB.iter().sum();
-        assert!((sum / LUMINANCE_PER_RADIANCE - 1.0).abs() < 1e-12);
-        // The sun above the atmosphere: 128 to 133 klx measured.
+    fn the_sun_has_its_illuminance_and_displays_white() {
         let e = crate::params::Atmosphere::default().solar_irradiance;
         let lux = photometric_luminance(e);
         assert!((128e3..134e3).contains(&lux), "{lux} lx");
+        let shown = channels_to_linear_srgb_of(e);
+        let y = lux / LUMINANCE_PER_RADIANCE;
+        // Neutral to rounding; the luminance to 1e-4, the rounding of sRGB's
+        // luminance weights against XYZ_TO_LINEAR_SRGB's inverse.
+        assert!(shown.iter().all(|c| (c / shown[0] - 1.0).abs() < 1e-12), "{shown:?}");
+        assert!((shown[0] / y - 1.0).abs() < 1e-4, "{shown:?} for luminance {y}");
     }
 
     /// A uniform grey frame meters to log2(L S / K); an 18 % grey card in

@@ -16,9 +16,22 @@ fn linear_to_srgb(x: vec3<f32>) -> vec3<f32> {
     return select(hi, lo, x <= vec3<f32>(0.0031308));
 }
 
+// Linear sRGB of the channels' radiance (reference::spectral: the channels
+// are spectral bands, and this is their least-squares colour matrix), scaled
+// so that equal radiance in the three channels has luminance 1.
+// Twin: reference::tonemap::channels_to_linear_srgb_of.
+fn channels_to_linear_srgb(c: vec3<f32>) -> vec3<f32> {
+    return vec3<f32>(
+        dot(vec3<f32>(CHANNELS_TO_SRGB_00, CHANNELS_TO_SRGB_01, CHANNELS_TO_SRGB_02), c),
+        dot(vec3<f32>(CHANNELS_TO_SRGB_10, CHANNELS_TO_SRGB_11, CHANNELS_TO_SRGB_12), c),
+        dot(vec3<f32>(CHANNELS_TO_SRGB_20, CHANNELS_TO_SRGB_21, CHANNELS_TO_SRGB_22), c),
+    );
+}
+
 // Exposed, tone-mapped, sRGB-encoded display value in [0, 1].
+// Twin: reference::tonemap::display_encode.
 fn display_encode(radiance: vec3<f32>, exposure: f32, tonemap: u32) -> vec3<f32> {
-    let x = max(radiance * exposure, vec3<f32>(0.0));
+    let x = max(channels_to_linear_srgb(radiance) * exposure, vec3<f32>(0.0));
     var mapped = clamp(x, vec3<f32>(0.0), vec3<f32>(1.0));
     if tonemap == 0u {
         mapped = tonemap_aces(x);
@@ -27,8 +40,8 @@ fn display_encode(radiance: vec3<f32>, exposure: f32, tonemap: u32) -> vec3<f32>
 }
 
 // Luminance of a radiance in the three channels (W m^-2 sr^-1 nm^-1), in
-// cd m^-2: 683 lm W^-1 times the photopic curve's integral against each
-// channel's share of the spectrum (reference::tonemap::LUMINOUS_EFFICACY_RGB).
+// cd m^-2: 683 lm W^-1 times each channel's Y in
+// reference::spectral::CHANNELS_TO_XYZ (LUMINOUS_EFFICACY_RGB).
 // Twin: reference::tonemap::photometric_luminance.
 fn photometric_luminance(radiance: vec3<f32>) -> f32 {
     return dot(max(radiance, vec3<f32>(0.0)), vec3<f32>(LUMINOUS_EFFICACY_R, LUMINOUS_EFFICACY_G, LUMINOUS_EFFICACY_B));
