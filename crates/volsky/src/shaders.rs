@@ -135,6 +135,7 @@ fn prelude() -> String {
         ("COUNTER_NEXT_MARCH_BASE", far::Counter::NextMarchBase as u32),
         ("COUNTER_TREE_BUILD_FETCHES", far::Counter::TreeBuildFetches as u32),
         ("COUNTER_FALLBACK_FETCHES", far::Counter::FallbackFetches as u32),
+        ("COUNTER_FALLBACK_TREE_NODES", far::Counter::FallbackTreeNodes as u32),
         ("COUNTER_SKY_VIEW_SAMPLES", far::Counter::SkyViewSamples as u32),
         ("COUNTER_SKY_VIEW_PIXELS", far::Counter::SkyViewPixels as u32),
         ("SKY_VIEW_LUT_WIDTH", far::sky_view::SKY_VIEW_LUT_WIDTH),

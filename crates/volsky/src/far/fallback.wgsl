@@ -64,4 +64,5 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
     atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);
     atomicAdd(&counters[COUNTER_FALLBACK_FETCHES], counts.shadow_map_fetches);
     atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);
+    atomicAdd(&counters[COUNTER_FALLBACK_TREE_NODES], counts.nodes_visited);
 }

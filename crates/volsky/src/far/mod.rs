@@ -34,7 +34,7 @@ pub const LEAF_BOX_TEXELS: u32 = 25;
 /// fallback pass spreads larger counts over y.
 pub const MAX_WORKGROUPS_PER_DIMENSION: u32 = 65_535;
 /// Slots of the far level's counter buffer.
-pub const FAR_COUNTERS: u32 = 11;
+pub const FAR_COUNTERS: u32 = 12;
 
 /// The far level's GPU counters, by slot.
 #[derive(Debug, Clone, Copy)]
@@ -56,6 +56,8 @@ pub enum Counter {
     SkyViewSamples = 9,
     /// Pixels the sky-view table served (neither interpolated nor marched).
     SkyViewPixels = 10,
+    /// Of TreeNodesVisited, those of the fallback pixels' marches.
+    FallbackTreeNodes = 11,
 }
 
 /// Debug views of the far level (`--debug`).
@@ -173,6 +175,8 @@ pub struct SampleStats {
     pub tree_build_fetches: u64,
     /// Of those, the fallback pixels' (4 per step inside the map).
     pub fallback_fetches: u64,
+    /// Of tree_nodes_visited, the fallback pixels'.
+    pub fallback_tree_nodes: u64,
     /// What brute force reads: pixels x steps x 4 PCF taps.
     pub brute_force_shadow_map_fetches: u64,
     /// Marked samples that the sky-view table served instead of a march
@@ -680,6 +684,7 @@ impl Far {
             shadow_map_fetches: c[Counter::ShadowMapFetches as usize] as u64,
             tree_build_fetches: c[Counter::TreeBuildFetches as usize] as u64,
             fallback_fetches: c[Counter::FallbackFetches as usize] as u64,
+            fallback_tree_nodes: c[Counter::FallbackTreeNodes as usize] as u64,
             brute_force_shadow_map_fetches: (e.screen.x * e.screen.y) as u64 * brute_steps as u64 * 4,
             sky_view_samples: c[Counter::SkyViewSamples as usize] as u64,
             sky_view_pixels: c[Counter::SkyViewPixels as usize] as u64,

@@ -10,8 +10,12 @@
 // (get_far_ray_transmittance) rather than from its neighbours. A pixel goes
 // on the fallback list (counted), which the fallback pass ray-marches, when
 // it is left with too little weight (MIN_TOTAL_WEIGHT), lies in the band
-// along the planet's horizon, or its samples disagree (far.pixel_threshold).
-// Rust: far::Far.
+// along the planet's horizon, or its samples disagree (far.pixel_threshold)
+// and those of the nearer slice disagree among themselves too; where only
+// the two slices disagree, the nearer slice's samples stand alone (at
+// 1080p this halved the horizon scene's fallback pixels, 17 752 to 8 906,
+// and cut its tree nodes 28 %; every bench scene's FLIP equal to five
+// digits). Rust: far::Far.
 
 #import common::types
 #import common::math
@@ -96,6 +100,15 @@ fn unwarp_pixel(id: vec3<u32>) -> bool {
     var level = 0.0;
     var lum_min = 3.0e38;
     var lum_max = 0.0;
+    // The nearer slice's own share: its samples alone, should the two
+    // slices disagree where that slice's samples agree.
+    let near_side = select(0u, 1u, s - s0 > 0.5);
+    var l_near = vec3<f32>(0.0);
+    var total_near = 0.0;
+    var level_near = 0.0;
+    var near_min = 3.0e38;
+    var near_max = 0.0;
+    var w_near_slice = 0.0;
     for (var side = 0u; side < 2u; side += 1u) {
         let slice_f = s0 + f32(side);
         // Wrapped into 0 .. slices - 1; the float wrap can round up to
@@ -152,6 +165,14 @@ fn unwarp_pixel(id: vec3<u32>) -> bool {
             lum_max = max(lum_max, y);
             level += w * inscatter_level.a;
             total += w;
+            if side == near_side {
+                l_near += w * carried;
+                near_min = min(near_min, y);
+                near_max = max(near_max, y);
+                level_near += w * inscatter_level.a;
+                total_near += w;
+                w_near_slice = w_slice;
+            }
         }
     }
     // Alphas for the debug views: inscatter.a the tree level, transmittance.a
@@ -162,9 +183,19 @@ fn unwarp_pixel(id: vec3<u32>) -> bool {
     let near_horizon = mu > far.horizon_mu_min && mu < far.horizon_mu_max;
     // Refinement at the pixels: neighbours that disagree (far.pixel_threshold).
     let disagree = far.pixel_threshold > 0.0 && lum_max > lum_min * (1.0 + far.pixel_threshold) && lum_max > 0.0;
+    // Where the two slices disagree but the nearer one's samples agree,
+    // those samples stand for the pixel. The fallback march would give the
+    // same across the slices: it walks the nearer slice's tree, so its
+    // shadows are that slice's; along the slice its samples agree.
+    let near_agrees = near_max <= near_min * (1.0 + far.pixel_threshold)
+        && total_near >= MIN_TOTAL_WEIGHT * w_near_slice && w_near_slice > 0.0;
     if total >= MIN_TOTAL_WEIGHT && !near_horizon && !disagree {
         l /= total;
         level /= total;
+        t = t_pixel;
+    } else if total >= MIN_TOTAL_WEIGHT && !near_horizon && near_agrees {
+        l = l_near / total_near;
+        level = level_near / total_near;
         t = t_pixel;
     } else if end_distance <= start_distance {
         // The ray misses the atmosphere (space): nothing to march (t is 1).
