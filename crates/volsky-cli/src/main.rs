@@ -36,6 +36,16 @@ enum Command {
     Bench(BenchArgs),
     /// Score volsky against converged brute force over seeded random views.
     Sweep(SweepArgs),
+    /// Scene files: `--print-default` prints the embedded default scene as
+    /// a complete TOML file (docs/SCENE.md describes every field).
+    Scene(SceneArgs),
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// Print the default scene, every field written, as TOML.
+    #[arg(long)]
+    print_default: bool,
 }
 
 #[derive(Args)]
@@ -141,12 +151,26 @@ struct RenderArgs {
     /// Camera pitch above the horizontal, degrees.
     #[arg(long, allow_negative_numbers = true)]
     camera_pitch_deg: Option<f64>,
+    /// Camera roll about the view direction, clockwise as the camera sees
+    /// it, degrees.
+    #[arg(long, allow_negative_numbers = true)]
+    camera_roll_deg: Option<f64>,
     /// Vertical field of view, degrees.
     #[arg(long, allow_negative_numbers = true)]
     fov_deg: Option<f64>,
-    /// Ray-march steps per pixel (quality.steps).
+    /// Brute force's ray-march steps per pixel (quality.steps; --method
+    /// brute only).
     #[arg(long)]
     steps: Option<u32>,
+    /// The far level's ray-march steps (quality.far_steps; --method volsky).
+    #[arg(long)]
+    far_steps: Option<u32>,
+    /// Sun shadow-map size in texels (quality.shadow_map_size).
+    #[arg(long)]
+    shadow_map_size: Option<u32>,
+    /// Tone curve (output.tonemap): aces or clamp.
+    #[arg(long)]
+    tonemap: Option<String>,
     /// Epipolar slices of the far level (quality.slices; 0 = auto).
     #[arg(long)]
     slices: Option<u32>,
@@ -271,6 +295,15 @@ fn parse_camera_pos(s: &str) -> Result<[f64; 3], Error> {
     Ok(v)
 }
 
+/// An output path must end in `.ext` (any case): the file is written after
+/// the frame renders, so a wrong one must fail before it.
+fn check_extension(flag: &str, path: &std::path::Path, ext: &str) -> Result<(), Error> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(e) if e.eq_ignore_ascii_case(ext) => Ok(()),
+        _ => Err(param(flag, path.display(), &format!("a file name ending in .{ext}"))),
+    }
+}
+
 fn write_json(path: &std::path::Path, value: &serde_json::Value) -> Result<(), Error> {
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         std::fs::create_dir_all(dir)
@@ -321,7 +354,29 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         scene.camera.fov_y_deg = f;
     }
     if let Some(s) = args.steps {
+        if method != Method::Brute {
+            return Err(param("--steps", s, "only with --method brute (the far level's steps are --far-steps)"));
+        }
         scene.quality.steps = s;
+    }
+    if let Some(s) = args.far_steps {
+        if method != Method::Volsky {
+            return Err(param("--far-steps", s, "only with --method volsky (brute force's steps are --steps)"));
+        }
+        scene.quality.far_steps = s;
+    }
+    if let Some(n) = args.shadow_map_size {
+        scene.quality.shadow_map_size = n;
+    }
+    if let Some(t) = &args.tonemap {
+        scene.output.tonemap = match t.as_str() {
+            "aces" => volsky::params::Tonemap::Aces,
+            "clamp" => volsky::params::Tonemap::Clamp,
+            _ => return Err(param("--tonemap", t, "aces, clamp")),
+        };
+    }
+    if let Some(r) = args.camera_roll_deg {
+        scene.camera.roll_deg = r;
     }
     if let Some(e) = args.exposure {
         scene.output.set_fixed_exposure(e);
@@ -344,6 +399,10 @@ fn render(args: RenderArgs) -> Result<(), Error> {
         scene.quality.samples_per_slice = n;
     }
     // Validate before touching the GPU so bad input fails fast with exit 2.
+    check_extension("--output", &args.output, "png")?;
+    if let Some(exr) = &args.exr {
+        check_extension("--exr", exr, "exr")?;
+    }
     scene.validate()?;
     volsky::scene::check_camera_above_ground(
         &scene,
@@ -523,6 +582,14 @@ fn compare(args: CompareArgs) -> Result<(), Error> {
     check_range("--exposure", args.exposure, 1e-6, 1e6)?;
     let a = image_io::load_image(&args.a)?;
     let b = image_io::load_image(&args.b)?;
+    if a.is_hdr != b.is_hdr {
+        let kind = |hdr: bool| if hdr { "EXR radiance" } else { "PNG display values" };
+        return Err(param(
+            "B",
+            args.b.display(),
+            &format!("an image of the same kind as A, {} (B holds {})", kind(a.is_hdr), kind(b.is_hdr)),
+        ));
+    }
     let (m, map) = metrics::compare_with_map(&a, &b, args.exposure)?;
     if let Some(path) = &args.flip_map {
         let rgb = metrics::flip_map_magma(m.width, m.height, &map);
@@ -544,7 +611,8 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
     use volsky::bench;
     check_range("--frames", args.frames as f64, 1.0, 1000.0)?;
     check_range("--reference-steps", args.reference_steps as f64, 1.0, 4096.0)?;
-    let methods: Vec<Method> = args.methods.split(',').map(|m| Method::parse(m.trim())).collect::<Result<_, _>>()?;
+    let methods: Vec<Method> =
+        args.methods.split(',').map(|m| Method::parse_field("--methods", m.trim())).collect::<Result<_, _>>()?;
     let mut equal_quality_steps = bench::parse_steps("--equal-quality-steps", &args.equal_quality_steps)?;
     // At the reference's own step count brute force matches it by definition.
     if equal_quality_steps.iter().any(|&n| n >= args.reference_steps) {
@@ -569,9 +637,6 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
     if scenes.is_empty() {
         return Err(param("--scenes", &args.scenes, "one or more embedded scene names or scene files"));
     }
-    let ctx = Context::new()?;
-    let mut renderer = Renderer::new(&ctx);
-    eprintln!("volsky bench: {}x{} on {}", args.width, args.height, ctx.adapter_name());
     let config = bench::BenchConfig {
         width: args.width,
         height: args.height,
@@ -580,6 +645,10 @@ fn bench(args: BenchArgs) -> Result<(), Error> {
         equal_quality_steps,
         methods,
     };
+    bench::check_config(&scenes, &config)?;
+    let ctx = Context::new()?;
+    let mut renderer = Renderer::new(&ctx);
+    eprintln!("volsky bench: {}x{} on {}", args.width, args.height, ctx.adapter_name());
     let report = bench::run(&mut renderer, &scenes, &config, |line| eprintln!("{line}"))?;
     print_bench(&report);
     if let Some(path) = &args.json {
@@ -765,6 +834,15 @@ fn sweep(args: SweepArgs) -> Result<(), Error> {
     Ok(())
 }
 
+fn scene(args: SceneArgs) -> Result<(), Error> {
+    if !args.print_default {
+        return Err(param("volsky scene", "(no flag)", "--print-default"));
+    }
+    println!("# volsky's default scene: every field, with its default (docs/SCENE.md).");
+    print!("{}", Scene::default_scene().to_toml());
+    Ok(())
+}
+
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
@@ -773,6 +851,7 @@ fn main() -> ExitCode {
         Command::Compare(c) => compare(c),
         Command::Bench(b) => bench(b),
         Command::Sweep(s) => sweep(s),
+        Command::Scene(s) => scene(s),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

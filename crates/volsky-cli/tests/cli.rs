@@ -52,7 +52,16 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--camera-pos", "-100,0,-50"], "camera.position_m");
     assert_bad_input(&["render", "--camera-pitch-deg", "-100"], "camera.pitch_deg");
     assert_bad_input(&["render", "--fov-deg", "180"], "camera.fov_y_deg");
-    assert_bad_input(&["render", "--steps", "0"], "quality.steps");
+    assert_bad_input(&["render", "--method", "brute", "--steps", "0"], "quality.steps");
+    // --steps is brute force's and --far-steps the far level's: each is
+    // refused where it would do nothing.
+    assert_bad_input(&["render", "--steps", "64"], "--steps");
+    assert_bad_input(&["render", "--method", "brute", "--far-steps", "64"], "--far-steps");
+    assert_bad_input(&["render", "--far-steps", "0"], "quality.far_steps");
+    assert_bad_input(&["render", "--shadow-map-size", "3"], "quality.shadow_map_size");
+    assert_bad_input(&["render", "--tonemap", "filmic"], "--tonemap");
+    assert_bad_input(&["render", "--camera-roll-deg", "nan"], "camera.roll_deg");
+    assert_bad_input(&["bench", "--methods", "brute", "--reference-steps", "64"], "--reference-steps");
     assert_bad_input(&["render", "--exposure", "-1"], "output.exposure");
     assert_bad_input(&["render", "--exposure-ev100", "40"], "output.exposure_ev100");
     assert_bad_input(&["render", "--exposure-compensation-ev", "nan"], "output.exposure_compensation_ev");
@@ -62,7 +71,7 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--width", "64", "--height", "36", "--method", "brute", "--debug", "tree"], "--debug");
     assert_bad_input(&["render", "--slices", "3"], "quality.slices");
     assert_bad_input(&["render", "--samples-per-slice", "4096"], "quality.samples_per_slice");
-    assert_bad_input(&["bench", "--methods", "brute,fast"], "--method");
+    assert_bad_input(&["bench", "--methods", "brute,fast"], "`--methods`");
     assert_bad_input(&["bench", "--equal-quality-steps", "8,x"], "--equal-quality-steps");
     assert_bad_input(&["bench", "--frames", "0"], "--frames");
     assert_bad_input(&["render", "--width", "wide"], "--width");
@@ -132,8 +141,6 @@ fn render_writes_images_and_stats() {
         "160",
         "--height",
         "90",
-        "--steps",
-        "32",
         "-o",
         png.to_str().unwrap(),
         "--exr",
@@ -182,8 +189,6 @@ fn render_writes_images_and_stats() {
         "160",
         "--height",
         "90",
-        "--steps",
-        "32",
         "--sun-elevation-deg",
         "40",
         "-o",
@@ -198,6 +203,8 @@ fn render_writes_images_and_stats() {
     assert!(m["flip_mean"].as_f64().unwrap() > 0.01, "{m}");
     let o = volsky(&["compare", exr.to_str().unwrap(), exr.to_str().unwrap(), "--json"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    // Radiance against display values is refused, not compared.
+    assert_bad_input(&["compare", exr.to_str().unwrap(), png.to_str().unwrap()], "`B`");
 }
 
 /// A probe's "gpu" and "cpu" arrays, asserted to agree to 0.5 %.
@@ -292,8 +299,7 @@ fn debug_views_paint_over_the_image() {
     let epipolar = tmp("epipolar.png");
     let tree = tmp("tree.png");
     for (path, extra) in [(&plain, None), (&epipolar, Some("epipolar")), (&tree, Some("tree"))] {
-        let mut args =
-            vec!["render", "--width", "160", "--height", "90", "--steps", "16", "-o", path.to_str().unwrap()];
+        let mut args = vec!["render", "--width", "160", "--height", "90", "-o", path.to_str().unwrap()];
         if let Some(view) = extra {
             args.extend(["--debug", view]);
         }
@@ -331,7 +337,7 @@ fn bench_writes_the_documented_json() {
         "--frames",
         "1",
         "--reference-steps",
-        "64",
+        "256",
         "--equal-quality-steps",
         "32,8,32",
         "--json",
@@ -343,6 +349,7 @@ fn bench_writes_the_documented_json() {
     assert!(table.contains("geometric mean over the scenes"), "{table}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     assert!(v["adapter"].is_string());
+    assert_eq!(v["version"], env!("CARGO_PKG_VERSION"), "{v}");
     let scenes = v["scenes"].as_array().unwrap();
     assert_eq!(scenes.len(), 2, "{v}");
     for s in scenes {
@@ -478,4 +485,45 @@ fn sweep_prints_views_and_worst_command_lines() {
     args.extend(["-o", png.to_str().unwrap()]);
     let o = volsky(&args);
     assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+}
+
+/// An output name the writer cannot honour fails before rendering, with
+/// exit 2, and leaves no file behind.
+#[test]
+fn wrong_output_names_fail_before_rendering() {
+    let jpg = tmp("x.jpg");
+    let _ = std::fs::remove_file(&jpg);
+    assert_bad_input(&["render", "-o", jpg.to_str().unwrap()], "--output");
+    assert!(!jpg.exists(), "a failed render left {}", jpg.display());
+    assert_bad_input(&["render", "-o", tmp("y.png").to_str().unwrap(), "--exr", "y.png"], "--exr");
+}
+
+/// `scene --print-default` prints a complete scene file that reads back as
+/// the default scene; without the flag it says what it needs.
+#[test]
+fn scene_print_default_round_trips() {
+    let o = volsky(&["scene", "--print-default"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let parsed = volsky::Scene::from_toml(&text, "<printed>").unwrap();
+    assert_eq!(parsed, volsky::Scene::default_scene());
+    for table in ["[atmosphere]", "[camera]", "[sun]", "[terrain]", "[quality]", "[output]"] {
+        assert!(text.contains(table), "{table} missing:\n{text}");
+    }
+    assert_bad_input(&["scene"], "--print-default");
+}
+
+/// An adapter named by VOLSKY_ADAPTER that is not there: exit 1, and the
+/// message quotes the name as the user wrote it.
+#[test]
+fn unknown_adapter_names_the_variable_plainly() {
+    let o = Command::new(env!("CARGO_BIN_EXE_volsky"))
+        .args(["render", "--width", "64", "--height", "36", "-o", tmp("a.png").to_str().unwrap()])
+        .env("VOLSKY_ADAPTER", "NoSuchAdapter")
+        .output()
+        .unwrap();
+    let msg = stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{msg}");
+    assert!(msg.contains("VOLSKY_ADAPTER=NoSuchAdapter matches no adapter"), "{msg}");
+    assert!(!msg.contains("Some("), "{msg}");
 }

@@ -106,6 +106,8 @@ pub struct SceneBench {
 /// The whole bench.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct BenchReport {
+    /// volsky's version (the crate's) that ran the bench.
+    pub version: &'static str,
     pub adapter: String,
     pub timing: &'static str,
     pub width: u32,
@@ -185,6 +187,25 @@ fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames
         .collect())
 }
 
+/// Refuses a bench that cannot mean anything, before any rendering: a
+/// reference with no more steps than the brute force it scores.
+pub fn check_config(scenes: &[(String, Scene)], config: &BenchConfig) -> Result<()> {
+    for (name, scene) in scenes {
+        if config.methods.contains(&Method::Brute) && scene.quality.steps >= config.reference_steps {
+            return Err(crate::ParamError {
+                field: "--reference-steps".into(),
+                value: config.reference_steps.to_string(),
+                allowed: format!(
+                    "more than the {} steps that brute force is scored with on scene {name} (its quality.steps)",
+                    scene.quality.steps
+                ),
+            }
+            .into());
+        }
+    }
+    Ok(())
+}
+
 /// Benches every (name, scene) of `scenes` at `config`'s size; `log` sees
 /// progress lines.
 pub fn run(
@@ -195,6 +216,7 @@ pub fn run(
 ) -> Result<BenchReport> {
     let (width, height) = (config.width, config.height);
     let pixels = (width as u64 * height as u64) as f64;
+    check_config(scenes, config)?;
     let adapter = renderer.context().adapter_name();
     let mut out = Vec::new();
     for (name, base) in scenes {
@@ -203,6 +225,7 @@ pub fn run(
         scene.output.height = height;
         scene.output.set_fixed_exposure(crate::composite::metrics::COMPARISON_EXPOSURE);
         scene.validate()?;
+
         log(&format!("scene {name}"));
         let mut reference_scene = scene.clone();
         reference_scene.quality.steps = config.reference_steps;
@@ -300,6 +323,7 @@ pub fn run(
     };
     let timing = if renderer.context().timestamps { "gpu_timestamps" } else { "cpu_wall_clock" };
     Ok(BenchReport {
+        version: env!("CARGO_PKG_VERSION"),
         adapter,
         timing,
         width,

@@ -33,8 +33,13 @@ impl Method {
     }
 
     pub fn parse(s: &str) -> std::result::Result<Method, ParamError> {
+        Method::parse_field("--method", s)
+    }
+
+    /// As parse, with the error naming `field` (a flag that takes a list, say).
+    pub fn parse_field(field: &str, s: &str) -> std::result::Result<Method, ParamError> {
         Method::ALL.iter().copied().find(|m| m.name() == s).ok_or_else(|| ParamError {
-            field: "--method".into(),
+            field: field.into(),
             value: s.into(),
             allowed: Method::ALL.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
         })

@@ -26,6 +26,8 @@ pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
 /// within WebGPU's guaranteed 8192 texels.
 pub const MAX_TREE_LEAVES: u32 = 4096;
 pub const MARCH_WORKGROUP_SIZE: u32 = 64;
+/// Threads per workgroup of slice_ends.wgsl (one slice each).
+pub const SLICE_ENDS_WORKGROUP_SIZE: u32 = 64;
 /// Texels of the largest box of texels that one leaf's PCF footprints
 /// touch: a leaf is at most 2 sqrt(2) texels long (tree_leaves), so its box
 /// spans at most 5 texels a side.
@@ -372,7 +374,7 @@ impl Far {
             &self.slice_ends,
             &[],
             &[(0, far.as_entire_binding()), (1, r.slice_records.as_entire_binding())],
-            Dispatch::Direct(s.div_ceil(64), 1),
+            Dispatch::Direct(s.div_ceil(SLICE_ENDS_WORKGROUP_SIZE), 1),
             None,
         );
         far_pass(

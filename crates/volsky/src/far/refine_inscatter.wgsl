@@ -31,10 +31,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
     var mark = 0u;
-    if far.inscatter_threshold > 0.0 && source.z == KIND_INTERPOLATED && source.x != source.y {
+    if far.inscatter_refinement_threshold > 0.0 && source.z == KIND_INTERPOLATED && source.x != source.y {
         let a = positive_luminance(textureLoad(marched_inscatter, vec2<u32>(source.x, slice), 0).rgb);
         let b = positive_luminance(textureLoad(marched_inscatter, vec2<u32>(source.y, slice), 0).rgb);
-        if abs(log(a) - log(b)) > log(1.0 + far.inscatter_threshold) {
+        if abs(log(a) - log(b)) > log(1.0 + far.inscatter_refinement_threshold) {
             mark = 1u;
             let slot = atomicAdd(&counters[COUNTER_RAY_MARCHED], 1u);
             march_list[slot] = slice * far.samples_per_slice + k;

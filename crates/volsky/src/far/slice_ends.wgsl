@@ -7,7 +7,7 @@
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var<storage, read_write> slice_records: array<SliceRecord>;
 
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(SLICE_ENDS_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= far.slices {
         return;

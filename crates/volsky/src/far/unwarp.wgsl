@@ -10,7 +10,7 @@
 // (get_far_ray_transmittance) rather than from its neighbours. A pixel goes
 // on the fallback list (counted), which the fallback pass ray-marches, when
 // it is left with too little weight (MIN_TOTAL_WEIGHT), lies in the band
-// along the planet's horizon, or its samples disagree (far.pixel_threshold)
+// along the planet's horizon, or its samples disagree (far.pixel_refinement_threshold)
 // and those of the nearer slice disagree among themselves too; where only
 // the two slices disagree, the nearer slice's samples stand alone (at
 // 1080p this halved the horizon scene's fallback pixels, 17 752 to 8 906,
@@ -181,13 +181,13 @@ fn unwarp_pixel(id: vec3<u32>) -> bool {
     // Near the planet's horizon: the view zenith's cosine in the band.
     let mu = -dot(dir, frame.planet_center) / length(frame.planet_center);
     let near_horizon = mu > far.horizon_mu_min && mu < far.horizon_mu_max;
-    // Refinement at the pixels: neighbours that disagree (far.pixel_threshold).
-    let disagree = far.pixel_threshold > 0.0 && lum_max > lum_min * (1.0 + far.pixel_threshold) && lum_max > 0.0;
+    // Refinement at the pixels: neighbours that disagree (far.pixel_refinement_threshold).
+    let disagree = far.pixel_refinement_threshold > 0.0 && lum_max > lum_min * (1.0 + far.pixel_refinement_threshold) && lum_max > 0.0;
     // Where the two slices disagree but the nearer one's samples agree,
     // those samples stand for the pixel. The fallback march would give the
     // same across the slices: it walks the nearer slice's tree, so its
     // shadows are that slice's; along the slice its samples agree.
-    let near_agrees = near_max <= near_min * (1.0 + far.pixel_threshold)
+    let near_agrees = near_max <= near_min * (1.0 + far.pixel_refinement_threshold)
         && total_near >= MIN_TOTAL_WEIGHT * w_near_slice && w_near_slice > 0.0;
     if total >= MIN_TOTAL_WEIGHT && !near_horizon && !disagree {
         l /= total;

@@ -51,9 +51,9 @@ impl Context {
         let wanted = std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty());
         let adapter = match &wanted {
             Some(w) => {
-                let w = w.to_lowercase();
-                adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&w)).ok_or_else(|| {
-                    Error::Gpu(format!("{ADAPTER_ENV}={wanted:?} matches no adapter; available: {}", names.join("; ")))
+                let lower = w.to_lowercase();
+                adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&lower)).ok_or_else(|| {
+                    Error::Gpu(format!("{ADAPTER_ENV}={w} matches no adapter; available: {}", names.join("; ")))
                 })?
             }
             None => adapters

@@ -51,7 +51,7 @@ impl From<&Atmosphere> for GpuAtmosphere {
             mie_g: a.mie_g as f32,
             ozone_center_altitude: a.ozone_center_altitude_m as f32,
             ozone_half_width: a.ozone_half_width_m as f32,
-            sun_angular_radius: a.sun_angular_radius_rad as f32,
+            sun_angular_radius: a.sun_angular_radius_rad() as f32,
             ground_albedo: a.ground_albedo as f32,
             multiple_scattering: if a.multiple_scattering { 1.0 } else { 0.0 },
             _pad0: 0.0,
@@ -148,7 +148,7 @@ pub struct GpuFar {
     pub tree_levels: u32,
     pub far_point_distance: f32,
     pub debug_view: u32,
-    pub inscatter_threshold: f32,
+    pub inscatter_refinement_threshold: f32,
     /// w of the homogeneous epipole: 0 at infinity.
     pub epipole_w: f32,
     /// Cosines of the view zenith angle between which a pixel's ray passes
@@ -157,7 +157,7 @@ pub struct GpuFar {
     pub horizon_mu_max: f32,
     /// Relative in-scattering difference between a pixel's neighbouring
     /// samples above which it marches its own ray; 0 off.
-    pub pixel_threshold: f32,
+    pub pixel_refinement_threshold: f32,
     /// 1: sky rays that do not descend come from the sky-view table
     /// (far::FarSetup::sky_view).
     pub sky_view: u32,
@@ -184,11 +184,11 @@ impl From<&FarSetup> for GpuFar {
             tree_levels: f.tree_leaves.trailing_zeros(),
             far_point_distance: f.far_point_distance as f32,
             debug_view: f.debug_view as u32,
-            inscatter_threshold: f.inscatter_refinement_threshold as f32,
+            inscatter_refinement_threshold: f.inscatter_refinement_threshold as f32,
             epipole_w: f.epipolar.epipole.z as f32,
             horizon_mu_min: f.horizon_mu.0 as f32,
             horizon_mu_max: f.horizon_mu.1 as f32,
-            pixel_threshold: f.pixel_refinement_threshold as f32,
+            pixel_refinement_threshold: f.pixel_refinement_threshold as f32,
             sky_view: f.sky_view as u32,
             sky_view_up: f.sky_view_frame.up.as_vec3().to_array(),
             sky_view_horizon_zenith: f.sky_view_frame.horizon_zenith as f32,
@@ -233,7 +233,7 @@ mod tests {
     fn gpu_far_matches_wgsl() {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
-            tree_levels, far_point_distance, debug_view, inscatter_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_threshold, sky_view,
+            tree_levels, far_point_distance, debug_view, inscatter_refinement_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_refinement_threshold, sky_view,
             sky_view_up, sky_view_horizon_zenith, sky_view_towards_sun, _pad0);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
     }

@@ -56,14 +56,21 @@ pub struct Atmosphere {
     pub ozone_half_width_m: f64,
     /// Solar irradiance at the top of the atmosphere. units: W m^-2 nm^-1
     pub solar_irradiance: [f64; 3],
-    /// Angular radius of the sun disk. units: rad
-    pub sun_angular_radius_rad: f64,
+    /// Angular radius of the sun disk. units: deg
+    pub sun_angular_radius_deg: f64,
     /// Lambertian albedo of the ground (the planet's sphere) for light that
     /// the multiple-scattering table bounces off it. units: 1
     pub ground_albedo: f64,
     /// Light scattered twice or more (Hillaire 2020's table) on top of
     /// single scattering; false gives single scattering alone.
     pub multiple_scattering: bool,
+}
+
+impl Atmosphere {
+    /// sun_angular_radius_deg in radians. units: rad
+    pub fn sun_angular_radius_rad(&self) -> f64 {
+        self.sun_angular_radius_deg.to_radians()
+    }
 }
 
 impl Default for Atmosphere {
@@ -81,7 +88,8 @@ impl Default for Atmosphere {
             ozone_center_altitude_m: 25_000.0,
             ozone_half_width_m: 15_000.0,
             solar_irradiance: crate::reference::spectral::SOLAR_IRRADIANCE_BANDS,
-            sun_angular_radius_rad: 0.004675,
+            // Bruneton 2017's 0.004675 rad.
+            sun_angular_radius_deg: 0.004675_f64.to_degrees(),
             ground_albedo: 0.1,
             multiple_scattering: true,
         }
@@ -386,7 +394,7 @@ impl Atmosphere {
         check_range("atmosphere.ozone_center_altitude_m", self.ozone_center_altitude_m, 0.0, thickness)?;
         check_range("atmosphere.ozone_half_width_m", self.ozone_half_width_m, 1.0, 1.0e5)?;
         check_rgb("atmosphere.solar_irradiance", self.solar_irradiance, 0.0, 1.0e3)?;
-        check_range("atmosphere.sun_angular_radius_rad", self.sun_angular_radius_rad, 1.0e-4, 0.1)?;
+        check_range("atmosphere.sun_angular_radius_deg", self.sun_angular_radius_deg, 0.005, 5.0)?;
         check_range("atmosphere.ground_albedo", self.ground_albedo, 0.0, 1.0)?;
         Ok(())
     }
@@ -454,6 +462,11 @@ impl Scene {
             });
         }
         Self::load(path)
+    }
+
+    /// The scene as a complete TOML scene file (every field written).
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).expect("a scene serialises as TOML")
     }
 
     pub fn default_scene() -> Scene {
@@ -554,6 +567,24 @@ mod tests {
         assert_eq!(s.atmosphere, Atmosphere::default());
     }
 
+    /// As docs/SCENE.md says: a float field takes an integer, an integer
+    /// field refuses a float.
+    #[test]
+    fn toml_numbers_keep_their_types() {
+        let s = Scene::from_toml("[sun]\nelevation_deg = 60\n", "<test>").unwrap();
+        assert_eq!(s.sun.elevation_deg, 60.0);
+        assert!(Scene::from_toml("[quality]\nsteps = 512.0\n", "<test>").is_err());
+    }
+
+    /// to_toml writes a file that reads back as the same scene.
+    #[test]
+    fn scenes_round_trip_through_toml() {
+        for s in [Scene::default_scene(), Scene::named_or_file("high-altitude").unwrap()] {
+            let text = s.to_toml();
+            assert_eq!(Scene::from_toml(&text, "<round trip>").unwrap(), s, "{text}");
+        }
+    }
+
     /// Every example scene in the repository's scenes/ loads and validates.
     #[test]
     fn example_scenes_are_valid() {
@@ -621,7 +652,7 @@ mod tests {
             ("atmosphere.ozone_center_altitude_m", Box::new(|s| s.atmosphere.ozone_center_altitude_m = 1.0e6)),
             ("atmosphere.ozone_half_width_m", Box::new(|s| s.atmosphere.ozone_half_width_m = 0.0)),
             ("atmosphere.solar_irradiance.b", Box::new(|s| s.atmosphere.solar_irradiance[2] = -2.0)),
-            ("atmosphere.sun_angular_radius_rad", Box::new(|s| s.atmosphere.sun_angular_radius_rad = 1.0)),
+            ("atmosphere.sun_angular_radius_deg", Box::new(|s| s.atmosphere.sun_angular_radius_deg = 10.0)),
             ("atmosphere.ground_albedo", Box::new(|s| s.atmosphere.ground_albedo = 1.5)),
             ("camera.position_m.x", Box::new(|s| s.camera.position_m[0] = f64::NAN)),
             ("camera.position_m", Box::new(|s| s.camera.position_m[2] = -100.0)),

@@ -16,6 +16,9 @@ use wgpu::util::DeviceExt;
 /// 21..24 transmittance along the ray over half its length in the atmosphere.
 pub const PROBE_OUTPUTS: usize = 24;
 
+/// Threads per workgroup of the probe shaders (one input row each).
+pub const PROBE_WORKGROUP_SIZE: u32 = 64;
+
 /// The optical depth table for one atmosphere plus the probe pipelines.
 pub struct Probe {
     ctx: Context,
@@ -95,7 +98,7 @@ impl Probe {
             pass.set_pipeline(pipeline);
             pass.set_bind_group(0, &g0, &[]);
             pass.set_bind_group(1, &g1, &[]);
-            pass.dispatch_workgroups((inputs.len() as u32).div_ceil(64), 1, 1);
+            pass.dispatch_workgroups((inputs.len() as u32).div_ceil(PROBE_WORKGROUP_SIZE), 1, 1);
         }
         encoder.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
         self.ctx.queue.submit([encoder.finish()]);

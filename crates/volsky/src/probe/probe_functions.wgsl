@@ -11,7 +11,7 @@
 @group(1) @binding(0) var<storage, read> inputs: array<vec4<f32>>;
 @group(1) @binding(1) var<storage, read_write> outputs: array<f32>;
 
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(PROBE_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
     if i >= arrayLength(&inputs) {

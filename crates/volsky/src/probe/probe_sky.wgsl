@@ -20,7 +20,7 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     return 1.0;
 }
 
-@compute @workgroup_size(64, 1, 1)
+@compute @workgroup_size(PROBE_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let i = id.x;
     if i >= arrayLength(&rays) {

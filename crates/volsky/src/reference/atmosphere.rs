@@ -249,7 +249,7 @@ pub fn get_transmittance_along_ray(
 pub fn sun_visible_fraction(atm: &Atmosphere, r: f64, mu_s: f64) -> f64 {
     let sin_theta_h = (atm.bottom_radius_m / r).min(1.0);
     let cos_theta_h = -safe_sqrt(1.0 - sin_theta_h * sin_theta_h);
-    let edge = sin_theta_h * atm.sun_angular_radius_rad;
+    let edge = sin_theta_h * atm.sun_angular_radius_rad();
     smoothstep(-edge, edge, mu_s - cos_theta_h)
 }
 
@@ -267,7 +267,7 @@ pub fn mie_phase_function(g: f64, nu: f64) -> f64 {
 }
 
 pub fn sun_disk_radiance(atm: &Atmosphere, nu: f64) -> DVec3 {
-    let a = atm.sun_angular_radius_rad;
+    let a = atm.sun_angular_radius_rad();
     if nu < a.cos() {
         DVec3::ZERO
     } else {

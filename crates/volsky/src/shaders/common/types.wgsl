@@ -70,11 +70,11 @@ struct FarParams {
     tree_levels: u32,                 // log2(tree_leaves)
     far_point_distance: f32,          // m, along the slice's exit ray, defines D_uv
     debug_view: u32,                  // 0 none, 1 epipolar, 2 tree
-    inscatter_threshold: f32,         // relative in-scattering break between marched neighbours, 0 off
+    inscatter_refinement_threshold: f32, // relative in-scattering break between marched neighbours, 0 off
     epipole_w: f32,                   // homogeneous w of the epipole (x w, y w, w), unit length; 0 at infinity
     horizon_mu_min: f32,              // cos of view zenith: pixels between these two, near the
     horizon_mu_max: f32,              //   planet's horizon, march their own rays
-    pixel_threshold: f32,             // relative in-scattering difference of a pixel's samples that marches it, 0 off
+    pixel_refinement_threshold: f32, // relative in-scattering difference of a pixel's samples that marches it, 0 off
     sky_view: u32,                    // 1: rays that do not descend come from the sky-view table
     sky_view_up: vec3<f32>,           // the sky-view table's frame (far::sky_view::SkyViewFrame):
     sky_view_horizon_zenith: f32,     //   the camera's vertical, the horizon's zenith angle (rad),
