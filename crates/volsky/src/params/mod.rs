@@ -66,6 +66,12 @@ pub struct Atmosphere {
     pub multiple_scattering: bool,
 }
 
+/// Bruneton 2017's solar irradiance above the atmosphere in the three bands
+/// (reference::spectral::band_radiance of his table, to four digits): the
+/// default solar_irradiance, and the white the display is balanced to.
+/// units: W m^-2 nm^-1
+pub const SOLAR_IRRADIANCE_BANDS: [f64; 3] = [1.694, 1.826, 1.892];
+
 impl Atmosphere {
     /// sun_angular_radius_deg in radians. units: rad
     pub fn sun_angular_radius_rad(&self) -> f64 {
@@ -87,7 +93,7 @@ impl Default for Atmosphere {
             ozone_absorption: [2.060e-6, 1.821e-6, 0.2442e-6],
             ozone_center_altitude_m: 25_000.0,
             ozone_half_width_m: 15_000.0,
-            solar_irradiance: crate::reference::spectral::SOLAR_IRRADIANCE_BANDS,
+            solar_irradiance: SOLAR_IRRADIANCE_BANDS,
             // Bruneton 2017's 0.004675 rad.
             sun_angular_radius_deg: 0.004675_f64.to_degrees(),
             ground_albedo: 0.1,

@@ -26,6 +26,8 @@
 
 use glam::{DMat3, DVec2, DVec3};
 
+pub use crate::params::SOLAR_IRRADIANCE_BANDS;
+
 /// The channels' nominal wavelengths (the hats' peaks). units: nm
 pub const CHANNEL_WAVELENGTHS_NM: [f64; 3] = [680.0, 550.0, 440.0];
 
@@ -35,11 +37,6 @@ pub const CHANNEL_WAVELENGTHS_NM: [f64; 3] = [680.0, 550.0, 440.0];
 /// luminance)
 pub const CHANNELS_TO_XYZ: [[f64; 3]; 3] =
     [[66.372, 22.879, 17.193], [28.192, 75.228, 5.1981], [8.6531, -8.0581, 108.38]];
-
-/// Bruneton 2017's solar irradiance above the atmosphere in the three bands
-/// (band_radiance of his table, to four digits): params::Atmosphere's
-/// default, and the white the display is balanced to. units: W m^-2 nm^-1
-pub const SOLAR_IRRADIANCE_BANDS: [f64; 3] = [1.694, 1.826, 1.892];
 
 /// Linear sRGB (D65) from CIE XYZ.
 pub const XYZ_TO_LINEAR_SRGB: [[f64; 3]; 3] =
