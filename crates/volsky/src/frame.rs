@@ -188,6 +188,12 @@ pub struct Renderer {
     last: Option<LastFrame>,
 }
 
+/// The frame's uniform buffers (group 0's first two bindings).
+struct Uniforms {
+    atmosphere: wgpu::Buffer,
+    frame: wgpu::Buffer,
+}
+
 struct LastFrame {
     atmosphere: wgpu::Buffer,
     frame: wgpu::Buffer,
@@ -291,139 +297,163 @@ impl Renderer {
         Ok(())
     }
 
+    /// One frame: check the request, prepare what survives frames, encode
+    /// every stage and submit, read the results back.
     pub fn render(&mut self, scene: &Scene, method: Method, options: &RenderOptions) -> Result<Frame> {
+        self.check_request(scene, method, options)?;
+        let started = std::time::Instant::now();
+        self.prepare(scene)?;
+        let (_, _, terrain) = self.terrain.as_ref().expect("prepare built the terrain");
+        let setup = FrameSetup::new(scene, &terrain.heightfield);
+        let far_setup =
+            (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug));
+        let uniforms = Uniforms {
+            atmosphere: self.ctx.uniform_buffer("atmosphere", &GpuAtmosphere::from(&scene.atmosphere)),
+            frame: self.ctx.uniform_buffer("frame", &GpuFrame::from(&setup)),
+        };
+        let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &uniforms);
+        let passes = self.timer.read(&self.ctx)?;
+        let frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
+        self.last =
+            Some(LastFrame { atmosphere: uniforms.atmosphere, frame: uniforms.frame, volsky: far_setup.is_some() });
+        Ok(frame)
+    }
+
+    /// Refuses what the frame cannot render, before any GPU work.
+    fn check_request(&self, scene: &Scene, method: Method, options: &RenderOptions) -> Result<()> {
         scene.validate()?;
         self.check_limits(scene)?;
         if options.debug != DebugView::None && method != Method::Volsky {
             return Err(Error::Param(ParamError {
                 field: "--debug".into(),
-                value: format!("{:?} with --method {}", options.debug, method.name()),
+                value: format!("{} with --method {}", options.debug.name(), method.name()),
                 allowed: "debug views with --method volsky".into(),
             }));
         }
-        let started = std::time::Instant::now();
-        let ctx = self.ctx.clone();
-        let (width, height) = (scene.output.width, scene.output.height);
+        Ok(())
+    }
 
-        // State that survives frames: terrain, shadow map, targets.
+    /// The state that survives frames, rebuilt where the scene changed it:
+    /// terrain, shadow map, the targets of the frame's size.
+    fn prepare(&mut self, scene: &Scene) -> Result<()> {
+        let ctx = &self.ctx;
+        let (width, height) = (scene.output.width, scene.output.height);
         let bottom = scene.atmosphere.bottom_radius_m;
         if !matches!(&self.terrain, Some((t, r, _)) if *t == scene.terrain && *r == bottom) {
             let hf = Heightfield::generate(&scene.terrain, bottom);
-            self.terrain = Some((scene.terrain.clone(), bottom, TerrainBuffer::new(&ctx, hf)));
+            self.terrain = Some((scene.terrain.clone(), bottom, TerrainBuffer::new(ctx, hf)));
         }
         if self.shadow_map.as_ref().map(|s| s.size) != Some(scene.quality.shadow_map_size) {
-            self.shadow_map = Some(ShadowMap::new(&ctx, scene.quality.shadow_map_size));
+            self.shadow_map = Some(ShadowMap::new(ctx, scene.quality.shadow_map_size));
         }
         if self.targets.as_ref().map(|(s, _)| *s) != Some((width, height)) {
             let t = SizedTargets {
-                scene: SceneTargets::new(&ctx, width, height),
-                volume: VolumeTargets::new(&ctx, width, height),
-                output: OutputTargets::new(&ctx, width, height),
+                scene: SceneTargets::new(ctx, width, height),
+                volume: VolumeTargets::new(ctx, width, height),
+                output: OutputTargets::new(ctx, width, height),
                 hdr_readback: Readback::new(&ctx.device, "hdr readback", width, height, 16),
                 ldr_readback: Readback::new(&ctx.device, "ldr readback", width, height, 4),
             };
             self.targets = Some(((width, height), t));
         }
         let (_, _, terrain) = self.terrain.as_ref().expect("terrain was just built");
-        crate::scene::check_camera_above_ground(scene, &terrain.heightfield)?;
-        let shadow_map = self.shadow_map.as_ref().expect("shadow map was just built");
-        let (_, targets) = self.targets.as_ref().expect("targets were just built");
+        Ok(crate::scene::check_camera_above_ground(scene, &terrain.heightfield)?)
+    }
 
-        let setup = FrameSetup::new(scene, &terrain.heightfield);
-        let atmosphere = ctx.uniform_buffer("atmosphere", &GpuAtmosphere::from(&scene.atmosphere));
-        let frame = ctx.uniform_buffer("frame", &GpuFrame::from(&setup));
+    /// Records the frame's stages in order, each opening its own timer, and
+    /// submits them; returns the shadow map's readback if asked for.
+    fn encode(
+        &mut self,
+        scene: &Scene,
+        method: Method,
+        options: &RenderOptions,
+        setup: &FrameSetup,
+        far_setup: Option<&FarSetup>,
+        uniforms: &Uniforms,
+    ) -> Option<Readback> {
+        let ctx = self.ctx.clone();
+        let (_, _, terrain) = self.terrain.as_ref().expect("prepare built the terrain");
+        let shadow_map = self.shadow_map.as_ref().expect("prepare built the shadow map");
+        let (_, targets) = self.targets.as_ref().expect("prepare built the targets");
         let bindings = FrameBindings {
-            atmosphere: &atmosphere,
-            frame: &frame,
+            atmosphere: &uniforms.atmosphere,
+            frame: &uniforms.frame,
             optical_depth_lut: &self.lut.view,
             shadow_map: &shadow_map.view,
             terrain_heights: &terrain.buffer,
             multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
             sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
         };
-
         let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let enc = &mut encoder;
         self.timer.begin_frame();
         // 1. Tables, when the atmosphere changed.
         if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {
-            self.lut.encode(&ctx, &mut encoder, &atmosphere, self.timer.compute("optical_depth_lut"));
-            self.sky_luts.encode(&ctx, &mut encoder, &atmosphere, &self.lut.view, Some(&mut self.timer));
+            self.lut.encode(&ctx, enc, &uniforms.atmosphere, self.timer.compute("optical_depth_lut"));
+            self.sky_luts.encode(&ctx, enc, &uniforms.atmosphere, &self.lut.view, Some(&mut self.timer));
             self.lut_atmosphere = Some(scene.atmosphere.clone());
         }
-        // 2. Sun shadow map.
-        // Only the terrain chunks that each view may see are drawn.
+        // 2. Sun shadow map, and 3. the scene's colour and distance: only the
+        // terrain chunks that each view may see are drawn.
         let shadow_ranges = terrain.visible_ranges(&setup.light_from_camera, setup.camera_position);
         let scene_ranges = terrain.visible_ranges(&setup.clip_from_camera, setup.camera_position);
-        shadow_map.encode(&ctx, &mut encoder, &frame, terrain, &shadow_ranges, self.timer.render("shadow_map"));
-        // 3. Scene: colour and distance.
-        self.scene_pass.encode(
-            &ctx,
-            &mut encoder,
-            &bindings,
-            terrain,
-            &scene_ranges,
-            setup.ground_scissor(scene.atmosphere.bottom_radius_m),
-            &targets.scene,
-            self.timer.render("scene"),
-        );
+        shadow_map.encode(&ctx, enc, &uniforms.frame, terrain, &shadow_ranges, self.timer.render("shadow_map"));
+        let scissor = setup.ground_scissor(scene.atmosphere.bottom_radius_m);
+        let timer = self.timer.render("scene");
+        self.scene_pass.encode(&ctx, enc, &bindings, terrain, &scene_ranges, scissor, &targets.scene, timer);
         // 4. Volumetric light.
-        let far_setup =
-            (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug));
-        match method {
-            Method::Brute => self.brute.encode(
-                &ctx,
-                &mut encoder,
-                &bindings,
-                &targets.scene.distance_view,
-                &targets.volume,
-                self.timer.compute("brute"),
-            ),
-            Method::Volsky => self.far.encode(
-                &ctx,
-                &mut encoder,
-                &bindings,
-                far_setup.as_ref().expect("volsky has a far setup"),
-                &targets.scene,
-                &targets.volume,
-                &mut self.timer,
-            ),
+        match (method, far_setup) {
+            (Method::Volsky, Some(f)) => {
+                self.far.encode(&ctx, enc, &bindings, f, &targets.scene, &targets.volume, &mut self.timer)
+            }
+            _ => {
+                let timer = self.timer.compute("brute");
+                self.brute.encode(&ctx, enc, &bindings, &targets.scene.distance_view, &targets.volume, timer)
+            }
         }
-        // 5. Composite, exposure and tone map.
-        self.composite.encode(
-            &ctx,
-            &mut encoder,
-            &bindings,
-            &targets.scene,
-            &targets.volume,
-            &targets.output,
-            &mut self.timer,
-        );
-        if let Some(f) = &far_setup {
-            self.far.encode_debug(&ctx, &mut encoder, &bindings, f, &targets.volume, &targets.output);
+        // 5. Composite, exposure and tone map (and the debug views on top).
+        let t = targets;
+        self.composite.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, &mut self.timer);
+        if let Some(f) = far_setup {
+            self.far.encode_debug(&ctx, enc, &bindings, f, &t.volume, &t.output);
         }
         // 6. Readback.
-        targets.hdr_readback.copy_from(&mut encoder, &targets.output.hdr, wgpu::TextureAspect::All);
-        targets.ldr_readback.copy_from(&mut encoder, &targets.output.ldr, wgpu::TextureAspect::All);
+        t.hdr_readback.copy_from(enc, &t.output.hdr, wgpu::TextureAspect::All);
+        t.ldr_readback.copy_from(enc, &t.output.ldr, wgpu::TextureAspect::All);
         let shadow_readback = options.read_shadow_map.then(|| {
             let r = Readback::new(&ctx.device, "shadow_map readback", shadow_map.size, shadow_map.size, 4);
-            r.copy_from(&mut encoder, &shadow_map.texture, wgpu::TextureAspect::DepthOnly);
+            r.copy_from(enc, &shadow_map.texture, wgpu::TextureAspect::DepthOnly);
             r
         });
-        self.timer.resolve(&mut encoder);
+        self.timer.resolve(enc);
         ctx.queue.submit([encoder.finish()]);
+        shadow_readback
+    }
 
-        let hdr: Vec<f32> = bytemuck::cast_slice(&targets.hdr_readback.read(&ctx)?).to_vec();
-        let ldr = targets.ldr_readback.read(&ctx)?;
-        let exposure = targets.output.read_exposure(&ctx)?;
+    /// The submitted frame's images, exposure, counters and timings.
+    #[allow(clippy::too_many_arguments)]
+    fn read_back(
+        &self,
+        scene: &Scene,
+        method: Method,
+        setup: FrameSetup,
+        far_setup: Option<&FarSetup>,
+        shadow_readback: Option<Readback>,
+        passes: Vec<(String, f64)>,
+        started: std::time::Instant,
+    ) -> Result<Frame> {
+        let ctx = &self.ctx;
+        let (width, height) = (scene.output.width, scene.output.height);
+        let (_, targets) = self.targets.as_ref().expect("prepare built the targets");
+        let hdr: Vec<f32> = bytemuck::cast_slice(&targets.hdr_readback.read(ctx)?).to_vec();
+        let ldr = targets.ldr_readback.read(ctx)?;
+        let exposure = targets.output.read_exposure(ctx)?;
         let shadow_map = match shadow_readback {
-            Some(r) => Some(bytemuck::cast_slice(&r.read(&ctx)?).to_vec()),
+            Some(r) => Some(bytemuck::cast_slice(&r.read(ctx)?).to_vec()),
             None => None,
         };
-        self.last =
-            Some(LastFrame { atmosphere: atmosphere.clone(), frame: frame.clone(), volsky: far_setup.is_some() });
-        let passes = self.timer.read(&ctx)?;
-        let samples = match &far_setup {
-            Some(f) => Some(self.far.read_stats(&ctx, f, scene.quality.steps)?),
+        let samples = match far_setup {
+            Some(f) => Some(self.far.read_stats(ctx, f, scene.quality.steps)?),
             None => None,
         };
         let work = match (&samples, method) {
@@ -434,7 +464,7 @@ impl Renderer {
             },
             (None, Method::Brute) => WorkCounts {
                 rays_marched: width as u64 * height as u64,
-                shadow_map_fetches: self.brute.read_shadow_map_fetches(&ctx)?,
+                shadow_map_fetches: self.brute.read_shadow_map_fetches(ctx)?,
                 tree_nodes_visited: 0,
             },
             (None, Method::Volsky) => WorkCounts::default(),
@@ -444,25 +474,9 @@ impl Renderer {
         } else {
             (passes.iter().map(|(_, ms)| ms).sum(), "gpu_timestamps")
         };
-        Ok(Frame {
-            width,
-            height,
-            hdr,
-            ldr,
-            exposure,
-            setup,
-            shadow_map,
-            stats: FrameStats {
-                adapter: ctx.adapter_name(),
-                width,
-                height,
-                method: method.name().to_string(),
-                passes,
-                total_ms,
-                timing,
-                samples,
-                work,
-            },
-        })
+        let method = method.name().to_string();
+        let stats =
+            FrameStats { adapter: ctx.adapter_name(), width, height, method, passes, total_ms, timing, samples, work };
+        Ok(Frame { width, height, hdr, ldr, exposure, setup, shadow_map, stats })
     }
 }

@@ -121,3 +121,14 @@ fn the_scan_finds_imports() {
         assert!(edges.contains_key(&(a.to_string(), b.to_string())), "{a} -> {b} not found");
     }
 }
+
+/// The frame reads as its stages: Renderer::render stays at most 60 lines
+/// (prepare, encode, read back are functions of their own).
+#[test]
+fn the_frame_function_stays_short() {
+    let text = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("src/frame.rs")).unwrap();
+    let start = text.find("    pub fn render(").expect("Renderer::render is in frame.rs");
+    let end = text[start..].find("\n    }\n").expect("render ends") + start;
+    let lines = text[start..end].lines().count() + 1;
+    assert!(lines <= 60, "Renderer::render is {lines} lines");
+}

@@ -74,6 +74,14 @@ pub enum DebugView {
 }
 
 impl DebugView {
+    pub fn name(self) -> &'static str {
+        match self {
+            DebugView::None => "none",
+            DebugView::Epipolar => "epipolar",
+            DebugView::Tree => "tree",
+        }
+    }
+
     pub fn parse(s: &str) -> Result<DebugView, crate::ParamError> {
         match s {
             "epipolar" => Ok(DebugView::Epipolar),
