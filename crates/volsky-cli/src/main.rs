@@ -484,7 +484,7 @@ fn probe(cmd: ProbeCommand) -> Result<(), Error> {
             let probe = volsky::probe::Probe::new(&ctx, &atm)?;
             let r = atm.bottom_radius_m + altitude_m;
             let out = probe.functions(&[[r as f32, mu as f32, 1.0, 1.0]])?[0];
-            let gpu = [out[15], out[16], out[17]].map(|v| v as f64);
+            let gpu = out.transmittance_to_top.map(|v| v as f64);
             let column = compute_optical_depth_to_top_atmosphere_boundary(&atm, r, mu, 20_000);
             let cpu = transmittance_from_optical_depth(&atm, column).to_array();
             print_rgb("transmittance to the top of the atmosphere", gpu, cpu, "1", json, json!({}));

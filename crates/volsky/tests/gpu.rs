@@ -7,7 +7,7 @@ use glam::{DVec2, DVec3};
 use std::path::PathBuf;
 use volsky::composite::metrics::{flip_map, flip_stats};
 use volsky::params::{Atmosphere, Scene};
-use volsky::probe::{Probe, PROBE_OUTPUTS};
+use volsky::probe::Probe;
 use volsky::reference::atmosphere::{self as ra, OpticalDepthTable};
 use volsky::reference::math::safe_sqrt;
 use volsky::reference::multiple_scattering::AtmosphereTables;
@@ -229,37 +229,41 @@ fn shared_wgsl_functions_match_their_rust_twins() {
         }
     }
     let out = probe.functions(&inputs).unwrap();
-    assert_eq!(out[0].len(), PROBE_OUTPUTS);
+    assert_eq!(out.len(), inputs.len());
     for (input, g) in inputs.iter().zip(&out) {
         let [r, mu, mu_s, nu] = input.map(|v| v as f64);
         let ctx_msg = format!("r {r} mu {mu} mu_s {mu_s}: {g:?}");
         let d = ra::get_layer_densities(&atm, r - atm.bottom_radius_m);
         for k in 0..3 {
-            assert!(close(g[k], d[k], 1e-3, 1e-6), "densities {ctx_msg}");
+            assert!(close(g.densities[k], d[k], 1e-3, 1e-6), "densities {ctx_msg}");
         }
-        assert!(close(g[3], ra::rayleigh_phase_function(nu), 1e-5, 0.0), "rayleigh {ctx_msg}");
-        assert!(close(g[4], ra::mie_phase_function(atm.mie_g, nu), 1e-4, 0.0), "mie {ctx_msg}");
+        assert!(close(g.rayleigh_phase, ra::rayleigh_phase_function(nu), 1e-5, 0.0), "rayleigh {ctx_msg}");
+        assert!(close(g.mie_phase, ra::mie_phase_function(atm.mie_g, nu), 1e-4, 0.0), "mie {ctx_msg}");
         let uv = ra::optical_depth_lut_uv_from_r_mu(&atm, r, mu);
-        assert!(close(g[5], uv.x, 0.0, 2e-4) && close(g[6], uv.y, 0.0, 2e-4), "uv {ctx_msg} vs {uv}");
-        let back = ra::get_r_mu_from_optical_depth_lut_uv(&atm, DVec2::new(g[5] as f64, g[6] as f64));
-        assert!(close(g[7], back.x, 0.0, 2.0) && close(g[8], back.y, 0.0, 2e-3), "r_mu {ctx_msg} vs {back}");
+        let [u, v] = g.lut_uv;
+        assert!(close(u, uv.x, 0.0, 2e-4) && close(v, uv.y, 0.0, 2e-4), "uv {ctx_msg} vs {uv}");
+        let back = ra::get_r_mu_from_optical_depth_lut_uv(&atm, DVec2::new(u as f64, v as f64));
+        let [r_back, mu_back] = g.r_mu_from_uv;
+        assert!(close(r_back, back.x, 0.0, 2.0) && close(mu_back, back.y, 0.0, 2e-3), "r_mu {ctx_msg} vs {back}");
         let column = ra::get_optical_depth_to_top_atmosphere_boundary(&atm, &table, r, mu);
         for k in 0..3 {
-            assert!(close(g[9 + k], column[k], 2e-3, 1.0), "column {ctx_msg} vs {column}");
+            assert!(close(g.columns[k], column[k], 2e-3, 1.0), "column {ctx_msg} vs {column}");
         }
         let t_sun = ra::get_transmittance_to_sun(&atm, &table, r, mu_s);
         let t_top = ra::get_transmittance_to_top_atmosphere_boundary(&atm, &table, r, mu);
         for k in 0..3 {
-            assert!(close(g[12 + k], t_sun[k], 2e-3, 2e-5), "t_sun {ctx_msg} vs {t_sun}");
-            assert!(close(g[15 + k], t_top[k], 2e-3, 2e-5), "t_top {ctx_msg} vs {t_top}");
+            assert!(close(g.transmittance_to_sun[k], t_sun[k], 2e-3, 2e-5), "t_sun {ctx_msg} vs {t_sun}");
+            assert!(close(g.transmittance_to_top[k], t_top[k], 2e-3, 2e-5), "t_top {ctx_msg} vs {t_top}");
         }
-        assert!(close(g[18], ra::distance_to_top_atmosphere_boundary(&atm, r, mu), 1e-5, 2.0), "d_top {ctx_msg}");
-        assert!(close(g[19], ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu), 1e-4, 2.0), "d_bottom {ctx_msg}");
+        let d_top = ra::distance_to_top_atmosphere_boundary(&atm, r, mu);
+        assert!(close(g.distance_to_top, d_top, 1e-5, 2.0), "d_top {ctx_msg}");
+        let d_bottom = ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu);
+        assert!(close(g.distance_to_bottom, d_bottom, 1e-4, 2.0), "d_bottom {ctx_msg}");
         // Rays grazing the horizon may flip in f32; compare away from it.
         let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
         if (mu - mu_horizon).abs() > 1e-3 {
             let hits = ra::ray_intersects_ground(&atm, r, mu);
-            assert_eq!(g[20] == 1.0, hits, "ground {ctx_msg}");
+            assert_eq!(g.hits_ground, hits, "ground {ctx_msg}");
             let half = 0.5
                 * if hits {
                     ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu)
@@ -268,7 +272,7 @@ fn shared_wgsl_functions_match_their_rust_twins() {
                 };
             let t_half = ra::get_transmittance_along_ray(&atm, &table, r, mu, half, hits);
             for k in 0..3 {
-                assert!(close(g[21 + k], t_half[k], 3e-3, 3e-5), "t_half {ctx_msg} vs {t_half}");
+                assert!(close(g.transmittance_half_ray[k], t_half[k], 3e-3, 3e-5), "t_half {ctx_msg} vs {t_half}");
             }
         }
     }

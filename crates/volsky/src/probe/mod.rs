@@ -16,6 +16,50 @@ use wgpu::util::DeviceExt;
 /// 21..24 transmittance along the ray over half its length in the atmosphere.
 pub const PROBE_OUTPUTS: usize = 24;
 
+/// One input's row of probe_functions.wgsl, by name (PROBE_OUTPUTS floats).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbedFunctions {
+    /// get_layer_densities: Rayleigh, Mie, ozone. units: 1
+    pub densities: [f32; 3],
+    pub rayleigh_phase: f32,
+    pub mie_phase: f32,
+    /// optical_depth_lut_uv_from_r_mu.
+    pub lut_uv: [f32; 2],
+    /// get_r_mu_from_optical_depth_lut_uv of lut_uv. units: m, 1
+    pub r_mu_from_uv: [f32; 2],
+    /// get_optical_depth_to_top_atmosphere_boundary: the table's columns. units: m
+    pub columns: [f32; 3],
+    pub transmittance_to_sun: [f32; 3],
+    pub transmittance_to_top: [f32; 3],
+    /// units: m
+    pub distance_to_top: f32,
+    /// units: m
+    pub distance_to_bottom: f32,
+    pub hits_ground: bool,
+    /// get_transmittance_along_ray over half the ray's length in the atmosphere.
+    pub transmittance_half_ray: [f32; 3],
+}
+
+impl ProbedFunctions {
+    fn from_row(g: &[f32]) -> Self {
+        let v3 = |i: usize| [g[i], g[i + 1], g[i + 2]];
+        Self {
+            densities: v3(0),
+            rayleigh_phase: g[3],
+            mie_phase: g[4],
+            lut_uv: [g[5], g[6]],
+            r_mu_from_uv: [g[7], g[8]],
+            columns: v3(9),
+            transmittance_to_sun: v3(12),
+            transmittance_to_top: v3(15),
+            distance_to_top: g[18],
+            distance_to_bottom: g[19],
+            hits_ground: g[20] == 1.0,
+            transmittance_half_ray: v3(21),
+        }
+    }
+}
+
 /// Threads per workgroup of the probe shaders (one input row each).
 pub const PROBE_WORKGROUP_SIZE: u32 = 64;
 
@@ -105,15 +149,15 @@ impl Probe {
         Ok(bytemuck::cast_slice(&self.ctx.read_buffer(&staging)?).to_vec())
     }
 
-    /// Evaluates the shared functions at inputs (r, mu, mu_s, nu); see PROBE_OUTPUTS.
-    pub fn functions(&self, inputs: &[[f32; 4]]) -> Result<Vec<[f32; PROBE_OUTPUTS]>> {
+    /// Evaluates the shared functions at inputs (r, mu, mu_s, nu).
+    pub fn functions(&self, inputs: &[[f32; 4]]) -> Result<Vec<ProbedFunctions>> {
         let out = self.run(
             &self.functions,
             &[(0, self.atmosphere.as_entire_binding()), (2, wgpu::BindingResource::TextureView(&self.lut.view))],
             inputs,
             inputs.len() * PROBE_OUTPUTS,
         )?;
-        Ok(out.chunks_exact(PROBE_OUTPUTS).map(|c| c.try_into().expect("chunk size")).collect())
+        Ok(out.chunks_exact(PROBE_OUTPUTS).map(ProbedFunctions::from_row).collect())
     }
 
     /// Single-scattered sky radiance along rays (altitude m, view zenith rad,
