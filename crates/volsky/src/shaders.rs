@@ -224,6 +224,40 @@ mod tests {
         }
     }
 
+    /// Each WGSL library imports what it uses: alone, with its own imports
+    /// and the prelude, it parses and validates. The libraries that read
+    /// globals or a function that the entry file declares are the
+    /// exceptions, named here with what they need.
+    #[test]
+    fn every_wgsl_library_carries_its_imports() {
+        const NEEDS_THE_ENTRY: &[(&str, &str)] = &[
+            ("far_march", "the global far (FarParams) and tree_walk's"),
+            ("marked_sample", "the globals far and epipolar_coordinates"),
+            ("sample_source", "the globals interpolation_source and inscatter_marks"),
+            ("tree_walk", "the globals far, shadow_lines and minmax_tree"),
+            ("single_scattering", "fn light_visibility"),
+        ];
+        for (name, _) in LIBRARIES {
+            let mut src = prelude();
+            expand(&format!("#import {name}"), &mut src, &mut Vec::new());
+            let parsed = naga::front::wgsl::parse_str(&src);
+            let validated = parsed.as_ref().ok().map(|m| {
+                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default())
+                    .validate(m)
+                    .is_ok()
+            });
+            let ok = validated == Some(true);
+            let exempt = NEEDS_THE_ENTRY.iter().any(|(n, _)| format!("common::{n}") == *name);
+            if exempt {
+                assert!(!ok, "{name} now stands alone: take it off NEEDS_THE_ENTRY");
+            } else if let Err(e) = &parsed {
+                panic!("{name} alone: {}", e.emit_to_string(&src));
+            } else {
+                assert!(ok, "{name} alone does not validate");
+            }
+        }
+    }
+
     /// The prelude's float literals read back as the Rust constants' f32
     /// values, and no WGSL library defines one of them again.
     #[test]

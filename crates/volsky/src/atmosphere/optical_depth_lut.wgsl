@@ -3,7 +3,6 @@
 // (r, mu) to the top of the atmosphere. Rust: atmosphere::OpticalDepthLut.
 
 #import common::types
-#import common::math
 #import common::atmosphere
 
 @group(0) @binding(0) var<uniform> atmosphere: AtmosphereParams;

@@ -11,7 +11,6 @@
 #import common::types
 #import common::math
 #import common::atmosphere
-#import common::scattering
 #import common::multiple_scattering
 #import common::single_scattering
 

@@ -5,14 +5,9 @@
 // texels its pixels read (4 per PCF inside the map), for the work counts
 // that benchmarks report beside times. Rust: baselines::brute.
 
-#import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
-#import common::shadow
 #import common::ray
-#import common::scattering
-#import common::multiple_scattering
+#import common::shadow
 #import common::single_scattering
 
 @group(1) @binding(0) var scene_distance: texture_2d<f32>;

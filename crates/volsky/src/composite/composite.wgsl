@@ -2,8 +2,6 @@
 // linear radiance (hdr) and, per workgroup, the sum of ln luminance over its
 // pixels for the exposure pass. Rust: composite::Composite.
 
-#import common::types
-#import common::math
 #import common::atmosphere
 #import common::bindings
 #import common::ray

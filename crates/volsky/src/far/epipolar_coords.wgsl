@@ -8,8 +8,6 @@
 // Rust: far::Far.
 
 #import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
 #import common::ray
 #import common::epipolar

@@ -11,16 +11,11 @@
 // code. Rust: far::Far.
 
 #import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
 #import common::ray
-#import common::shadow
 #import common::epipolar
 #import common::minmax
 #import common::tree_walk
-#import common::scattering
-#import common::multiple_scattering
 #import common::far_march
 
 @group(1) @binding(0) var<uniform> far: FarParams;

@@ -2,7 +2,6 @@
 // the fallback pass from the pixels the unwarp appended to the fallback list,
 // split over y where x would pass the dispatch limit. Rust: far::Far.
 
-#import common::types
 
 @group(1) @binding(0) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 @group(1) @binding(1) var<storage, read_write> fallback_args: array<u32, 3>;

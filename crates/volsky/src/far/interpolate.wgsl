@@ -6,8 +6,6 @@
 // whether the ray ends on a surface. Rust: far::Far.
 
 #import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
 #import common::ray
 #import common::epipolar

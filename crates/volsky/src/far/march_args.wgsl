@@ -4,7 +4,6 @@
 // at COUNTER_MARCH_BASE; COUNTER_NEXT_MARCH_BASE remembers where the next
 // one will. Rust: far::Far.
 
-#import common::types
 
 @group(1) @binding(0) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 @group(1) @binding(1) var<storage, read_write> march_args: array<u32, 3>;

@@ -9,8 +9,6 @@
 // traversal read the shadow map. Twin: far::minmax. Rust: far::Far.
 
 #import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
 #import common::ray
 #import common::shadow

@@ -6,12 +6,8 @@
 // terrain shadows. Rust: far::Far; twin: far::sky_view::sky_view_texel.
 
 #import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
 #import common::ray
-#import common::scattering
-#import common::multiple_scattering
 #import common::single_scattering
 #import common::sky_view
 

@@ -6,15 +6,10 @@
 // Rust: far::Far::check_tree.
 
 #import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
-#import common::ray
 #import common::shadow
 #import common::minmax
 #import common::tree_walk
-#import common::scattering
-#import common::multiple_scattering
 #import common::far_march
 #import common::marked_sample
 

@@ -19,11 +19,10 @@
 
 #import common::types
 #import common::math
-#import common::atmosphere
 #import common::bindings
 #import common::ray
-#import common::scattering
 #import common::epipolar
+#import common::scattering
 #import common::sky_view
 
 @group(1) @binding(0) var<uniform> far: FarParams;

@@ -3,8 +3,6 @@
 // Rust: probe::probe_functions. Each input is (r, mu, mu_s, nu); each output
 // row holds PROBE_OUTPUTS floats in the order documented there.
 
-#import common::types
-#import common::math
 #import common::atmosphere
 #import common::bindings
 

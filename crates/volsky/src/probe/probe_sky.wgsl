@@ -4,13 +4,8 @@
 // probe::probe_sky. Each ray is (altitude m, view zenith rad, view azimuth
 // from the sun rad, sun zenith rad); each output is radiance (rgb) and steps.
 
-#import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
 #import common::ray
-#import common::scattering
-#import common::multiple_scattering
 #import common::single_scattering
 
 @group(1) @binding(0) var<storage, read> rays: array<vec4<f32>>;

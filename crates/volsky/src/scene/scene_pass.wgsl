@@ -4,14 +4,10 @@
 // terrain mesh, then the planet's sphere under every pixel the terrain left
 // empty. Rust: scene::ScenePass.
 
-#import common::types
-#import common::math
-#import common::atmosphere
 #import common::bindings
-#import common::shadow
-#import common::multiple_scattering
-#import common::surface
 #import common::ray
+#import common::shadow
+#import common::surface
 #import common::terrain
 
 struct TerrainVarying {

@@ -1,7 +1,6 @@
 // Render pass (depth only): the terrain seen from the sun through the
 // orthographic shadow projection. Rust: scene::shadow_map.
 
-#import common::types
 #import common::bindings
 #import common::terrain
 

@@ -1,8 +1,9 @@
 // The physical atmosphere: layer densities, ray/sphere distances, the optical
 // depth table of Tan et al. 2020 eq. 3 and its mapping, phase functions.
 // Every function has a Rust twin of the same name in reference::atmosphere.
-//
-// Depends on: types, math.
+
+#import common::types
+#import common::math
 
 // Distance along a ray from radius r with direction cosine mu to the top of the
 // atmosphere: the positive root of |p + d v|^2 = top^2. The discriminant is

@@ -2,6 +2,8 @@
 // ones it uses in its (automatic) pipeline layout; Rust builds the bind group
 // from that layout. Twin: frame::FrameBindings, fields in binding order.
 
+#import common::types
+
 @group(0) @binding(0) var<uniform> atmosphere: AtmosphereParams;
 @group(0) @binding(1) var<uniform> frame: FrameParams;
 @group(0) @binding(2) var optical_depth_lut: texture_2d<f32>;

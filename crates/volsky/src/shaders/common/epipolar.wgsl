@@ -1,7 +1,7 @@
 // Epipolar slice geometry in screen space (pixels, origin top-left, y down).
 // Twins: far::epipolar, function by function.
-//
-// Depends on: types.
+
+#import common::types
 
 // EPIPOLAR_DENSITY_GAIN and EPIPOLE_MIN_W come from far::epipolar (prelude).
 

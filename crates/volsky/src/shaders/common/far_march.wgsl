@@ -10,8 +10,15 @@
 // attenuate; the march stops once the transmittance is ~0.
 // Twin: far::march::integrate_far.
 //
-// Depends on: types, math, atmosphere, shadow, minmax, tree_walk, scattering, multiple_scattering, and the
-// globals atmosphere, frame, far, optical_depth_lut, shadow_map, multiple_scattering_lut.
+// The entry file declares the global `far: FarParams` and tree_walk's
+// globals; the others come from common::bindings.
+
+#import common::atmosphere
+#import common::bindings
+#import common::shadow
+#import common::tree_walk
+#import common::scattering
+#import common::multiple_scattering
 
 // FAR_MIN_TRANSMITTANCE comes from far::march (prelude).
 

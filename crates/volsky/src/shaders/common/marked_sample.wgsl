@@ -1,5 +1,9 @@
-// Depends on: types, atmosphere, ray, and the globals far, frame, atmosphere,
-// epipolar_coordinates (texture_2d<f32>).
+// The entry file declares the globals `far: FarParams` and
+// `epipolar_coordinates: texture_2d<f32>`; frame and atmosphere come from
+// common::bindings.
+
+#import common::bindings
+#import common::ray
 
 // The ray of marked sample `entry` (slice * samples_per_slice + k) of the
 // march list: its slice and index, its direction and the interval to march.

@@ -2,8 +2,6 @@
 // trees' layout, shared by the pass that builds them (far/minmax_tree.wgsl)
 // and the traversal (common::tree_walk). Twin: far::minmax.
 //
-// Depends on: types.
-
 // LEAF_MARGIN_TEXELS and LINE_BACK_TEXELS come from far::minmax (prelude).
 
 // A slice's line in shadow-map texels: leaf k covers origin + [k, k + 1] * step.

@@ -22,8 +22,10 @@
 // the sky is within 2.5 % for sun zeniths 0 to 80 degrees, where Hillaire's
 // isotropic second order was up to 6.3 % low. Twins:
 // reference::multiple_scattering.
-//
-// Depends on: types, math, atmosphere.
+
+#import common::types
+#import common::math
+#import common::atmosphere
 
 // Texture coordinates of (r, mu_s) in a table of `size` texels: mu_s on a
 // square-root scale either side of 0 (texels crowd where the sun crosses

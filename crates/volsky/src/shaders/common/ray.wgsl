@@ -1,6 +1,7 @@
 // Camera rays and the part of a ray inside the atmosphere. Twins: reference::ray.
-//
-// Depends on: types, math, atmosphere.
+
+#import common::types
+#import common::atmosphere
 
 // Unit direction (camera-relative world frame) through the centre of a pixel.
 fn camera_ray_direction(frame: FrameParams, pixel: vec2<f32>) -> vec3<f32> {

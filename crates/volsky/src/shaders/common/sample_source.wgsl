@@ -1,9 +1,11 @@
 // Where an epipolar sample's result comes from, for the passes after the
 // march (interpolate, debug_samples).
 //
-// Depends on: epipolar, and these globals of the entry file:
+// The entry file declares these globals:
 //   interpolation_source: texture_2d<u32> (refine.wgsl),
 //   inscatter_marks: texture_2d<u32> (refine_inscatter.wgsl).
+
+#import common::epipolar
 
 // The sample's (left, right, kind) as refinement left it, except that a
 // sample that refinement on in-scattering marched is a refined sample that

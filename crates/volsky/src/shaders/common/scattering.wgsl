@@ -1,7 +1,8 @@
 // The result of integrating scattering along a ray, and the exact integral
 // over one homogeneous segment. Twins: reference::single_scattering.
-//
-// Depends on: types, atmosphere.
+
+#import common::types
+#import common::atmosphere
 
 struct Scattering {
     inscatter: vec3<f32>,      // W m^-2 sr^-1 nm^-1

@@ -1,6 +1,6 @@
 // Sun shadow-map visibility. Twin: reference::shadow.
-//
-// Depends on: types.
+
+#import common::types
 
 // Shadow-map coordinates of camera-relative point p: texel coordinates (uv
 // times the map size), biased light-space depth, and 1 if p is inside the map.

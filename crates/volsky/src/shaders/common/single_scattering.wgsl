@@ -2,9 +2,14 @@
 // plus the multiple-scattering table's term, unshadowed. Twin:
 // reference::single_scattering.
 //
-// Depends on: types, math, atmosphere, scattering, multiple_scattering. The entry file defines
+// The entry file defines
 //   fn light_visibility(p: vec3<f32>) -> f32
 // (shadow map, or 1 for probes): WGSL has no function pointers.
+
+#import common::types
+#import common::atmosphere
+#import common::scattering
+#import common::multiple_scattering
 
 // L = sum_i T(0, t_i) J(t_i) (1 - exp(-sigma_t dt)) / sigma_t with
 // J = E_sun T_sun V (sigma_s_R P_R + sigma_s_M P_M) + J_ms

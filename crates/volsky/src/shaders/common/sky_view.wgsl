@@ -8,8 +8,10 @@
 // ranges, so the horizon and the sun's azimuth are sampled exactly.
 // The far level serves from it the sky rays that no terrain shadow can
 // reach (far.sky_view, sky_view_serves). Twins: far::sky_view.
-//
-// Depends on: types, math, atmosphere (lut_bilinear).
+
+#import common::types
+#import common::math
+#import common::atmosphere
 
 fn sky_view_lut_size() -> vec2<u32> {
     return vec2<u32>(SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT);

@@ -1,6 +1,9 @@
 // Terrain and ground shading. Twin: reference::surface.
-//
-// Depends on: types, math, atmosphere, multiple_scattering.
+
+#import common::types
+#import common::math
+#import common::atmosphere
+#import common::multiple_scattering
 
 // Albedo from altitude (m) and slope (cos of the angle between the surface
 // normal and the local vertical): vegetation on gentle slopes, rock on steep

@@ -1,8 +1,8 @@
 // The terrain heightfield as an indexed triangle mesh whose vertices are pulled
 // from a storage buffer. Twin: scene::terrain::Heightfield (vertex positions,
 // normals, triangle_indices).
-//
-// Depends on: types, bindings (terrain_heights, frame).
+
+#import common::bindings
 
 // Grid index of vertex `vertex_index` of the indexed mesh (vertex (i, j) at
 // j * resolution + i; the triangles are in Heightfield::triangle_indices).

@@ -1,9 +1,13 @@
 // Visible factor culling: traversal of a slice's 1D min-max tree over a
 // march step (tree_lit_fraction). Twin: far::minmax::tree_lit_fraction.
 //
-// Depends on: types, shadow, minmax, and these globals of the entry file:
-//   far: FarParams, shadow_lines: array<ShadowLine>, minmax_tree: texture_2d<f32>
-//   (far/minmax_tree.wgsl's layout), shadow_map (common::bindings).
+// The entry file declares these globals: far: FarParams,
+//   shadow_lines: array<ShadowLine>, minmax_tree: texture_2d<f32>
+//   (far/minmax_tree.wgsl's layout); shadow_map comes from common::bindings.
+
+#import common::bindings
+#import common::shadow
+#import common::minmax
 
 // The last decisive node, reused while samples stay inside it.
 struct NodeCache {
