@@ -45,8 +45,8 @@ impl Brute {
             });
         }
         let counts = self.counts.as_ref().expect("counts were just made");
-        let frame_group =
-            frame_bindings.group(ctx, "brute frame", &self.pipeline.get_bind_group_layout(0), &[0, 1, 2, 3, 5]);
+        let slots = crate::gpu::group0_slots("brute", &["main"]);
+        let frame_group = frame_bindings.group(ctx, "brute frame", &self.pipeline.get_bind_group_layout(0), &slots);
         let group = crate::gpu::bind_group(
             &ctx.device,
             "brute",

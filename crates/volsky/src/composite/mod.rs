@@ -125,10 +125,10 @@ impl Composite {
                    timer: &mut crate::gpu::Timer,
                    label: &'static str,
                    pipeline: &wgpu::ComputePipeline,
-                   frame_slots: &[u32],
                    entries: &[(u32, wgpu::BindingResource<'_>)],
                    (gx, gy): (u32, u32)| {
-            let frame_group = frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), frame_slots);
+            let frame_slots = crate::gpu::group0_slots(label, &["main"]);
+            let frame_group = frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), &frame_slots);
             let group = crate::gpu::bind_group(&ctx.device, label, &pipeline.get_bind_group_layout(1), entries);
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(label),
@@ -146,7 +146,6 @@ impl Composite {
             timer,
             "composite",
             &self.pipeline,
-            &[0, 1],
             &[
                 (0, tv(&scene.color_view)),
                 (1, tv(&scene.distance_view)),
@@ -157,13 +156,12 @@ impl Composite {
             ],
             (x, y),
         );
-        run(encoder, timer, "exposure", &self.exposure, &[1], &[(0, sums()), (1, exposure())], (1, 1));
+        run(encoder, timer, "exposure", &self.exposure, &[(0, sums()), (1, exposure())], (1, 1));
         run(
             encoder,
             timer,
             "tonemap",
             &self.tonemap,
-            &[1],
             &[(0, tv(&output.hdr_view)), (1, exposure()), (2, tv(&output.ldr_view))],
             (x, y),
         );

@@ -368,7 +368,7 @@ impl Far {
                 frame_bindings,
                 "sky_view_lut",
                 &self.sky_view_pipeline,
-                &[0, 1, 2, 5],
+                "sky_view_lut",
                 &[(0, far.as_entire_binding()), (1, tv(&self.sky_view_lut_view))],
                 Dispatch::Direct(lx, ly),
                 timer.compute("sky_view_lut"),
@@ -380,7 +380,7 @@ impl Far {
             frame_bindings,
             "slice_ends",
             &self.slice_ends,
-            &[],
+            "slice_ends",
             &[(0, far.as_entire_binding()), (1, r.slice_records.as_entire_binding())],
             Dispatch::Direct(s.div_ceil(SLICE_ENDS_WORKGROUP_SIZE), 1),
             None,
@@ -391,7 +391,7 @@ impl Far {
             frame_bindings,
             "epipolar_coords",
             &self.epipolar_coords,
-            &[0, 1],
+            "epipolar_coords",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
@@ -407,7 +407,7 @@ impl Far {
             frame_bindings,
             "refine",
             &self.refine,
-            &[],
+            "refine",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.epipolar_coordinates)),
@@ -424,7 +424,7 @@ impl Far {
             frame_bindings,
             "minmax_tree",
             &self.minmax_tree,
-            &[1, 3],
+            "minmax_tree",
             &[
                 (0, far.as_entire_binding()),
                 (1, r.shadow_lines.as_entire_binding()),
@@ -446,7 +446,7 @@ impl Far {
                     frame_bindings,
                     "refine_inscatter",
                     &self.refine_inscatter,
-                    &[],
+                    "refine_inscatter",
                     &[
                         (0, far.as_entire_binding()),
                         (1, tv(&r.interpolation_source)),
@@ -474,7 +474,7 @@ impl Far {
                 frame_bindings,
                 batch,
                 &self.march,
-                &[0, 1, 2, 3, 5],
+                "march",
                 &[
                     (0, far.as_entire_binding()),
                     (1, tv(&r.epipolar_coordinates)),
@@ -496,7 +496,7 @@ impl Far {
             frame_bindings,
             "interpolate",
             &self.interpolate,
-            &[0, 1, 2],
+            "interpolate",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.interpolation_source)),
@@ -517,7 +517,7 @@ impl Far {
             frame_bindings,
             "unwarp",
             &self.unwarp,
-            &[0, 1, 2],
+            "unwarp",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
@@ -549,7 +549,7 @@ impl Far {
             frame_bindings,
             "fallback",
             &self.fallback,
-            &[0, 1, 2, 3, 5],
+            "fallback",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
@@ -600,7 +600,7 @@ impl Far {
             frame_bindings,
             "debug_pixels",
             &self.debug_pixels,
-            &[1],
+            "debug_pixels",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&output.hdr_view)),
@@ -620,7 +620,7 @@ impl Far {
                 frame_bindings,
                 "debug_samples",
                 &self.debug_samples,
-                &[],
+                "debug_samples",
                 &[
                     (0, far.as_entire_binding()),
                     (1, tv(&r.epipolar_coordinates)),
@@ -658,7 +658,7 @@ impl Far {
             frame_bindings,
             "tree_check",
             &pipeline,
-            &[0, 1, 3],
+            "tree_check",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.epipolar_coordinates)),
@@ -731,7 +731,7 @@ fn indirect_args_pass(
         frame_bindings,
         label,
         pipeline,
-        &[],
+        label,
         &[(0, counters.as_entire_binding()), (1, args.as_entire_binding())],
         Dispatch::Direct(1, 1),
         None,
@@ -752,13 +752,16 @@ fn far_pass(
     frame_bindings: &FrameBindings<'_>,
     label: &str,
     pipeline: &wgpu::ComputePipeline,
-    frame_group: &[u32],
+    shader: &str,
     entries: &[(u32, wgpu::BindingResource<'_>)],
     dispatch: Dispatch<'_>,
     timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
 ) {
+    // Group 0 holds what the shader's entry point uses (naga, as wgpu
+    // derives the layout); none at all for passes that use none.
+    let frame_group = crate::gpu::group0_slots(shader, &["main"]);
     let g0 = (!frame_group.is_empty())
-        .then(|| frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), frame_group));
+        .then(|| frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), &frame_group));
     let g1 = bind_group(&ctx.device, label, &pipeline.get_bind_group_layout(1), entries);
     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
     pass.set_pipeline(pipeline);

@@ -147,6 +147,48 @@ pub fn bind_group(
     device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
 }
 
+/// The group-0 bindings (common::bindings) that the entry points of entry
+/// file `label` use, in binding order: what wgpu puts in the layout it
+/// derives for a pipeline of those entry points, so what the pipeline's
+/// frame bind group must hold. naga reads them from the composed WGSL once
+/// per (label, entry points); later calls return the cached list.
+pub fn group0_slots(label: &str, entry_points: &[&str]) -> Vec<u32> {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<String, Vec<u32>>>> = OnceLock::new();
+    let key = format!("{label}:{}", entry_points.join(","));
+    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
+    if let Some(slots) = cache.lock().expect("the cache's lock").get(&key) {
+        return slots.clone();
+    }
+    let src = crate::shaders::compose(label);
+    let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)));
+    let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
+        .validate(&module)
+        .unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)));
+    let mut slots = Vec::new();
+    for (index, ep) in module.entry_points.iter().enumerate() {
+        if !entry_points.contains(&ep.name.as_str()) {
+            continue;
+        }
+        let uses = info.get_entry_point(index);
+        for (handle, global) in module.global_variables.iter() {
+            if let Some(b) = &global.binding {
+                if b.group == 0 && !uses[handle].is_empty() && !slots.contains(&b.binding) {
+                    slots.push(b.binding);
+                }
+            }
+        }
+    }
+    assert!(
+        module.entry_points.iter().any(|ep| entry_points.contains(&ep.name.as_str())),
+        "{label} has none of the entry points {entry_points:?}"
+    );
+    slots.sort_unstable();
+    cache.lock().expect("the cache's lock").insert(key, slots.clone());
+    slots
+}
+
 /// A compute pipeline with the layout derived from the shader.
 pub fn compute_pipeline(device: &wgpu::Device, label: &str) -> wgpu::ComputePipeline {
     compute_pipeline_with(device, label, &[])

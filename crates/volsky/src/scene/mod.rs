@@ -531,14 +531,13 @@ impl ScenePass {
         targets: &SceneTargets,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let terrain_group = frame_bindings.group(
-            ctx,
-            "scene_pass terrain",
-            &self.terrain.get_bind_group_layout(0),
-            &[0, 1, 2, 3, 4, 6],
-        );
+        let slots = |entry_points: &[&str]| crate::gpu::group0_slots("scene_pass", entry_points);
+        let terrain_slots = slots(&["vs_terrain", "fs_terrain"]);
+        let terrain_group =
+            frame_bindings.group(ctx, "scene_pass terrain", &self.terrain.get_bind_group_layout(0), &terrain_slots);
+        let ground_slots = slots(&["vs_ground", "fs_ground"]);
         let ground_group =
-            frame_bindings.group(ctx, "scene_pass ground", &self.ground.get_bind_group_layout(0), &[0, 1, 2, 3, 6]);
+            frame_bindings.group(ctx, "scene_pass ground", &self.ground.get_bind_group_layout(0), &ground_slots);
         let clear =
             wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
