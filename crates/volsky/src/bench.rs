@@ -225,7 +225,6 @@ pub fn run(
         scene.output.height = height;
         scene.output.set_fixed_exposure(crate::composite::metrics::COMPARISON_EXPOSURE);
         scene.validate()?;
-
         log(&format!("scene {name}"));
         let mut reference_scene = scene.clone();
         reference_scene.quality.steps = config.reference_steps;

@@ -2,7 +2,7 @@
 //! steps from the camera to the scene surface or out of the atmosphere.
 
 use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{compute_pipeline, workgroups, Context, Readback};
+use crate::gpu::{workgroups, Context, FramePipeline, Readback};
 
 /// The per-workgroup fetch counts of one frame size, and their readback.
 struct Counts {
@@ -12,13 +12,13 @@ struct Counts {
 }
 
 pub struct Brute {
-    pipeline: wgpu::ComputePipeline,
+    pipeline: FramePipeline,
     counts: Option<Counts>,
 }
 
 impl Brute {
     pub fn new(ctx: &Context) -> Self {
-        Self { pipeline: compute_pipeline(&ctx.device, "brute"), counts: None }
+        Self { pipeline: FramePipeline::new(&ctx.device, "brute"), counts: None }
     }
 
     pub fn encode(
@@ -45,12 +45,16 @@ impl Brute {
             });
         }
         let counts = self.counts.as_ref().expect("counts were just made");
-        let slots = crate::gpu::group0_slots("brute", &["main"]);
-        let frame_group = frame_bindings.group(ctx, "brute frame", &self.pipeline.get_bind_group_layout(0), &slots);
+        let frame_group = frame_bindings.group(
+            ctx,
+            "brute frame",
+            &self.pipeline.pipeline.get_bind_group_layout(0),
+            &self.pipeline.group0,
+        );
         let group = crate::gpu::bind_group(
             &ctx.device,
             "brute",
-            &self.pipeline.get_bind_group_layout(1),
+            &self.pipeline.pipeline.get_bind_group_layout(1),
             &[
                 (0, wgpu::BindingResource::TextureView(scene_distance)),
                 (1, wgpu::BindingResource::TextureView(&volume.inscatter_view)),
@@ -61,7 +65,7 @@ impl Brute {
         {
             let mut pass =
                 encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("brute"), timestamp_writes });
-            pass.set_pipeline(&self.pipeline);
+            pass.set_pipeline(&self.pipeline.pipeline);
             pass.set_bind_group(0, &frame_group, &[]);
             pass.set_bind_group(1, &group, &[]);
             pass.dispatch_workgroups(x, y, 1);

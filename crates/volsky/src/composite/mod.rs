@@ -7,7 +7,7 @@ pub mod image_io;
 pub mod metrics;
 
 use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{compute_pipeline, texture_2d, workgroups, Context, Readback};
+use crate::gpu::{texture_2d, workgroups, Context, FramePipeline, Readback};
 use crate::reference::tonemap::ExposureReading;
 use crate::scene::SceneTargets;
 use bytemuck::{Pod, Zeroable};
@@ -93,17 +93,17 @@ impl OutputTargets {
 
 /// The composite, exposure and tone-map passes.
 pub struct Composite {
-    pipeline: wgpu::ComputePipeline,
-    exposure: wgpu::ComputePipeline,
-    tonemap: wgpu::ComputePipeline,
+    pipeline: FramePipeline,
+    exposure: FramePipeline,
+    tonemap: FramePipeline,
 }
 
 impl Composite {
     pub fn new(ctx: &Context) -> Self {
         Self {
-            pipeline: compute_pipeline(&ctx.device, "composite"),
-            exposure: compute_pipeline(&ctx.device, "exposure"),
-            tonemap: compute_pipeline(&ctx.device, "tonemap"),
+            pipeline: FramePipeline::new(&ctx.device, "composite"),
+            exposure: FramePipeline::new(&ctx.device, "exposure"),
+            tonemap: FramePipeline::new(&ctx.device, "tonemap"),
         }
     }
 
@@ -124,17 +124,17 @@ impl Composite {
         let run = |encoder: &mut wgpu::CommandEncoder,
                    timer: &mut crate::gpu::Timer,
                    label: &'static str,
-                   pipeline: &wgpu::ComputePipeline,
+                   pipeline: &FramePipeline,
                    entries: &[(u32, wgpu::BindingResource<'_>)],
                    (gx, gy): (u32, u32)| {
-            let frame_slots = crate::gpu::group0_slots(label, &["main"]);
-            let frame_group = frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), &frame_slots);
-            let group = crate::gpu::bind_group(&ctx.device, label, &pipeline.get_bind_group_layout(1), entries);
+            let layout = |i| pipeline.pipeline.get_bind_group_layout(i);
+            let frame_group = frame_bindings.group(ctx, label, &layout(0), &pipeline.group0);
+            let group = crate::gpu::bind_group(&ctx.device, label, &layout(1), entries);
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(label),
                 timestamp_writes: timer.compute(label),
             });
-            pass.set_pipeline(pipeline);
+            pass.set_pipeline(&pipeline.pipeline);
             pass.set_bind_group(0, &frame_group, &[]);
             pass.set_bind_group(1, &group, &[]);
             pass.dispatch_workgroups(gx, gy, 1);

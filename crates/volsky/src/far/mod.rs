@@ -12,7 +12,7 @@ pub mod minmax;
 pub mod sky_view;
 
 use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Context, Readback, Timer};
+use crate::gpu::{bind_group, texture_2d, workgroups, Context, FramePipeline, Readback, Timer};
 use crate::params::gpu::GpuFar;
 use crate::params::Scene;
 use crate::scene::{FrameSetup, SceneTargets};
@@ -283,20 +283,20 @@ impl Resources {
 
 /// The far level's pipelines and per-size resources.
 pub struct Far {
-    debug_pixels: wgpu::ComputePipeline,
-    debug_samples: wgpu::ComputePipeline,
-    slice_ends: wgpu::ComputePipeline,
-    epipolar_coords: wgpu::ComputePipeline,
-    refine: wgpu::ComputePipeline,
-    refine_inscatter: wgpu::ComputePipeline,
-    march_args: wgpu::ComputePipeline,
-    minmax_tree: wgpu::ComputePipeline,
-    march: wgpu::ComputePipeline,
-    interpolate: wgpu::ComputePipeline,
-    unwarp: wgpu::ComputePipeline,
-    fallback_args: wgpu::ComputePipeline,
-    fallback: wgpu::ComputePipeline,
-    sky_view_pipeline: wgpu::ComputePipeline,
+    debug_pixels: FramePipeline,
+    debug_samples: FramePipeline,
+    slice_ends: FramePipeline,
+    epipolar_coords: FramePipeline,
+    refine: FramePipeline,
+    refine_inscatter: FramePipeline,
+    march_args: FramePipeline,
+    minmax_tree: FramePipeline,
+    march: FramePipeline,
+    interpolate: FramePipeline,
+    unwarp: FramePipeline,
+    fallback_args: FramePipeline,
+    fallback: FramePipeline,
+    sky_view_pipeline: FramePipeline,
     /// The sky-view table of the last frame that used it.
     pub sky_view_lut: wgpu::Texture,
     sky_view_lut_view: wgpu::TextureView,
@@ -309,7 +309,7 @@ fn tv(view: &wgpu::TextureView) -> wgpu::BindingResource<'_> {
 
 impl Far {
     pub fn new(ctx: &Context) -> Self {
-        let p = |label| compute_pipeline(&ctx.device, label);
+        let p = |label| FramePipeline::new(&ctx.device, label);
         let sky_view_lut = texture_2d(
             &ctx.device,
             "sky_view_lut",
@@ -368,7 +368,6 @@ impl Far {
                 frame_bindings,
                 "sky_view_lut",
                 &self.sky_view_pipeline,
-                "sky_view_lut",
                 &[(0, far.as_entire_binding()), (1, tv(&self.sky_view_lut_view))],
                 Dispatch::Direct(lx, ly),
                 timer.compute("sky_view_lut"),
@@ -380,7 +379,6 @@ impl Far {
             frame_bindings,
             "slice_ends",
             &self.slice_ends,
-            "slice_ends",
             &[(0, far.as_entire_binding()), (1, r.slice_records.as_entire_binding())],
             Dispatch::Direct(s.div_ceil(SLICE_ENDS_WORKGROUP_SIZE), 1),
             None,
@@ -391,7 +389,6 @@ impl Far {
             frame_bindings,
             "epipolar_coords",
             &self.epipolar_coords,
-            "epipolar_coords",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
@@ -407,7 +404,6 @@ impl Far {
             frame_bindings,
             "refine",
             &self.refine,
-            "refine",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.epipolar_coordinates)),
@@ -424,7 +420,6 @@ impl Far {
             frame_bindings,
             "minmax_tree",
             &self.minmax_tree,
-            "minmax_tree",
             &[
                 (0, far.as_entire_binding()),
                 (1, r.shadow_lines.as_entire_binding()),
@@ -446,7 +441,6 @@ impl Far {
                     frame_bindings,
                     "refine_inscatter",
                     &self.refine_inscatter,
-                    "refine_inscatter",
                     &[
                         (0, far.as_entire_binding()),
                         (1, tv(&r.interpolation_source)),
@@ -474,7 +468,6 @@ impl Far {
                 frame_bindings,
                 batch,
                 &self.march,
-                "march",
                 &[
                     (0, far.as_entire_binding()),
                     (1, tv(&r.epipolar_coordinates)),
@@ -496,7 +489,6 @@ impl Far {
             frame_bindings,
             "interpolate",
             &self.interpolate,
-            "interpolate",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.interpolation_source)),
@@ -517,7 +509,6 @@ impl Far {
             frame_bindings,
             "unwarp",
             &self.unwarp,
-            "unwarp",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
@@ -549,7 +540,6 @@ impl Far {
             frame_bindings,
             "fallback",
             &self.fallback,
-            "fallback",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&scene.distance_view)),
@@ -600,7 +590,6 @@ impl Far {
             frame_bindings,
             "debug_pixels",
             &self.debug_pixels,
-            "debug_pixels",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&output.hdr_view)),
@@ -620,7 +609,6 @@ impl Far {
                 frame_bindings,
                 "debug_samples",
                 &self.debug_samples,
-                "debug_samples",
                 &[
                     (0, far.as_entire_binding()),
                     (1, tv(&r.epipolar_coordinates)),
@@ -641,7 +629,7 @@ impl Far {
     /// bindings.
     pub fn check_tree(&self, ctx: &Context, frame_bindings: &FrameBindings<'_>) -> crate::Result<TreeCheck> {
         let r = self.resources.as_ref().expect("a frame was encoded");
-        let pipeline = compute_pipeline(&ctx.device, "tree_check");
+        let pipeline = FramePipeline::new(&ctx.device, "tree_check");
         let far = &r.far_uniform;
         let check = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("tree_check counters"),
@@ -658,7 +646,6 @@ impl Far {
             frame_bindings,
             "tree_check",
             &pipeline,
-            "tree_check",
             &[
                 (0, far.as_entire_binding()),
                 (1, tv(&r.epipolar_coordinates)),
@@ -721,7 +708,7 @@ fn indirect_args_pass(
     encoder: &mut wgpu::CommandEncoder,
     frame_bindings: &FrameBindings<'_>,
     label: &str,
-    pipeline: &wgpu::ComputePipeline,
+    pipeline: &FramePipeline,
     counters: &wgpu::Buffer,
     args: &wgpu::Buffer,
 ) {
@@ -731,7 +718,6 @@ fn indirect_args_pass(
         frame_bindings,
         label,
         pipeline,
-        label,
         &[(0, counters.as_entire_binding()), (1, args.as_entire_binding())],
         Dispatch::Direct(1, 1),
         None,
@@ -751,20 +737,18 @@ fn far_pass(
     encoder: &mut wgpu::CommandEncoder,
     frame_bindings: &FrameBindings<'_>,
     label: &str,
-    pipeline: &wgpu::ComputePipeline,
-    shader: &str,
+    pipeline: &FramePipeline,
     entries: &[(u32, wgpu::BindingResource<'_>)],
     dispatch: Dispatch<'_>,
     timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
 ) {
-    // Group 0 holds what the shader's entry point uses (naga, as wgpu
-    // derives the layout); none at all for passes that use none.
-    let frame_group = crate::gpu::group0_slots(shader, &["main"]);
-    let g0 = (!frame_group.is_empty())
-        .then(|| frame_bindings.group(ctx, label, &pipeline.get_bind_group_layout(0), &frame_group));
-    let g1 = bind_group(&ctx.device, label, &pipeline.get_bind_group_layout(1), entries);
+    // Group 0 holds what the shader's entry point uses; none at all for
+    // passes that use none.
+    let layout = |i| pipeline.pipeline.get_bind_group_layout(i);
+    let g0 = (!pipeline.group0.is_empty()).then(|| frame_bindings.group(ctx, label, &layout(0), &pipeline.group0));
+    let g1 = bind_group(&ctx.device, label, &layout(1), entries);
     let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
-    pass.set_pipeline(pipeline);
+    pass.set_pipeline(&pipeline.pipeline);
     if let Some(g0) = &g0 {
         pass.set_bind_group(0, g0, &[]);
     }

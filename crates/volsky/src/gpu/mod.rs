@@ -150,22 +150,18 @@ pub fn bind_group(
 /// The group-0 bindings (common::bindings) that the entry points of entry
 /// file `label` use, in binding order: what wgpu puts in the layout it
 /// derives for a pipeline of those entry points, so what the pipeline's
-/// frame bind group must hold. naga reads them from the composed WGSL once
-/// per (label, entry points); later calls return the cached list.
+/// frame bind group must hold. naga reads them from the composed WGSL; call
+/// it when the pipeline is built, not per frame.
 pub fn group0_slots(label: &str, entry_points: &[&str]) -> Vec<u32> {
-    use std::collections::HashMap;
-    use std::sync::{Mutex, OnceLock};
-    static CACHE: OnceLock<Mutex<HashMap<String, Vec<u32>>>> = OnceLock::new();
-    let key = format!("{label}:{}", entry_points.join(","));
-    let cache = CACHE.get_or_init(|| Mutex::new(HashMap::new()));
-    if let Some(slots) = cache.lock().expect("the cache's lock").get(&key) {
-        return slots.clone();
-    }
     let src = crate::shaders::compose(label);
     let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)));
     let info = naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::all())
         .validate(&module)
         .unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)));
+    assert!(
+        module.entry_points.iter().any(|ep| entry_points.contains(&ep.name.as_str())),
+        "{label} has none of the entry points {entry_points:?}"
+    );
     let mut slots = Vec::new();
     for (index, ep) in module.entry_points.iter().enumerate() {
         if !entry_points.contains(&ep.name.as_str()) {
@@ -180,13 +176,21 @@ pub fn group0_slots(label: &str, entry_points: &[&str]) -> Vec<u32> {
             }
         }
     }
-    assert!(
-        module.entry_points.iter().any(|ep| entry_points.contains(&ep.name.as_str())),
-        "{label} has none of the entry points {entry_points:?}"
-    );
     slots.sort_unstable();
-    cache.lock().expect("the cache's lock").insert(key, slots.clone());
     slots
+}
+
+/// A compute pipeline (entry point `main`) and the group-0 slots of the
+/// frame's bindings that its shader uses, both from its entry file.
+pub struct FramePipeline {
+    pub pipeline: wgpu::ComputePipeline,
+    pub group0: Vec<u32>,
+}
+
+impl FramePipeline {
+    pub fn new(device: &wgpu::Device, label: &str) -> Self {
+        Self { pipeline: compute_pipeline(device, label), group0: group0_slots(label, &["main"]) }
+    }
 }
 
 /// A compute pipeline with the layout derived from the shader.

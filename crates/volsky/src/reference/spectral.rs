@@ -201,9 +201,10 @@ fn ground_reflectance(kind: usize, nm: f64) -> f64 {
 /// The samples: the sky 200 m up at suns `sun_elevations_deg` (views from
 /// the zenith to 2° above the horizon, towards the sun, across and away),
 /// and for suns above the horizon the sunlight and the four grounds lit by
-/// sun and sky, 200 m up; and the sun above the atmosphere. The truth is the spectrum at 18 wavelengths, 395 to 735 nm, in
-/// batches of three through the same CPU twin; the channels are the band
-/// atmosphere `channels_atmosphere`. `steps` is the march's step count.
+/// sun and sky, 200 m up; and the sun above the atmosphere. The truth is
+/// the spectrum at 18 wavelengths, 395 to 735 nm, in batches of three
+/// through the same CPU twin; the channels are the band atmosphere
+/// `channels_atmosphere`. `steps` is the march's step count.
 pub fn colour_samples(
     channels_atmosphere: &crate::params::Atmosphere,
     truth_atmosphere: &dyn Fn([f64; 3]) -> crate::params::Atmosphere,
@@ -247,6 +248,8 @@ pub fn colour_samples(
             .collect()
     };
     let bands: Vec<f64> = (0..18).map(|i| 395.0 + 20.0 * i as f64).collect();
+    let ground_albedos: Vec<DVec3> =
+        (0..4).map(|g| DVec3::from(band_coefficients(&|nm| ground_reflectance(g, nm)))).collect();
     let mut truth_sky = vec![vec![DVec3::ZERO; views.len()]; sun_elevations_deg.len()];
     let mut truth_ground = vec![[DVec3::ZERO; 4]; sun_elevations_deg.len()];
     let mut truth_sun = vec![DVec3::ZERO; sun_elevations_deg.len()];
@@ -291,11 +294,10 @@ pub fn colour_samples(
                 channels: sunlight,
                 xyz: truth_sun[s],
             });
-            for (g, xyz) in truth_ground[s].iter().enumerate() {
-                let albedo = DVec3::from(band_coefficients(&|nm| ground_reflectance(g, nm)));
+            for (g, (xyz, albedo)) in truth_ground[s].iter().zip(&ground_albedos).enumerate() {
                 samples.push(ColourSample {
                     label: format!("ground {g}, sun {sun_e}°"),
-                    channels: albedo * irradiance / std::f64::consts::PI,
+                    channels: *albedo * irradiance / std::f64::consts::PI,
                     xyz: *xyz,
                 });
             }

@@ -489,6 +489,9 @@ impl SceneTargets {
 pub struct ScenePass {
     terrain: wgpu::RenderPipeline,
     ground: wgpu::RenderPipeline,
+    /// The group-0 slots each pipeline's entry points use.
+    terrain_group0: Vec<u32>,
+    ground_group0: Vec<u32>,
 }
 
 impl ScenePass {
@@ -517,7 +520,9 @@ impl ScenePass {
             wgpu::CompareFunction::GreaterEqual,
             false,
         );
-        Self { terrain, ground }
+        let terrain_group0 = crate::gpu::group0_slots("scene_pass", &["vs_terrain", "fs_terrain"]);
+        let ground_group0 = crate::gpu::group0_slots("scene_pass", &["vs_ground", "fs_ground"]);
+        Self { terrain, ground, terrain_group0, ground_group0 }
     }
 
     pub fn encode(
@@ -531,13 +536,10 @@ impl ScenePass {
         targets: &SceneTargets,
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let slots = |entry_points: &[&str]| crate::gpu::group0_slots("scene_pass", entry_points);
-        let terrain_slots = slots(&["vs_terrain", "fs_terrain"]);
-        let terrain_group =
-            frame_bindings.group(ctx, "scene_pass terrain", &self.terrain.get_bind_group_layout(0), &terrain_slots);
-        let ground_slots = slots(&["vs_ground", "fs_ground"]);
-        let ground_group =
-            frame_bindings.group(ctx, "scene_pass ground", &self.ground.get_bind_group_layout(0), &ground_slots);
+        let terrain_layout = self.terrain.get_bind_group_layout(0);
+        let terrain_group = frame_bindings.group(ctx, "scene_pass terrain", &terrain_layout, &self.terrain_group0);
+        let ground_layout = self.ground.get_bind_group_layout(0);
+        let ground_group = frame_bindings.group(ctx, "scene_pass ground", &ground_layout, &self.ground_group0);
         let clear =
             wgpu::Operations { load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT), store: wgpu::StoreOp::Store };
         let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
