@@ -4,14 +4,17 @@
 
 use crate::atmosphere::{OpticalDepthLut, SkyLuts};
 use crate::baselines::brute::Brute;
-use crate::composite::{Composite, OutputTargets};
+use crate::composite::Composite;
 use crate::error::{Error, ParamError, Result};
 use crate::far::{DebugView, Far, FarSetup, SampleStats};
-use crate::gpu::{texture_2d, Context, Readback, Timer};
-use crate::params::gpu::{GpuAtmosphere, GpuFrame};
+use crate::gpu::FrameBindings;
+use crate::gpu::{Context, Readback, Timer};
 use crate::params::{Atmosphere, Scene, Terrain};
 use crate::reference::tonemap::ExposureReading;
-use crate::scene::{FrameSetup, Heightfield, ScenePass, SceneTargets, ShadowMap, TerrainBuffer};
+use crate::resources::uniforms::{GpuAtmosphere, GpuFrame};
+use crate::resources::{OutputTargets, VolumeTargets};
+use crate::scene::{ScenePass, SceneTargets, ShadowMap, ShadowMapPass, TerrainBuffer};
+use crate::world::{FrameSetup, Heightfield};
 
 /// The volumetric method that fills in-scattering and transmittance.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -43,66 +46,6 @@ impl Method {
             value: s.into(),
             allowed: Method::ALL.iter().map(|m| m.name()).collect::<Vec<_>>().join(", "),
         })
-    }
-}
-
-/// The group-0 resources every pass may bind (shaders/common/bindings.wgsl),
-/// in binding order.
-pub struct FrameBindings<'a> {
-    pub atmosphere: &'a wgpu::Buffer,
-    pub frame: &'a wgpu::Buffer,
-    pub optical_depth_lut: &'a wgpu::TextureView,
-    pub shadow_map: &'a wgpu::TextureView,
-    pub terrain_heights: &'a wgpu::Buffer,
-    pub multiple_scattering_lut: &'a wgpu::TextureView,
-    pub sky_irradiance_lut: &'a wgpu::TextureView,
-}
-
-impl FrameBindings<'_> {
-    /// A bind group with exactly the bindings a pipeline's derived layout uses.
-    pub fn group(
-        &self,
-        ctx: &Context,
-        label: &str,
-        layout: &wgpu::BindGroupLayout,
-        bindings: &[u32],
-    ) -> wgpu::BindGroup {
-        let entries: Vec<(u32, wgpu::BindingResource<'_>)> = bindings
-            .iter()
-            .map(|&b| {
-                let resource = match b {
-                    0 => self.atmosphere.as_entire_binding(),
-                    1 => self.frame.as_entire_binding(),
-                    2 => wgpu::BindingResource::TextureView(self.optical_depth_lut),
-                    3 => wgpu::BindingResource::TextureView(self.shadow_map),
-                    4 => self.terrain_heights.as_entire_binding(),
-                    5 => wgpu::BindingResource::TextureView(self.multiple_scattering_lut),
-                    6 => wgpu::BindingResource::TextureView(self.sky_irradiance_lut),
-                    _ => panic!("group 0 has no binding {b}"),
-                };
-                (b, resource)
-            })
-            .collect();
-        crate::gpu::bind_group(&ctx.device, label, layout, &entries)
-    }
-}
-
-/// In-scattered radiance L and transmittance T per pixel.
-pub struct VolumeTargets {
-    pub width: u32,
-    pub height: u32,
-    pub inscatter_view: wgpu::TextureView,
-    pub transmittance_view: wgpu::TextureView,
-}
-
-impl VolumeTargets {
-    fn new(ctx: &Context, width: u32, height: u32) -> Self {
-        let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
-        let make = |label: &str| {
-            texture_2d(&ctx.device, label, (width, height), wgpu::TextureFormat::Rgba32Float, usage)
-                .create_view(&Default::default())
-        };
-        Self { width, height, inscatter_view: make("inscatter"), transmittance_view: make("transmittance") }
     }
 }
 
@@ -176,6 +119,7 @@ pub struct Renderer {
     lut: OpticalDepthLut,
     sky_luts: SkyLuts,
     lut_atmosphere: Option<Atmosphere>,
+    shadow_map_pass: ShadowMapPass,
     scene_pass: ScenePass,
     brute: Brute,
     far: Far,
@@ -184,21 +128,31 @@ pub struct Renderer {
     shadow_map: Option<ShadowMap>,
     targets: Option<((u32, u32), SizedTargets)>,
     timer: Timer,
-    /// Uniforms and far setup of the last frame, for checks that replay it.
-    last: Option<LastFrame>,
+    /// The frame's uniform buffers, written each frame.
+    uniforms: Uniforms,
+    /// Whether the last frame used method volsky (so the far resources and
+    /// the uniforms are its), for checks that replay it; None before one.
+    last_volsky: Option<bool>,
 }
 
-/// The frame's uniform buffers (group 0's first two bindings).
+/// The frame's uniform buffers (group 0's first two bindings), made once.
 struct Uniforms {
     atmosphere: wgpu::Buffer,
     frame: wgpu::Buffer,
 }
 
-struct LastFrame {
-    atmosphere: wgpu::Buffer,
-    frame: wgpu::Buffer,
-    /// Whether the frame used method volsky (so the far resources are its).
-    volsky: bool,
+impl Uniforms {
+    fn new(ctx: &Context) -> Self {
+        Self {
+            atmosphere: ctx.uniform_buffer("atmosphere", &<GpuAtmosphere as bytemuck::Zeroable>::zeroed()),
+            frame: ctx.uniform_buffer("frame", &<GpuFrame as bytemuck::Zeroable>::zeroed()),
+        }
+    }
+
+    fn write(&self, ctx: &Context, atmosphere: &GpuAtmosphere, frame: &GpuFrame) {
+        ctx.queue.write_buffer(&self.atmosphere, 0, bytemuck::bytes_of(atmosphere));
+        ctx.queue.write_buffer(&self.frame, 0, bytemuck::bytes_of(frame));
+    }
 }
 
 impl Renderer {
@@ -208,6 +162,7 @@ impl Renderer {
             lut: OpticalDepthLut::new(ctx),
             sky_luts: SkyLuts::new(ctx),
             lut_atmosphere: None,
+            shadow_map_pass: ShadowMapPass::new(ctx),
             scene_pass: ScenePass::new(ctx),
             brute: Brute::new(ctx),
             far: Far::new(ctx),
@@ -216,7 +171,8 @@ impl Renderer {
             shadow_map: None,
             targets: None,
             timer: Timer::new(ctx, 32),
-            last: None,
+            uniforms: Uniforms::new(ctx),
+            last_volsky: None,
         }
     }
 
@@ -237,14 +193,14 @@ impl Renderer {
     /// Compares, at every march step of the last frame (method volsky), the
     /// min-max tree's visibility with the per-step shadow-map test.
     pub fn check_far_tree(&self) -> Result<crate::far::TreeCheck> {
-        let last = self.last.as_ref().ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
-        if !last.volsky {
+        let volsky = self.last_volsky.ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
+        if !volsky {
             return Err(Error::Gpu("the last frame did not use method volsky".into()));
         }
         let (_, _, terrain) = self.terrain.as_ref().expect("a frame was rendered");
         let bindings = FrameBindings {
-            atmosphere: &last.atmosphere,
-            frame: &last.frame,
+            atmosphere: &self.uniforms.atmosphere,
+            frame: &self.uniforms.frame,
             optical_depth_lut: &self.lut.view,
             shadow_map: &self.shadow_map.as_ref().expect("a frame was rendered").view,
             terrain_heights: &terrain.buffer,
@@ -307,15 +263,11 @@ impl Renderer {
         let setup = FrameSetup::new(scene, &terrain.heightfield);
         let far_setup =
             (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug));
-        let uniforms = Uniforms {
-            atmosphere: self.ctx.uniform_buffer("atmosphere", &GpuAtmosphere::from(&scene.atmosphere)),
-            frame: self.ctx.uniform_buffer("frame", &GpuFrame::from(&setup)),
-        };
-        let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &uniforms);
+        self.uniforms.write(&self.ctx, &GpuAtmosphere::from(&scene.atmosphere), &GpuFrame::from(&setup));
+        let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref());
         let passes = self.timer.read(&self.ctx)?;
         let frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
-        self.last =
-            Some(LastFrame { atmosphere: uniforms.atmosphere, frame: uniforms.frame, volsky: far_setup.is_some() });
+        self.last_volsky = Some(far_setup.is_some());
         Ok(frame)
     }
 
@@ -351,13 +303,13 @@ impl Renderer {
                 scene: SceneTargets::new(ctx, width, height),
                 volume: VolumeTargets::new(ctx, width, height),
                 output: OutputTargets::new(ctx, width, height),
-                hdr_readback: Readback::new(&ctx.device, "hdr readback", width, height, 16),
-                ldr_readback: Readback::new(&ctx.device, "ldr readback", width, height, 4),
+                hdr_readback: Readback::new(ctx, "hdr readback", width, height, 16),
+                ldr_readback: Readback::new(ctx, "ldr readback", width, height, 4),
             };
             self.targets = Some(((width, height), t));
         }
         let (_, _, terrain) = self.terrain.as_ref().expect("terrain was just built");
-        Ok(crate::scene::check_camera_above_ground(scene, &terrain.heightfield)?)
+        Ok(crate::world::check_camera_above_ground(scene, &terrain.heightfield)?)
     }
 
     /// Records the frame's stages in order, each opening its own timer, and
@@ -369,9 +321,18 @@ impl Renderer {
         options: &RenderOptions,
         setup: &FrameSetup,
         far_setup: Option<&FarSetup>,
-        uniforms: &Uniforms,
     ) -> Option<Readback> {
         let ctx = self.ctx.clone();
+        let uniforms = &self.uniforms;
+        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
+        let enc = &mut encoder;
+        self.timer.begin_frame();
+        // 1. Tables, when the atmosphere changed.
+        if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {
+            self.lut.encode(&ctx, enc, &uniforms.atmosphere, self.timer.compute("optical_depth_lut"));
+            self.sky_luts.encode(&ctx, enc, &uniforms.atmosphere, &self.lut.view, Some(&mut self.timer));
+            self.lut_atmosphere = Some(scene.atmosphere.clone());
+        }
         let (_, _, terrain) = self.terrain.as_ref().expect("prepare built the terrain");
         let shadow_map = self.shadow_map.as_ref().expect("prepare built the shadow map");
         let (_, targets) = self.targets.as_ref().expect("prepare built the targets");
@@ -384,20 +345,12 @@ impl Renderer {
             multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
             sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
         };
-        let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
-        let enc = &mut encoder;
-        self.timer.begin_frame();
-        // 1. Tables, when the atmosphere changed.
-        if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {
-            self.lut.encode(&ctx, enc, &uniforms.atmosphere, self.timer.compute("optical_depth_lut"));
-            self.sky_luts.encode(&ctx, enc, &uniforms.atmosphere, &self.lut.view, Some(&mut self.timer));
-            self.lut_atmosphere = Some(scene.atmosphere.clone());
-        }
         // 2. Sun shadow map, and 3. the scene's colour and distance: only the
         // terrain chunks that each view may see are drawn.
         let shadow_ranges = terrain.visible_ranges(&setup.light_from_camera, setup.camera_position);
         let scene_ranges = terrain.visible_ranges(&setup.clip_from_camera, setup.camera_position);
-        shadow_map.encode(&ctx, enc, &uniforms.frame, terrain, &shadow_ranges, self.timer.render("shadow_map"));
+        let timer = self.timer.render("shadow_map");
+        self.shadow_map_pass.encode(&ctx, enc, shadow_map, &bindings, terrain, &shadow_ranges, timer);
         let scissor = setup.ground_scissor(scene.atmosphere.bottom_radius_m);
         let timer = self.timer.render("scene");
         self.scene_pass.encode(&ctx, enc, &bindings, terrain, &scene_ranges, scissor, &targets.scene, timer);
@@ -421,7 +374,7 @@ impl Renderer {
         t.hdr_readback.copy_from(enc, &t.output.hdr, wgpu::TextureAspect::All);
         t.ldr_readback.copy_from(enc, &t.output.ldr, wgpu::TextureAspect::All);
         let shadow_readback = options.read_shadow_map.then(|| {
-            let r = Readback::new(&ctx.device, "shadow_map readback", shadow_map.size, shadow_map.size, 4);
+            let r = Readback::new(&ctx, "shadow_map readback", shadow_map.size, shadow_map.size, 4);
             r.copy_from(enc, &shadow_map.texture, wgpu::TextureAspect::DepthOnly);
             r
         });

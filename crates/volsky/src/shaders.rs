@@ -3,13 +3,13 @@
 //! size and count and injects them as WGSL `const`s in a prelude, so no
 //! literal appears twice.
 
-use crate::atmosphere::{
+use crate::constants;
+use crate::constants::PROBE_OUTPUTS;
+use crate::constants::{
     MULTIPLE_SCATTERING_LUT_HEIGHT, MULTIPLE_SCATTERING_LUT_WIDTH, MULTIPLE_SCATTERING_RINGS,
     MULTIPLE_SCATTERING_STEPS, OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH,
     SKY_IRRADIANCE_LUT_HEIGHT, SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_RINGS, SKY_IRRADIANCE_STEPS,
 };
-use crate::far;
-use crate::probe::PROBE_OUTPUTS;
 use crate::reference::multiple_scattering::{RAYLEIGH_PHASE_L2, SH_L2};
 use crate::reference::tonemap;
 
@@ -71,12 +71,12 @@ pub const ENTRIES: &[(&str, &str)] = &[
 
 /// The f64 constants that CPU twins share with WGSL.
 const FLOAT_CONSTANTS: &[(&str, f64)] = &[
-    ("EPIPOLAR_DENSITY_GAIN", far::epipolar::EPIPOLAR_DENSITY_GAIN),
-    ("EPIPOLE_MIN_W", far::epipolar::EPIPOLE_MIN_W),
-    ("LEAF_MARGIN_TEXELS", far::minmax::LEAF_MARGIN_TEXELS),
-    ("LINE_BACK_TEXELS", far::minmax::LINE_BACK_TEXELS),
-    ("SECTION_POINT_LEAVES", far::minmax::SECTION_POINT_LEAVES),
-    ("FAR_MIN_TRANSMITTANCE", far::march::FAR_MIN_TRANSMITTANCE),
+    ("EPIPOLAR_DENSITY_GAIN", constants::EPIPOLAR_DENSITY_GAIN),
+    ("EPIPOLE_MIN_W", constants::EPIPOLE_MIN_W),
+    ("LEAF_MARGIN_TEXELS", constants::LEAF_MARGIN_TEXELS),
+    ("LINE_BACK_TEXELS", constants::LINE_BACK_TEXELS),
+    ("SECTION_POINT_LEAVES", constants::SECTION_POINT_LEAVES),
+    ("FAR_MIN_TRANSMITTANCE", constants::FAR_MIN_TRANSMITTANCE),
     ("LUMINOUS_EFFICACY_R", tonemap::LUMINOUS_EFFICACY_RGB[0]),
     ("LUMINOUS_EFFICACY_G", tonemap::LUMINOUS_EFFICACY_RGB[1]),
     ("LUMINOUS_EFFICACY_B", tonemap::LUMINOUS_EFFICACY_RGB[2]),
@@ -93,7 +93,7 @@ const FLOAT_CONSTANTS: &[(&str, f64)] = &[
     ("SATURATION_LUMINANCE_FACTOR", tonemap::SATURATION_LUMINANCE_FACTOR),
     ("METER_CALIBRATION_K", tonemap::METER_CALIBRATION_K),
     ("LUMINANCE_FLOOR", tonemap::LUMINANCE_FLOOR),
-    ("SKY_VIEW_HORIZON_MARGIN", far::sky_view::SKY_VIEW_HORIZON_MARGIN),
+    ("SKY_VIEW_HORIZON_MARGIN", constants::SKY_VIEW_HORIZON_MARGIN),
     ("RAYLEIGH_PHASE_L2", RAYLEIGH_PHASE_L2),
     ("SH_L2_Z", SH_L2[0]),
     ("SH_L2_XZ", SH_L2[1]),
@@ -116,33 +116,33 @@ fn prelude() -> String {
         ("SKY_IRRADIANCE_STEPS", SKY_IRRADIANCE_STEPS),
         ("WORKGROUP_SIZE_X", WORKGROUP_SIZE.0),
         ("WORKGROUP_SIZE_Y", WORKGROUP_SIZE.1),
-        ("EXPOSURE_WORKGROUP_SIZE", crate::composite::EXPOSURE_WORKGROUP_SIZE),
+        ("EXPOSURE_WORKGROUP_SIZE", crate::constants::EXPOSURE_WORKGROUP_SIZE),
         ("PROBE_OUTPUTS", PROBE_OUTPUTS as u32),
-        ("PROBE_WORKGROUP_SIZE", crate::probe::PROBE_WORKGROUP_SIZE),
+        ("PROBE_WORKGROUP_SIZE", crate::constants::PROBE_WORKGROUP_SIZE),
         ("MAX_SAMPLES_PER_SLICE", crate::params::MAX_SAMPLES_PER_SLICE),
-        ("REFINE_WORKGROUP_SIZE", far::REFINE_WORKGROUP_SIZE),
-        ("MINMAX_WORKGROUP_SIZE", far::MINMAX_WORKGROUP_SIZE),
-        ("MARCH_WORKGROUP_SIZE", far::MARCH_WORKGROUP_SIZE),
-        ("SLICE_ENDS_WORKGROUP_SIZE", far::SLICE_ENDS_WORKGROUP_SIZE),
-        ("LEAF_BOX_TEXELS", far::LEAF_BOX_TEXELS),
-        ("MAX_WORKGROUPS_PER_DIMENSION", far::MAX_WORKGROUPS_PER_DIMENSION),
-        ("MAX_TREE_LEAVES_PER_THREAD", far::MAX_TREE_LEAVES / far::MINMAX_WORKGROUP_SIZE),
-        ("FAR_COUNTERS", far::FAR_COUNTERS),
-        ("COUNTER_RAY_MARCHED", far::Counter::RayMarched as u32),
-        ("COUNTER_INTERPOLATED", far::Counter::Interpolated as u32),
-        ("COUNTER_FALLBACK_PIXELS", far::Counter::FallbackPixels as u32),
-        ("COUNTER_TREE_NODES_VISITED", far::Counter::TreeNodesVisited as u32),
-        ("COUNTER_SHADOW_MAP_FETCHES", far::Counter::ShadowMapFetches as u32),
-        ("COUNTER_MARCH_BASE", far::Counter::MarchBase as u32),
-        ("COUNTER_NEXT_MARCH_BASE", far::Counter::NextMarchBase as u32),
-        ("COUNTER_TREE_BUILD_FETCHES", far::Counter::TreeBuildFetches as u32),
-        ("COUNTER_FALLBACK_FETCHES", far::Counter::FallbackFetches as u32),
-        ("COUNTER_FALLBACK_TREE_NODES", far::Counter::FallbackTreeNodes as u32),
-        ("COUNTER_SKY_VIEW_SAMPLES", far::Counter::SkyViewSamples as u32),
-        ("COUNTER_SKY_VIEW_PIXELS", far::Counter::SkyViewPixels as u32),
-        ("SKY_VIEW_LUT_WIDTH", far::sky_view::SKY_VIEW_LUT_WIDTH),
-        ("SKY_VIEW_LUT_HEIGHT", far::sky_view::SKY_VIEW_LUT_HEIGHT),
-        ("SKY_VIEW_STEPS", far::sky_view::SKY_VIEW_STEPS),
+        ("REFINE_WORKGROUP_SIZE", constants::REFINE_WORKGROUP_SIZE),
+        ("MINMAX_WORKGROUP_SIZE", constants::MINMAX_WORKGROUP_SIZE),
+        ("MARCH_WORKGROUP_SIZE", constants::MARCH_WORKGROUP_SIZE),
+        ("SLICE_ENDS_WORKGROUP_SIZE", constants::SLICE_ENDS_WORKGROUP_SIZE),
+        ("LEAF_BOX_TEXELS", constants::LEAF_BOX_TEXELS),
+        ("MAX_WORKGROUPS_PER_DIMENSION", constants::MAX_WORKGROUPS_PER_DIMENSION),
+        ("MAX_TREE_LEAVES_PER_THREAD", constants::MAX_TREE_LEAVES / constants::MINMAX_WORKGROUP_SIZE),
+        ("FAR_COUNTERS", constants::FAR_COUNTERS),
+        ("COUNTER_RAY_MARCHED", constants::Counter::RayMarched as u32),
+        ("COUNTER_INTERPOLATED", constants::Counter::Interpolated as u32),
+        ("COUNTER_FALLBACK_PIXELS", constants::Counter::FallbackPixels as u32),
+        ("COUNTER_TREE_NODES_VISITED", constants::Counter::TreeNodesVisited as u32),
+        ("COUNTER_SHADOW_MAP_FETCHES", constants::Counter::ShadowMapFetches as u32),
+        ("COUNTER_MARCH_BASE", constants::Counter::MarchBase as u32),
+        ("COUNTER_NEXT_MARCH_BASE", constants::Counter::NextMarchBase as u32),
+        ("COUNTER_TREE_BUILD_FETCHES", constants::Counter::TreeBuildFetches as u32),
+        ("COUNTER_FALLBACK_FETCHES", constants::Counter::FallbackFetches as u32),
+        ("COUNTER_FALLBACK_TREE_NODES", constants::Counter::FallbackTreeNodes as u32),
+        ("COUNTER_SKY_VIEW_SAMPLES", constants::Counter::SkyViewSamples as u32),
+        ("COUNTER_SKY_VIEW_PIXELS", constants::Counter::SkyViewPixels as u32),
+        ("SKY_VIEW_LUT_WIDTH", constants::SKY_VIEW_LUT_WIDTH),
+        ("SKY_VIEW_LUT_HEIGHT", constants::SKY_VIEW_LUT_HEIGHT),
+        ("SKY_VIEW_STEPS", constants::SKY_VIEW_STEPS),
     ];
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {
@@ -201,6 +201,17 @@ pub fn module(device: &wgpu::Device, label: &str) -> wgpu::ShaderModule {
 
 #[cfg(test)]
 pub(crate) use tests::assert_layout;
+
+/// (field name, byte offset) of each named field of a `#[repr(C)]` struct,
+/// for `assert_layout`: `field_offsets!(GpuFar; epipole, screen_size)`.
+#[cfg(test)]
+macro_rules! field_offsets {
+    ($t:ty; $($f:ident),* $(,)?) => {
+        &[$((stringify!($f), std::mem::offset_of!($t, $f))),*]
+    };
+}
+#[cfg(test)]
+pub(crate) use field_offsets;
 
 #[cfg(test)]
 mod tests {

@@ -276,6 +276,62 @@ pub fn failures(results: &[ViewResult], goals: &Goals) -> Vec<String> {
     out
 }
 
+/// A whole sweep: its settings, each view's result and the summary, as
+/// `volsky sweep --json` writes it.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct SweepReport {
+    pub adapter: String,
+    pub seed: u64,
+    pub width: u32,
+    pub height: u32,
+    pub reference_steps: u32,
+    pub brute_steps: u32,
+    pub median_volsky_flip_mean: f64,
+    pub median_brute_flip_mean: f64,
+    pub worst_volsky_flip_mean: f64,
+    /// The goals (`Goals::default`) that views missed; empty when all met.
+    pub failures: Vec<String>,
+    pub views: Vec<ViewResult>,
+}
+
+/// The random views of `config` on `base`, each checked (ranges, camera
+/// above the terrain) before any GPU work.
+pub fn views(base: &Scene, config: &SweepConfig) -> Result<Vec<View>> {
+    let views = random_views(config.views, config.seed, base.terrain.size_m, base.atmosphere.bottom_radius_m);
+    for v in &views {
+        let mut s = v.apply(base);
+        s.output.width = config.width;
+        s.output.height = config.height;
+        crate::world::check_scene(&s)?;
+    }
+    Ok(views)
+}
+
+/// Runs the sweep (`run`) and summarises it.
+pub fn report(
+    renderer: &mut Renderer,
+    base: &Scene,
+    config: &SweepConfig,
+    views: &[View],
+    progress: impl FnMut(&ViewResult),
+) -> Result<SweepReport> {
+    let results = run(renderer, base, config, views, progress)?;
+    let (median, brute_median) = medians(&results);
+    Ok(SweepReport {
+        adapter: renderer.context().adapter_name(),
+        seed: config.seed,
+        width: config.width,
+        height: config.height,
+        reference_steps: config.reference_steps,
+        brute_steps: config.comparison_steps,
+        median_volsky_flip_mean: median,
+        median_brute_flip_mean: brute_median,
+        worst_volsky_flip_mean: results.iter().map(|r| r.volsky.mean).fold(0.0, f64::max),
+        failures: failures(&results, &Goals::default()),
+        views: results,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

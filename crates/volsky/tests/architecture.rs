@@ -1,11 +1,9 @@
 //! The crate's module layers, read from its `crate::` paths.
 //!
 //! A module may use modules in its own layer or below; two modules may not
-//! use each other. The layers are declared once, here. The structure issue
-//! asks for no exceptions; until its restructuring lands, KNOWN_DEBT lists
-//! the imports that break the rule today. The test fails on any other
-//! (a new upward or mutual import) and on a listed one that is gone (so the
-//! list only shrinks, and ends empty).
+//! use each other. The layers are declared once, here, and there are no
+//! exceptions: shared types live below the stages that share them
+//! (`world`, `resources`, `constants`).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -13,41 +11,15 @@ use std::path::Path;
 /// Top-level modules of `crates/volsky/src`, lowest layer first.
 const LAYERS: &[&[&str]] = &[
     &["error", "rng"],
-    &["params"],
-    &["gpu", "shaders"],
-    &["atmosphere", "scene", "reference"],
+    &["params", "constants"],
+    &["world"],
+    &["reference"],
+    &["gpu", "shaders", "resources"],
+    &["atmosphere", "scene"],
     &["far", "baselines", "probe"],
     &["composite"],
     &["frame"],
     &["bench", "sweep"],
-];
-
-/// Imports that break the layering today (importer, imported), each to be
-/// removed by the restructuring: stages take FrameBindings and
-/// VolumeTargets from frame, params/gpu.rs builds uniforms from stage
-/// types, shaders.rs reads the stages' constants, and reference and
-/// params use each other.
-const KNOWN_DEBT: &[(&str, &str)] = &[
-    ("baselines", "frame"),
-    ("composite", "frame"),
-    ("far", "composite"),
-    ("far", "frame"),
-    ("far", "params"),
-    ("frame", "baselines"),
-    ("frame", "composite"),
-    ("frame", "far"),
-    ("frame", "scene"),
-    ("params", "far"),
-    ("params", "reference"),
-    ("params", "scene"),
-    ("reference", "params"),
-    ("scene", "frame"),
-    ("scene", "params"),
-    ("shaders", "atmosphere"),
-    ("shaders", "composite"),
-    ("shaders", "far"),
-    ("shaders", "probe"),
-    ("shaders", "reference"),
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
@@ -103,14 +75,9 @@ fn modules_import_only_their_own_layer_and_below() {
             violations.insert((from.as_str(), to.as_str()));
         }
     }
-    let known: BTreeSet<(&str, &str)> = KNOWN_DEBT.iter().copied().collect();
-    let new: Vec<_> = violations
-        .difference(&known)
-        .map(|(a, b)| format!("{a} -> {b} in {:?}", edges[&(a.to_string(), b.to_string())]))
-        .collect();
-    assert!(new.is_empty(), "imports that break the layers (upward or mutual):\n{}", new.join("\n"));
-    let gone: Vec<_> = known.difference(&violations).collect();
-    assert!(gone.is_empty(), "fixed, so remove from KNOWN_DEBT: {gone:?}");
+    let found: Vec<_> =
+        violations.iter().map(|(a, b)| format!("{a} -> {b} in {:?}", edges[&(a.to_string(), b.to_string())])).collect();
+    assert!(found.is_empty(), "imports that break the layers (upward or mutual):\n{}", found.join("\n"));
 }
 
 /// The scan sees imports at all: frame uses far, and far uses gpu.
@@ -131,4 +98,50 @@ fn the_frame_function_stays_short() {
     let end = text[start..].find("\n    }\n").expect("render ends") + start;
     let lines = text[start..end].lines().count() + 1;
     assert!(lines <= 60, "Renderer::render is {lines} lines");
+}
+
+/// Every buffer, texture and bind group is created through `gpu::Context`,
+/// whose counts the allocation test (tests/gpu.rs,
+/// frames_after_warm_up_create_nothing) reads: no `X.create_buffer(`,
+/// `create_buffer_init`, `create_texture` or `create_bind_group` on anything
+/// but a `ctx` outside gpu/mod.rs, and no wgpu `DeviceExt`.
+#[test]
+fn resources_are_created_through_the_context() {
+    let src = Path::new(env!("CARGO_MANIFEST_DIR")).join("src");
+    let mut files = Vec::new();
+    rust_files(&src, &mut files);
+    let mut found = Vec::new();
+    for file in files {
+        let rel = file.strip_prefix(&src).unwrap().display().to_string();
+        if rel == "gpu/mod.rs" {
+            continue;
+        }
+        let text = std::fs::read_to_string(&file).unwrap();
+        if text.contains("DeviceExt") {
+            found.push(format!("{rel}: DeviceExt"));
+        }
+        for (i, _) in text.match_indices(".create_") {
+            let call: String = text[i + 8..].chars().take_while(|c| c.is_ascii_lowercase() || *c == '_').collect();
+            if !["buffer", "buffer_init", "texture", "bind_group"].contains(&call.as_str()) {
+                continue;
+            }
+            let reversed: String =
+                text[..i].chars().rev().take_while(|c| c.is_ascii_alphanumeric() || *c == '_').collect();
+            let receiver: String = reversed.chars().rev().collect();
+            if receiver != "ctx" {
+                found.push(format!("{rel}: {receiver}.create_{call}"));
+            }
+        }
+    }
+    assert!(found.is_empty(), "created outside gpu::Context's counted methods:\n{}", found.join("\n"));
+}
+
+/// The CLI parses flags and prints: its main.rs stays at most 350 lines
+/// (each command's flags and printing live in a module of their own, and
+/// what they compute in the library).
+#[test]
+fn the_cli_main_stays_short() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../volsky-cli/src/main.rs");
+    let lines = std::fs::read_to_string(&path).unwrap().lines().count();
+    assert!(lines <= 350, "volsky-cli/src/main.rs is {lines} lines");
 }

@@ -13,7 +13,7 @@ use volsky::reference::math::safe_sqrt;
 use volsky::reference::multiple_scattering::AtmosphereTables;
 use volsky::reference::render::{render as reference_render, Visibility};
 use volsky::reference::shadow::ShadowMapData;
-use volsky::scene::Heightfield;
+use volsky::world::Heightfield;
 use volsky::{Context, Frame, Method, RenderOptions, Renderer};
 
 fn gpu() -> Option<Context> {
@@ -412,7 +412,7 @@ fn pictures_have_the_expected_look() {
         let seg = volsky::reference::ray::get_ray_segment(&sunset.atmosphere, f.setup.planet_center, DVec3::ZERO, dir);
         dir.z > 0.01
             && !seg.hits_ground
-            && hf.intersect_ray(f.setup.camera_position, dir, volsky::scene::CAMERA_NEAR_M, f64::INFINITY).is_none()
+            && hf.intersect_ray(f.setup.camera_position, dir, volsky::world::CAMERA_NEAR_M, f64::INFINITY).is_none()
     });
     let p = pixel(&f, 20, horizon_row.expect("a sky row"));
     assert!(p[0] > p[1] && p[1] > p[2], "sunset horizon is red-orange: {p:?}");
@@ -987,4 +987,39 @@ fn sky_view_table_serves_the_sky_at_the_marched_quality() {
         let s = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap().stats.samples.unwrap();
         assert_eq!((s.sky_view_pixels, s.sky_view_samples, s.sky_view_texels), (0, 0, 0), "{name}");
     }
+}
+
+/// After warm-up, a frame at an unchanged size creates no buffers, textures
+/// or bind groups: every pass keeps its bind groups, and the uniforms are
+/// written into buffers made once. Counted through the context, over new
+/// views and suns, both methods, a debug view and a new atmosphere (which
+/// rebuilds the tables). A new size then does create (so the count sees).
+#[test]
+fn frames_after_warm_up_create_nothing() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scene = small_scene(160, 90);
+    let plain = RenderOptions::default();
+    let debug = RenderOptions { debug: volsky::far::DebugView::Epipolar, ..Default::default() };
+    for (method, options) in [(Method::Volsky, &plain), (Method::Brute, &plain), (Method::Volsky, &debug)] {
+        renderer.render(&scene, method, options).unwrap();
+    }
+    let warm = ctx.allocations();
+    for (yaw, sun) in [(40.0, 20.0), (200.0, 3.0), (300.0, 60.0)] {
+        scene.camera.yaw_deg = yaw;
+        scene.sun.elevation_deg = sun;
+        for (method, options) in [(Method::Volsky, &plain), (Method::Brute, &plain), (Method::Volsky, &debug)] {
+            let frame = renderer.render(&scene, method, options).unwrap();
+            assert!(frame.hdr.iter().all(|v| v.is_finite()));
+            assert_eq!(ctx.allocations(), warm, "{} at yaw {yaw}, sun {sun} created resources", method.name());
+        }
+    }
+    scene.atmosphere.mie_scattering = scene.atmosphere.mie_scattering.map(|m| m * 2.0);
+    scene.atmosphere.mie_extinction = scene.atmosphere.mie_extinction.map(|m| m * 2.0);
+    renderer.render(&scene, Method::Volsky, &plain).unwrap();
+    assert_eq!(ctx.allocations(), warm, "a new atmosphere created resources");
+    scene.output.width = 200;
+    renderer.render(&scene, Method::Volsky, &plain).unwrap();
+    let resized = ctx.allocations();
+    assert!(resized.textures > warm.textures && resized.bind_groups > warm.bind_groups, "{resized:?} vs {warm:?}");
 }

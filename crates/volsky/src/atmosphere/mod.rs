@@ -4,15 +4,15 @@
 //! shaders/common/atmosphere.wgsl and multiple_scattering.wgsl with their f64
 //! twins in reference::atmosphere and reference::multiple_scattering.
 
-use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Context};
-use crate::params::gpu::GpuAtmosphere;
+pub use crate::constants::{
+    MULTIPLE_SCATTERING_LUT_HEIGHT, MULTIPLE_SCATTERING_LUT_TILES, MULTIPLE_SCATTERING_LUT_WIDTH,
+    MULTIPLE_SCATTERING_RINGS, MULTIPLE_SCATTERING_STEPS, OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS,
+    OPTICAL_DEPTH_LUT_WIDTH, SKY_IRRADIANCE_LUT_HEIGHT, SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_RINGS,
+    SKY_IRRADIANCE_STEPS,
+};
+use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Cached, Context};
+use crate::resources::uniforms::GpuAtmosphere;
 
-/// Texels along x_mu (the view direction) of the optical depth table.
-pub const OPTICAL_DEPTH_LUT_WIDTH: u32 = 512;
-/// Texels along x_r (the altitude) of the optical depth table.
-pub const OPTICAL_DEPTH_LUT_HEIGHT: u32 = 128;
-/// Trapezoidal intervals per texel when the table is built.
-pub const OPTICAL_DEPTH_LUT_STEPS: u32 = 500;
 pub const OPTICAL_DEPTH_LUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
 
 /// The table T[h, cos phi]: per texel, the Rayleigh, Mie and ozone column
@@ -20,6 +20,7 @@ pub const OPTICAL_DEPTH_LUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R
 /// only when the atmosphere changes.
 pub struct OpticalDepthLut {
     pipeline: wgpu::ComputePipeline,
+    group: Cached<wgpu::BindGroup>,
     pub texture: wgpu::Texture,
     pub view: wgpu::TextureView,
 }
@@ -27,34 +28,56 @@ pub struct OpticalDepthLut {
 impl OpticalDepthLut {
     pub fn new(ctx: &Context) -> Self {
         let texture = texture_2d(
-            &ctx.device,
+            ctx,
             "optical_depth_lut",
             (OPTICAL_DEPTH_LUT_WIDTH, OPTICAL_DEPTH_LUT_HEIGHT),
             OPTICAL_DEPTH_LUT_FORMAT,
             wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
         );
         let view = texture.create_view(&Default::default());
-        Self { pipeline: compute_pipeline(&ctx.device, "optical_depth_lut"), texture, view }
+        Self { pipeline: compute_pipeline(&ctx.device, "optical_depth_lut"), group: Cached::default(), texture, view }
     }
 
-    /// Records the pass that fills the table for `atmosphere`.
+    /// Records the pass that fills the table for `atmosphere` (the
+    /// renderer's uniform, so the bind group is kept between rebuilds).
     pub fn encode(
-        &self,
+        &mut self,
         ctx: &Context,
         encoder: &mut wgpu::CommandEncoder,
         atmosphere: &wgpu::Buffer,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        let group = bind_group(
-            &ctx.device,
+        let (pipeline, view) = (&self.pipeline, &self.view);
+        // The table's own view is the struct's for its life: the key is the uniform.
+        let key = [(0, atmosphere.as_entire_binding())];
+        let group = self.group.get(&[&key], || Self::bind(ctx, pipeline, view, atmosphere));
+        Self::record(pipeline, encoder, group, timestamp_writes);
+    }
+
+    fn bind(
+        ctx: &Context,
+        pipeline: &wgpu::ComputePipeline,
+        view: &wgpu::TextureView,
+        atmosphere: &wgpu::Buffer,
+    ) -> wgpu::BindGroup {
+        bind_group(
+            ctx,
             "optical_depth_lut",
-            &self.pipeline.get_bind_group_layout(0),
-            &[(0, atmosphere.as_entire_binding()), (1, wgpu::BindingResource::TextureView(&self.view))],
-        );
+            &pipeline.get_bind_group_layout(0),
+            &[(0, atmosphere.as_entire_binding()), (1, wgpu::BindingResource::TextureView(view))],
+        )
+    }
+
+    fn record(
+        pipeline: &wgpu::ComputePipeline,
+        encoder: &mut wgpu::CommandEncoder,
+        group: &wgpu::BindGroup,
+        timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
+    ) {
         let mut pass = encoder
             .begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("optical_depth_lut"), timestamp_writes });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, &group, &[]);
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, group, &[]);
         let (x, y) = workgroups(OPTICAL_DEPTH_LUT_WIDTH, OPTICAL_DEPTH_LUT_HEIGHT);
         pass.dispatch_workgroups(x, y, 1);
     }
@@ -64,9 +87,10 @@ impl OpticalDepthLut {
     pub fn build_and_read(&self, ctx: &Context, atmosphere: &GpuAtmosphere) -> crate::Result<Vec<[f32; 4]>> {
         let buffer = ctx.uniform_buffer("atmosphere", atmosphere);
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
-        self.encode(ctx, &mut encoder, &buffer, None);
+        let group = Self::bind(ctx, &self.pipeline, &self.view, &buffer);
+        Self::record(&self.pipeline, &mut encoder, &group, None);
         let readback = crate::gpu::Readback::new(
-            &ctx.device,
+            ctx,
             "optical_depth_lut readback",
             OPTICAL_DEPTH_LUT_WIDTH,
             OPTICAL_DEPTH_LUT_HEIGHT,
@@ -79,27 +103,6 @@ impl OpticalDepthLut {
     }
 }
 
-/// Texels along mu_s (cos of the sun's zenith) of the multiple-scattering table.
-pub const MULTIPLE_SCATTERING_LUT_WIDTH: u32 = 64;
-/// Texels along the altitude of the multiple-scattering table.
-pub const MULTIPLE_SCATTERING_LUT_HEIGHT: u32 = 32;
-/// rgba tiles per multiple-scattering texel, side by side along x in its
-/// texture (reference::multiple_scattering::MultipleScatteringTexel).
-pub const MULTIPLE_SCATTERING_LUT_TILES: u32 = 3;
-/// Rings of equal solid angle (and azimuths per ring) over which each
-/// multiple-scattering texel integrates.
-pub const MULTIPLE_SCATTERING_RINGS: u32 = 16;
-/// Midpoint steps along each of those rays (Hillaire 2020 uses 20).
-pub const MULTIPLE_SCATTERING_STEPS: u32 = 20;
-/// Texels along mu_s of the sky irradiance table (Bruneton 2017's 64 x 16).
-pub const SKY_IRRADIANCE_LUT_WIDTH: u32 = 64;
-/// Texels along the altitude of the sky irradiance table.
-pub const SKY_IRRADIANCE_LUT_HEIGHT: u32 = 16;
-/// Rings (and azimuths per ring) of the upper hemisphere per irradiance texel.
-pub const SKY_IRRADIANCE_RINGS: u32 = 8;
-/// Midpoint steps along each sky ray of the irradiance table.
-pub const SKY_IRRADIANCE_STEPS: u32 = 24;
-
 /// Texels read back from a table: [r, g, b, a] each, row-major.
 pub type Texels = Vec<[f32; 4]>;
 
@@ -111,6 +114,8 @@ pub type Texels = Vec<[f32; 4]>;
 pub struct SkyLuts {
     multiple_scattering_pipeline: wgpu::ComputePipeline,
     sky_irradiance_pipeline: wgpu::ComputePipeline,
+    /// The two passes' bind groups, kept between rebuilds.
+    groups: Cached<(wgpu::BindGroup, wgpu::BindGroup)>,
     pub multiple_scattering: wgpu::Texture,
     pub multiple_scattering_view: wgpu::TextureView,
     pub sky_irradiance: wgpu::Texture,
@@ -122,14 +127,14 @@ impl SkyLuts {
         let usage =
             wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC;
         let multiple_scattering = texture_2d(
-            &ctx.device,
+            ctx,
             "multiple_scattering_lut",
             (MULTIPLE_SCATTERING_LUT_WIDTH * MULTIPLE_SCATTERING_LUT_TILES, MULTIPLE_SCATTERING_LUT_HEIGHT),
             OPTICAL_DEPTH_LUT_FORMAT,
             usage,
         );
         let sky_irradiance = texture_2d(
-            &ctx.device,
+            ctx,
             "sky_irradiance_lut",
             (SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_LUT_HEIGHT),
             OPTICAL_DEPTH_LUT_FORMAT,
@@ -138,6 +143,7 @@ impl SkyLuts {
         Self {
             multiple_scattering_pipeline: compute_pipeline(&ctx.device, "multiple_scattering_lut"),
             sky_irradiance_pipeline: compute_pipeline(&ctx.device, "sky_irradiance_lut"),
+            groups: Cached::default(),
             multiple_scattering_view: multiple_scattering.create_view(&Default::default()),
             sky_irradiance_view: sky_irradiance.create_view(&Default::default()),
             multiple_scattering,
@@ -148,7 +154,7 @@ impl SkyLuts {
     /// Records both passes for `atmosphere`, after the optical depth
     /// table's, timed by `timer` where there is one.
     pub fn encode(
-        &self,
+        &mut self,
         ctx: &Context,
         encoder: &mut wgpu::CommandEncoder,
         atmosphere: &wgpu::Buffer,
@@ -156,35 +162,50 @@ impl SkyLuts {
         mut timer: Option<&mut crate::gpu::Timer>,
     ) {
         let tv = wgpu::BindingResource::TextureView;
-        let mut pass = |label: &'static str,
-                        pipeline: &wgpu::ComputePipeline,
-                        entries: &[(u32, wgpu::BindingResource<'_>)],
-                        (w, h)| {
-            let group = bind_group(&ctx.device, label, &pipeline.get_bind_group_layout(0), entries);
+        let (ms_pipeline, irradiance_pipeline) = (&self.multiple_scattering_pipeline, &self.sky_irradiance_pipeline);
+        let (ms_view, irradiance_view) = (&self.multiple_scattering_view, &self.sky_irradiance_view);
+        // The tables' own views are the struct's for its life: the key is the inputs.
+        let key = [(0, atmosphere.as_entire_binding()), (1, tv(optical_depth))];
+        let (ms_group, irradiance_group) = self.groups.get(&[&key], || {
+            let ms = bind_group(
+                ctx,
+                "multiple_scattering_lut",
+                &ms_pipeline.get_bind_group_layout(0),
+                &[(0, atmosphere.as_entire_binding()), (1, tv(optical_depth)), (2, tv(ms_view))],
+            );
+            let irradiance = bind_group(
+                ctx,
+                "sky_irradiance_lut",
+                &irradiance_pipeline.get_bind_group_layout(0),
+                &[
+                    (0, atmosphere.as_entire_binding()),
+                    (1, tv(optical_depth)),
+                    (2, tv(ms_view)),
+                    (3, tv(irradiance_view)),
+                ],
+            );
+            (ms, irradiance)
+        });
+        let mut pass = |label: &'static str, pipeline: &wgpu::ComputePipeline, group: &wgpu::BindGroup, (w, h)| {
             let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
                 label: Some(label),
                 timestamp_writes: timer.as_mut().and_then(|t| t.compute(label)),
             });
             pass.set_pipeline(pipeline);
-            pass.set_bind_group(0, &group, &[]);
+            pass.set_bind_group(0, group, &[]);
             let (x, y) = workgroups(w, h);
             pass.dispatch_workgroups(x, y, 1);
         };
         pass(
             "multiple_scattering_lut",
-            &self.multiple_scattering_pipeline,
-            &[(0, atmosphere.as_entire_binding()), (1, tv(optical_depth)), (2, tv(&self.multiple_scattering_view))],
+            ms_pipeline,
+            ms_group,
             (MULTIPLE_SCATTERING_LUT_WIDTH, MULTIPLE_SCATTERING_LUT_HEIGHT),
         );
         pass(
             "sky_irradiance_lut",
-            &self.sky_irradiance_pipeline,
-            &[
-                (0, atmosphere.as_entire_binding()),
-                (1, tv(optical_depth)),
-                (2, tv(&self.multiple_scattering_view)),
-                (3, tv(&self.sky_irradiance_view)),
-            ],
+            irradiance_pipeline,
+            irradiance_group,
             (SKY_IRRADIANCE_LUT_WIDTH, SKY_IRRADIANCE_LUT_HEIGHT),
         );
     }
@@ -194,7 +215,7 @@ impl SkyLuts {
     /// sky irradiance, [r, g, b, 0]), for tests and the CPU twin.
     pub fn read(&self, ctx: &Context) -> crate::Result<(Texels, Texels)> {
         let read = |texture: &wgpu::Texture, label: &str, w: u32, h: u32| -> crate::Result<Texels> {
-            let readback = crate::gpu::Readback::new(&ctx.device, label, w, h, 16);
+            let readback = crate::gpu::Readback::new(ctx, label, w, h, 16);
             let mut encoder = ctx.device.create_command_encoder(&Default::default());
             readback.copy_from(&mut encoder, texture, wgpu::TextureAspect::All);
             ctx.queue.submit([encoder.finish()]);

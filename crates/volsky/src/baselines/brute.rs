@@ -1,8 +1,19 @@
 //! Brute-force volumetric light: every pixel marches `quality.steps` equal
 //! steps from the camera to the scene surface or out of the atmosphere.
 
-use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{workgroups, Context, FramePipeline, Readback};
+use crate::gpu::pass::pass_group;
+use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Readback};
+use crate::resources::VolumeTargets;
+
+pass_group!(
+    /// Group 1 of brute.wgsl.
+    BruteGroup for "brute" {
+        0 scene_distance: view,
+        1 inscatter: view,
+        2 transmittance: view,
+        3 workgroup_fetches: buffer,
+    }
+);
 
 /// The per-workgroup fetch counts of one frame size, and their readback.
 struct Counts {
@@ -12,13 +23,13 @@ struct Counts {
 }
 
 pub struct Brute {
-    pipeline: FramePipeline,
+    pass: ComputePass,
     counts: Option<Counts>,
 }
 
 impl Brute {
     pub fn new(ctx: &Context) -> Self {
-        Self { pipeline: FramePipeline::new(&ctx.device, "brute"), counts: None }
+        Self { pass: ComputePass::new(ctx, "brute"), counts: None }
     }
 
     pub fn encode(
@@ -35,41 +46,22 @@ impl Brute {
             let size = (x * y * 4) as u64;
             self.counts = Some(Counts {
                 workgroups: (x, y),
-                buffer: ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                    label: Some("brute workgroup_fetches"),
+                buffer: ctx.create_buffer(
+                    "brute workgroup_fetches",
                     size,
-                    usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                    mapped_at_creation: false,
-                }),
-                readback: Readback::new_buffer(&ctx.device, "brute workgroup_fetches readback", size),
+                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
+                ),
+                readback: Readback::new_buffer(ctx, "brute workgroup_fetches readback", size),
             });
         }
         let counts = self.counts.as_ref().expect("counts were just made");
-        let frame_group = frame_bindings.group(
-            ctx,
-            "brute frame",
-            &self.pipeline.pipeline.get_bind_group_layout(0),
-            &self.pipeline.group0,
-        );
-        let group = crate::gpu::bind_group(
-            &ctx.device,
-            "brute",
-            &self.pipeline.pipeline.get_bind_group_layout(1),
-            &[
-                (0, wgpu::BindingResource::TextureView(scene_distance)),
-                (1, wgpu::BindingResource::TextureView(&volume.inscatter_view)),
-                (2, wgpu::BindingResource::TextureView(&volume.transmittance_view)),
-                (3, counts.buffer.as_entire_binding()),
-            ],
-        );
-        {
-            let mut pass =
-                encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("brute"), timestamp_writes });
-            pass.set_pipeline(&self.pipeline.pipeline);
-            pass.set_bind_group(0, &frame_group, &[]);
-            pass.set_bind_group(1, &group, &[]);
-            pass.dispatch_workgroups(x, y, 1);
-        }
+        let group = BruteGroup {
+            scene_distance,
+            inscatter: &volume.inscatter_view,
+            transmittance: &volume.transmittance_view,
+            workgroup_fetches: &counts.buffer,
+        };
+        self.pass.encode(ctx, encoder, frame_bindings, &group, Dispatch::Direct(x, y), timestamp_writes);
         counts.readback.copy_buffer(encoder, &counts.buffer);
     }
 
@@ -79,5 +71,13 @@ impl Brute {
         let counts = self.counts.as_ref().expect("a frame was encoded");
         let bytes = ctx.read_buffer(&counts.readback.buffer)?;
         Ok(bytemuck::cast_slice::<u8, u32>(&bytes).iter().map(|&c| c as u64).sum())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_group_names_its_shaders_globals() {
+        crate::gpu::pass::check_group::<super::BruteGroup>();
     }
 }

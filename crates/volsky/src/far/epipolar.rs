@@ -10,12 +10,8 @@
 //! they project onto one line of the orthographic shadow map (the basis of
 //! the per-slice 1D min-max tree).
 
+pub use crate::constants::{EPIPOLAR_DENSITY_GAIN, EPIPOLE_MIN_W};
 use glam::{DMat4, DVec2, DVec3};
-
-/// Gain `a` of the sample distribution u = x (1 - a + a x): samples are
-/// (1 - a) times the uniform spacing apart at the epipole and (1 + a) times
-/// at the far end. WGSL gets it from the shader prelude.
-pub const EPIPOLAR_DENSITY_GAIN: f64 = 0.5;
 
 /// Per-frame epipolar setup (tier 3 twin: GpuFar).
 #[derive(Debug, Clone, Copy)]
@@ -58,10 +54,6 @@ impl Epipolar {
         (self.epipole.z > EPIPOLE_MIN_W).then(|| self.epipole.truncate() / self.epipole.z)
     }
 }
-
-/// Below this w the epipole counts as infinitely far (it would lie more than
-/// about 1e30 pixels away).
-pub const EPIPOLE_MIN_W: f64 = 1e-30;
 
 /// Direction of the epipolar line through pixel `q`, pointing away from the
 /// epipole: q w - (x w, y w), which is (q - epipole) w for a finite epipole
@@ -195,7 +187,7 @@ pub fn pixel_sample_coordinate(e: &Epipolar, ends: &SliceEnds, pixel: DVec2) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::{camera_basis, perspective_infinite_reverse};
+    use crate::world::{camera_basis, perspective_infinite_reverse};
     use glam::DVec4;
 
     fn clip_from_camera(yaw: f64, pitch: f64, fov: f64, aspect: f64) -> DMat4 {
@@ -232,7 +224,7 @@ mod tests {
         let cam = clip_from_camera(0.0, 0.0, 60.0, aspect);
         let half_v = 30f64.to_radians();
         let half_h = (half_v.tan() * aspect).atan();
-        let dir = |az: f64, el: f64| crate::scene::sun_direction(el.to_degrees(), az.to_degrees());
+        let dir = |az: f64, el: f64| crate::world::sun_direction(el.to_degrees(), az.to_degrees());
         vec![
             ("centre", cam, dir(0.0, 0.0)),
             ("near a corner", cam, dir(0.95 * half_h, 0.9 * half_v)),
@@ -259,10 +251,10 @@ mod tests {
         let mut all = cases();
         let cam = all[0].1;
         for tilt in [1e-9, 1e-6, 1e-3, -1e-6] {
-            all.push(("nearly perpendicular", cam, crate::scene::sun_direction(15.0, 90.0 + tilt)));
+            all.push(("nearly perpendicular", cam, crate::world::sun_direction(15.0, 90.0 + tilt)));
         }
-        all.push(("perpendicular, raised", cam, crate::scene::sun_direction(15.0, 90.0)));
-        all.push(("perpendicular, left", cam, crate::scene::sun_direction(40.0, -90.0)));
+        all.push(("perpendicular, raised", cam, crate::world::sun_direction(15.0, 90.0)));
+        all.push(("perpendicular, left", cam, crate::world::sun_direction(40.0, -90.0)));
         for (name, clip, sun) in all {
             let camera_from_clip = clip.inverse();
             let ray = |p: DVec2| {

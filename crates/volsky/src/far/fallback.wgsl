@@ -24,7 +24,8 @@
 @group(1) @binding(3) var inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(4) var transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
-// Declared for far_march's tree walk, which this pipeline compiles out.
+// tree_walk (through far_march) reads shadow_lines and minmax_tree: the
+// fallback walks the nearer slice's tree, whose validity slice_records holds.
 @group(1) @binding(6) var<storage, read> shadow_lines: array<ShadowLine>;
 @group(1) @binding(7) var minmax_tree: texture_2d<f32>;
 @group(1) @binding(8) var<storage, read> slice_records: array<SliceRecord>;

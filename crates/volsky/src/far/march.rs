@@ -1,5 +1,6 @@
 //! Twin of shaders/common/far_march.wgsl: the far level's growing-step march.
 
+pub use crate::constants::FAR_MIN_TRANSMITTANCE;
 use crate::params::Atmosphere;
 use crate::reference::atmosphere::{
     get_extinction, get_layer_densities, mie_phase_function, rayleigh_phase_function, SunTransmittance,
@@ -7,10 +8,6 @@ use crate::reference::atmosphere::{
 use crate::reference::multiple_scattering::multiple_scattering_in_scattering;
 use crate::reference::single_scattering::{segment_integral, sun_in_scattering, Scattering};
 use glam::DVec3;
-
-/// Below this transmittance in every channel the march stops (WGSL gets it
-/// from the shader prelude).
-pub const FAR_MIN_TRANSMITTANCE: f64 = 1e-4;
 
 /// Distance from the start of step i's beginning: Algorithm 1's level L2,
 /// step_i = span 2 (i + 1) / (T2 (T2 + 1)), summed.

@@ -19,12 +19,9 @@
 //! tree's leaf resolution however long the step is. It equals the PCF taken
 //! at every leaf the step crosses (`per_leaf_lit_fraction`).
 
+pub use crate::constants::{LEAF_MARGIN_TEXELS, LINE_BACK_TEXELS, SECTION_POINT_LEAVES};
 use crate::reference::shadow::{shadow_map_pcf, ShadowMapData};
 use glam::{DVec2, DVec3};
-
-/// Slack (texels) added around each leaf's stretch of line. WGSL gets this
-/// and the two constants below from the shader prelude (volsky::shaders).
-pub const LEAF_MARGIN_TEXELS: f64 = 0.01;
 
 /// The line of one slice in shadow-map texel coordinates: leaf k covers
 /// origin + [k, k + 1] * step.
@@ -34,14 +31,6 @@ pub struct ShadowLine {
     pub step: DVec2,
     pub valid: bool,
 }
-
-/// How far (texels) a slice's line reaches back before the camera's
-/// projection, where the map does. In theory every ray of the slice projects
-/// ahead of the camera, but a ray within a hair of the sun's direction
-/// projects to nearly one point, on either side by rounding; without this
-/// its whole march would fall off the tree and count as lit (measured on the
-/// 320x180 horizon view: mean FLIP 0.0093 with it, 0.0097 without).
-pub const LINE_BACK_TEXELS: f64 = 2.0;
 
 /// Clips the line from the camera's projection `camera` through `far` (both
 /// texel coordinates) to the map, from LINE_BACK_TEXELS before the camera,
@@ -321,9 +310,6 @@ impl LineSection {
         self.ds - (self.hi - self.lo)
     }
 }
-
-/// The shortest section (in leaves) along the line; see LineSection::new.
-pub const SECTION_POINT_LEAVES: f64 = 1e-3;
 
 #[cfg(test)]
 mod tests {

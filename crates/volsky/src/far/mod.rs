@@ -7,60 +7,25 @@
 //! bilateral weights, with a per-pixel fallback march in a pass of its own.
 
 pub mod epipolar;
+pub mod groups;
 pub mod march;
 pub mod minmax;
 pub mod sky_view;
+pub mod uniforms;
 
-use crate::frame::{FrameBindings, VolumeTargets};
-use crate::gpu::{bind_group, texture_2d, workgroups, Context, FramePipeline, Readback, Timer};
-use crate::params::gpu::GpuFar;
+pub use crate::constants::{
+    Counter, FAR_COUNTERS, LEAF_BOX_TEXELS, MARCH_WORKGROUP_SIZE, MAX_TREE_LEAVES, MAX_WORKGROUPS_PER_DIMENSION,
+    MINMAX_WORKGROUP_SIZE, REFINE_WORKGROUP_SIZE, SLICE_ENDS_WORKGROUP_SIZE,
+};
+use crate::far::uniforms::GpuFar;
+use crate::gpu::{texture_2d, workgroups, ComputePass, Context, Dispatch, FrameBindings, Readback, Timer};
 use crate::params::Scene;
-use crate::scene::{FrameSetup, SceneTargets};
+use crate::resources::VolumeTargets;
+use crate::scene::SceneTargets;
+use crate::world::FrameSetup;
 use epipolar::Epipolar;
 use glam::DVec2;
 use sky_view::{SKY_VIEW_LUT_HEIGHT, SKY_VIEW_LUT_WIDTH};
-
-pub const REFINE_WORKGROUP_SIZE: u32 = 256;
-pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
-/// Most leaves of a slice's tree: its texture row holds 2 x leaves nodes,
-/// within WebGPU's guaranteed 8192 texels.
-pub const MAX_TREE_LEAVES: u32 = 4096;
-pub const MARCH_WORKGROUP_SIZE: u32 = 64;
-/// Threads per workgroup of slice_ends.wgsl (one slice each).
-pub const SLICE_ENDS_WORKGROUP_SIZE: u32 = 64;
-/// Texels of the largest box of texels that one leaf's PCF footprints
-/// touch: a leaf is at most 2 sqrt(2) texels long (tree_leaves), so its box
-/// spans at most 5 texels a side.
-pub const LEAF_BOX_TEXELS: u32 = 25;
-/// WebGPU's guaranteed limit on workgroups per dispatch dimension; the
-/// fallback pass spreads larger counts over y.
-pub const MAX_WORKGROUPS_PER_DIMENSION: u32 = 65_535;
-/// Slots of the far level's counter buffer.
-pub const FAR_COUNTERS: u32 = 12;
-
-/// The far level's GPU counters, by slot.
-#[derive(Debug, Clone, Copy)]
-pub enum Counter {
-    RayMarched = 0,
-    Interpolated = 1,
-    FallbackPixels = 2,
-    TreeNodesVisited = 3,
-    ShadowMapFetches = 4,
-    /// Where the march batch in flight starts in the march list.
-    MarchBase = 5,
-    /// Where the next batch will start (march_args.wgsl).
-    NextMarchBase = 6,
-    /// Of ShadowMapFetches, those of the tree build.
-    TreeBuildFetches = 7,
-    /// Of ShadowMapFetches, those of the fallback pixels' marches.
-    FallbackFetches = 8,
-    /// Of RayMarched (the march list), those the sky-view table served.
-    SkyViewSamples = 9,
-    /// Pixels the sky-view table served (neither interpolated nor marched).
-    SkyViewPixels = 10,
-    /// Of TreeNodesVisited, those of the fallback pixels' marches.
-    FallbackTreeNodes = 11,
-}
 
 /// Debug views of the far level (`--debug`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -227,10 +192,9 @@ struct Resources {
 
 impl Resources {
     fn new(ctx: &Context, slices: u32, samples: u32, leaves: u32, pixels: u32) -> Self {
-        let d = &ctx.device;
         let tex = |label: &str, format| {
             texture_2d(
-                d,
+                ctx,
                 label,
                 (samples, slices),
                 format,
@@ -238,9 +202,7 @@ impl Resources {
             )
             .create_view(&Default::default())
         };
-        let buf = |label: &str, size: u64, usage: wgpu::BufferUsages| {
-            d.create_buffer(&wgpu::BufferDescriptor { label: Some(label), size, usage, mapped_at_creation: false })
-        };
+        let buf = |label: &str, size: u64, usage: wgpu::BufferUsages| ctx.create_buffer(label, size, usage);
         let storage = wgpu::BufferUsages::STORAGE;
         let f32x4 = wgpu::TextureFormat::Rgba32Float;
         Self {
@@ -258,7 +220,7 @@ impl Resources {
                 (FAR_COUNTERS * 4) as u64,
                 storage | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
             ),
-            counters_readback: Readback::new_buffer(d, "far counters readback", (FAR_COUNTERS * 4) as u64),
+            counters_readback: Readback::new_buffer(ctx, "far counters readback", (FAR_COUNTERS * 4) as u64),
             march_args: buf("march_args", 12, storage | wgpu::BufferUsages::INDIRECT),
             fallback_list: buf("fallback_list", pixels as u64 * 4, storage),
             fallback_args: buf("fallback_args", 12, storage | wgpu::BufferUsages::INDIRECT),
@@ -270,7 +232,7 @@ impl Resources {
                 wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             ),
             minmax_tree: texture_2d(
-                d,
+                ctx,
                 "minmax_tree",
                 (2 * leaves, slices),
                 wgpu::TextureFormat::Rg32Float,
@@ -283,35 +245,31 @@ impl Resources {
 
 /// The far level's pipelines and per-size resources.
 pub struct Far {
-    debug_pixels: FramePipeline,
-    debug_samples: FramePipeline,
-    slice_ends: FramePipeline,
-    epipolar_coords: FramePipeline,
-    refine: FramePipeline,
-    refine_inscatter: FramePipeline,
-    march_args: FramePipeline,
-    minmax_tree: FramePipeline,
-    march: FramePipeline,
-    interpolate: FramePipeline,
-    unwarp: FramePipeline,
-    fallback_args: FramePipeline,
-    fallback: FramePipeline,
-    sky_view_pipeline: FramePipeline,
+    debug_pixels: ComputePass,
+    debug_samples: ComputePass,
+    slice_ends: ComputePass,
+    epipolar_coords: ComputePass,
+    refine: ComputePass,
+    refine_inscatter: ComputePass,
+    march_args: ComputePass,
+    minmax_tree: ComputePass,
+    march: ComputePass,
+    interpolate: ComputePass,
+    unwarp: ComputePass,
+    fallback_args: ComputePass,
+    fallback: ComputePass,
+    sky_view_pipeline: ComputePass,
     /// The sky-view table of the last frame that used it.
     pub sky_view_lut: wgpu::Texture,
     sky_view_lut_view: wgpu::TextureView,
     resources: Option<Resources>,
 }
 
-fn tv(view: &wgpu::TextureView) -> wgpu::BindingResource<'_> {
-    wgpu::BindingResource::TextureView(view)
-}
-
 impl Far {
     pub fn new(ctx: &Context) -> Self {
-        let p = |label| FramePipeline::new(&ctx.device, label);
+        let p = |label| ComputePass::new(ctx, label);
         let sky_view_lut = texture_2d(
-            &ctx.device,
+            ctx,
             "sky_view_lut",
             (SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT),
             wgpu::TextureFormat::Rgba32Float,
@@ -362,71 +320,61 @@ impl Far {
         let (sx, sy) = workgroups(n, s);
         if setup.sky_view {
             let (lx, ly) = workgroups(SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT);
-            far_pass(
+            self.sky_view_pipeline.encode(
                 ctx,
                 encoder,
                 frame_bindings,
-                "sky_view_lut",
-                &self.sky_view_pipeline,
-                &[(0, far.as_entire_binding()), (1, tv(&self.sky_view_lut_view))],
+                &groups::SkyViewLutGroup { far, sky_view_lut: &self.sky_view_lut_view },
                 Dispatch::Direct(lx, ly),
                 timer.compute("sky_view_lut"),
             );
         }
-        far_pass(
+        self.slice_ends.encode(
             ctx,
             encoder,
             frame_bindings,
-            "slice_ends",
-            &self.slice_ends,
-            &[(0, far.as_entire_binding()), (1, r.slice_records.as_entire_binding())],
+            &groups::SliceEndsGroup { far, slice_records: &r.slice_records },
             Dispatch::Direct(s.div_ceil(SLICE_ENDS_WORKGROUP_SIZE), 1),
             None,
         );
-        far_pass(
+        self.epipolar_coords.encode(
             ctx,
             encoder,
             frame_bindings,
-            "epipolar_coords",
-            &self.epipolar_coords,
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&scene.distance_view)),
-                (2, tv(&r.epipolar_coordinates)),
-                (6, r.slice_records.as_entire_binding()),
-            ],
+            &groups::EpipolarCoordsGroup {
+                far,
+                scene_distance: &scene.distance_view,
+                epipolar_coordinates: &r.epipolar_coordinates,
+                slice_records: &r.slice_records,
+            },
             Dispatch::Direct(sx, sy),
             timer.compute("epipolar_coords"),
         );
-        far_pass(
+        self.refine.encode(
             ctx,
             encoder,
             frame_bindings,
-            "refine",
-            &self.refine,
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&r.epipolar_coordinates)),
-                (2, tv(&r.interpolation_source)),
-                (3, r.march_list.as_entire_binding()),
-                (4, r.counters.as_entire_binding()),
-            ],
+            &groups::RefineGroup {
+                far,
+                epipolar_coordinates: &r.epipolar_coordinates,
+                interpolation_source: &r.interpolation_source,
+                march_list: &r.march_list,
+                counters: &r.counters,
+            },
             Dispatch::Direct(s, 1),
             timer.compute("refine"),
         );
-        far_pass(
+        self.minmax_tree.encode(
             ctx,
             encoder,
             frame_bindings,
-            "minmax_tree",
-            &self.minmax_tree,
-            &[
-                (0, far.as_entire_binding()),
-                (1, r.shadow_lines.as_entire_binding()),
-                (2, tv(&r.minmax_tree)),
-                (3, r.counters.as_entire_binding()),
-                (4, r.slice_records.as_entire_binding()),
-            ],
+            &groups::MinmaxTreeGroup {
+                far,
+                shadow_lines: &r.shadow_lines,
+                minmax_tree: &r.minmax_tree,
+                counters: &r.counters,
+                slice_records: &r.slice_records,
+            },
             Dispatch::Direct(s, 1),
             timer.compute("minmax_tree"),
         );
@@ -435,122 +383,110 @@ impl Far {
         // the first batch's results between marched neighbours.
         for batch in ["march", "march_refined"] {
             if batch == "march_refined" {
-                far_pass(
+                self.refine_inscatter.encode(
                     ctx,
                     encoder,
                     frame_bindings,
-                    "refine_inscatter",
-                    &self.refine_inscatter,
-                    &[
-                        (0, far.as_entire_binding()),
-                        (1, tv(&r.interpolation_source)),
-                        (2, tv(&r.marched_inscatter)),
-                        (3, tv(&r.inscatter_marks)),
-                        (4, r.march_list.as_entire_binding()),
-                        (5, r.counters.as_entire_binding()),
-                    ],
+                    &groups::RefineInscatterGroup {
+                        far,
+                        interpolation_source: &r.interpolation_source,
+                        marched_inscatter: &r.marched_inscatter,
+                        inscatter_marks: &r.inscatter_marks,
+                        march_list: &r.march_list,
+                        counters: &r.counters,
+                    },
                     Dispatch::Direct(sx, sy),
                     timer.compute("refine_inscatter"),
                 );
             }
-            indirect_args_pass(
+            self.march_args.encode(
                 ctx,
                 encoder,
                 frame_bindings,
-                "march_args",
-                &self.march_args,
-                &r.counters,
-                &r.march_args,
+                &groups::MarchArgsGroup { counters: &r.counters, march_args: &r.march_args },
+                Dispatch::Direct(1, 1),
+                None,
             );
-            far_pass(
+            self.march.encode(
                 ctx,
                 encoder,
                 frame_bindings,
-                batch,
-                &self.march,
-                &[
-                    (0, far.as_entire_binding()),
-                    (1, tv(&r.epipolar_coordinates)),
-                    (2, r.march_list.as_entire_binding()),
-                    (3, r.shadow_lines.as_entire_binding()),
-                    (4, tv(&r.minmax_tree)),
-                    (5, tv(&r.marched_inscatter)),
-                    (6, tv(&r.marched_transmittance)),
-                    (7, r.counters.as_entire_binding()),
-                    (8, tv(&self.sky_view_lut_view)),
-                ],
+                &groups::MarchGroup {
+                    far,
+                    epipolar_coordinates: &r.epipolar_coordinates,
+                    march_list: &r.march_list,
+                    shadow_lines: &r.shadow_lines,
+                    minmax_tree: &r.minmax_tree,
+                    marched_inscatter: &r.marched_inscatter,
+                    marched_transmittance: &r.marched_transmittance,
+                    counters: &r.counters,
+                    sky_view_lut: &self.sky_view_lut_view,
+                },
                 Dispatch::Indirect(&r.march_args),
                 timer.compute(batch),
             );
         }
-        far_pass(
+        self.interpolate.encode(
             ctx,
             encoder,
             frame_bindings,
-            "interpolate",
-            &self.interpolate,
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&r.interpolation_source)),
-                (2, tv(&r.marched_inscatter)),
-                (3, tv(&r.marched_transmittance)),
-                (4, tv(&r.epipolar_inscatter)),
-                (5, tv(&r.epipolar_transmittance)),
-                (6, tv(&r.epipolar_coordinates)),
-                (7, tv(&r.inscatter_marks)),
-            ],
+            &groups::InterpolateGroup {
+                far,
+                interpolation_source: &r.interpolation_source,
+                marched_inscatter: &r.marched_inscatter,
+                marched_transmittance: &r.marched_transmittance,
+                epipolar_inscatter: &r.epipolar_inscatter,
+                epipolar_transmittance: &r.epipolar_transmittance,
+                epipolar_coordinates: &r.epipolar_coordinates,
+                inscatter_marks: &r.inscatter_marks,
+            },
             Dispatch::Direct(sx, sy),
             timer.compute("interpolate"),
         );
         let (px, py) = workgroups(volume.width, volume.height);
-        far_pass(
+        self.unwarp.encode(
             ctx,
             encoder,
             frame_bindings,
-            "unwarp",
-            &self.unwarp,
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&scene.distance_view)),
-                (2, tv(&r.epipolar_coordinates)),
-                (3, tv(&r.epipolar_inscatter)),
-                (4, tv(&r.epipolar_transmittance)),
-                (5, tv(&volume.inscatter_view)),
-                (6, tv(&volume.transmittance_view)),
-                (7, r.counters.as_entire_binding()),
-                (8, r.fallback_list.as_entire_binding()),
-                (10, r.slice_records.as_entire_binding()),
-                (11, tv(&self.sky_view_lut_view)),
-            ],
+            &groups::UnwarpGroup {
+                far,
+                scene_distance: &scene.distance_view,
+                epipolar_coordinates: &r.epipolar_coordinates,
+                epipolar_inscatter: &r.epipolar_inscatter,
+                epipolar_transmittance: &r.epipolar_transmittance,
+                inscatter: &volume.inscatter_view,
+                transmittance: &volume.transmittance_view,
+                counters: &r.counters,
+                fallback_list: &r.fallback_list,
+                slice_records: &r.slice_records,
+                sky_view_lut: &self.sky_view_lut_view,
+            },
             Dispatch::Direct(px, py),
             timer.compute("unwarp"),
         );
-        indirect_args_pass(
+        self.fallback_args.encode(
             ctx,
             encoder,
             frame_bindings,
-            "fallback_args",
-            &self.fallback_args,
-            &r.counters,
-            &r.fallback_args,
+            &groups::FallbackArgsGroup { counters: &r.counters, fallback_args: &r.fallback_args },
+            Dispatch::Direct(1, 1),
+            None,
         );
-        far_pass(
+        self.fallback.encode(
             ctx,
             encoder,
             frame_bindings,
-            "fallback",
-            &self.fallback,
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&scene.distance_view)),
-                (2, r.fallback_list.as_entire_binding()),
-                (3, tv(&volume.inscatter_view)),
-                (4, tv(&volume.transmittance_view)),
-                (5, r.counters.as_entire_binding()),
-                (6, r.shadow_lines.as_entire_binding()),
-                (7, tv(&r.minmax_tree)),
-                (8, r.slice_records.as_entire_binding()),
-            ],
+            &groups::FallbackGroup {
+                far,
+                scene_distance: &scene.distance_view,
+                fallback_list: &r.fallback_list,
+                inscatter: &volume.inscatter_view,
+                transmittance: &volume.transmittance_view,
+                counters: &r.counters,
+                shadow_lines: &r.shadow_lines,
+                minmax_tree: &r.minmax_tree,
+                slice_records: &r.slice_records,
+            },
             Dispatch::Indirect(&r.fallback_args),
             timer.compute("fallback"),
         );
@@ -560,7 +496,7 @@ impl Far {
     /// The sky-view table of the last frame that built it, RGBA f32 per
     /// texel, row-major (SKY_VIEW_LUT_WIDTH x SKY_VIEW_LUT_HEIGHT).
     pub fn read_sky_view_lut(&self, ctx: &Context) -> crate::Result<Vec<f32>> {
-        let readback = Readback::new(&ctx.device, "sky_view_lut readback", SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT, 16);
+        let readback = Readback::new(ctx, "sky_view_lut readback", SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT, 16);
         let mut encoder =
             ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("sky_view_lut") });
         readback.copy_from(&mut encoder, &self.sky_view_lut, wgpu::TextureAspect::All);
@@ -570,13 +506,13 @@ impl Far {
 
     /// Paints the debug view over the display image (after the composite).
     pub fn encode_debug(
-        &self,
+        &mut self,
         ctx: &Context,
         encoder: &mut wgpu::CommandEncoder,
         frame_bindings: &FrameBindings<'_>,
         setup: &FarSetup,
         volume: &VolumeTargets,
-        output: &crate::composite::OutputTargets,
+        output: &crate::resources::OutputTargets,
     ) {
         if setup.debug_view == DebugView::None {
             return;
@@ -584,38 +520,34 @@ impl Far {
         let r = self.resources.as_ref().expect("a frame was encoded");
         let far = &r.far_uniform;
         let (px, py) = workgroups(volume.width, volume.height);
-        far_pass(
+        self.debug_pixels.encode(
             ctx,
             encoder,
             frame_bindings,
-            "debug_pixels",
-            &self.debug_pixels,
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&output.hdr_view)),
-                (2, tv(&volume.inscatter_view)),
-                (3, tv(&volume.transmittance_view)),
-                (4, tv(&output.ldr_view)),
-                (5, output.exposure.as_entire_binding()),
-            ],
+            &groups::DebugPixelsGroup {
+                far,
+                hdr: &output.hdr_view,
+                inscatter: &volume.inscatter_view,
+                transmittance: &volume.transmittance_view,
+                ldr: &output.ldr_view,
+                exposure_result: &output.exposure,
+            },
             Dispatch::Direct(px, py),
             None,
         );
         if setup.debug_view == DebugView::Epipolar {
             let (sx, sy) = workgroups(setup.epipolar.samples_per_slice, setup.epipolar.slices);
-            far_pass(
+            self.debug_samples.encode(
                 ctx,
                 encoder,
                 frame_bindings,
-                "debug_samples",
-                &self.debug_samples,
-                &[
-                    (0, far.as_entire_binding()),
-                    (1, tv(&r.epipolar_coordinates)),
-                    (2, tv(&r.interpolation_source)),
-                    (3, tv(&output.ldr_view)),
-                    (4, tv(&r.inscatter_marks)),
-                ],
+                &groups::DebugSamplesGroup {
+                    far,
+                    epipolar_coordinates: &r.epipolar_coordinates,
+                    interpolation_source: &r.interpolation_source,
+                    ldr: &output.ldr_view,
+                    inscatter_marks: &r.inscatter_marks,
+                },
                 Dispatch::Direct(sx, sy),
                 None,
             );
@@ -629,32 +561,26 @@ impl Far {
     /// bindings.
     pub fn check_tree(&self, ctx: &Context, frame_bindings: &FrameBindings<'_>) -> crate::Result<TreeCheck> {
         let r = self.resources.as_ref().expect("a frame was encoded");
-        let pipeline = FramePipeline::new(&ctx.device, "tree_check");
+        let mut pipeline = ComputePass::new(ctx, "tree_check");
         let far = &r.far_uniform;
-        let check = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("tree_check counters"),
-            size: 16,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let readback = Readback::new_buffer(&ctx.device, "tree_check readback", 16);
+        let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
+        let check = ctx.create_buffer("tree_check counters", 16, usage);
+        let readback = Readback::new_buffer(ctx, "tree_check readback", 16);
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         encoder.clear_buffer(&check, 0, None);
-        far_pass(
+        pipeline.encode(
             ctx,
             &mut encoder,
             frame_bindings,
-            "tree_check",
-            &pipeline,
-            &[
-                (0, far.as_entire_binding()),
-                (1, tv(&r.epipolar_coordinates)),
-                (2, r.march_list.as_entire_binding()),
-                (3, r.shadow_lines.as_entire_binding()),
-                (4, tv(&r.minmax_tree)),
-                (5, r.counters.as_entire_binding()),
-                (6, check.as_entire_binding()),
-            ],
+            &groups::TreeCheckGroup {
+                far,
+                epipolar_coordinates: &r.epipolar_coordinates,
+                march_list: &r.march_list,
+                shadow_lines: &r.shadow_lines,
+                minmax_tree: &r.minmax_tree,
+                counters: &r.counters,
+                check: &check,
+            },
             Dispatch::Direct((r.key.0 * r.key.1).div_ceil(MARCH_WORKGROUP_SIZE), 1),
             None,
         );
@@ -699,62 +625,4 @@ pub struct TreeCheck {
     pub mismatched: u64,
     /// Steps that tree nodes decided without fetching the shadow map.
     pub decided_by_tree: u64,
-}
-
-/// A one-thread pass that writes an indirect dispatch's size (`args`) from
-/// the counters.
-fn indirect_args_pass(
-    ctx: &Context,
-    encoder: &mut wgpu::CommandEncoder,
-    frame_bindings: &FrameBindings<'_>,
-    label: &str,
-    pipeline: &FramePipeline,
-    counters: &wgpu::Buffer,
-    args: &wgpu::Buffer,
-) {
-    far_pass(
-        ctx,
-        encoder,
-        frame_bindings,
-        label,
-        pipeline,
-        &[(0, counters.as_entire_binding()), (1, args.as_entire_binding())],
-        Dispatch::Direct(1, 1),
-        None,
-    );
-}
-
-enum Dispatch<'a> {
-    Direct(u32, u32),
-    Indirect(&'a wgpu::Buffer),
-}
-
-/// One compute pass of the far level: group 0 from the frame's bindings (the
-/// listed slots, none if empty), group 1 from `entries`.
-#[allow(clippy::too_many_arguments)]
-fn far_pass(
-    ctx: &Context,
-    encoder: &mut wgpu::CommandEncoder,
-    frame_bindings: &FrameBindings<'_>,
-    label: &str,
-    pipeline: &FramePipeline,
-    entries: &[(u32, wgpu::BindingResource<'_>)],
-    dispatch: Dispatch<'_>,
-    timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
-) {
-    // Group 0 holds what the shader's entry point uses; none at all for
-    // passes that use none.
-    let layout = |i| pipeline.pipeline.get_bind_group_layout(i);
-    let g0 = (!pipeline.group0.is_empty()).then(|| frame_bindings.group(ctx, label, &layout(0), &pipeline.group0));
-    let g1 = bind_group(&ctx.device, label, &layout(1), entries);
-    let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
-    pass.set_pipeline(&pipeline.pipeline);
-    if let Some(g0) = &g0 {
-        pass.set_bind_group(0, g0, &[]);
-    }
-    pass.set_bind_group(1, &g1, &[]);
-    match dispatch {
-        Dispatch::Direct(x, y) => pass.dispatch_workgroups(x, y, 1),
-        Dispatch::Indirect(buffer) => pass.dispatch_workgroups_indirect(buffer, 0),
-    }
 }

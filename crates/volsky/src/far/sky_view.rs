@@ -2,32 +2,13 @@
 //! per-frame sky-view table (Hillaire 2020, section 5.3) that serves the
 //! sky rays no terrain shadow can reach (`FarSetup::sky_view`).
 
+pub use crate::constants::{SKY_VIEW_HORIZON_MARGIN, SKY_VIEW_LUT_HEIGHT, SKY_VIEW_LUT_WIDTH, SKY_VIEW_STEPS};
 use crate::params::Atmosphere;
 use crate::reference::atmosphere::SunTransmittance;
 use crate::reference::math::{get_texture_coord_from_unit_range, get_unit_range_from_texture_coord};
 use crate::reference::single_scattering::integrate_sky_ray;
 use glam::{DVec2, DVec3};
 use std::f64::consts::PI;
-
-/// Texels over the azimuth from the sun, 0 .. pi: 0.95 degrees each.
-pub const SKY_VIEW_LUT_WIDTH: u32 = 192;
-/// Texels over the angle above the horizon (square-root spaced: from the
-/// ground, the first row above the horizon is 0.006 degrees up, the last
-/// row spacing 1.4 degrees).
-pub const SKY_VIEW_LUT_HEIGHT: u32 = 128;
-
-/// Equal steps per texel's ray. Against 512-step brute force at 640x360,
-/// a view from 6 km with three fifths of the frame served by the table
-/// (lavapipe): mean FLIP 0.00363 at 128 steps, 0.00341 at 256, 0.00337 at
-/// 512, 0.00338 at 1024; the march without the table 0.00328. 256 steps
-/// of 24 576 rays is a fifth of the far level's march at 1080p.
-pub const SKY_VIEW_STEPS: u32 = 256;
-
-/// The table's lowest row lies this far above the planet's horizon: the
-/// ray tangent to the sphere is where f32 and f64 disagree on whether it
-/// meets the ground (at 12 km, 23 % apart in red). At 1 m altitude the
-/// lowest row's ray still clears the ground by 3.6 m. units: rad
-pub const SKY_VIEW_HORIZON_MARGIN: f64 = 1.0e-3;
 
 /// The camera's local frame (WGSL SkyViewFrame, which gets it through
 /// FarParams).

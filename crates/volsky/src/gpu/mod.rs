@@ -1,7 +1,13 @@
 //! GPU context: headless adapter selection, capability checks up front,
 //! timestamp queries and texture readback.
 
+pub mod pass;
+
 use crate::error::{Error, Result};
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Arc;
+
+pub use pass::{Cached, ComputePass, Dispatch, FrameBindings, PassGroup};
 
 /// Set to a substring of an adapter's name to pick it (case-insensitive).
 pub const ADAPTER_ENV: &str = "VOLSKY_ADAPTER";
@@ -20,6 +26,25 @@ pub struct Context {
     pub info: wgpu::AdapterInfo,
     /// Whether per-pass GPU timing through timestamp queries is available.
     pub timestamps: bool,
+    /// What this context (and its clones) created: every buffer, texture
+    /// and bind group of volsky goes through `create_buffer`,
+    /// `create_texture` and `create_bind_group` below.
+    created: Arc<CreatedCounters>,
+}
+
+#[derive(Default)]
+struct CreatedCounters {
+    buffers: AtomicU64,
+    textures: AtomicU64,
+    bind_groups: AtomicU64,
+}
+
+/// How many buffers, textures and bind groups a context has created.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Allocations {
+    pub buffers: u64,
+    pub textures: u64,
+    pub bind_groups: u64,
 }
 
 fn device_type_rank(t: wgpu::DeviceType) -> u32 {
@@ -94,7 +119,43 @@ impl Context {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("cannot open a device on adapter {}: {e}", info.name)))?;
-        Ok(Context { adapter, device, queue, info, timestamps })
+        Ok(Context { adapter, device, queue, info, timestamps, created: Arc::default() })
+    }
+
+    /// What the context has created so far (tests hold frames at an
+    /// unchanged size to creating nothing).
+    pub fn allocations(&self) -> Allocations {
+        Allocations {
+            buffers: self.created.buffers.load(Ordering::Relaxed),
+            textures: self.created.textures.load(Ordering::Relaxed),
+            bind_groups: self.created.bind_groups.load(Ordering::Relaxed),
+        }
+    }
+
+    pub fn create_buffer(&self, label: &str, size: u64, usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        self.created.buffers.fetch_add(1, Ordering::Relaxed);
+        self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(label),
+            size,
+            usage,
+            mapped_at_creation: false,
+        })
+    }
+
+    pub fn create_buffer_init(&self, label: &str, contents: &[u8], usage: wgpu::BufferUsages) -> wgpu::Buffer {
+        use wgpu::util::DeviceExt;
+        self.created.buffers.fetch_add(1, Ordering::Relaxed);
+        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor { label: Some(label), contents, usage })
+    }
+
+    pub fn create_texture(&self, desc: &wgpu::TextureDescriptor<'_>) -> wgpu::Texture {
+        self.created.textures.fetch_add(1, Ordering::Relaxed);
+        self.device.create_texture(desc)
+    }
+
+    pub fn create_bind_group(&self, desc: &wgpu::BindGroupDescriptor<'_>) -> wgpu::BindGroup {
+        self.created.bind_groups.fetch_add(1, Ordering::Relaxed);
+        self.device.create_bind_group(desc)
     }
 
     /// "name (backend)" for reports.
@@ -103,12 +164,11 @@ impl Context {
     }
 
     pub fn uniform_buffer<T: bytemuck::Pod>(&self, label: &str, value: &T) -> wgpu::Buffer {
-        use wgpu::util::DeviceExt;
-        self.device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(label),
-            contents: bytemuck::bytes_of(value),
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        })
+        self.create_buffer_init(
+            label,
+            bytemuck::bytes_of(value),
+            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        )
     }
 
     /// Blocks until `buffer` is mapped and returns a copy of its contents.
@@ -135,7 +195,7 @@ impl Context {
 
 /// Creates a bind group for `layout` from (binding, resource) pairs.
 pub fn bind_group(
-    device: &wgpu::Device,
+    ctx: &Context,
     label: &str,
     layout: &wgpu::BindGroupLayout,
     entries: &[(u32, wgpu::BindingResource<'_>)],
@@ -144,7 +204,7 @@ pub fn bind_group(
         .iter()
         .map(|(binding, resource)| wgpu::BindGroupEntry { binding: *binding, resource: resource.clone() })
         .collect();
-    device.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
+    ctx.create_bind_group(&wgpu::BindGroupDescriptor { label: Some(label), layout, entries: &entries })
 }
 
 /// The group-0 bindings (common::bindings) that the entry points of entry
@@ -227,15 +287,11 @@ pub struct Readback {
 }
 
 impl Readback {
-    pub fn new(device: &wgpu::Device, label: &str, width: u32, height: u32, bytes_per_pixel: u32) -> Self {
+    pub fn new(ctx: &Context, label: &str, width: u32, height: u32, bytes_per_pixel: u32) -> Self {
         let padded_row =
             (width * bytes_per_pixel).div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size: (padded_row * height) as u64,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
+        let usage = wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ;
+        let buffer = ctx.create_buffer(label, (padded_row * height) as u64, usage);
         Self { buffer, width, height, bytes_per_pixel, padded_row }
     }
 
@@ -255,13 +311,8 @@ impl Readback {
     }
 
     /// A plain buffer readback of `size` bytes (read with Context::read_buffer).
-    pub fn new_buffer(device: &wgpu::Device, label: &str, size: u64) -> Self {
-        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some(label),
-            size,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
+    pub fn new_buffer(ctx: &Context, label: &str, size: u64) -> Self {
+        let buffer = ctx.create_buffer(label, size, wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ);
         Self { buffer, width: size as u32, height: 1, bytes_per_pixel: 1, padded_row: size as u32 }
     }
 
@@ -303,18 +354,13 @@ impl Timer {
             count,
         });
         let size = count as u64 * 8;
-        let resolve = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("timestamp resolve"),
+        let resolve = ctx.create_buffer(
+            "timestamp resolve",
             size,
-            usage: wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let staging = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("timestamp staging"),
-            size,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
+            wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+        );
+        let staging =
+            ctx.create_buffer("timestamp staging", size, wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ);
         Self { query_set: Some(query_set), resolve: Some(resolve), staging: Some(staging), names: Vec::new(), capacity }
     }
 
@@ -381,13 +427,13 @@ impl Timer {
 
 /// A single-mip 2D texture.
 pub fn texture_2d(
-    device: &wgpu::Device,
+    ctx: &Context,
     label: &str,
     (width, height): (u32, u32),
     format: wgpu::TextureFormat,
     usage: wgpu::TextureUsages,
 ) -> wgpu::Texture {
-    device.create_texture(&wgpu::TextureDescriptor {
+    ctx.create_texture(&wgpu::TextureDescriptor {
         label: Some(label),
         size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
         mip_level_count: 1,

@@ -7,8 +7,6 @@
 //! centre at (0, 0, -R). Headings (camera yaw, sun azimuth) are compass
 //! bearings: clockwise from north (+y) towards east (+x).
 
-pub mod gpu;
-
 use crate::error::{Error, ParamError, Result};
 use serde::{Deserialize, Serialize};
 

@@ -1,20 +1,14 @@
 //! GPU probes: tiny compute passes that evaluate shared WGSL functions at
 //! given inputs, for the probe tests and `volsky probe`.
 
-use crate::atmosphere::{OpticalDepthLut, SkyLuts};
-use crate::error::Result;
-use crate::gpu::{bind_group, compute_pipeline, Context};
-use crate::params::gpu::{GpuAtmosphere, GpuFrame};
-use crate::params::Atmosphere;
-use wgpu::util::DeviceExt;
+pub mod compare;
 
-/// Floats per input of probe_functions.wgsl, in this order:
-/// 0..3 layer densities (Rayleigh, Mie, ozone), 3 Rayleigh phase, 4 Mie phase,
-/// 5..7 table uv, 7..9 (r, mu) back from uv, 9..12 table columns,
-/// 12..15 transmittance to the sun, 15..18 transmittance to the top,
-/// 18 distance to top, 19 distance to bottom, 20 ray hits ground (0/1),
-/// 21..24 transmittance along the ray over half its length in the atmosphere.
-pub const PROBE_OUTPUTS: usize = 24;
+use crate::atmosphere::{OpticalDepthLut, SkyLuts};
+pub use crate::constants::{PROBE_OUTPUTS, PROBE_WORKGROUP_SIZE};
+use crate::error::Result;
+use crate::gpu::{bind_group, Context, FramePipeline};
+use crate::params::Atmosphere;
+use crate::resources::uniforms::{GpuAtmosphere, GpuFrame};
 
 /// One input's row of probe_functions.wgsl, by name (PROBE_OUTPUTS floats).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -60,17 +54,14 @@ impl ProbedFunctions {
     }
 }
 
-/// Threads per workgroup of the probe shaders (one input row each).
-pub const PROBE_WORKGROUP_SIZE: u32 = 64;
-
 /// The optical depth table for one atmosphere plus the probe pipelines.
 pub struct Probe {
     ctx: Context,
     atmosphere: wgpu::Buffer,
     lut: OpticalDepthLut,
     sky_luts: SkyLuts,
-    functions: wgpu::ComputePipeline,
-    sky: wgpu::ComputePipeline,
+    functions: FramePipeline,
+    sky: FramePipeline,
 }
 
 impl Probe {
@@ -78,10 +69,10 @@ impl Probe {
     pub fn new(ctx: &Context, atm: &Atmosphere) -> Result<Self> {
         atm.validate()?;
         let atmosphere = ctx.uniform_buffer("atmosphere", &GpuAtmosphere::from(atm));
-        let lut = OpticalDepthLut::new(ctx);
+        let mut lut = OpticalDepthLut::new(ctx);
         let mut encoder = ctx.device.create_command_encoder(&Default::default());
         lut.encode(ctx, &mut encoder, &atmosphere, None);
-        let sky_luts = SkyLuts::new(ctx);
+        let mut sky_luts = SkyLuts::new(ctx);
         sky_luts.encode(ctx, &mut encoder, &atmosphere, &lut.view, None);
         ctx.queue.submit([encoder.finish()]);
         Ok(Self {
@@ -89,8 +80,8 @@ impl Probe {
             atmosphere,
             lut,
             sky_luts,
-            functions: compute_pipeline(&ctx.device, "probe_functions"),
-            sky: compute_pipeline(&ctx.device, "probe_sky"),
+            functions: FramePipeline::new(&ctx.device, "probe_functions"),
+            sky: FramePipeline::new(&ctx.device, "probe_sky"),
         })
     }
 
@@ -103,35 +94,51 @@ impl Probe {
         &self.sky_luts
     }
 
+    /// Group 0 for the slots that `pipeline`'s shader uses (read by naga
+    /// when it was built): the probe's atmosphere, `frame` and tables. The
+    /// probes bind no shadow map and no terrain.
+    fn frame_entries<'a>(
+        &'a self,
+        pipeline: &FramePipeline,
+        frame: &'a wgpu::Buffer,
+    ) -> Vec<(u32, wgpu::BindingResource<'a>)> {
+        let tv = wgpu::BindingResource::TextureView;
+        pipeline
+            .group0
+            .iter()
+            .map(|&slot| {
+                let resource = match slot {
+                    0 => self.atmosphere.as_entire_binding(),
+                    1 => frame.as_entire_binding(),
+                    2 => tv(&self.lut.view),
+                    5 => tv(&self.sky_luts.multiple_scattering_view),
+                    6 => tv(&self.sky_luts.sky_irradiance_view),
+                    _ => panic!("a probe shader uses group-0 slot {slot}, which probes do not bind"),
+                };
+                (slot, resource)
+            })
+            .collect()
+    }
+
     fn run(
         &self,
-        pipeline: &wgpu::ComputePipeline,
-        frame_entries: &[(u32, wgpu::BindingResource<'_>)],
+        pipeline: &FramePipeline,
+        frame: &wgpu::Buffer,
         inputs: &[[f32; 4]],
         output_floats: usize,
     ) -> Result<Vec<f32>> {
-        let device = &self.ctx.device;
-        let input = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some("probe inputs"),
-            contents: bytemuck::cast_slice(inputs),
-            usage: wgpu::BufferUsages::STORAGE,
-        });
+        let (ctx, device) = (&self.ctx, &self.ctx.device);
+        let frame_entries = &self.frame_entries(pipeline, frame);
+        let pipeline = &pipeline.pipeline;
+        let input = ctx.create_buffer_init("probe inputs", bytemuck::cast_slice(inputs), wgpu::BufferUsages::STORAGE);
         let size = (output_floats * 4) as u64;
-        let output = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("probe outputs"),
-            size,
-            usage: wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-            mapped_at_creation: false,
-        });
-        let staging = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("probe staging"),
-            size,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let g0 = bind_group(device, "probe frame", &pipeline.get_bind_group_layout(0), frame_entries);
+        let output =
+            ctx.create_buffer("probe outputs", size, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC);
+        let staging =
+            ctx.create_buffer("probe staging", size, wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ);
+        let g0 = bind_group(ctx, "probe frame", &pipeline.get_bind_group_layout(0), frame_entries);
         let g1 = bind_group(
-            device,
+            ctx,
             "probe io",
             &pipeline.get_bind_group_layout(1),
             &[(0, input.as_entire_binding()), (1, output.as_entire_binding())],
@@ -151,12 +158,8 @@ impl Probe {
 
     /// Evaluates the shared functions at inputs (r, mu, mu_s, nu).
     pub fn functions(&self, inputs: &[[f32; 4]]) -> Result<Vec<ProbedFunctions>> {
-        let out = self.run(
-            &self.functions,
-            &[(0, self.atmosphere.as_entire_binding()), (2, wgpu::BindingResource::TextureView(&self.lut.view))],
-            inputs,
-            inputs.len() * PROBE_OUTPUTS,
-        )?;
+        let frame = self.ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed());
+        let out = self.run(&self.functions, &frame, inputs, inputs.len() * PROBE_OUTPUTS)?;
         Ok(out.chunks_exact(PROBE_OUTPUTS).map(ProbedFunctions::from_row).collect())
     }
 
@@ -165,17 +168,7 @@ impl Probe {
     pub fn sky(&self, rays: &[[f32; 4]], steps: u32) -> Result<Vec<[f32; 3]>> {
         let frame = GpuFrame { steps, ..bytemuck::Zeroable::zeroed() };
         let frame = self.ctx.uniform_buffer("probe frame", &frame);
-        let out = self.run(
-            &self.sky,
-            &[
-                (0, self.atmosphere.as_entire_binding()),
-                (1, frame.as_entire_binding()),
-                (2, wgpu::BindingResource::TextureView(&self.lut.view)),
-                (5, wgpu::BindingResource::TextureView(&self.sky_luts.multiple_scattering_view)),
-            ],
-            rays,
-            rays.len() * 4,
-        )?;
+        let out = self.run(&self.sky, &frame, rays, rays.len() * 4)?;
         Ok(out.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect())
     }
 }

@@ -3,7 +3,7 @@
 
 use super::math::*;
 use super::multiple_scattering::MultipleScatteringTexel;
-use crate::atmosphere::{OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH};
+use crate::constants::{OPTICAL_DEPTH_LUT_HEIGHT, OPTICAL_DEPTH_LUT_STEPS, OPTICAL_DEPTH_LUT_WIDTH};
 use crate::params::Atmosphere;
 use glam::{DVec2, DVec3};
 

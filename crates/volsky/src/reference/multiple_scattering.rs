@@ -5,7 +5,7 @@
 use super::atmosphere::*;
 use super::math::{clamp_cosine, get_texture_coord_from_unit_range, get_unit_range_from_texture_coord, safe_sqrt, PI};
 use super::single_scattering::{integrate_single_scattering, segment_integral};
-use crate::atmosphere::{
+use crate::constants::{
     MULTIPLE_SCATTERING_LUT_HEIGHT, MULTIPLE_SCATTERING_LUT_TILES, MULTIPLE_SCATTERING_LUT_WIDTH,
     MULTIPLE_SCATTERING_RINGS, MULTIPLE_SCATTERING_STEPS, SKY_IRRADIANCE_LUT_HEIGHT, SKY_IRRADIANCE_LUT_WIDTH,
     SKY_IRRADIANCE_RINGS, SKY_IRRADIANCE_STEPS,

@@ -10,7 +10,7 @@ use super::single_scattering::integrate_single_scattering;
 use super::surface::shade_surface;
 use super::tonemap::{display_encode, log_average_luminance, resolve_exposure, ExposureReading};
 use crate::params::Scene;
-use crate::scene::{FrameSetup, Heightfield};
+use crate::world::{FrameSetup, Heightfield};
 use glam::{DVec2, DVec3};
 use rayon::prelude::*;
 
@@ -81,7 +81,7 @@ pub fn render(
             let dir = frame.camera_ray_direction(pixel);
             let seg = get_ray_segment(atm, frame.planet_center, DVec3::ZERO, dir);
             // The scene pass: terrain first, then the planet's sphere.
-            let terrain_t = hf.intersect_ray(frame.camera_position, dir, crate::scene::CAMERA_NEAR_M, f64::INFINITY);
+            let terrain_t = hf.intersect_ray(frame.camera_position, dir, crate::world::CAMERA_NEAR_M, f64::INFINITY);
             let surface = match terrain_t {
                 Some(t) => {
                     let p = dir * t;

@@ -1,6 +1,6 @@
 //! Twin of shaders/common/shadow.wgsl, over a shadow map read back from the GPU.
 
-use crate::scene::FrameSetup;
+use crate::world::FrameSetup;
 use glam::{DVec2, DVec3};
 
 /// A shadow map on the CPU: depths row-major, `size` x `size`.

@@ -1,0 +1,158 @@
+//! `volsky bench`: times methods on one adapter and scores each against a
+//! converged reference (volsky::bench runs the search; this prints it).
+
+use crate::{param, write_json};
+use clap::Args;
+use std::path::PathBuf;
+use volsky::bench;
+use volsky::params::check_range;
+use volsky::{Context, Error, Method, Renderer, Scene};
+
+#[derive(Args)]
+pub struct BenchArgs {
+    /// Methods to time, comma-separated (brute, volsky).
+    #[arg(long, default_value = "brute,volsky")]
+    methods: String,
+    /// Scenes to bench, comma-separated: embedded names (default, side-lit,
+    /// sun-behind, horizon, high-altitude, high-sun) or scene files.
+    #[arg(long, alias = "scene", default_value = "default,side-lit,sun-behind,horizon,high-altitude,high-sun")]
+    scenes: String,
+    #[arg(long, default_value_t = 1920)]
+    width: u32,
+    #[arg(long, default_value_t = 1080)]
+    height: u32,
+    /// Timed frames per configuration, interleaved round-robin with the
+    /// scene's other configurations (and its equal-quality brute force),
+    /// after the frame that measured its quality, which is its warm-up; the
+    /// median is reported.
+    #[arg(long, default_value_t = 5)]
+    frames: u32,
+    /// Steps of the converged brute-force reference that FLIP is measured against.
+    #[arg(long, default_value_t = 512)]
+    reference_steps: u32,
+    /// Brute-force step counts to search, cheapest first, for the first one at
+    /// least as good as volsky on each scene (equal quality); empty to skip.
+    /// The search stops there: the step count below it is the one that fell
+    /// short. Counts from --reference-steps up are skipped. About 12 % apart
+    /// from 128 up, so that brute force is not charged much more than it needs.
+    #[arg(long, default_value = "8,12,16,24,32,48,64,80,96,112,128,144,160,176,192,224,256,320,384,448")]
+    equal_quality_steps: String,
+    /// Write the results as JSON.
+    #[arg(long)]
+    json: Option<PathBuf>,
+}
+
+pub fn run(args: BenchArgs) -> Result<(), Error> {
+    check_range("--frames", args.frames as f64, 1.0, 1000.0)?;
+    check_range("--reference-steps", args.reference_steps as f64, 1.0, 4096.0)?;
+    let methods: Vec<Method> =
+        args.methods.split(',').map(|m| Method::parse_field("--methods", m.trim())).collect::<Result<_, _>>()?;
+    let mut equal_quality_steps = bench::parse_steps("--equal-quality-steps", &args.equal_quality_steps)?;
+    // At the reference's own step count brute force matches it by definition.
+    if equal_quality_steps.iter().any(|&n| n >= args.reference_steps) {
+        eprintln!(
+            "volsky bench: equal-quality step counts of {} and more are skipped (the reference has {} steps)",
+            args.reference_steps, args.reference_steps
+        );
+        equal_quality_steps.retain(|&n| n < args.reference_steps);
+    }
+    let mut scenes = Vec::new();
+    for name in args.scenes.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        let mut scene = Scene::named_or_file(name)?;
+        scene.output.width = args.width;
+        scene.output.height = args.height;
+        volsky::world::check_scene(&scene)?;
+        scenes.push((name.to_string(), scene));
+    }
+    if scenes.is_empty() {
+        return Err(param("--scenes", &args.scenes, "one or more embedded scene names or scene files"));
+    }
+    let config = bench::BenchConfig {
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        reference_steps: args.reference_steps,
+        equal_quality_steps,
+        methods,
+    };
+    bench::check_config(&scenes, &config)?;
+    let ctx = Context::new()?;
+    let mut renderer = Renderer::new(&ctx);
+    eprintln!("volsky bench: {}x{} on {}", args.width, args.height, ctx.adapter_name());
+    let report = bench::run(&mut renderer, &scenes, &config, |line| eprintln!("{line}"))?;
+    print_bench(&report);
+    if let Some(path) = &args.json {
+        write_json(path, &serde_json::to_value(&report).expect("the report serialises"))?;
+    }
+    Ok(())
+}
+
+/// The bench's tables: per scene and method, then equal quality per scene.
+fn print_bench(r: &volsky::bench::BenchReport) {
+    let f = |v: Option<f64>, unit: &str| v.map(|s| format!("{s:.2}{unit}")).unwrap_or_else(|| "-".into());
+    println!("adapter: {} ({})", r.adapter, r.timing);
+    println!(
+        "{}x{}, median of {} interleaved frames, FLIP against brute force with {} steps",
+        r.width, r.height, r.frames, r.reference_steps
+    );
+    println!(
+        "| scene | method | steps | frame ms | volumetric ms | FLIP mean | FLIP p99 | rays/pixel | fetches/pixel |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    for s in &r.scenes {
+        let eq = s.equal_quality.as_ref().and_then(|e| e.brute.as_ref());
+        for m in s.methods.iter().chain(eq) {
+            println!(
+                "| {} | {} | {} | {:.1} | {} | {:.4} | {:.4} | {:.4} | {:.2} |",
+                s.scene,
+                m.method,
+                m.steps,
+                m.timing.total_ms,
+                f(m.timing.volumetric_ms, ""),
+                m.flip.mean,
+                m.flip.p99,
+                m.rays_per_pixel,
+                m.fetches_per_pixel
+            );
+        }
+    }
+    if r.scenes.iter().all(|s| s.equal_quality.is_none()) {
+        println!("equal quality: not searched (no volsky, or --equal-quality-steps empty)");
+        return;
+    }
+    println!();
+    println!("Equal quality: brute force's step count that reaches volsky's mean FLIP, and volsky's speed-ups over it");
+    println!("| scene | volsky FLIP | brute steps | brute FLIP | volumetric speedup | frame speedup | fewer fetches | frame ceiling |");
+    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+    for s in &r.scenes {
+        let Some(e) = &s.equal_quality else { continue };
+        let (steps, flip) = match &e.brute {
+            Some(b) => (b.steps.to_string(), format!("{:.4}", b.flip.mean)),
+            None => (
+                format!("> {}", e.tried.last().map(|t| t.0).unwrap_or(0)),
+                e.tried.last().map(|t| format!("{:.4}", t.1)).unwrap_or_default(),
+            ),
+        };
+        println!(
+            "| {} | {:.4} | {steps} | {flip} | {} | {} | {} | {} |",
+            s.scene,
+            e.target_flip_mean,
+            f(e.volumetric_speedup, "x"),
+            f(e.frame_speedup, "x"),
+            f(e.fetch_ratio, "x"),
+            f(e.frame_speedup_ceiling, "x")
+        );
+    }
+    println!(
+        "geometric mean over the scenes: {} in the volumetric passes, {} per frame, {} fewer shadow-map fetches",
+        f(r.geomean_volumetric_speedup, "x"),
+        f(r.geomean_frame_speedup, "x"),
+        f(r.geomean_fetch_ratio, "x")
+    );
+    if !r.scenes_without_equal_quality.is_empty() {
+        println!(
+            "no brute force tried reached volsky's quality on: {} (left out of the means; volsky's advantage there is larger than any ratio shown)",
+            r.scenes_without_equal_quality.join(", ")
+        );
+    }
+}

@@ -1,0 +1,162 @@
+//! The sizes, counts and thresholds that WGSL shares with Rust. shaders.rs
+//! injects each into every shader's prelude; the stages and their CPU twins
+//! re-export the ones they own, so that each reads where it is used. They
+//! live here, below every stage, because every shader's prelude needs them.
+
+// The atmosphere's tables (atmosphere/, twinned in reference/).
+/// Texels along x_mu (the view direction) of the optical depth table.
+pub const OPTICAL_DEPTH_LUT_WIDTH: u32 = 512;
+
+/// Texels along x_r (the altitude) of the optical depth table.
+pub const OPTICAL_DEPTH_LUT_HEIGHT: u32 = 128;
+
+/// Trapezoidal intervals per texel when the table is built.
+pub const OPTICAL_DEPTH_LUT_STEPS: u32 = 500;
+
+/// Texels along mu_s (cos of the sun's zenith) of the multiple-scattering table.
+pub const MULTIPLE_SCATTERING_LUT_WIDTH: u32 = 64;
+
+/// Texels along the altitude of the multiple-scattering table.
+pub const MULTIPLE_SCATTERING_LUT_HEIGHT: u32 = 32;
+
+/// rgba tiles per multiple-scattering texel, side by side along x in its
+/// texture (reference::multiple_scattering::MultipleScatteringTexel).
+pub const MULTIPLE_SCATTERING_LUT_TILES: u32 = 3;
+
+/// Rings of equal solid angle (and azimuths per ring) over which each
+/// multiple-scattering texel integrates.
+pub const MULTIPLE_SCATTERING_RINGS: u32 = 16;
+
+/// Midpoint steps along each of those rays (Hillaire 2020 uses 20).
+pub const MULTIPLE_SCATTERING_STEPS: u32 = 20;
+
+/// Texels along mu_s of the sky irradiance table (Bruneton 2017's 64 x 16).
+pub const SKY_IRRADIANCE_LUT_WIDTH: u32 = 64;
+
+/// Texels along the altitude of the sky irradiance table.
+pub const SKY_IRRADIANCE_LUT_HEIGHT: u32 = 16;
+
+/// Rings (and azimuths per ring) of the upper hemisphere per irradiance texel.
+pub const SKY_IRRADIANCE_RINGS: u32 = 8;
+
+/// Midpoint steps along each sky ray of the irradiance table.
+pub const SKY_IRRADIANCE_STEPS: u32 = 24;
+
+// The far level's passes and buffers (far/).
+pub const REFINE_WORKGROUP_SIZE: u32 = 256;
+
+pub const MINMAX_WORKGROUP_SIZE: u32 = 256;
+
+/// Most leaves of a slice's tree: its texture row holds 2 x leaves nodes,
+/// within WebGPU's guaranteed 8192 texels.
+pub const MAX_TREE_LEAVES: u32 = 4096;
+
+pub const MARCH_WORKGROUP_SIZE: u32 = 64;
+
+/// Threads per workgroup of slice_ends.wgsl (one slice each).
+pub const SLICE_ENDS_WORKGROUP_SIZE: u32 = 64;
+
+/// Texels of the largest box of texels that one leaf's PCF footprints
+/// touch: a leaf is at most 2 sqrt(2) texels long (tree_leaves), so its box
+/// spans at most 5 texels a side.
+pub const LEAF_BOX_TEXELS: u32 = 25;
+
+/// WebGPU's guaranteed limit on workgroups per dispatch dimension; the
+/// fallback pass spreads larger counts over y.
+pub const MAX_WORKGROUPS_PER_DIMENSION: u32 = 65_535;
+
+/// Slots of the far level's counter buffer.
+pub const FAR_COUNTERS: u32 = 12;
+
+/// The far level's GPU counters, by slot.
+#[derive(Debug, Clone, Copy)]
+pub enum Counter {
+    RayMarched = 0,
+    Interpolated = 1,
+    FallbackPixels = 2,
+    TreeNodesVisited = 3,
+    ShadowMapFetches = 4,
+    /// Where the march batch in flight starts in the march list.
+    MarchBase = 5,
+    /// Where the next batch will start (march_args.wgsl).
+    NextMarchBase = 6,
+    /// Of ShadowMapFetches, those of the tree build.
+    TreeBuildFetches = 7,
+    /// Of ShadowMapFetches, those of the fallback pixels' marches.
+    FallbackFetches = 8,
+    /// Of RayMarched (the march list), those the sky-view table served.
+    SkyViewSamples = 9,
+    /// Pixels the sky-view table served (neither interpolated nor marched).
+    SkyViewPixels = 10,
+    /// Of TreeNodesVisited, those of the fallback pixels' marches.
+    FallbackTreeNodes = 11,
+}
+
+// The far level's epipolar geometry (far/epipolar.rs).
+/// Gain `a` of the sample distribution u = x (1 - a + a x): samples are
+/// (1 - a) times the uniform spacing apart at the epipole and (1 + a) times
+/// at the far end. WGSL gets it from the shader prelude.
+pub const EPIPOLAR_DENSITY_GAIN: f64 = 0.5;
+
+/// Below this w the epipole counts as infinitely far (it would lie more than
+/// about 1e30 pixels away).
+pub const EPIPOLE_MIN_W: f64 = 1e-30;
+
+// The far level's min-max trees (far/minmax.rs).
+/// Slack (texels) added around each leaf's stretch of line. WGSL gets this
+/// and the two constants below from the shader prelude (volsky::shaders).
+pub const LEAF_MARGIN_TEXELS: f64 = 0.01;
+
+/// How far (texels) a slice's line reaches back before the camera's
+/// projection, where the map does. In theory every ray of the slice projects
+/// ahead of the camera, but a ray within a hair of the sun's direction
+/// projects to nearly one point, on either side by rounding; without this
+/// its whole march would fall off the tree and count as lit (measured on the
+/// 320x180 horizon view: mean FLIP 0.0093 with it, 0.0097 without).
+pub const LINE_BACK_TEXELS: f64 = 2.0;
+
+/// The shortest section (in leaves) along the line; see LineSection::new.
+pub const SECTION_POINT_LEAVES: f64 = 1e-3;
+
+// The far level's march (far/march.rs).
+/// Below this transmittance in every channel the march stops (WGSL gets it
+/// from the shader prelude).
+pub const FAR_MIN_TRANSMITTANCE: f64 = 1e-4;
+
+// The sky-view table (far/sky_view.rs).
+/// Texels over the azimuth from the sun, 0 .. pi: 0.95 degrees each.
+pub const SKY_VIEW_LUT_WIDTH: u32 = 192;
+
+/// Texels over the angle above the horizon (square-root spaced: from the
+/// ground, the first row above the horizon is 0.006 degrees up, the last
+/// row spacing 1.4 degrees).
+pub const SKY_VIEW_LUT_HEIGHT: u32 = 128;
+
+/// Equal steps per texel's ray. Against 512-step brute force at 640x360,
+/// a view from 6 km with three fifths of the frame served by the table
+/// (lavapipe): mean FLIP 0.00363 at 128 steps, 0.00341 at 256, 0.00337 at
+/// 512, 0.00338 at 1024; the march without the table 0.00328. 256 steps
+/// of 24 576 rays is a fifth of the far level's march at 1080p.
+pub const SKY_VIEW_STEPS: u32 = 256;
+
+/// The table's lowest row lies this far above the planet's horizon: the
+/// ray tangent to the sphere is where f32 and f64 disagree on whether it
+/// meets the ground (at 12 km, 23 % apart in red). At 1 m altitude the
+/// lowest row's ray still clears the ground by 3.6 m. units: rad
+pub const SKY_VIEW_HORIZON_MARGIN: f64 = 1.0e-3;
+
+// The probes (probe/).
+/// Floats per input of probe_functions.wgsl, in this order:
+/// 0..3 layer densities (Rayleigh, Mie, ozone), 3 Rayleigh phase, 4 Mie phase,
+/// 5..7 table uv, 7..9 (r, mu) back from uv, 9..12 table columns,
+/// 12..15 transmittance to the sun, 15..18 transmittance to the top,
+/// 18 distance to top, 19 distance to bottom, 20 ray hits ground (0/1),
+/// 21..24 transmittance along the ray over half its length in the atmosphere.
+pub const PROBE_OUTPUTS: usize = 24;
+
+/// Threads per workgroup of the probe shaders (one input row each).
+pub const PROBE_WORKGROUP_SIZE: u32 = 64;
+
+// The composite (composite/).
+/// Threads of the exposure pass's single workgroup.
+pub const EXPOSURE_WORKGROUP_SIZE: u32 = 256;
