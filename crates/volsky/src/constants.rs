@@ -123,6 +123,14 @@ pub const SECTION_POINT_LEAVES: f64 = 1e-3;
 /// from the shader prelude).
 pub const FAR_MIN_TRANSMITTANCE: f64 = 1e-4;
 
+// The unwarp (far/unwarp.rs).
+/// A pixel whose neighbours give it less bilateral support than a quarter of
+/// one matching sample marches its own ray. Measured: from orbit, mean FLIP
+/// against brute force 0.0157 at 1e-3, 0.0127 here (3 % of the pixels
+/// marched), 0.0097 at 0.5; on the default scene at 1080p 63, 568 and 4036
+/// fallback pixels.
+pub const UNWARP_MIN_TOTAL_WEIGHT: f64 = 0.25;
+
 // The sky-view table (far/sky_view.rs).
 /// Texels over the azimuth from the sun, 0 .. pi: 0.95 degrees each.
 pub const SKY_VIEW_LUT_WIDTH: u32 = 192;
@@ -156,6 +164,12 @@ pub const PROBE_OUTPUTS: usize = 24;
 
 /// Threads per workgroup of the probe shaders (one input row each).
 pub const PROBE_WORKGROUP_SIZE: u32 = 64;
+
+/// Rows of four floats per case of probe_unwarp.wgsl (probe::Probe::unwarp).
+pub const PROBE_UNWARP_ROWS: u32 = 16;
+
+/// Floats per case that probe_unwarp.wgsl writes.
+pub const PROBE_UNWARP_OUTPUTS: u32 = 8;
 
 // The composite (composite/).
 /// Threads of the exposure pass's single workgroup.

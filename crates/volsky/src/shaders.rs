@@ -37,6 +37,7 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::sample_source", include_str!("shaders/common/sample_source.wgsl")),
     ("common::multiple_scattering", include_str!("shaders/common/multiple_scattering.wgsl")),
     ("common::sky_view", include_str!("shaders/common/sky_view.wgsl")),
+    ("common::unwarp", include_str!("shaders/common/unwarp.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.
@@ -67,6 +68,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("debug_samples", include_str!("far/debug_samples.wgsl")),
     ("probe_functions", include_str!("probe/probe_functions.wgsl")),
     ("probe_sky", include_str!("probe/probe_sky.wgsl")),
+    ("probe_unwarp", include_str!("probe/probe_unwarp.wgsl")),
 ];
 
 /// The f64 constants that CPU twins share with WGSL.
@@ -77,6 +79,7 @@ const FLOAT_CONSTANTS: &[(&str, f64)] = &[
     ("LINE_BACK_TEXELS", constants::LINE_BACK_TEXELS),
     ("SECTION_POINT_LEAVES", constants::SECTION_POINT_LEAVES),
     ("FAR_MIN_TRANSMITTANCE", constants::FAR_MIN_TRANSMITTANCE),
+    ("UNWARP_MIN_TOTAL_WEIGHT", constants::UNWARP_MIN_TOTAL_WEIGHT),
     ("LUMINOUS_EFFICACY_R", tonemap::LUMINOUS_EFFICACY_RGB[0]),
     ("LUMINOUS_EFFICACY_G", tonemap::LUMINOUS_EFFICACY_RGB[1]),
     ("LUMINOUS_EFFICACY_B", tonemap::LUMINOUS_EFFICACY_RGB[2]),
@@ -119,6 +122,8 @@ fn prelude() -> String {
         ("EXPOSURE_WORKGROUP_SIZE", crate::constants::EXPOSURE_WORKGROUP_SIZE),
         ("PROBE_OUTPUTS", PROBE_OUTPUTS as u32),
         ("PROBE_WORKGROUP_SIZE", crate::constants::PROBE_WORKGROUP_SIZE),
+        ("PROBE_UNWARP_ROWS", constants::PROBE_UNWARP_ROWS),
+        ("PROBE_UNWARP_OUTPUTS", constants::PROBE_UNWARP_OUTPUTS),
         ("MAX_SAMPLES_PER_SLICE", crate::params::MAX_SAMPLES_PER_SLICE),
         ("REFINE_WORKGROUP_SIZE", constants::REFINE_WORKGROUP_SIZE),
         ("MINMAX_WORKGROUP_SIZE", constants::MINMAX_WORKGROUP_SIZE),

@@ -1023,3 +1023,95 @@ fn frames_after_warm_up_create_nothing() {
     let resized = ctx.allocations();
     assert!(resized.textures > warm.textures && resized.bind_groups > warm.bind_groups, "{resized:?} vs {warm:?}");
 }
+
+/// common::unwarp's blend on the GPU against its twin far::unwarp over
+/// random cases: weights, sky and surface samples and pixels, the carry,
+/// the horizon band and each decision (blended, nearer slice alone, outside,
+/// fallback). A decision can differ between f32 and f64 only where a
+/// quantity sits within rounding of its threshold, which random values hit
+/// about once in 10^5 cases; at most 2 of the 4096 may differ.
+#[test]
+fn gpu_unwarp_blend_matches_its_twin() {
+    use volsky::far::unwarp::{blend_unwarp_samples, UnwarpDecision, UnwarpPixel, UnwarpSample};
+    let Some(ctx) = gpu() else { return };
+    let probe = Probe::new(&ctx, &Atmosphere::default()).unwrap();
+    let mut rng = volsky::rng::SplitMix64(7);
+    let mut u = || -> f64 { rng.next_f64() };
+    let (mut rows, mut cpu) = (Vec::new(), Vec::new());
+    let rows_per_case = volsky::probe::PROBE_UNWARP_ROWS as usize;
+    for _ in 0..4096 {
+        let pixel_surface = if u() < 0.5 { 1.0 } else { 0.0 };
+        let log_length = 5.0 + 6.0 * u();
+        let cutoff = 2.0 * (1.0 + 0.05 + 0.2 * u()).ln();
+        let w_slice0 = if u() < 0.15 { 0.0 } else { u() };
+        let mut samples = [UnwarpSample::default(); 4];
+        for (k, s) in samples.iter_mut().enumerate() {
+            let side = (k / 2) as u32;
+            let t = DVec3::new(-2.0 * u(), -2.0 * u(), -2.0 * u());
+            *s = UnwarpSample {
+                inscatter: DVec3::new(u(), u(), u()) * 0.1 * (1.0 + 3.0 * u()),
+                level: (4.0 * u()).floor(),
+                transmittance: t,
+                surface: if u() < 0.85 { pixel_surface } else { 1.0 - pixel_surface },
+                log_length: log_length + cutoff * (2.4 * u() - 1.2),
+                w_slice: if side == 0 { w_slice0 } else { 1.0 - w_slice0 },
+                w_sample: if u() < 0.1 { 0.0 } else { u() },
+                side,
+            };
+        }
+        let p = UnwarpPixel {
+            log_length,
+            surface: pixel_surface,
+            transmittance: DVec3::new(u(), u(), u()),
+            cutoff,
+            refinement_threshold: if u() < 0.2 { 0.0 } else { 0.5 * u() },
+            near_side: (u() < 0.5) as u32,
+            near_horizon: u() < 0.1,
+            outside: u() < 0.2,
+        };
+        for s in &samples {
+            let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
+            let (a, b) = (f(s.inscatter), f(s.transmittance));
+            rows.push([a[0], a[1], a[2], s.level as f32]);
+            rows.push([b[0], b[1], b[2], s.surface as f32]);
+            rows.push([s.log_length as f32, s.w_slice as f32, s.w_sample as f32, s.side as f32]);
+        }
+        rows.push([p.log_length as f32, p.surface as f32, p.cutoff as f32, p.refinement_threshold as f32]);
+        let t = p.transmittance.as_vec3();
+        rows.push([t.x, t.y, t.z, p.near_side as f32]);
+        rows.push([p.near_horizon as u32 as f32, p.outside as u32 as f32, 0.0, 0.0]);
+        rows.push([0.0; 4]);
+        assert_eq!(rows.len() % rows_per_case, 0);
+        cpu.push(blend_unwarp_samples(&p, &samples));
+    }
+    let gpu = probe.unwarp(&rows).unwrap();
+    let per_case = volsky::probe::PROBE_UNWARP_OUTPUTS as usize;
+    let (mut differ, mut seen) = (0, [0usize; 4]);
+    for (i, c) in cpu.iter().enumerate() {
+        let g = &gpu[i * per_case..(i + 1) * per_case];
+        if g[7] as u32 != c.decision as u32 {
+            differ += 1;
+            continue;
+        }
+        seen[c.decision as usize] += 1;
+        let values = [
+            c.inscatter.x,
+            c.inscatter.y,
+            c.inscatter.z,
+            c.level,
+            c.transmittance.x,
+            c.transmittance.y,
+            c.transmittance.z,
+        ];
+        for (k, v) in values.iter().enumerate() {
+            // f32: the log-length difference of two ~10-magnitude logs carries
+            // ~1e-6 into a depth weight, which near the cutoff is itself small.
+            assert!(close(g[k], *v, 1e-3, 1e-6), "case {i} ({:?}) value {k}: GPU {} CPU {v}", c.decision, g[k]);
+        }
+    }
+    assert!(differ <= 2, "{differ} decisions differ");
+    for d in [UnwarpDecision::Blended, UnwarpDecision::NearSlice, UnwarpDecision::Outside, UnwarpDecision::Fallback] {
+        assert!(seen[d as usize] >= 20, "decision {d:?} came up {} times: {seen:?}", seen[d as usize]);
+    }
+    eprintln!("unwarp decisions (blended, near slice, outside, fallback): {seen:?}; {differ} differ");
+}

@@ -12,6 +12,7 @@ pub mod march;
 pub mod minmax;
 pub mod sky_view;
 pub mod uniforms;
+pub mod unwarp;
 
 pub use crate::constants::{
     Counter, FAR_COUNTERS, LEAF_BOX_TEXELS, MARCH_WORKGROUP_SIZE, MAX_TREE_LEAVES, MAX_WORKGROUPS_PER_DIMENSION,

@@ -4,7 +4,7 @@
 pub mod compare;
 
 use crate::atmosphere::{OpticalDepthLut, SkyLuts};
-pub use crate::constants::{PROBE_OUTPUTS, PROBE_WORKGROUP_SIZE};
+pub use crate::constants::{PROBE_OUTPUTS, PROBE_UNWARP_OUTPUTS, PROBE_UNWARP_ROWS, PROBE_WORKGROUP_SIZE};
 use crate::error::Result;
 use crate::gpu::{bind_group, Context, FramePipeline};
 use crate::params::Atmosphere;
@@ -62,6 +62,7 @@ pub struct Probe {
     sky_luts: SkyLuts,
     functions: FramePipeline,
     sky: FramePipeline,
+    unwarp: FramePipeline,
 }
 
 impl Probe {
@@ -82,6 +83,7 @@ impl Probe {
             sky_luts,
             functions: FramePipeline::new(&ctx.device, "probe_functions"),
             sky: FramePipeline::new(&ctx.device, "probe_sky"),
+            unwarp: FramePipeline::new(&ctx.device, "probe_unwarp"),
         })
     }
 
@@ -154,6 +156,15 @@ impl Probe {
         encoder.copy_buffer_to_buffer(&output, 0, &staging, 0, size);
         self.ctx.queue.submit([encoder.finish()]);
         Ok(bytemuck::cast_slice(&self.ctx.read_buffer(&staging)?).to_vec())
+    }
+
+    /// Evaluates common::unwarp's blend_unwarp_samples on cases of
+    /// PROBE_UNWARP_ROWS rows each (the layout in probe_unwarp.wgsl);
+    /// returns PROBE_UNWARP_OUTPUTS floats per case.
+    pub fn unwarp(&self, cases: &[[f32; 4]]) -> Result<Vec<f32>> {
+        let n = cases.len() / PROBE_UNWARP_ROWS as usize;
+        let frame = self.ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed());
+        self.run(&self.unwarp, &frame, cases, n * PROBE_UNWARP_OUTPUTS as usize)
     }
 
     /// Evaluates the shared functions at inputs (r, mu, mu_s, nu).
