@@ -1,5 +1,5 @@
 // Render pass (depth only): the terrain seen from the sun through the
-// orthographic shadow projection. Rust: scene::shadow_map.
+// orthographic shadow projection. Rust: scene::ShadowMapPass.
 
 #import common::bindings
 #import common::terrain

@@ -1,6 +1,6 @@
 // Frame-level bindings of group 0. An entry file that imports this gets only the
 // ones it uses in its (automatic) pipeline layout; Rust builds the bind group
-// from that layout. Twin: frame::FrameBindings, fields in binding order.
+// from that layout. Twin: gpu::FrameBindings, fields in binding order.
 
 #import common::types
 

@@ -1,5 +1,5 @@
 // The terrain heightfield as an indexed triangle mesh whose vertices are pulled
-// from a storage buffer. Twin: scene::terrain::Heightfield (vertex positions,
+// from a storage buffer. Twin: world::terrain::Heightfield (vertex positions,
 // normals, triangle_indices).
 
 #import common::bindings

@@ -1,5 +1,5 @@
 // Uniform structs shared by every pass. Each mirrors a `#[repr(C)]` Rust struct
-// in params/gpu.rs field by field (a naga test checks the offsets).
+// in resources/uniforms.rs and far/uniforms.rs field by field (a naga test checks the offsets).
 //
 // Conventions (same names in Rust): r distance to the planet centre (m), mu cos
 // of the view zenith angle, mu_s cos of the sun zenith angle, nu cos of the
@@ -7,7 +7,7 @@
 // camera-relative (world position minus camera position), in metres, in the
 // east-north-up world frame.
 
-// Twin: params::gpu::GpuAtmosphere
+// Twin: resources::uniforms::GpuAtmosphere
 struct AtmosphereParams {
     rayleigh_scattering: vec3<f32>,   // m^-1
     bottom_radius: f32,               // m
@@ -29,7 +29,7 @@ struct AtmosphereParams {
     _pad2: f32,
 }
 
-// Twin: params::gpu::GpuFrame
+// Twin: resources::uniforms::GpuFrame
 struct FrameParams {
     clip_from_camera: mat4x4<f32>,    // camera-relative position -> reverse-Z clip
     camera_from_clip: mat4x4<f32>,
@@ -56,7 +56,7 @@ struct FrameParams {
     _pad2: f32,
 }
 
-// Twin: params::gpu::GpuFar. The far level's per-frame setup.
+// Twin: far::uniforms::GpuFar. The far level's per-frame setup.
 struct FarParams {
     epipole: vec2<f32>,               // pixels times epipole_w: the sun's (or antisolar point's) projection
     screen_size: vec2<f32>,           // pixels
