@@ -123,6 +123,10 @@ pub const SECTION_POINT_LEAVES: f64 = 1e-3;
 /// from the shader prelude).
 pub const FAR_MIN_TRANSMITTANCE: f64 = 1e-4;
 
+// Sample refinement (far/refinement.rs).
+/// The log length that stands for an invalid sample in refinement's tests.
+pub const REFINE_INVALID_LOG_LENGTH: f64 = -1.0e30;
+
 // The unwarp (far/unwarp.rs).
 /// A pixel whose neighbours give it less bilateral support than a quarter of
 /// one matching sample marches its own ray. Measured: from orbit, mean FLIP
@@ -170,6 +174,12 @@ pub const PROBE_UNWARP_ROWS: u32 = 16;
 
 /// Floats per case that probe_unwarp.wgsl writes.
 pub const PROBE_UNWARP_OUTPUTS: u32 = 8;
+
+/// Rows of four floats per case of probe_refinement.wgsl.
+pub const PROBE_REFINEMENT_ROWS: u32 = 3;
+
+/// Floats per case that probe_refinement.wgsl writes.
+pub const PROBE_REFINEMENT_OUTPUTS: u32 = 4;
 
 // The composite (composite/).
 /// Threads of the exposure pass's single workgroup.

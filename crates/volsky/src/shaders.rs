@@ -38,6 +38,7 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::multiple_scattering", include_str!("shaders/common/multiple_scattering.wgsl")),
     ("common::sky_view", include_str!("shaders/common/sky_view.wgsl")),
     ("common::unwarp", include_str!("shaders/common/unwarp.wgsl")),
+    ("common::refinement", include_str!("shaders/common/refinement.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.
@@ -69,6 +70,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("probe_functions", include_str!("probe/probe_functions.wgsl")),
     ("probe_sky", include_str!("probe/probe_sky.wgsl")),
     ("probe_unwarp", include_str!("probe/probe_unwarp.wgsl")),
+    ("probe_refinement", include_str!("probe/probe_refinement.wgsl")),
 ];
 
 /// The f64 constants that CPU twins share with WGSL.
@@ -80,6 +82,7 @@ const FLOAT_CONSTANTS: &[(&str, f64)] = &[
     ("SECTION_POINT_LEAVES", constants::SECTION_POINT_LEAVES),
     ("FAR_MIN_TRANSMITTANCE", constants::FAR_MIN_TRANSMITTANCE),
     ("UNWARP_MIN_TOTAL_WEIGHT", constants::UNWARP_MIN_TOTAL_WEIGHT),
+    ("REFINE_INVALID_LOG_LENGTH", constants::REFINE_INVALID_LOG_LENGTH),
     ("LUMINOUS_EFFICACY_R", tonemap::LUMINOUS_EFFICACY_RGB[0]),
     ("LUMINOUS_EFFICACY_G", tonemap::LUMINOUS_EFFICACY_RGB[1]),
     ("LUMINOUS_EFFICACY_B", tonemap::LUMINOUS_EFFICACY_RGB[2]),
@@ -124,6 +127,8 @@ fn prelude() -> String {
         ("PROBE_WORKGROUP_SIZE", crate::constants::PROBE_WORKGROUP_SIZE),
         ("PROBE_UNWARP_ROWS", constants::PROBE_UNWARP_ROWS),
         ("PROBE_UNWARP_OUTPUTS", constants::PROBE_UNWARP_OUTPUTS),
+        ("PROBE_REFINEMENT_ROWS", constants::PROBE_REFINEMENT_ROWS),
+        ("PROBE_REFINEMENT_OUTPUTS", constants::PROBE_REFINEMENT_OUTPUTS),
         ("MAX_SAMPLES_PER_SLICE", crate::params::MAX_SAMPLES_PER_SLICE),
         ("REFINE_WORKGROUP_SIZE", constants::REFINE_WORKGROUP_SIZE),
         ("MINMAX_WORKGROUP_SIZE", constants::MINMAX_WORKGROUP_SIZE),
@@ -246,13 +251,10 @@ mod tests {
     /// exceptions, named here with what they need.
     #[test]
     fn every_wgsl_library_carries_its_imports() {
-        const NEEDS_THE_ENTRY: &[(&str, &str)] = &[
-            ("far_march", "the global far (FarParams) and tree_walk's"),
-            ("marked_sample", "the globals far and epipolar_coordinates"),
-            ("sample_source", "the globals interpolation_source and inscatter_marks"),
-            ("tree_walk", "the globals far, shadow_lines and minmax_tree"),
-            ("single_scattering", "fn light_visibility"),
-        ];
+        // single_scattering calls the visibility function that its entry
+        // file defines (brute force's shadow map, the CPU reference's
+        // choice): a hook, not a global.
+        const NEEDS_THE_ENTRY: &[(&str, &str)] = &[("single_scattering", "fn light_visibility")];
         for (name, _) in LIBRARIES {
             let mut src = prelude();
             expand(&format!("#import {name}"), &mut src, &mut Vec::new());

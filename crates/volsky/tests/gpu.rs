@@ -1115,3 +1115,62 @@ fn gpu_unwarp_blend_matches_its_twin() {
     }
     eprintln!("unwarp decisions (blended, near slice, outside, fallback): {seen:?}; {differ} differ");
 }
+
+/// common::refinement's tests on the GPU against their twin
+/// far::refinement over random cases: log lengths near and across the
+/// threshold and invalid ones, in-scattering pairs, initial samples. A
+/// verdict can differ between f32 and f64 only within rounding of the
+/// threshold, which random values hit about once in 10^5 cases; at most 2
+/// of the 8192 may differ, and both verdicts must come up often.
+#[test]
+fn gpu_refinement_tests_match_their_twin() {
+    use volsky::far::refinement::{
+        is_depth_break, is_initial_sample, is_inscatter_break, is_valid_log_length, REFINE_INVALID_LOG_LENGTH,
+    };
+    let Some(ctx) = gpu() else { return };
+    let probe = Probe::new(&ctx, &Atmosphere::default()).unwrap();
+    let mut rng = volsky::rng::SplitMix64(11);
+    let mut u = || -> f64 { rng.next_f64() };
+    let (mut rows, mut cpu) = (Vec::new(), Vec::new());
+    for _ in 0..8192 {
+        let t = (1.0 + 0.02 + 0.3 * u()).ln();
+        let a = if u() < 0.1 { REFINE_INVALID_LOG_LENGTH } else { 3.0 + 8.0 * u() };
+        let b = if u() < 0.1 { REFINE_INVALID_LOG_LENGTH } else { a + t * (4.0 * u() - 2.0) };
+        let b = if a == REFINE_INVALID_LOG_LENGTH && u() < 0.5 { REFINE_INVALID_LOG_LENGTH } else { b };
+        let ca = DVec3::new(u(), u(), u()) * 10f64.powf(4.0 * u() - 3.0);
+        let cb = if u() < 0.05 { DVec3::ZERO } else { ca * (1.0 + t * (4.0 * u() - 2.0)) };
+        let (n, step) = (2 + (1000.0 * u()) as u32, 1 + (16.0 * u()) as u32);
+        let k = (n as f64 * u()) as u32;
+        let f = |v: DVec3| [v.x as f32, v.y as f32, v.z as f32];
+        rows.push([a as f32, b as f32, t as f32, k as f32]);
+        rows.push([f(ca)[0], f(ca)[1], f(ca)[2], n as f32]);
+        rows.push([f(cb)[0], f(cb)[1], f(cb)[2], step as f32]);
+        // The twin on the f32 inputs the GPU sees.
+        let (a32, b32, t32) = (a as f32 as f64, b as f32 as f64, t as f32 as f64);
+        let (ca32, cb32) = (f(ca).map(f64::from), f(cb).map(f64::from));
+        cpu.push([
+            is_depth_break(a32, b32, t32),
+            is_inscatter_break(DVec3::from_array(ca32), DVec3::from_array(cb32), t32),
+            is_initial_sample(k, n, step),
+            is_valid_log_length(a32),
+        ]);
+    }
+    let gpu = probe.refinement(&rows).unwrap();
+    let per_case = volsky::probe::PROBE_REFINEMENT_OUTPUTS as usize;
+    let mut differ = [0usize; 4];
+    let mut trues = [0usize; 4];
+    for (i, c) in cpu.iter().enumerate() {
+        for (j, &v) in c.iter().enumerate() {
+            trues[j] += v as usize;
+            if (gpu[i * per_case + j] == 1.0) != v {
+                differ[j] += 1;
+            }
+        }
+    }
+    assert_eq!(differ[2] + differ[3], 0, "initial-sample or validity verdicts differ: {differ:?}");
+    assert!(differ[0] + differ[1] <= 2, "break verdicts differ: {differ:?}");
+    for (j, &n) in trues.iter().enumerate() {
+        assert!((400..=8192 - 400).contains(&n), "verdict {j} is true {n} times of 8192: {trues:?}");
+    }
+    eprintln!("refinement verdicts true (depth, in-scattering, initial, valid): {trues:?}; differ {differ:?}");
+}

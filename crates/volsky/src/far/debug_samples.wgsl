@@ -22,7 +22,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
-    let kind = sample_source(k, slice).z;
+    let kind = sample_source(interpolation_source, inscatter_marks, k, slice).z;
     if !is_valid_sample(coords) || kind == KIND_INVALID {
         return;
     }

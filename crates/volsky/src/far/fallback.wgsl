@@ -24,8 +24,8 @@
 @group(1) @binding(3) var inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(4) var transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
-// tree_walk (through far_march) reads shadow_lines and minmax_tree: the
-// fallback walks the nearer slice's tree, whose validity slice_records holds.
+// The fallback walks the nearer slice's tree (shadow_lines, minmax_tree),
+// whose validity slice_records holds.
 @group(1) @binding(6) var<storage, read> shadow_lines: array<ShadowLine>;
 @group(1) @binding(7) var minmax_tree: texture_2d<f32>;
 @group(1) @binding(8) var<storage, read> slice_records: array<SliceRecord>;
@@ -53,7 +53,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
     if slice_records[nearest].valid == 0u {
         nearest = select(i1, i0, s - s0 > 0.5);
     }
-    let r = integrate_far(dir, extent.x, extent.y, nearest, far.far_steps, &counts);
+    let r = integrate_far(dir, extent.x, extent.y, slice_tree(far, shadow_lines[nearest], nearest), minmax_tree,
+        far.far_steps, &counts);
     // Alphas for the debug views: no tree level, and 2 for a fallback pixel.
     textureStore(inscatter, at, vec4<f32>(r.inscatter, -1.0));
     textureStore(transmittance, at, vec4<f32>(r.transmittance, 2.0));

@@ -39,7 +39,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if k >= far.samples_per_slice || slice >= far.slices {
         return;
     }
-    let source = sample_source(k, slice);
+    let source = sample_source(interpolation_source, inscatter_marks, k, slice);
     var inscatter = vec3<f32>(0.0);
     var level = -1.0;
     var transmittance = vec3<f32>(1.0);

@@ -30,7 +30,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if index >= atomicLoad(&counters[COUNTER_RAY_MARCHED]) {
         return;
     }
-    let m = marked_sample(march_list[index]);
+    let m = marked_sample(far, epipolar_coordinates, march_list[index]);
     var counts = tree_counters();
     if sky_view_serves(far.sky_view, m.dir) {
         // No shadow can reach the ray: the table's sky (tree level -1: none).
@@ -39,8 +39,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             vec4<f32>(get_sky_view_inscatter(sky_view_lut, f, m.dir), -1.0));
         atomicAdd(&counters[COUNTER_SKY_VIEW_SAMPLES], 1u);
     } else {
-        let s = integrate_far(m.dir, m.t_start, m.t_end, m.slice, far.far_steps, &counts);
-        textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts)));
+        let s = integrate_far(m.dir, m.t_start, m.t_end, slice_tree(far, shadow_lines[m.slice], m.slice), minmax_tree,
+            far.far_steps, &counts);
+        textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts, far.tree_levels)));
     }
     // The table's transmittance, not the march's: interpolation carries
     // L / (1 - T) between rays, and the pixels' own T comes from the table.

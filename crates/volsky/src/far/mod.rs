@@ -10,6 +10,7 @@ pub mod epipolar;
 pub mod groups;
 pub mod march;
 pub mod minmax;
+pub mod refinement;
 pub mod sky_view;
 pub mod uniforms;
 pub mod unwarp;

@@ -8,6 +8,7 @@
 
 #import common::types
 #import common::epipolar
+#import common::refinement
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
@@ -15,23 +16,10 @@
 @group(1) @binding(3) var<storage, read_write> march_list: array<u32>;
 @group(1) @binding(4) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 
-// Log lengths of the samples' rays in the atmosphere, INVALID_LOG_LENGTH
-// where invalid.
+// Log lengths of the samples' rays in the atmosphere,
+// REFINE_INVALID_LOG_LENGTH where invalid.
 var<workgroup> log_lengths: array<f32, MAX_SAMPLES_PER_SLICE>;
-
-const INVALID_LOG_LENGTH: f32 = -1.0e30;
-
-fn is_valid(log_length: f32) -> bool {
-    return log_length > 0.5 * INVALID_LOG_LENGTH;
-}
 var<workgroup> marked: array<u32, MAX_SAMPLES_PER_SLICE>;
-
-fn is_break(a: f32, b: f32, threshold: f32) -> bool {
-    if is_valid(a) != is_valid(b) {
-        return true;
-    }
-    return is_valid(a) && abs(a - b) > threshold;
-}
 
 @compute @workgroup_size(REFINE_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
@@ -39,18 +27,18 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     let n = far.samples_per_slice;
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
         let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
-        log_lengths[k] = select(INVALID_LOG_LENGTH, coords.w, is_valid_sample(coords));
+        log_lengths[k] = select(REFINE_INVALID_LOG_LENGTH, coords.w, is_valid_sample(coords));
     }
     workgroupBarrier();
     let threshold = log(1.0 + far.refinement_threshold);
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
         let d = log_lengths[k];
-        let valid = is_valid(d);
-        var m = valid && (k % far.initial_sample_step == 0u || k == n - 1u);
-        if valid && k > 0u && is_break(log_lengths[k - 1u], d, threshold) {
+        let valid = is_valid_log_length(d);
+        var m = valid && is_initial_sample(k, n, far.initial_sample_step);
+        if valid && k > 0u && is_depth_break(log_lengths[k - 1u], d, threshold) {
             m = true;
         }
-        if valid && k + 1u < n && is_break(d, log_lengths[k + 1u], threshold) {
+        if valid && k + 1u < n && is_depth_break(d, log_lengths[k + 1u], threshold) {
             m = true;
         }
         marked[k] = select(0u, 1u, m);
@@ -60,20 +48,20 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     var interpolated = 0u;
     for (var k = lid.x; k < n; k += REFINE_WORKGROUP_SIZE) {
         var source = vec4<u32>(k, k, KIND_INVALID, 0u);
-        if is_valid(log_lengths[k]) {
+        if is_valid_log_length(log_lengths[k]) {
             if marked[k] != 0u {
-                let initial = k % far.initial_sample_step == 0u || k == n - 1u;
+                let initial = is_initial_sample(k, n, far.initial_sample_step);
                 source.z = select(KIND_REFINED, KIND_INITIAL, initial);
                 let slot = atomicAdd(&counters[COUNTER_RAY_MARCHED], 1u);
                 march_list[slot] = slice * n + k;
             } else {
                 // Multiples of the initial step are marked, so both scans are short.
                 var left = k;
-                while left > 0u && marked[left] == 0u && is_valid(log_lengths[left - 1u]) {
+                while left > 0u && marked[left] == 0u && is_valid_log_length(log_lengths[left - 1u]) {
                     left -= 1u;
                 }
                 var right = k;
-                while right + 1u < n && marked[right] == 0u && is_valid(log_lengths[right + 1u]) {
+                while right + 1u < n && marked[right] == 0u && is_valid_log_length(log_lengths[right + 1u]) {
                     right += 1u;
                 }
                 if marked[left] == 0u {

@@ -7,8 +7,8 @@
 // Every sample's mark is written, 0 elsewhere. Rust: far::Far.
 
 #import common::types
-#import common::math
 #import common::epipolar
+#import common::refinement
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var interpolation_source: texture_2d<u32>;
@@ -16,11 +16,6 @@
 @group(1) @binding(3) var inscatter_marks: texture_storage_2d<r32uint, write>;
 @group(1) @binding(4) var<storage, read_write> march_list: array<u32>;
 @group(1) @binding(5) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
-
-// Kept positive for the log.
-fn positive_luminance(c: vec3<f32>) -> f32 {
-    return max(luminance(c), 1e-12);
-}
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -32,9 +27,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let source = textureLoad(interpolation_source, vec2<u32>(k, slice), 0);
     var mark = 0u;
     if far.inscatter_refinement_threshold > 0.0 && source.z == KIND_INTERPOLATED && source.x != source.y {
-        let a = positive_luminance(textureLoad(marched_inscatter, vec2<u32>(source.x, slice), 0).rgb);
-        let b = positive_luminance(textureLoad(marched_inscatter, vec2<u32>(source.y, slice), 0).rgb);
-        if abs(log(a) - log(b)) > log(1.0 + far.inscatter_refinement_threshold) {
+        let a = textureLoad(marched_inscatter, vec2<u32>(source.x, slice), 0).rgb;
+        let b = textureLoad(marched_inscatter, vec2<u32>(source.y, slice), 0).rgb;
+        if is_inscatter_break(a, b, log(1.0 + far.inscatter_refinement_threshold)) {
             mark = 1u;
             let slot = atomicAdd(&counters[COUNTER_RAY_MARCHED], 1u);
             march_list[slot] = slice * far.samples_per_slice + k;

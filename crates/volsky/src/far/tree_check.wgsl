@@ -26,7 +26,7 @@
 // Twin: far::minmax::per_leaf_lit_fraction.
 fn per_leaf_lit_fraction(slice: u32, a: vec3<f32>, b: vec3<f32>) -> f32 {
     let line = shadow_lines[slice];
-    let sec = line_section(line, a, b);
+    let sec = line_section(line, far.tree_leaves, a, b);
     if !sec.valid {
         return 1.0;
     }
@@ -47,7 +47,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     if id.x >= counters[COUNTER_RAY_MARCHED] {
         return;
     }
-    let m = marked_sample(march_list[id.x]);
+    let m = marked_sample(far, epipolar_coordinates, march_list[id.x]);
     let span = m.t_end - m.t_start;
     var cache: NodeCache;
     cache.valid = false;
@@ -60,7 +60,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let t1 = m.t_start + far_step_boundary(i + 1u, far.far_steps, span);
         let c1 = shadow_map_coords(frame, m.dir * t1);
         let fetches = counts.shadow_map_fetches;
-        let v_tree = tree_lit_fraction(m.slice, c0.xyz, c1.xyz, &cache, &counts);
+        let v_tree = tree_lit_fraction(slice_tree(far, shadow_lines[m.slice], m.slice), minmax_tree, c0.xyz, c1.xyz,
+            &cache, &counts);
         let v_leaves = per_leaf_lit_fraction(m.slice, c0.xyz, c1.xyz);
         // Only steps that touch the map say anything.
         if c0.w != 0.0 || c1.w != 0.0 {

@@ -2,6 +2,7 @@
 //! the epipolar samples around it, and its decision (the WGSL header gives
 //! the weights and the carry).
 
+use crate::reference::math::luminance;
 use crate::reference::single_scattering::{carried_inscatter, CarrySource};
 use glam::DVec3;
 
@@ -49,11 +50,6 @@ pub struct UnwarpResult {
     pub level: f64,
     pub transmittance: DVec3,
     pub decision: UnwarpDecision,
-}
-
-/// Rec. 709 luminance, as WGSL common::math::luminance.
-fn luminance(c: DVec3) -> f64 {
-    c.dot(DVec3::new(0.2126, 0.7152, 0.0722))
 }
 
 /// Twin of WGSL blend_unwarp_samples.

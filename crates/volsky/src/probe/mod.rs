@@ -4,7 +4,10 @@
 pub mod compare;
 
 use crate::atmosphere::{OpticalDepthLut, SkyLuts};
-pub use crate::constants::{PROBE_OUTPUTS, PROBE_UNWARP_OUTPUTS, PROBE_UNWARP_ROWS, PROBE_WORKGROUP_SIZE};
+pub use crate::constants::{
+    PROBE_OUTPUTS, PROBE_REFINEMENT_OUTPUTS, PROBE_REFINEMENT_ROWS, PROBE_UNWARP_OUTPUTS, PROBE_UNWARP_ROWS,
+    PROBE_WORKGROUP_SIZE,
+};
 use crate::error::Result;
 use crate::gpu::{bind_group, Context, FramePipeline};
 use crate::params::Atmosphere;
@@ -63,6 +66,7 @@ pub struct Probe {
     functions: FramePipeline,
     sky: FramePipeline,
     unwarp: FramePipeline,
+    refinement: FramePipeline,
 }
 
 impl Probe {
@@ -84,6 +88,7 @@ impl Probe {
             functions: FramePipeline::new(&ctx.device, "probe_functions"),
             sky: FramePipeline::new(&ctx.device, "probe_sky"),
             unwarp: FramePipeline::new(&ctx.device, "probe_unwarp"),
+            refinement: FramePipeline::new(&ctx.device, "probe_refinement"),
         })
     }
 
@@ -165,6 +170,15 @@ impl Probe {
         let n = cases.len() / PROBE_UNWARP_ROWS as usize;
         let frame = self.ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed());
         self.run(&self.unwarp, &frame, cases, n * PROBE_UNWARP_OUTPUTS as usize)
+    }
+
+    /// Evaluates common::refinement's tests on cases of PROBE_REFINEMENT_ROWS
+    /// rows each (the layout in probe_refinement.wgsl); returns
+    /// PROBE_REFINEMENT_OUTPUTS floats per case.
+    pub fn refinement(&self, cases: &[[f32; 4]]) -> Result<Vec<f32>> {
+        let n = cases.len() / PROBE_REFINEMENT_ROWS as usize;
+        let frame = self.ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed());
+        self.run(&self.refinement, &frame, cases, n * PROBE_REFINEMENT_OUTPUTS as usize)
     }
 
     /// Evaluates the shared functions at inputs (r, mu, mu_s, nu).

@@ -24,6 +24,11 @@ pub fn smoothstep(e0: f64, e1: f64, x: f64) -> f64 {
     t * t * (3.0 - 2.0 * t)
 }
 
+/// Twin of WGSL luminance: Rec. 709 weights.
+pub fn luminance(c: glam::DVec3) -> f64 {
+    c.dot(glam::DVec3::new(0.2126, 0.7152, 0.0722))
+}
+
 pub fn mix(a: f64, b: f64, t: f64) -> f64 {
     a + (b - a) * t
 }

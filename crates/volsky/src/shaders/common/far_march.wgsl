@@ -10,8 +10,8 @@
 // attenuate; the march stops once the transmittance is ~0.
 // Twin: far::march::integrate_far.
 //
-// The entry file declares the global `far: FarParams` and tree_walk's
-// globals; the others come from common::bindings.
+// The caller passes the tree to walk and the trees' texture (tree_walk);
+// the rest comes from common::bindings.
 
 #import common::atmosphere
 #import common::bindings
@@ -30,7 +30,8 @@ fn integrate_far(
     dir: vec3<f32>,
     t_start: f32,
     t_end: f32,
-    slice: u32,
+    tree: SliceTree,
+    minmax_tree: texture_2d<f32>,
     steps: u32,
     counters: ptr<function, TreeCounters>,
 ) -> Scattering {
@@ -56,7 +57,7 @@ fn integrate_far(
         let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
         let sigma_t = get_extinction(atmosphere, densities);
         let c1 = shadow_map_coords(frame, dir * t1);
-        let visibility = tree_lit_fraction(slice, c0.xyz, c1.xyz, &cache, counters);
+        let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
         c0 = c1;
         var j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
             frame.sun_direction, dir);

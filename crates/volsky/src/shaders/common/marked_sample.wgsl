@@ -1,7 +1,7 @@
-// The entry file declares the globals `far: FarParams` and
-// `epipolar_coordinates: texture_2d<f32>`; frame and atmosphere come from
-// common::bindings.
+// The caller passes the far level's parameters and its epipolar
+// coordinates; frame and atmosphere come from common::bindings.
 
+#import common::types
 #import common::bindings
 #import common::ray
 
@@ -16,7 +16,7 @@ struct MarkedSample {
     t_end: f32,
 }
 
-fn marked_sample(entry: u32) -> MarkedSample {
+fn marked_sample(far: FarParams, epipolar_coordinates: texture_2d<f32>, entry: u32) -> MarkedSample {
     var m: MarkedSample;
     m.slice = entry / far.samples_per_slice;
     m.k = entry % far.samples_per_slice;

@@ -10,8 +10,8 @@ fn safe_sqrt(a: f32) -> f32 {
     return sqrt(max(a, 0.0));
 }
 
-// Relative luminance of linear RGB (Rec. 709 weights). GPU-only: the debug
-// view and refinement on in-scattering use it, no CPU code does.
+// Relative luminance of linear RGB (Rec. 709 weights). Twin:
+// reference::math::luminance.
 fn luminance(c: vec3<f32>) -> f32 {
     return dot(c, vec3<f32>(0.2126, 0.7152, 0.0722));
 }

@@ -1,10 +1,11 @@
 // Visible factor culling: traversal of a slice's 1D min-max tree over a
 // march step (tree_lit_fraction). Twin: far::minmax::tree_lit_fraction.
 //
-// The entry file declares these globals: far: FarParams,
-//   shadow_lines: array<ShadowLine>, minmax_tree: texture_2d<f32>
-//   (far/minmax_tree.wgsl's layout); shadow_map comes from common::bindings.
+// The caller passes the slice's tree (SliceTree: its shadow-map line, row
+// and the trees' shape) and the trees' texture (far/minmax_tree.wgsl's
+// layout); shadow_map comes from common::bindings.
 
+#import common::types
 #import common::bindings
 #import common::shadow
 #import common::minmax
@@ -27,16 +28,30 @@ struct TreeCounters {
     decisions: u32,
 }
 
+// One slice's tree as the walk reads it: the slice's line across the shadow
+// map (shadow_lines[row]), its row of the trees' texture, and the trees'
+// leaves and levels (far.tree_leaves, far.tree_levels).
+struct SliceTree {
+    line: ShadowLine,
+    row: u32,
+    leaves: u32,
+    levels: u32,
+}
+
+fn slice_tree(far: FarParams, line: ShadowLine, slice: u32) -> SliceTree {
+    return SliceTree(line, slice, far.tree_leaves, far.tree_levels);
+}
+
 fn tree_counters() -> TreeCounters {
     return TreeCounters(0u, 0u, 0.0, 0u);
 }
 
 // Mean deciding level over the tree's levels + 1, in [0, 1]; -1 if none.
-fn mean_decision_level(c: TreeCounters) -> f32 {
+fn mean_decision_level(c: TreeCounters, tree_levels: u32) -> f32 {
     if c.decisions == 0u {
         return -1.0;
     }
-    return c.level_sum / f32(c.decisions) / f32(far.tree_levels + 1u);
+    return c.level_sum / f32(c.decisions) / f32(tree_levels + 1u);
 }
 
 
@@ -60,7 +75,7 @@ struct LineSection {
     valid: bool,
 }
 
-fn line_section(line: ShadowLine, a: vec3<f32>, b: vec3<f32>) -> LineSection {
+fn line_section(line: ShadowLine, tree_leaves: u32, a: vec3<f32>, b: vec3<f32>) -> LineSection {
     let inv = 1.0 / dot(line.step, line.step);
     let s_a = dot(a.xy - line.origin, line.step) * inv;
     let s_b = dot(b.xy - line.origin, line.step) * inv;
@@ -71,7 +86,7 @@ fn line_section(line: ShadowLine, a: vec3<f32>, b: vec3<f32>) -> LineSection {
     sec.s0 = min(s_a, s_b);
     sec.z0 = select(a.z, b.z, backwards);
     sec.slope = (select(b.z, a.z, backwards) - sec.z0) / max(sec.ds, SECTION_POINT_LEAVES);
-    let n = f32(far.tree_leaves);
+    let n = f32(tree_leaves);
     if sec.ds < SECTION_POINT_LEAVES {
         // Kept on the tree when the point is: a point at the line's very
         // start (the camera's projection) must not be half off it.
@@ -100,18 +115,20 @@ fn section_depth(sec: LineSection, s: f32) -> f32 {
 // next. Equals per_leaf_lit_fraction (far/tree_check.wgsl).
 // Twin: far::minmax::tree_lit_fraction.
 fn tree_lit_fraction(
-    slice: u32,
+    tree: SliceTree,
+    minmax_tree: texture_2d<f32>,
     a: vec3<f32>,
     b: vec3<f32>,
     cache: ptr<function, NodeCache>,
     counters: ptr<function, TreeCounters>,
 ) -> f32 {
-    let line = shadow_lines[slice];
-    let sec = line_section(line, a, b);
+    let line = tree.line;
+    let slice = tree.row;
+    let sec = line_section(line, tree.leaves, a, b);
     if !sec.valid {
         return 1.0;
     }
-    let leaves = far.tree_leaves;
+    let leaves = tree.leaves;
     let lo = sec.lo;
     let hi = sec.hi;
     var lit = sec.ds - (hi - lo);
@@ -140,7 +157,7 @@ fn tree_lit_fraction(
     // (an ancestor decides only where it would), nor than the parent of the
     // last deciding node while the stretch starts inside that node.
     let last = min(u32(max(ceil(hi), 1.0)) - 1u, leaves - 1u);
-    var level = min(far.tree_levels, 32u - countLeadingZeros(leaf ^ max(last, leaf)));
+    var level = min(tree.levels, 32u - countLeadingZeros(leaf ^ max(last, leaf)));
     if (*cache).valid && (leaf >> (*cache).level) == (*cache).index {
         level = min((*cache).level + 1u, level);
     }
@@ -172,7 +189,7 @@ fn tree_lit_fraction(
         lit += v * (e - c);
         c = e;
         leaf = (index + 1u) << level;
-        level = min(far.tree_levels, countTrailingZeros(leaf));
+        level = min(tree.levels, countTrailingZeros(leaf));
     }
     // The stretches' lengths may sum to an ulp past the section's.
     return clamp(lit / sec.ds, 0.0, 1.0);
