@@ -6,7 +6,7 @@ use crate::reference::math::luminance;
 use crate::reference::single_scattering::{carried_inscatter, CarrySource};
 use glam::DVec3;
 
-pub use crate::constants::UNWARP_MIN_TOTAL_WEIGHT as MIN_TOTAL_WEIGHT;
+pub use crate::constants::UNWARP_MIN_TOTAL_WEIGHT;
 
 /// What the unwarp did with a pixel (WGSL `UNWARP_*`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,11 +89,11 @@ pub fn blend_unwarp_samples(p: &UnwarpPixel, samples: &[UnwarpSample; 4]) -> Unw
     let t = p.refinement_threshold;
     let disagree = t > 0.0 && lum_max > lum_min * (1.0 + t) && lum_max > 0.0;
     let near_agrees =
-        near_max <= near_min * (1.0 + t) && total_near >= MIN_TOTAL_WEIGHT * w_near_slice && w_near_slice > 0.0;
+        near_max <= near_min * (1.0 + t) && total_near >= UNWARP_MIN_TOTAL_WEIGHT * w_near_slice && w_near_slice > 0.0;
     let result = |inscatter, level, transmittance, decision| UnwarpResult { inscatter, level, transmittance, decision };
-    if total >= MIN_TOTAL_WEIGHT && !p.near_horizon && !disagree {
+    if total >= UNWARP_MIN_TOTAL_WEIGHT && !p.near_horizon && !disagree {
         result(l / total, level / total, p.transmittance, UnwarpDecision::Blended)
-    } else if total >= MIN_TOTAL_WEIGHT && !p.near_horizon && near_agrees {
+    } else if total >= UNWARP_MIN_TOTAL_WEIGHT && !p.near_horizon && near_agrees {
         result(l_near / total_near, level_near / total_near, p.transmittance, UnwarpDecision::NearSlice)
     } else if p.outside {
         result(DVec3::ZERO, -1.0, DVec3::ONE, UnwarpDecision::Outside)

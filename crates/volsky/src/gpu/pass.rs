@@ -44,15 +44,13 @@ impl FrameBindings<'_> {
 enum Named {
     Buffer(wgpu::Buffer, wgpu::BufferAddress, Option<wgpu::BufferSize>),
     View(wgpu::TextureView),
-    Sampler(wgpu::Sampler),
 }
 
 fn named(resource: &wgpu::BindingResource<'_>) -> Named {
     match resource {
         wgpu::BindingResource::Buffer(b) => Named::Buffer(b.buffer.clone(), b.offset, b.size),
         wgpu::BindingResource::TextureView(v) => Named::View((*v).clone()),
-        wgpu::BindingResource::Sampler(s) => Named::Sampler((*s).clone()),
-        _ => panic!("volsky binds buffers, texture views and samplers only"),
+        _ => panic!("volsky binds buffers and texture views only"),
     }
 }
 
@@ -162,17 +160,17 @@ impl ComputePass {
 
     /// Records the pass: group 0 from the frame's bindings (none where the
     /// shader uses none of them), group 1 from `group`.
-    pub fn encode(
+    pub fn encode<G: PassGroup>(
         &mut self,
         ctx: &Context,
         encoder: &mut wgpu::CommandEncoder,
         frame_bindings: &FrameBindings<'_>,
-        group: &impl PassGroup,
+        group: &G,
         dispatch: Dispatch<'_>,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let (label, pipeline) = (self.label, &self.pipeline);
-        debug_assert_eq!(label, group_entry(group), "a group of another entry file");
+        debug_assert_eq!(label, G::ENTRY, "a group of another entry file");
         let entries = &group.entries();
         let frame_entries = frame_bindings.entries(&pipeline.group0);
         let (g0, g1) = self.groups.get(&[&frame_entries, entries], || {
@@ -192,8 +190,4 @@ impl ComputePass {
             Dispatch::Indirect(buffer) => pass.dispatch_workgroups_indirect(buffer, 0),
         }
     }
-}
-
-fn group_entry<G: PassGroup>(_: &G) -> &'static str {
-    G::ENTRY
 }

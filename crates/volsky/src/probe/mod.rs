@@ -61,6 +61,8 @@ impl ProbedFunctions {
 pub struct Probe {
     ctx: Context,
     atmosphere: wgpu::Buffer,
+    /// An all-zero frame uniform, for the probes that read none of it.
+    zero_frame: wgpu::Buffer,
     lut: OpticalDepthLut,
     sky_luts: SkyLuts,
     functions: FramePipeline,
@@ -83,6 +85,7 @@ impl Probe {
         Ok(Self {
             ctx: ctx.clone(),
             atmosphere,
+            zero_frame: ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed()),
             lut,
             sky_luts,
             functions: FramePipeline::new(&ctx.device, "probe_functions"),
@@ -167,24 +170,26 @@ impl Probe {
     /// PROBE_UNWARP_ROWS rows each (the layout in probe_unwarp.wgsl);
     /// returns PROBE_UNWARP_OUTPUTS floats per case.
     pub fn unwarp(&self, cases: &[[f32; 4]]) -> Result<Vec<f32>> {
-        let n = cases.len() / PROBE_UNWARP_ROWS as usize;
-        let frame = self.ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed());
-        self.run(&self.unwarp, &frame, cases, n * PROBE_UNWARP_OUTPUTS as usize)
+        self.run_cases(&self.unwarp, cases, PROBE_UNWARP_ROWS, PROBE_UNWARP_OUTPUTS)
     }
 
     /// Evaluates common::refinement's tests on cases of PROBE_REFINEMENT_ROWS
     /// rows each (the layout in probe_refinement.wgsl); returns
     /// PROBE_REFINEMENT_OUTPUTS floats per case.
     pub fn refinement(&self, cases: &[[f32; 4]]) -> Result<Vec<f32>> {
-        let n = cases.len() / PROBE_REFINEMENT_ROWS as usize;
-        let frame = self.ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed());
-        self.run(&self.refinement, &frame, cases, n * PROBE_REFINEMENT_OUTPUTS as usize)
+        self.run_cases(&self.refinement, cases, PROBE_REFINEMENT_ROWS, PROBE_REFINEMENT_OUTPUTS)
+    }
+
+    /// A probe whose cases are `rows` input rows each and `outputs` floats
+    /// out each, reading no frame uniform.
+    fn run_cases(&self, pipeline: &FramePipeline, cases: &[[f32; 4]], rows: u32, outputs: u32) -> Result<Vec<f32>> {
+        let n = cases.len() / rows as usize;
+        self.run(pipeline, &self.zero_frame, cases, n * outputs as usize)
     }
 
     /// Evaluates the shared functions at inputs (r, mu, mu_s, nu).
     pub fn functions(&self, inputs: &[[f32; 4]]) -> Result<Vec<ProbedFunctions>> {
-        let frame = self.ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed());
-        let out = self.run(&self.functions, &frame, inputs, inputs.len() * PROBE_OUTPUTS)?;
+        let out = self.run(&self.functions, &self.zero_frame, inputs, inputs.len() * PROBE_OUTPUTS)?;
         Ok(out.chunks_exact(PROBE_OUTPUTS).map(ProbedFunctions::from_row).collect())
     }
 
