@@ -45,6 +45,32 @@ pub enum ProbeCommand {
         #[arg(long)]
         json: bool,
     },
+    /// The fog and lights of a scene along a segment: transmittance, and the
+    /// in-scattered radiance arriving at --from from the direction of --to
+    /// (single scattering of the sun and every light, with the fog's
+    /// self-shadowing and the fog between each light and each point, no
+    /// ambient light, the sun unshadowed by terrain), GPU beside CPU.
+    Media {
+        /// Scene: an embedded name or a scene file; its fog, lights, sun
+        /// and atmosphere are used.
+        #[arg(long)]
+        scene: Option<String>,
+        /// Start of the segment X,Y,Z in metres (world: east, north, up).
+        #[arg(long, allow_hyphen_values = true)]
+        from: String,
+        /// End of the segment X,Y,Z in metres.
+        #[arg(long, allow_hyphen_values = true)]
+        to: String,
+        /// Leave the air out, so that the fog can be checked alone.
+        #[arg(long)]
+        no_atmosphere: bool,
+        /// Midpoint steps along the segment.
+        #[arg(long, default_value_t = 1024)]
+        steps: u32,
+        /// Print one JSON object instead of text.
+        #[arg(long)]
+        json: bool,
+    },
     /// Irradiance on a horizontal surface from the sun and from the sky,
     /// W m^-2 nm^-1: the GPU's tables against the CPU twin's.
     Irradiance {
@@ -103,6 +129,57 @@ pub fn run(cmd: ProbeCommand) -> Result<(), Error> {
             let c = compare::sky(&Context::new()?, &atm, ray)?;
             let scattering = if single_scattering { "single" } else { "single+multiple" };
             print("sky radiance", &c, "W m^-2 sr^-1 nm^-1", json, json!({ "scattering": scattering, "steps": steps }));
+        }
+        ProbeCommand::Media { scene, from, to, no_atmosphere, steps, json } => {
+            let scene = match scene {
+                Some(name) => volsky::Scene::named_or_file(&name)?,
+                None => volsky::Scene::default_scene(),
+            };
+            scene.validate()?;
+            let from = glam::DVec3::from(crate::render::parse_position("--from", &from)?);
+            let to = glam::DVec3::from(crate::render::parse_position("--to", &to)?);
+            let d = (to - from).length();
+            if !(0.01..=1.0e6).contains(&d) {
+                return Err(volsky::ParamError {
+                    field: "--to".into(),
+                    value: format!("{to} ({d:.3} m from --from)"),
+                    allowed: "a point 0.01 ..= 1e6 m from --from".into(),
+                }
+                .into());
+            }
+            check_range("--steps", steps as f64, 1.0, 100_000.0)?;
+            let r = scene.atmosphere.bottom_radius_m;
+            for (flag, p) in [("--from", from), ("--to", to)] {
+                let altitude = (p + glam::DVec3::new(0.0, 0.0, r)).length() - r;
+                if !(0.0..=thickness).contains(&altitude) {
+                    return Err(volsky::ParamError {
+                        field: flag.into(),
+                        value: format!("{p} (altitude {altitude:.1} m)"),
+                        allowed: format!("points 0 ..= {thickness} m above the planet's sphere"),
+                    }
+                    .into());
+                }
+            }
+            let c = compare::media(&Context::new()?, &scene, from, to, !no_atmosphere, steps)?;
+            if json {
+                println!(
+                    "{}",
+                    json!({
+                        "wavelengths_nm": [680, 550, 440],
+                        "steps": steps,
+                        "atmosphere": !no_atmosphere,
+                        "transmittance": { "units": "1", "gpu": c.transmittance.gpu, "cpu": c.transmittance.cpu },
+                        "in_scattering": {
+                            "units": "W m^-2 sr^-1 nm^-1",
+                            "gpu": c.in_scattering.gpu,
+                            "cpu": c.in_scattering.cpu,
+                        },
+                    })
+                );
+            } else {
+                print("transmittance", &c.transmittance, "1", false, json!({}));
+                print("in-scattering", &c.in_scattering, "W m^-2 sr^-1 nm^-1", false, json!({}));
+            }
         }
         ProbeCommand::Irradiance { altitude_m, sun_zenith_deg, json } => {
             check_range("--altitude-m", altitude_m, 0.0, thickness)?;

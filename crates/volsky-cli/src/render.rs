@@ -11,7 +11,8 @@ use volsky::{Context, Error, Method, RenderOptions, Renderer, Scene};
 #[derive(Args)]
 pub struct RenderArgs {
     /// Scene: an embedded name (default, side-lit, sun-behind, horizon,
-    /// high-altitude, high-sun) or a scene file (TOML); see
+    /// high-altitude, high-sun; with fog and lights, brute force only for
+    /// now: fog-valley, airport-dusk) or a scene file (TOML); see
     /// crates/volsky/src/params/default_scene.toml.
     #[arg(long)]
     scene: Option<String>,
@@ -53,6 +54,9 @@ pub struct RenderArgs {
     /// Vertical field of view, degrees.
     #[arg(long, allow_negative_numbers = true)]
     fov_deg: Option<f64>,
+    /// Time in seconds (fog.time_s): the fog's noise drifts with the wind.
+    #[arg(long, allow_negative_numbers = true)]
+    time_s: Option<f64>,
     /// Brute force's ray-march steps per pixel (quality.steps; --method
     /// brute only).
     #[arg(long)]
@@ -103,15 +107,16 @@ pub struct RenderArgs {
     debug: Option<String>,
 }
 
-fn parse_camera_pos(s: &str) -> Result<[f64; 3], Error> {
+/// Three comma-separated numbers (a position in metres) given to `flag`.
+pub fn parse_position(flag: &str, s: &str) -> Result<[f64; 3], Error> {
     let parts: Vec<&str> = s.split(',').map(str::trim).collect();
-    let bad = || param("--camera-pos", s, "three comma-separated numbers in metres, e.g. 0,-16000,1800");
+    let bad = || param(flag, s, "three comma-separated numbers in metres, e.g. 0,-16000,1800");
     if parts.len() != 3 {
         return Err(bad());
     }
     let mut v = [0.0; 3];
     for (slot, p) in v.iter_mut().zip(parts) {
-        *slot = p.parse::<f64>().map_err(|_| bad())?;
+        *slot = p.parse::<f64>().ok().filter(|v| v.is_finite()).ok_or_else(bad)?;
     }
     Ok(v)
 }
@@ -139,7 +144,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         scene.sun.azimuth_deg = a;
     }
     if let Some(p) = &args.camera_pos {
-        scene.camera.position_m = parse_camera_pos(p)?;
+        scene.camera.position_m = parse_position("--camera-pos", p)?;
     }
     if let Some(h) = args.camera_agl_m {
         scene.camera.agl_m = Some(h);
@@ -155,6 +160,9 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     }
     if let Some(f) = args.fov_deg {
         scene.camera.fov_y_deg = f;
+    }
+    if let Some(t) = args.time_s {
+        scene.fog.time_s = t;
     }
     if let Some(s) = args.steps {
         if method != Method::Brute {

@@ -114,6 +114,43 @@ fn bad_scene_files_exit_2() {
     assert_bad_input(&["bench", "--scenes", "default,nowhere"], "nowhere");
 }
 
+/// Fog and lights out of range, and what cannot render them yet, exit 2
+/// naming the field.
+#[test]
+fn bad_media_exit_2_naming_the_field() {
+    let cases = [
+        ("[fog]\ndensity_per_m = -0.1\n", "fog.density_per_m"),
+        ("[fog]\nscale_height_m = 0.0\n", "fog.scale_height_m"),
+        ("[[fog.volumes]]\nalbedo = 1.5\n", "fog.volumes[0].albedo"),
+        ("[[fog.volumes]]\nshape = \"cone\"\n", "cone"),
+        ("[[fog.clusters]]\nspheroids = 0\n", "fog.clusters[0].spheroids"),
+        ("[[fog.clusters]]\ndensity_per_m = -1.0\n", "fog.clusters[0].density_per_m"),
+        ("[[fog.clusters]]\nphase_g = 1.0\n", "fog.clusters[0].phase_g"),
+        (
+            "[[lights]]\nkind = \"spot\"\nradiant_intensity = [1.0, 1.0, 1.0]\ninner_cone_deg = 40.0\nouter_cone_deg = 30.0\n",
+            "lights[0].inner_cone_deg",
+        ),
+        ("[[lights]]\nposition_m = [nan, 0.0, 10.0]\nintensity_cd = 100.0\n", "lights[0].position_m.x"),
+        ("[[lights]]\nrange_m = 100.0\n", "lights[0].radiant_intensity"),
+        ("[[lights]]\nintensity_cd = 10.0\nradiant_intensity = [1.0, 1.0, 1.0]\n", "lights[0].intensity_cd"),
+        ("[[lights]]\nradiant_intensity = [1.0, -1.0, 1.0]\n", "lights[0].radiant_intensity.g"),
+    ];
+    for (i, (text, field)) in cases.iter().enumerate() {
+        let path = tmp(&format!("media_{i}.toml"));
+        std::fs::write(&path, text).unwrap();
+        assert_bad_input(&["render", "--method", "brute", "--scene", path.to_str().unwrap()], field);
+    }
+    let many = tmp("many_lights.toml");
+    let light = "{ position_m = [0.0, 0.0, 10.0], intensity_cd = 100.0 },\n";
+    std::fs::write(&many, format!("lights = [\n{}]\n", light.repeat(1025))).unwrap();
+    assert_bad_input(&["render", "--method", "brute", "--scene", many.to_str().unwrap()], "at most 1024 lights");
+    // The far level alone cannot render fog or lights: refused, not
+    // rendered without them.
+    assert_bad_input(&["render", "--scene", "airport-dusk"], "--method");
+    assert_bad_input(&["probe", "media", "--from", "0,0,100", "--to", "0,1", "--no-atmosphere"], "--to");
+    assert_bad_input(&["probe", "media", "--from", "0,0,-500", "--to", "0,10,100"], "--from");
+}
+
 #[test]
 fn compare_rejects_missing_and_mismatched_images() {
     assert_bad_input(&["compare", "/nonexistent/a.png", "/nonexistent/b.png"], "/nonexistent/a.png");
@@ -288,6 +325,50 @@ fn probes_print_gpu_and_cpu_in_the_documented_shape() {
     let sky: Vec<f64> = serde_json::from_value(v["sky"]["cpu"].clone()).unwrap();
     let direct: Vec<f64> = serde_json::from_value(v["direct"]["cpu"].clone()).unwrap();
     assert!(sky[2] > sky[0] && (0..3).all(|k| sky[k] < direct[k]), "sky {sky:?} direct {direct:?}");
+}
+
+/// `probe media` prints transmittance and in-scattering, each with gpu and
+/// cpu, that agree; fog alone (--no-atmosphere) is grey.
+#[test]
+fn probe_media_prints_gpu_and_cpu() {
+    if !gpu() {
+        return;
+    }
+    let scene = tmp("probe_media.toml");
+    std::fs::write(
+        &scene,
+        "[[fog.volumes]]\ncenter_m = [0.0, 500.0, 100.0]\nhalf_extent_m = [300.0, 300.0, 80.0]\n\
+         density_per_m = 0.004\n[[lights]]\nposition_m = [20.0, 450.0, 110.0]\nintensity_cd = 5000.0\n",
+    )
+    .unwrap();
+    let args = ["probe", "media", "--scene", scene.to_str().unwrap(), "--from", "0,0,100", "--to", "0,900,100"];
+    for air in [true, false] {
+        let mut a = args.to_vec();
+        if !air {
+            a.push("--no-atmosphere");
+        }
+        a.push("--json");
+        let o = volsky(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        assert_eq!(v["atmosphere"], air);
+        assert_eq!(v["in_scattering"]["units"], "W m^-2 sr^-1 nm^-1");
+        let (_, t) = gpu_and_cpu(&v["transmittance"]);
+        let (_, l) = gpu_and_cpu(&v["in_scattering"]);
+        // 600 m of fog at 0.004 m^-1 (and 900 m of air).
+        let fog_only = (-0.004f64 * 600.0).exp();
+        if air {
+            assert!(t.iter().all(|&x| x < fog_only) && l.iter().all(|&x| x > 0.0), "{t:?} {l:?}");
+        } else {
+            // Midpoint steps of 900/1024 m place the box's hard edges to
+            // within a step: ln T within 0.004 x 0.88 of the exact -2.4.
+            assert!(
+                t.iter().all(|&x| (x.ln() - fog_only.ln()).abs() <= 0.004 * 900.0 / 1024.0),
+                "{t:?} against {fog_only}"
+            );
+            assert!(t[0] == t[2], "fog alone is grey: {t:?}");
+        }
+    }
 }
 
 #[test]

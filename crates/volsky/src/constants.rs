@@ -181,6 +181,58 @@ pub const PROBE_REFINEMENT_ROWS: u32 = 3;
 /// Floats per case that probe_refinement.wgsl writes.
 pub const PROBE_REFINEMENT_OUTPUTS: u32 = 4;
 
+/// Input rows (of four floats) per case of probe_media.wgsl.
+pub const PROBE_MEDIA_ROWS: u32 = 3;
+
+/// Floats out per case of probe_media.wgsl.
+pub const PROBE_MEDIA_OUTPUTS: u32 = 8;
+
 // The composite (composite/).
 /// Threads of the exposure pass's single workgroup.
 pub const EXPOSURE_WORKGROUP_SIZE: u32 = 256;
+
+// The near level's media (params::media, world::media, common::media).
+/// A fog spheroid's density reaches 0 at this many of its falloff lengths
+/// (eq. 1's r ((1 - ratio) + 2 ratio f)) from its centre: eq. 1's
+/// exp(-d / l) less exp(-SPHEROID_SUPPORT), rescaled to 1 at the centre,
+/// so that it is continuous and has bounded support. units: 1
+pub const SPHEROID_SUPPORT: f64 = 4.0;
+
+/// Contrast of the fog's noise field: f = 1/2 + this times the octaves'
+/// normalised sum, clamped to [0, 1]. Improved noise rarely leaves
+/// [-0.5, 0.5], so 1 spreads f over most of [0, 1]. units: 1
+pub const NOISE_CONTRAST: f64 = 1.0;
+
+/// Shift of each noise octave's lattice off the previous one's, so that
+/// their zeros (at every lattice point) do not line up. units: noise cells
+pub const NOISE_OCTAVE_SHIFT: f64 = 19.19;
+
+/// Height fog towards the sun at or below the local horizontal: mu at
+/// least this times sqrt(H / R), where a flat planet's optical depth
+/// H rho / mu equals a sphere's sqrt(pi R H / 2) rho along the horizon
+/// (the Chapman function's limit): sqrt(2 / pi). units: 1
+pub const HEIGHT_FOG_GRAZING_MU_FACTOR: f64 = 0.797_884_560_802_865_4;
+
+/// Local lights' irradiance is I / max(d, this)^2: a lamp has a size, and
+/// a ray through the point itself would otherwise see infinite radiance.
+/// units: m
+pub const LIGHT_MIN_DISTANCE_M: f64 = 0.25;
+
+/// FogVolume.shape on the GPU.
+pub const FOG_VOLUME_BOX: u32 = 0;
+pub const FOG_VOLUME_ELLIPSOID: u32 = 1;
+
+/// Flags of integrate_media_scattering: the air takes part; the ambient
+/// terms (the air's multiple scattering, the sky's light on the fog) are
+/// added.
+pub const MEDIA_AIR: u32 = 1;
+pub const MEDIA_AMBIENT: u32 = 2;
+
+/// Most loop iterations (back-edges, all loops together) that one
+/// invocation of a brute-force chunk may take. Mesa's llvmpipe, the tests'
+/// adapter, ends every loop of an invocation silently once they have
+/// taken 65 535 iterations between them (LP_MAX_TGSI_LOOP_ITERATIONS), and
+/// long invocations risk a GPU's watchdog elsewhere; brute force through
+/// fog splits each pixel's march into chunks that stay under this
+/// (world::media::Media::loop_iterations_per_step). units: iterations
+pub const BRUTE_CHUNK_LOOP_BUDGET: u32 = 60_000;

@@ -10,10 +10,13 @@ use crate::far::{DebugView, Far, FarSetup, SampleStats};
 use crate::gpu::FrameBindings;
 use crate::gpu::{Context, Readback, Timer};
 use crate::params::{Atmosphere, Scene, Terrain};
+use crate::reference::media::MediaFrame;
 use crate::reference::tonemap::ExposureReading;
+use crate::resources::media::MediaBuffers;
 use crate::resources::uniforms::{GpuAtmosphere, GpuFrame};
 use crate::resources::{OutputTargets, VolumeTargets};
 use crate::scene::{ScenePass, SceneTargets, ShadowMap, ShadowMapPass, TerrainBuffer};
+use crate::world::media::Media;
 use crate::world::{FrameSetup, Heightfield};
 
 /// The volumetric method that fills in-scattering and transmittance.
@@ -130,6 +133,8 @@ pub struct Renderer {
     timer: Timer,
     /// The frame's uniform buffers, written each frame.
     uniforms: Uniforms,
+    /// The frame's fog and lights (group 0's media bindings).
+    media: MediaBuffers,
     /// Whether the last frame used method volsky (so the far resources and
     /// the uniforms are its), for checks that replay it; None before one.
     last_volsky: Option<bool>,
@@ -172,6 +177,7 @@ impl Renderer {
             targets: None,
             timer: Timer::new(ctx, 32),
             uniforms: Uniforms::new(ctx),
+            media: MediaBuffers::new(ctx),
             last_volsky: None,
         }
     }
@@ -206,6 +212,11 @@ impl Renderer {
             terrain_heights: &terrain.buffer,
             multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
             sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
+            media: &self.media.uniform,
+            fog_spheroids: self.media.spheroids(),
+            fog_clusters: self.media.clusters(),
+            fog_volumes: self.media.volumes(),
+            lights: self.media.lights(),
         };
         self.far.check_tree(&self.ctx, &bindings)
     }
@@ -264,6 +275,13 @@ impl Renderer {
         let far_setup =
             (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug));
         self.uniforms.write(&self.ctx, &GpuAtmosphere::from(&scene.atmosphere), &GpuFrame::from(&setup));
+        let media = MediaFrame::new(
+            &Media::new(&scene.fog, &scene.lights),
+            setup.camera_position,
+            setup.planet_center.length() - scene.atmosphere.bottom_radius_m,
+            scene.quality.media_shadow_steps,
+        );
+        self.media.write(&self.ctx, &media);
         let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref());
         let passes = self.timer.read(&self.ctx)?;
         let frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
@@ -275,6 +293,14 @@ impl Renderer {
     fn check_request(&self, scene: &Scene, method: Method, options: &RenderOptions) -> Result<()> {
         scene.validate()?;
         self.check_limits(scene)?;
+        if method == Method::Volsky && (scene.fog.is_present() || !scene.lights.is_empty()) {
+            return Err(Error::Param(ParamError {
+                field: "--method".into(),
+                value: "volsky on a scene with fog or local lights".into(),
+                allowed: "brute for such scenes: the near level, which renders them for volsky, is not built yet"
+                    .into(),
+            }));
+        }
         if options.debug != DebugView::None && method != Method::Volsky {
             return Err(Error::Param(ParamError {
                 field: "--debug".into(),
@@ -344,6 +370,11 @@ impl Renderer {
             terrain_heights: &terrain.buffer,
             multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
             sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
+            media: &self.media.uniform,
+            fog_spheroids: self.media.spheroids(),
+            fog_clusters: self.media.clusters(),
+            fog_volumes: self.media.volumes(),
+            lights: self.media.lights(),
         };
         // 2. Sun shadow map, and 3. the scene's colour and distance: only the
         // terrain chunks that each view may see are drawn.
@@ -361,7 +392,9 @@ impl Renderer {
             }
             _ => {
                 let timer = self.timer.compute("brute");
-                self.brute.encode(&ctx, enc, &bindings, &targets.scene.distance_view, &targets.volume, timer)
+                let chunks = setup.steps.div_ceil(setup.brute_chunk_steps);
+                let distance = &targets.scene.distance_view;
+                self.brute.encode(&ctx, enc, &bindings, distance, &targets.volume, chunks, timer)
             }
         }
         // 5. Composite, exposure and tone map (and the debug views on top).

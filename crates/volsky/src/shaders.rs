@@ -39,6 +39,10 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::sky_view", include_str!("shaders/common/sky_view.wgsl")),
     ("common::unwarp", include_str!("shaders/common/unwarp.wgsl")),
     ("common::refinement", include_str!("shaders/common/refinement.wgsl")),
+    ("common::noise", include_str!("shaders/common/noise.wgsl")),
+    ("common::media", include_str!("shaders/common/media.wgsl")),
+    ("common::media_scattering", include_str!("shaders/common/media_scattering.wgsl")),
+    ("common::brute_shadow", include_str!("shaders/common/brute_shadow.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.
@@ -49,6 +53,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("shadow_map", include_str!("scene/shadow_map.wgsl")),
     ("scene_pass", include_str!("scene/scene_pass.wgsl")),
     ("brute", include_str!("baselines/brute.wgsl")),
+    ("brute_continue", include_str!("baselines/brute_continue.wgsl")),
     ("composite", include_str!("composite/composite.wgsl")),
     ("exposure", include_str!("composite/exposure.wgsl")),
     ("tonemap", include_str!("composite/tonemap.wgsl")),
@@ -71,6 +76,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("probe_sky", include_str!("probe/probe_sky.wgsl")),
     ("probe_unwarp", include_str!("probe/probe_unwarp.wgsl")),
     ("probe_refinement", include_str!("probe/probe_refinement.wgsl")),
+    ("probe_media", include_str!("probe/probe_media.wgsl")),
 ];
 
 /// The f64 constants that CPU twins share with WGSL.
@@ -83,6 +89,11 @@ const FLOAT_CONSTANTS: &[(&str, f64)] = &[
     ("FAR_MIN_TRANSMITTANCE", constants::FAR_MIN_TRANSMITTANCE),
     ("UNWARP_MIN_TOTAL_WEIGHT", constants::UNWARP_MIN_TOTAL_WEIGHT),
     ("REFINE_INVALID_LOG_LENGTH", constants::REFINE_INVALID_LOG_LENGTH),
+    ("SPHEROID_SUPPORT", constants::SPHEROID_SUPPORT),
+    ("NOISE_CONTRAST", constants::NOISE_CONTRAST),
+    ("NOISE_OCTAVE_SHIFT", constants::NOISE_OCTAVE_SHIFT),
+    ("HEIGHT_FOG_GRAZING_MU_FACTOR", constants::HEIGHT_FOG_GRAZING_MU_FACTOR),
+    ("LIGHT_MIN_DISTANCE_M", constants::LIGHT_MIN_DISTANCE_M),
     ("LUMINOUS_EFFICACY_R", tonemap::LUMINOUS_EFFICACY_RGB[0]),
     ("LUMINOUS_EFFICACY_G", tonemap::LUMINOUS_EFFICACY_RGB[1]),
     ("LUMINOUS_EFFICACY_B", tonemap::LUMINOUS_EFFICACY_RGB[2]),
@@ -129,6 +140,8 @@ fn prelude() -> String {
         ("PROBE_UNWARP_OUTPUTS", constants::PROBE_UNWARP_OUTPUTS),
         ("PROBE_REFINEMENT_ROWS", constants::PROBE_REFINEMENT_ROWS),
         ("PROBE_REFINEMENT_OUTPUTS", constants::PROBE_REFINEMENT_OUTPUTS),
+        ("PROBE_MEDIA_ROWS", constants::PROBE_MEDIA_ROWS),
+        ("PROBE_MEDIA_OUTPUTS", constants::PROBE_MEDIA_OUTPUTS),
         ("MAX_SAMPLES_PER_SLICE", crate::params::MAX_SAMPLES_PER_SLICE),
         ("REFINE_WORKGROUP_SIZE", constants::REFINE_WORKGROUP_SIZE),
         ("MINMAX_WORKGROUP_SIZE", constants::MINMAX_WORKGROUP_SIZE),
@@ -153,6 +166,10 @@ fn prelude() -> String {
         ("SKY_VIEW_LUT_WIDTH", constants::SKY_VIEW_LUT_WIDTH),
         ("SKY_VIEW_LUT_HEIGHT", constants::SKY_VIEW_LUT_HEIGHT),
         ("SKY_VIEW_STEPS", constants::SKY_VIEW_STEPS),
+        ("FOG_VOLUME_BOX", constants::FOG_VOLUME_BOX),
+        ("FOG_VOLUME_ELLIPSOID", constants::FOG_VOLUME_ELLIPSOID),
+        ("MEDIA_AIR", constants::MEDIA_AIR),
+        ("MEDIA_AMBIENT", constants::MEDIA_AMBIENT),
     ];
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {
@@ -254,7 +271,8 @@ mod tests {
         // single_scattering calls the visibility function that its entry
         // file defines (brute force's shadow map, the CPU reference's
         // choice): a hook, not a global.
-        const NEEDS_THE_ENTRY: &[(&str, &str)] = &[("single_scattering", "fn light_visibility")];
+        const NEEDS_THE_ENTRY: &[(&str, &str)] =
+            &[("single_scattering", "fn light_visibility"), ("media_scattering", "fn light_visibility")];
         for (name, _) in LIBRARIES {
             let mut src = prelude();
             expand(&format!("#import {name}"), &mut src, &mut Vec::new());

@@ -1,5 +1,7 @@
 //! Brute-force volumetric light: every pixel marches `quality.steps` equal
-//! steps from the camera to the scene surface or out of the atmosphere.
+//! steps from the camera to the scene surface or out of the atmosphere,
+//! through the air and the scene's fog and lights (in chunks where those
+//! make a step long: constants::BRUTE_CHUNK_LOOP_BUDGET).
 
 use crate::gpu::pass::pass_group;
 use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Readback};
@@ -15,6 +17,18 @@ pass_group!(
     }
 );
 
+pass_group!(
+    /// Group 1 of brute_continue.wgsl.
+    BruteContinueGroup for "brute_continue" {
+        0 scene_distance: view,
+        1 inscatter_in: view,
+        2 transmittance_in: view,
+        3 inscatter: view,
+        4 transmittance: view,
+        5 workgroup_fetches: buffer,
+    }
+);
+
 /// The per-workgroup fetch counts of one frame size, and their readback.
 struct Counts {
     workgroups: (u32, u32),
@@ -24,14 +38,31 @@ struct Counts {
 
 pub struct Brute {
     pass: ComputePass,
+    /// brute_continue from the volume targets to `state`, and back.
+    to_state: ComputePass,
+    to_volume: ComputePass,
+    /// The second pair of targets that chunks of a march through media
+    /// alternate with the volume targets; made when a frame needs it.
+    state: Option<VolumeTargets>,
     counts: Option<Counts>,
 }
 
 impl Brute {
     pub fn new(ctx: &Context) -> Self {
-        Self { pass: ComputePass::new(ctx, "brute"), counts: None }
+        Self {
+            pass: ComputePass::new(ctx, "brute"),
+            to_state: ComputePass::new(ctx, "brute_continue"),
+            to_volume: ComputePass::new(ctx, "brute_continue"),
+            state: None,
+            counts: None,
+        }
     }
 
+    /// Records the march: one dispatch, or through media `chunks` of
+    /// frame.brute_chunk_steps steps (world::media::Media::brute_chunk_steps),
+    /// alternating between the volume targets and `state` so that the last
+    /// chunk writes the volume targets; all under one timer.
+    #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
         ctx: &Context,
@@ -39,6 +70,7 @@ impl Brute {
         frame_bindings: &FrameBindings<'_>,
         scene_distance: &wgpu::TextureView,
         volume: &VolumeTargets,
+        chunks: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
         let (x, y) = workgroups(volume.width, volume.height);
@@ -54,14 +86,37 @@ impl Brute {
                 readback: Readback::new_buffer(ctx, "brute workgroup_fetches readback", size),
             });
         }
+        if chunks > 1 && self.state.as_ref().map(|s| (s.width, s.height)) != Some((volume.width, volume.height)) {
+            self.state = Some(VolumeTargets::new(ctx, volume.width, volume.height));
+        }
         let counts = self.counts.as_ref().expect("counts were just made");
+        // Chunk j writes the volume targets when chunks - 1 - j is even.
+        let writes_volume = |j: u32| (chunks - 1 - j).is_multiple_of(2);
+        let target = |j: u32| if writes_volume(j) { volume } else { self.state.as_ref().expect("made above") };
+        let first = target(0);
         let group = BruteGroup {
             scene_distance,
-            inscatter: &volume.inscatter_view,
-            transmittance: &volume.transmittance_view,
+            inscatter: &first.inscatter_view,
+            transmittance: &first.transmittance_view,
             workgroup_fetches: &counts.buffer,
         };
-        self.pass.encode(ctx, encoder, frame_bindings, &group, Dispatch::Direct(x, y), timestamp_writes);
+        let mut pass =
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some("brute"), timestamp_writes });
+        self.pass.record(ctx, &mut pass, frame_bindings, &group, Dispatch::Direct(x, y));
+        for j in 1..chunks {
+            let (from, to) = (target(j - 1), target(j));
+            let group = BruteContinueGroup {
+                scene_distance,
+                inscatter_in: &from.inscatter_view,
+                transmittance_in: &from.transmittance_view,
+                inscatter: &to.inscatter_view,
+                transmittance: &to.transmittance_view,
+                workgroup_fetches: &counts.buffer,
+            };
+            let next = if writes_volume(j) { &mut self.to_volume } else { &mut self.to_state };
+            next.record(ctx, &mut pass, frame_bindings, &group, Dispatch::Direct(x, y));
+        }
+        drop(pass);
         counts.readback.copy_buffer(encoder, &counts.buffer);
     }
 
@@ -79,5 +134,6 @@ mod tests {
     #[test]
     fn the_group_names_its_shaders_globals() {
         crate::gpu::pass::check_group::<super::BruteGroup>();
+        crate::gpu::pass::check_group::<super::BruteContinueGroup>();
     }
 }

@@ -1,6 +1,9 @@
 // Compute pass: brute-force volumetric light. Per pixel, march from the
 // camera to the scene surface (or out of the atmosphere) in frame.steps equal
-// steps, testing the shadow map at every step. Writes in-scattered radiance
+// steps, testing the shadow map at every step, through the air and, where
+// the scene has any, the fog and local lights (common::media_scattering;
+// without them the plain march, unchanged; through media, the first
+// frame.brute_chunk_steps steps, and brute_continue the rest). Writes in-scattered radiance
 // and transmittance for the composite, and per workgroup the shadow-map
 // texels its pixels read (4 per PCF inside the map), for the work counts
 // that benchmarks report beside times. Rust: baselines::brute.
@@ -8,25 +11,14 @@
 #import common::bindings
 #import common::ray
 #import common::shadow
+#import common::brute_shadow
 #import common::single_scattering
+#import common::media_scattering
 
 @group(1) @binding(0) var scene_distance: texture_2d<f32>;
 @group(1) @binding(1) var inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(2) var transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(3) var<storage, read_write> workgroup_fetches: array<u32>;
-
-// This invocation's shadow-map texel reads.
-var<private> fetches: u32;
-var<workgroup> group_fetches: atomic<u32>;
-
-fn light_visibility(p: vec3<f32>) -> f32 {
-    let c = shadow_map_coords(frame, p);
-    if c.w == 0.0 {
-        return 1.0;
-    }
-    fetches += 4u;
-    return shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
-}
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(
@@ -37,22 +29,26 @@ fn main(
 ) {
     let size = vec2<u32>(frame.viewport_size);
     if id.x < size.x && id.y < size.y {
-        let dir = camera_ray_direction(frame, vec2<f32>(id.xy) + 0.5);
-        let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
-        let surface = textureLoad(scene_distance, id.xy, 0).x;
-        var t_end = seg.t_end;
-        if surface > 0.0 {
-            t_end = surface;
+        let ray = get_pixel_ray(atmosphere, frame, id.xy, textureLoad(scene_distance, id.xy, 0).x);
+        var s: Scattering;
+        // transmittance.a: the steps marched so far, where brute_continue
+        // picks up; 1 without media (one chunk).
+        var marched = 1.0;
+        if media.present != 0u {
+            let end = min(frame.brute_chunk_steps, frame.steps);
+            s = integrate_media_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut, sky_irradiance_lut,
+                frame.planet_center, frame.sun_direction, vec3<f32>(0.0), ray.dir, ray.t_start, ray.t_end, frame.steps,
+                0u, end, MEDIA_AIR | MEDIA_AMBIENT, Scattering(vec3<f32>(0.0), vec3<f32>(1.0)));
+            marched = f32(end);
+        } else {
+            s = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut,
+                frame.planet_center, frame.sun_direction, vec3<f32>(0.0), ray.dir, ray.t_start, ray.t_end, frame.steps);
         }
-        let s = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut, frame.planet_center,
-            frame.sun_direction, vec3<f32>(0.0), dir, seg.t_start, t_end, frame.steps);
         textureStore(inscatter, id.xy, vec4<f32>(s.inscatter, 1.0));
-        textureStore(transmittance, id.xy, vec4<f32>(s.transmittance, 1.0));
+        textureStore(transmittance, id.xy, vec4<f32>(s.transmittance, marched));
     }
-    // At most 64 pixels x 4096 steps x 4 texels per workgroup: a u32 holds it.
-    atomicAdd(&group_fetches, fetches);
-    workgroupBarrier();
+    let n = workgroup_fetch_sum();
     if lid == 0u {
-        workgroup_fetches[wid.y * groups.x + wid.x] = atomicLoad(&group_fetches);
+        workgroup_fetches[wid.y * groups.x + wid.x] = n;
     }
 }

@@ -13,6 +13,11 @@ pub struct FrameBindings<'a> {
     pub terrain_heights: &'a wgpu::Buffer,
     pub multiple_scattering_lut: &'a wgpu::TextureView,
     pub sky_irradiance_lut: &'a wgpu::TextureView,
+    pub media: &'a wgpu::Buffer,
+    pub fog_spheroids: &'a wgpu::Buffer,
+    pub fog_clusters: &'a wgpu::Buffer,
+    pub fog_volumes: &'a wgpu::Buffer,
+    pub lights: &'a wgpu::Buffer,
 }
 
 impl FrameBindings<'_> {
@@ -30,6 +35,11 @@ impl FrameBindings<'_> {
                     4 => self.terrain_heights.as_entire_binding(),
                     5 => wgpu::BindingResource::TextureView(self.multiple_scattering_lut),
                     6 => wgpu::BindingResource::TextureView(self.sky_irradiance_lut),
+                    7 => self.media.as_entire_binding(),
+                    8 => self.fog_spheroids.as_entire_binding(),
+                    9 => self.fog_clusters.as_entire_binding(),
+                    10 => self.fog_volumes.as_entire_binding(),
+                    11 => self.lights.as_entire_binding(),
                     _ => panic!("group 0 has no binding {b}"),
                 };
                 (b, resource)
@@ -169,6 +179,23 @@ impl ComputePass {
         dispatch: Dispatch<'_>,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
+        let label = self.label;
+        let mut pass =
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
+        self.record(ctx, &mut pass, frame_bindings, group, dispatch);
+    }
+
+    /// Records the dispatch into a compute pass that the caller opened
+    /// (several dispatches under one timer; WebGPU orders each dispatch's
+    /// reads after the writes of the one before).
+    pub fn record<G: PassGroup>(
+        &mut self,
+        ctx: &Context,
+        pass: &mut wgpu::ComputePass<'_>,
+        frame_bindings: &FrameBindings<'_>,
+        group: &G,
+        dispatch: Dispatch<'_>,
+    ) {
         let (label, pipeline) = (self.label, &self.pipeline);
         debug_assert_eq!(label, G::ENTRY, "a group of another entry file");
         let entries = &group.entries();
@@ -178,8 +205,6 @@ impl ComputePass {
             let g0 = (!frame_entries.is_empty()).then(|| bind_group(ctx, label, &layout(0), &frame_entries));
             (g0, bind_group(ctx, label, &layout(1), entries))
         });
-        let mut pass =
-            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor { label: Some(label), timestamp_writes });
         pass.set_pipeline(&self.pipeline.pipeline);
         if let Some(g0) = g0 {
             pass.set_bind_group(0, g0, &[]);

@@ -10,11 +10,16 @@
 use crate::error::{Error, ParamError, Result};
 use serde::{Deserialize, Serialize};
 
+pub mod media;
+pub use media::{Fog, FogCluster, FogVolume, Light, LightKind, VolumeShape};
+
 /// The embedded default scene, so `volsky render` needs no file.
 pub const DEFAULT_SCENE_TOML: &str = include_str!("default_scene.toml");
 
-/// The bench scenes of the repository's scenes/ folder, embedded so that
-/// `--scene NAME` and `bench --scenes` need no file: (name, TOML).
+/// The scenes of the repository's scenes/ folder, embedded so that
+/// `--scene NAME` and `bench --scenes` need no file: (name, TOML). The
+/// first six are the far level's bench scenes; fog-valley and
+/// airport-dusk have fog and local lights.
 pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
     ("default", DEFAULT_SCENE_TOML),
     ("side-lit", include_str!("../../../../scenes/side-lit.toml")),
@@ -22,6 +27,8 @@ pub const EMBEDDED_SCENES: &[(&str, &str)] = &[
     ("horizon", include_str!("../../../../scenes/horizon.toml")),
     ("high-altitude", include_str!("../../../../scenes/high-altitude.toml")),
     ("high-sun", include_str!("../../../../scenes/high-sun.toml")),
+    ("fog-valley", include_str!("../../../../scenes/fog-valley.toml")),
+    ("airport-dusk", include_str!("../../../../scenes/airport-dusk.toml")),
 ];
 
 /// Physical description of the atmosphere. Defaults: Bruneton 2017 Earth.
@@ -218,6 +225,10 @@ pub struct Quality {
     /// do not descend, from a camera above the highest terrain, with the
     /// sun above the horizon.
     pub sky_view_table: bool,
+    /// Midpoint steps of the fog marches towards the sun (fog
+    /// self-shadowing) and towards each local light, through the fog
+    /// clusters and volumes (height fog has a closed form).
+    pub media_shadow_steps: u32,
 }
 
 impl Default for Quality {
@@ -234,6 +245,7 @@ impl Default for Quality {
             inscatter_refinement_threshold: 0.05,
             pixel_refinement_threshold: 0.1,
             sky_view_table: true,
+            media_shadow_steps: 16,
         }
     }
 }
@@ -334,6 +346,11 @@ pub struct Scene {
     pub terrain: Terrain,
     pub quality: Quality,
     pub output: Output,
+    /// The near level's fog (params::media).
+    pub fog: Fog,
+    /// Local lights (params::media).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub lights: Vec<Light>,
 }
 
 fn err(field: &str, value: impl std::fmt::Display, allowed: &str) -> ParamError {
@@ -530,6 +547,9 @@ impl Scene {
         check_range_u32("quality.far_steps", q.far_steps, 1, 1024)?;
         check_range("quality.inscatter_refinement_threshold", q.inscatter_refinement_threshold, 0.0, 10.0)?;
         check_range("quality.pixel_refinement_threshold", q.pixel_refinement_threshold, 0.0, 10.0)?;
+        check_range_u32("quality.media_shadow_steps", q.media_shadow_steps, 1, 256)?;
+        self.fog.validate()?;
+        media::validate_lights(&self.lights)?;
         let o = &self.output;
         check_range_u32("output.width", o.width, 16, 8192)?;
         check_range_u32("output.height", o.height, 16, 8192)?;

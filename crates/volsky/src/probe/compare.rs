@@ -96,3 +96,62 @@ pub fn irradiance(ctx: &Context, atm: &Atmosphere, altitude_m: f64, sun_zenith_d
         sky: Comparison { gpu: sky(&gpu), cpu: sky(&cpu) },
     })
 }
+
+/// `probe media`'s segment: the fog and lights of a scene between two
+/// world points.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct MediaComparison {
+    /// Transmittance from `from` to `to`. units: 1
+    pub transmittance: Comparison,
+    /// Radiance arriving at `from` from the direction of `to`, scattered
+    /// along the segment: single scattering of the sun and of every local
+    /// light, with the fog's self-shadowing and the fog between each light
+    /// and each point, and no ambient (no multiple scattering, no sky
+    /// light), the sun unshadowed by terrain. units: W m^-2 sr^-1 nm^-1
+    pub in_scattering: Comparison,
+}
+
+/// The scene's media between world points `from` and `to`, `steps`
+/// midpoint steps on both sides; `air` false leaves out the atmosphere.
+/// The CPU side builds its own tables.
+pub fn media(
+    ctx: &Context,
+    scene: &crate::params::Scene,
+    from: DVec3,
+    to: DVec3,
+    air: bool,
+    steps: u32,
+) -> Result<MediaComparison> {
+    use crate::reference::media::MediaFrame;
+    use crate::reference::media_scattering::integrate_media_scattering;
+    let atm = &scene.atmosphere;
+    let probe = Probe::new(ctx, atm)?;
+    let planet_center = DVec3::new(0.0, 0.0, -atm.bottom_radius_m) - from;
+    let altitude = planet_center.length() - atm.bottom_radius_m;
+    let media = crate::world::media::Media::new(&scene.fog, &scene.lights);
+    let frame = MediaFrame::new(&media, from, altitude, scene.quality.media_shadow_steps);
+    let sun = crate::world::sun_direction(scene.sun.elevation_deg, scene.sun.azimuth_deg);
+    let flags = if air { crate::constants::MEDIA_AIR } else { 0 };
+    let gpu = probe.media_segments(&frame, planet_center, sun, &[(DVec3::ZERO, to - from)], steps, flags)?[0];
+    let tables = AtmosphereTables::build(atm);
+    let d = (to - from).length();
+    let cpu = integrate_media_scattering(
+        atm,
+        &tables,
+        &frame,
+        planet_center,
+        sun,
+        DVec3::ZERO,
+        (to - from) / d,
+        0.0,
+        d,
+        steps,
+        flags,
+        &|_| 1.0,
+    );
+    let f = |v: [f32; 3]| v.map(|x| x as f64);
+    Ok(MediaComparison {
+        transmittance: Comparison { gpu: f(gpu.transmittance), cpu: cpu.transmittance.to_array() },
+        in_scattering: Comparison { gpu: f(gpu.inscatter), cpu: cpu.inscatter.to_array() },
+    })
+}

@@ -5,13 +5,16 @@ pub mod compare;
 
 use crate::atmosphere::{OpticalDepthLut, SkyLuts};
 pub use crate::constants::{
-    PROBE_OUTPUTS, PROBE_REFINEMENT_OUTPUTS, PROBE_REFINEMENT_ROWS, PROBE_UNWARP_OUTPUTS, PROBE_UNWARP_ROWS,
-    PROBE_WORKGROUP_SIZE,
+    PROBE_MEDIA_OUTPUTS, PROBE_MEDIA_ROWS, PROBE_OUTPUTS, PROBE_REFINEMENT_OUTPUTS, PROBE_REFINEMENT_ROWS,
+    PROBE_UNWARP_OUTPUTS, PROBE_UNWARP_ROWS, PROBE_WORKGROUP_SIZE,
 };
 use crate::error::Result;
 use crate::gpu::{bind_group, Context, FramePipeline};
 use crate::params::Atmosphere;
+use crate::reference::media::MediaFrame;
+use crate::resources::media::MediaBuffers;
 use crate::resources::uniforms::{GpuAtmosphere, GpuFrame};
+use glam::DVec3;
 
 /// One input's row of probe_functions.wgsl, by name (PROBE_OUTPUTS floats).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -69,6 +72,30 @@ pub struct Probe {
     sky: FramePipeline,
     unwarp: FramePipeline,
     refinement: FramePipeline,
+    media: FramePipeline,
+}
+
+/// One point of probe_media.wgsl, by name (reference::media's twins).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbedFog {
+    /// get_fog: units m^-1
+    pub sigma_t: f32,
+    pub sigma_s: f32,
+    pub sigma_s_g: f32,
+    /// fog_noise. units: 1
+    pub noise: f32,
+    /// get_fog_altitude. units: m
+    pub altitude: f32,
+    /// fog_optical_depth along the case's direction. units: 1
+    pub optical_depth: f32,
+}
+
+/// integrate_media_scattering over one segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ProbedMediaScattering {
+    pub transmittance: [f32; 3],
+    /// units: W m^-2 sr^-1 nm^-1
+    pub inscatter: [f32; 3],
 }
 
 impl Probe {
@@ -92,6 +119,7 @@ impl Probe {
             sky: FramePipeline::new(&ctx.device, "probe_sky"),
             unwarp: FramePipeline::new(&ctx.device, "probe_unwarp"),
             refinement: FramePipeline::new(&ctx.device, "probe_refinement"),
+            media: FramePipeline::new(&ctx.device, "probe_media"),
         })
     }
 
@@ -111,6 +139,7 @@ impl Probe {
         &'a self,
         pipeline: &FramePipeline,
         frame: &'a wgpu::Buffer,
+        media: Option<&'a MediaBuffers>,
     ) -> Vec<(u32, wgpu::BindingResource<'a>)> {
         let tv = wgpu::BindingResource::TextureView;
         pipeline
@@ -123,6 +152,16 @@ impl Probe {
                     2 => tv(&self.lut.view),
                     5 => tv(&self.sky_luts.multiple_scattering_view),
                     6 => tv(&self.sky_luts.sky_irradiance_view),
+                    7..=11 => {
+                        let m = media.expect("a probe that reads the media is given them");
+                        match slot {
+                            7 => m.uniform.as_entire_binding(),
+                            8 => m.spheroids().as_entire_binding(),
+                            9 => m.clusters().as_entire_binding(),
+                            10 => m.volumes().as_entire_binding(),
+                            _ => m.lights().as_entire_binding(),
+                        }
+                    }
                     _ => panic!("a probe shader uses group-0 slot {slot}, which probes do not bind"),
                 };
                 (slot, resource)
@@ -137,8 +176,19 @@ impl Probe {
         inputs: &[[f32; 4]],
         output_floats: usize,
     ) -> Result<Vec<f32>> {
+        self.run_with_media(pipeline, frame, None, inputs, output_floats)
+    }
+
+    fn run_with_media(
+        &self,
+        pipeline: &FramePipeline,
+        frame: &wgpu::Buffer,
+        media: Option<&MediaBuffers>,
+        inputs: &[[f32; 4]],
+        output_floats: usize,
+    ) -> Result<Vec<f32>> {
         let (ctx, device) = (&self.ctx, &self.ctx.device);
-        let frame_entries = &self.frame_entries(pipeline, frame);
+        let frame_entries = &self.frame_entries(pipeline, frame, media);
         let pipeline = &pipeline.pipeline;
         let input = ctx.create_buffer_init("probe inputs", bytemuck::cast_slice(inputs), wgpu::BufferUsages::STORAGE);
         let size = (output_floats * 4) as u64;
@@ -200,5 +250,101 @@ impl Probe {
         let frame = self.ctx.uniform_buffer("probe frame", &frame);
         let out = self.run(&self.sky, &frame, rays, rays.len() * 4)?;
         Ok(out.chunks_exact(4).map(|c| [c[0], c[1], c[2]]).collect())
+    }
+
+    /// Runs probe_media.wgsl's cases with `media` bound and a frame uniform
+    /// holding the planet centre and the sun.
+    fn media_cases(
+        &self,
+        media: &MediaFrame,
+        planet_center: DVec3,
+        sun_direction: DVec3,
+        cases: &[[f32; 4]],
+    ) -> Result<Vec<f32>> {
+        let mut buffers = MediaBuffers::new(&self.ctx);
+        buffers.write(&self.ctx, media);
+        let frame = GpuFrame {
+            planet_center: planet_center.as_vec3().to_array(),
+            sun_direction: sun_direction.as_vec3().to_array(),
+            ..bytemuck::Zeroable::zeroed()
+        };
+        let frame = self.ctx.uniform_buffer("probe frame", &frame);
+        let n = cases.len() / PROBE_MEDIA_ROWS as usize;
+        self.run_with_media(&self.media, &frame, Some(&buffers), cases, n * PROBE_MEDIA_OUTPUTS as usize)
+    }
+
+    /// The fog at camera-relative points, and its optical depth from each
+    /// along a unit direction for a length (negative: to infinity), with
+    /// `steps` steps through the clusters and volumes.
+    pub fn fog_points(
+        &self,
+        media: &MediaFrame,
+        planet_center: DVec3,
+        points: &[(DVec3, DVec3, f64)],
+        steps: u32,
+    ) -> Result<Vec<ProbedFog>> {
+        let cases: Vec<[f32; 4]> = points
+            .iter()
+            .flat_map(|(p, dir, d)| {
+                let (p, dir) = (p.as_vec3(), dir.as_vec3());
+                [[p.x, p.y, p.z, 0.0], [dir.x, dir.y, dir.z, *d as f32], [0.0, steps as f32, 0.0, 0.0]]
+            })
+            .collect();
+        let out = self.media_cases(media, planet_center, DVec3::Z, &cases)?;
+        Ok(out
+            .chunks_exact(PROBE_MEDIA_OUTPUTS as usize)
+            .map(|g| ProbedFog {
+                sigma_t: g[0],
+                sigma_s: g[1],
+                sigma_s_g: g[2],
+                noise: g[3],
+                altitude: g[4],
+                optical_depth: g[5],
+            })
+            .collect())
+    }
+
+    /// integrate_media_scattering along camera-relative segments (from, to),
+    /// `steps` steps, with `flags` (constants::MEDIA_AIR, MEDIA_AMBIENT).
+    /// Each march runs as chunks within constants::BRUTE_CHUNK_LOOP_BUDGET,
+    /// one invocation each, composed here: L = L_a + T_a L_b, T = T_a T_b.
+    pub fn media_segments(
+        &self,
+        media: &MediaFrame,
+        planet_center: DVec3,
+        sun_direction: DVec3,
+        segments: &[(DVec3, DVec3)],
+        steps: u32,
+        flags: u32,
+    ) -> Result<Vec<ProbedMediaScattering>> {
+        let counts = [media.clusters.len(), media.spheroids.len(), media.volumes.len(), media.lights.len()];
+        let per_step = crate::world::media::loop_iterations_per_step(counts, media.noise_octaves, media.shadow_steps);
+        let chunk = crate::world::media::chunk_steps(steps, per_step);
+        let chunks = steps.div_ceil(chunk);
+        let cases: Vec<[f32; 4]> = segments
+            .iter()
+            .flat_map(|(a, b)| {
+                let (a, b) = (a.as_vec3(), b.as_vec3());
+                (0..chunks).flat_map(move |k| {
+                    let (first, end) = (k * chunk, ((k + 1) * chunk).min(steps));
+                    [[a.x, a.y, a.z, 1.0], [b.x, b.y, b.z, 0.0], [flags as f32, steps as f32, first as f32, end as f32]]
+                })
+            })
+            .collect();
+        let out = self.media_cases(media, planet_center, sun_direction, &cases)?;
+        let per_segment = PROBE_MEDIA_OUTPUTS as usize * chunks as usize;
+        Ok(out
+            .chunks_exact(per_segment)
+            .map(|segment| {
+                let mut result = ProbedMediaScattering { transmittance: [1.0; 3], inscatter: [0.0; 3] };
+                for g in segment.chunks_exact(PROBE_MEDIA_OUTPUTS as usize) {
+                    for c in 0..3 {
+                        result.inscatter[c] += result.transmittance[c] * g[3 + c];
+                        result.transmittance[c] *= g[c];
+                    }
+                }
+                result
+            })
+            .collect())
     }
 }

@@ -5,8 +5,11 @@
 
 pub mod atmosphere;
 pub mod math;
+pub mod media;
+pub mod media_scattering;
 pub mod multi_order;
 pub mod multiple_scattering;
+pub mod noise;
 pub mod ray;
 pub mod render;
 pub mod shadow;

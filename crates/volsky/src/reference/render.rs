@@ -1,5 +1,5 @@
 //! The CPU brute-force renderer: the same integral as the GPU's brute pass,
-//! per pixel in f64, over the same terrain triangles (ray-cast instead of
+//! per pixel in f64 (with the scene's fog and lights where it has any), over the same terrain triangles (ray-cast instead of
 //! rasterised), with shadow-map visibility (the GPU's map, read back) or
 //! exact visibility (a ray cast towards the sun).
 
@@ -74,6 +74,12 @@ pub fn render(
 ) -> ReferenceImage {
     let atm = &scene.atmosphere;
     let (w, h) = (frame.width, frame.height);
+    let media = super::media::MediaFrame::new(
+        &crate::world::media::Media::new(&scene.fog, &scene.lights),
+        frame.camera_position,
+        frame.planet_center.length() - atm.bottom_radius_m,
+        scene.quality.media_shadow_steps,
+    );
     let radiance: Vec<DVec3> = (0..w * h)
         .into_par_iter()
         .map(|index| {
@@ -102,18 +108,36 @@ pub fn render(
                 }
                 None => (seg.t_end, sun_disk_radiance(atm, dir.dot(frame.sun_direction))),
             };
-            let s = integrate_single_scattering(
-                atm,
-                lut,
-                frame.planet_center,
-                frame.sun_direction,
-                DVec3::ZERO,
-                dir,
-                seg.t_start,
-                t_end,
-                steps,
-                &|p| sun_visibility(visibility, frame, hf, p),
-            );
+            let visible = |p: DVec3| sun_visibility(visibility, frame, hf, p);
+            let s = if media.is_present() {
+                super::media_scattering::integrate_media_scattering(
+                    atm,
+                    lut,
+                    &media,
+                    frame.planet_center,
+                    frame.sun_direction,
+                    DVec3::ZERO,
+                    dir,
+                    seg.t_start,
+                    t_end,
+                    steps,
+                    crate::constants::MEDIA_AIR | crate::constants::MEDIA_AMBIENT,
+                    &visible,
+                )
+            } else {
+                integrate_single_scattering(
+                    atm,
+                    lut,
+                    frame.planet_center,
+                    frame.sun_direction,
+                    DVec3::ZERO,
+                    dir,
+                    seg.t_start,
+                    t_end,
+                    steps,
+                    &visible,
+                )
+            };
             scene_color * s.transmittance + s.inscatter
         })
         .collect();

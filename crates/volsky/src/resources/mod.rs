@@ -3,6 +3,7 @@
 //! targets that the far level's debug views paint over, and the group-0
 //! uniforms (`uniforms`).
 
+pub mod media;
 pub mod uniforms;
 
 use crate::gpu::{texture_2d, workgroups, Context, Readback};

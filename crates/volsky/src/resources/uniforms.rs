@@ -90,7 +90,8 @@ pub struct GpuFrame {
     pub auto_exposure_min_ev100: f32,
     /// units: EV
     pub auto_exposure_max_ev100: f32,
-    pub _pad0: f32,
+    /// Brute force's march steps per chunk (world::media).
+    pub brute_chunk_steps: u32,
     pub _pad1: f32,
     pub _pad2: f32,
 }
@@ -125,7 +126,7 @@ impl From<&FrameSetup> for GpuFrame {
             exposure_compensation_ev: compensation as f32,
             auto_exposure_min_ev100: min_ev as f32,
             auto_exposure_max_ev100: max_ev as f32,
-            _pad0: 0.0,
+            brute_chunk_steps: s.brute_chunk_steps,
             _pad1: 0.0,
             _pad2: 0.0,
         }
@@ -153,7 +154,7 @@ mod tests {
             planet_center, exposure, sun_direction, shadow_bias, camera_position, tonemap,
             terrain_origin, terrain_cell_size, terrain_resolution, viewport_size, steps,
             shadow_map_size, shadow_normal_offset, auto_exposure, exposure_compensation_ev,
-            auto_exposure_min_ev100, auto_exposure_max_ev100, _pad0, _pad1, _pad2);
+            auto_exposure_min_ev100, auto_exposure_max_ev100, brute_chunk_steps, _pad1, _pad2);
         assert_layout("brute", "FrameParams", rust, size_of::<GpuFrame>());
     }
 }

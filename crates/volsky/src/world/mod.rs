@@ -2,6 +2,7 @@
 //! per-frame setup computed from them in f64. No GPU code: the stages and
 //! the CPU reference both build on it.
 
+pub mod media;
 pub mod terrain;
 
 use crate::error::ParamError;
@@ -127,6 +128,8 @@ pub struct FrameSetup {
     pub terrain_cell_size: f64,
     pub terrain_resolution: u32,
     pub steps: u32,
+    /// Brute force's steps per chunk (world::media::Media::brute_chunk_steps).
+    pub brute_chunk_steps: u32,
     pub exposure: Exposure,
     pub tonemap: Tonemap,
 }
@@ -168,6 +171,8 @@ impl FrameSetup {
             terrain_cell_size: hf.cell_m,
             terrain_resolution: hf.resolution,
             steps: scene.quality.steps,
+            brute_chunk_steps: media::Media::new(&scene.fog, &scene.lights)
+                .brute_chunk_steps(scene.quality.steps, scene.quality.media_shadow_steps),
             exposure: scene.output.exposure_mode(),
             tonemap: scene.output.tonemap,
         }

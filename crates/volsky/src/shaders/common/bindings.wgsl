@@ -11,3 +11,8 @@
 @group(0) @binding(4) var<storage, read> terrain_heights: array<f32>;
 @group(0) @binding(5) var multiple_scattering_lut: texture_2d<f32>;
 @group(0) @binding(6) var sky_irradiance_lut: texture_2d<f32>;
+@group(0) @binding(7) var<uniform> media: MediaParams;
+@group(0) @binding(8) var<storage, read> fog_spheroids: array<FogSpheroid>;
+@group(0) @binding(9) var<storage, read> fog_clusters: array<FogCluster>;
+@group(0) @binding(10) var<storage, read> fog_volumes: array<FogVolume>;
+@group(0) @binding(11) var<storage, read> lights: array<LightParams>;

@@ -79,3 +79,19 @@ fn get_far_ray_transmittance(atm: AtmosphereParams, lut: texture_2d<f32>, planet
     let mu0 = dot(p0, dir) / r0;
     return get_transmittance_along_ray(atm, lut, r0, mu0, max(end - start, 0.0), ray_intersects_ground(atm, r0, mu0));
 }
+
+// The camera's ray through a pixel's centre and the stretch of it that
+// brute force marches: from where it enters the atmosphere to the scene's
+// surface (surface_distance > 0) or to where it leaves the atmosphere or
+// meets the planet. (dir, t_start, t_end).
+struct PixelRay {
+    dir: vec3<f32>,
+    t_start: f32,     // m
+    t_end: f32,       // m
+}
+
+fn get_pixel_ray(atm: AtmosphereParams, frame: FrameParams, pixel: vec2<u32>, surface_distance: f32) -> PixelRay {
+    let dir = camera_ray_direction(frame, vec2<f32>(pixel) + 0.5);
+    let seg = get_ray_segment(atm, frame.planet_center, vec3<f32>(0.0), dir);
+    return PixelRay(dir, seg.t_start, select(seg.t_end, surface_distance, surface_distance > 0.0));
+}

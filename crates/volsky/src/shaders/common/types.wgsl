@@ -51,7 +51,7 @@ struct FrameParams {
     exposure_compensation_ev: f32,    // EV
     auto_exposure_min_ev100: f32,     // EV
     auto_exposure_max_ev100: f32,     // EV
-    _pad0: f32,
+    brute_chunk_steps: u32,           // brute force's march steps per chunk (one dispatch each)
     _pad1: f32,
     _pad2: f32,
 }
@@ -89,4 +89,72 @@ struct ExposureResult {
     ev100: f32,                       // EV
     log_average_luminance: f32,       // cd m^-2
     _pad0: f32,
+}
+
+// Twin: resources::media::GpuMedia. The frame's fog and lights (params::media):
+// height fog, the noise field, and the counts of the arrays in
+// common::bindings. Positions are camera-relative.
+struct MediaParams {
+    noise_offset: vec3<f32>,          // m: the noise field is sampled at (p + noise_offset) noise_frequency
+    noise_frequency: f32,             // m^-1
+    fog_bounds_min: vec3<f32>,        // box around every fog cluster and volume, camera-relative m
+    height_fog_density: f32,          // m^-1 at height_fog_base and below
+    fog_bounds_max: vec3<f32>,
+    height_fog_base: f32,             // altitude, m
+    camera_altitude: f32,             // m above the planet's sphere
+    height_fog_scale_height: f32,     // m
+    height_fog_albedo: f32,
+    height_fog_g: f32,
+    noise_octaves: u32,
+    cluster_count: u32,
+    volume_count: u32,
+    light_count: u32,
+    shadow_steps: u32,                // midpoint steps of the fog marches towards the sun and the lights
+    present: u32,                     // 1 with any fog or light
+    _pad0: u32,
+    _pad1: u32,
+    permutation: array<vec4<u32>, 64>, // improved Perlin noise's permutation of 0..255, four per element
+}
+
+// Twin: resources::media::GpuFogSpheroid. One pseudo-spheroid (eqs. 1-2).
+struct FogSpheroid {
+    center: vec3<f32>,                // camera-relative, m
+    radius: f32,                      // eq. 1's r, m
+    density: f32,                     // extinction at the centre, m^-1
+    noise: f32,                       // eq. 1's ratio
+    albedo: f32,
+    phase_g: f32,
+}
+
+// Twin: resources::media::GpuFogCluster. A cluster's bounding sphere and
+// its spheroids in fog_spheroids.
+struct FogCluster {
+    center: vec3<f32>,                // camera-relative, m
+    radius: f32,                      // m
+    first: u32,
+    count: u32,
+    _pad0: u32,
+    _pad1: u32,
+}
+
+// Twin: resources::media::GpuFogVolume. An axis-aligned box or ellipsoid.
+struct FogVolume {
+    center: vec3<f32>,                // camera-relative, m
+    shape: u32,                       // FOG_VOLUME_BOX or FOG_VOLUME_ELLIPSOID
+    half_extent: vec3<f32>,           // m
+    density: f32,                     // m^-1
+    edge_falloff: f32,                // m, 0 for a hard edge
+    noise: f32,
+    albedo: f32,
+    phase_g: f32,
+}
+
+// Twin: resources::media::GpuLight. A point light (cos_outer = -1) or a spot.
+struct LightParams {
+    position: vec3<f32>,              // camera-relative, m
+    range: f32,                       // m
+    radiant_intensity: vec3<f32>,     // W sr^-1 nm^-1
+    cos_inner: f32,
+    direction: vec3<f32>,             // the spot's unit axis
+    cos_outer: f32,
 }

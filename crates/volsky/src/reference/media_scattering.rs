@@ -1,0 +1,180 @@
+//! Twin of shaders/common/media_scattering.wgsl: local lights, and brute
+//! force's march through the atmosphere with fog, in f64.
+
+use super::atmosphere::*;
+use super::media::*;
+use super::multiple_scattering::multiple_scattering_in_scattering;
+use super::single_scattering::{segment_integral, Scattering};
+use crate::constants::{LIGHT_MIN_DISTANCE_M, MEDIA_AIR, MEDIA_AMBIENT};
+use crate::params::Atmosphere;
+use glam::DVec3;
+
+/// Twin of WGSL LightArrival.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LightArrival {
+    /// units: W m^-2 nm^-1
+    pub irradiance: DVec3,
+    pub to_light: DVec3,
+    /// units: m
+    pub distance: f64,
+}
+
+pub fn local_light_arrival(light: &LocalLight, p: DVec3) -> LightArrival {
+    let v = light.position - p;
+    let d2 = v.length_squared();
+    let mut arrival = LightArrival { irradiance: DVec3::ZERO, to_light: DVec3::Z, distance: 0.0 };
+    if d2 >= light.range * light.range {
+        return arrival;
+    }
+    let d = d2.sqrt();
+    arrival.distance = d;
+    arrival.to_light = if d > 0.0 { v / d } else { DVec3::Z };
+    let x = d2 / (light.range * light.range);
+    let window = (1.0 - x * x) * (1.0 - x * x);
+    let spot = if light.cos_outer > -1.0 {
+        super::math::smoothstep(light.cos_outer, light.cos_inner, (-arrival.to_light).dot(light.direction))
+    } else {
+        1.0
+    };
+    arrival.irradiance =
+        light.radiant_intensity * (spot * window / d2.max(LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M));
+    arrival
+}
+
+#[allow(clippy::too_many_arguments)]
+pub fn local_lights_in_scattering(
+    atm: &Atmosphere,
+    media: &MediaFrame,
+    planet_center: DVec3,
+    p: DVec3,
+    dir: DVec3,
+    densities: DVec3,
+    fog: FogSample,
+    air: bool,
+    steps: u32,
+) -> DVec3 {
+    let (sigma_air, sigma_r, sigma_m) = if air {
+        (
+            get_extinction(atm, densities),
+            rgb(atm.rayleigh_scattering) * densities.x,
+            rgb(atm.mie_scattering) * densities.y,
+        )
+    } else {
+        (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO)
+    };
+    let mut sum = DVec3::ZERO;
+    for light in &media.lights {
+        let a = local_light_arrival(light, p);
+        if a.irradiance == DVec3::ZERO {
+            continue;
+        }
+        let fog_depth = fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, a.to_light, a.distance, steps);
+        let e = -(sigma_air * a.distance + DVec3::splat(fog_depth));
+        let transmittance = DVec3::new(e.x.exp(), e.y.exp(), e.z.exp());
+        let nu = dir.dot(a.to_light);
+        let scattering = sigma_r * rayleigh_phase_function(nu)
+            + sigma_m * mie_phase_function(atm.mie_g, nu)
+            + DVec3::splat(fog.sigma_s * fog_phase(fog, nu));
+        sum += a.irradiance * transmittance * scattering;
+    }
+    sum
+}
+
+/// Twin of WGSL integrate_media_scattering over all its steps from L 0
+/// and T 1; `light_visibility` is the entry file's visibility function.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_media_scattering(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    media: &MediaFrame,
+    planet_center: DVec3,
+    sun_direction: DVec3,
+    origin: DVec3,
+    dir: DVec3,
+    t_start: f64,
+    t_end: f64,
+    steps: u32,
+    flags: u32,
+    light_visibility: &dyn Fn(DVec3) -> f64,
+) -> Scattering {
+    let start = Scattering { inscatter: DVec3::ZERO, transmittance: DVec3::ONE };
+    integrate_media_scattering_steps(
+        atm,
+        lut,
+        media,
+        planet_center,
+        sun_direction,
+        origin,
+        dir,
+        (t_start, t_end),
+        (steps, 0, steps),
+        flags,
+        start,
+        light_visibility,
+    )
+}
+
+/// Twin of WGSL integrate_media_scattering with its chunk: `range` is
+/// (t_start, t_end), `chunk` (steps, first, end), and the march continues
+/// from `state`.
+#[allow(clippy::too_many_arguments)]
+pub fn integrate_media_scattering_steps(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    media: &MediaFrame,
+    planet_center: DVec3,
+    sun_direction: DVec3,
+    origin: DVec3,
+    dir: DVec3,
+    (t_start, t_end): (f64, f64),
+    (steps, first, end): (u32, u32, u32),
+    flags: u32,
+    state: Scattering,
+    light_visibility: &dyn Fn(DVec3) -> f64,
+) -> Scattering {
+    let mut result = state;
+    if t_end <= t_start {
+        return result;
+    }
+    let air = flags & MEDIA_AIR != 0;
+    let ambient = flags & MEDIA_AMBIENT != 0;
+    let nu = dir.dot(sun_direction);
+    let phase_r = rayleigh_phase_function(nu);
+    let phase_m = mie_phase_function(atm.mie_g, nu);
+    let dt = (t_end - t_start) / steps as f64;
+    let has_fog = media.height_fog_density > 0.0 || !media.clusters.is_empty() || !media.volumes.is_empty();
+    for i in first..end {
+        let t = t_start + (i as f64 + 0.5) * dt;
+        let p = origin + dir * t;
+        let to_p = p - planet_center;
+        let r = to_p.length();
+        let mu_s = to_p.dot(sun_direction) / r;
+        let densities = if air { get_layer_densities(atm, r - atm.bottom_radius_m) } else { DVec3::ZERO };
+        let fog = get_fog(media, p, get_fog_altitude(media, planet_center, p));
+        let sigma_t = get_extinction(atm, densities) + DVec3::splat(fog.sigma_t);
+        let sun_scattering = rgb(atm.rayleigh_scattering) * densities.x * phase_r
+            + rgb(atm.mie_scattering) * densities.y * phase_m
+            + DVec3::splat(fog.sigma_s * fog_phase(fog, nu));
+        let mut j = DVec3::ZERO;
+        if sun_scattering.cmpgt(DVec3::ZERO).any() {
+            let fog_depth = if has_fog {
+                fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, sun_direction, -1.0, media.shadow_steps)
+            } else {
+                0.0
+            };
+            let t_sun = if air { lut.get_transmittance_to_sun(atm, r, mu_s) } else { DVec3::ONE };
+            j = rgb(atm.solar_irradiance) * t_sun * sun_scattering * (light_visibility(p) * (-fog_depth).exp());
+        }
+        if ambient {
+            j += multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction, dir);
+            if fog.sigma_s > 0.0 {
+                j += fog.sigma_s * lut.get_sky_irradiance(atm, r, mu_s) / (2.0 * std::f64::consts::PI);
+            }
+        }
+        j += local_lights_in_scattering(atm, media, planet_center, p, dir, densities, fog, air, media.shadow_steps);
+        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+        let e = -sigma_t * dt;
+        result.transmittance *= DVec3::new(e.x.exp(), e.y.exp(), e.z.exp());
+    }
+    result
+}

@@ -1,0 +1,299 @@
+//! The frame's media on the GPU: group 0's media uniform and its arrays
+//! (shaders/common/bindings.wgsl, bindings 7 to 11), built from the CPU's
+//! reference::media::MediaFrame. Each struct mirrors its WGSL twin in
+//! shaders/common/types.wgsl field by field (the tests check with naga).
+
+use crate::constants::{FOG_VOLUME_BOX, FOG_VOLUME_ELLIPSOID};
+use crate::gpu::Context;
+use crate::params::media::VolumeShape;
+use crate::reference::media::MediaFrame;
+use bytemuck::{Pod, Zeroable};
+
+fn f3(v: glam::DVec3) -> [f32; 3] {
+    v.as_vec3().to_array()
+}
+
+/// Twin: WGSL `MediaParams`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuMedia {
+    pub noise_offset: [f32; 3],
+    pub noise_frequency: f32,
+    pub fog_bounds_min: [f32; 3],
+    pub height_fog_density: f32,
+    pub fog_bounds_max: [f32; 3],
+    pub height_fog_base: f32,
+    pub camera_altitude: f32,
+    pub height_fog_scale_height: f32,
+    pub height_fog_albedo: f32,
+    pub height_fog_g: f32,
+    pub noise_octaves: u32,
+    pub cluster_count: u32,
+    pub volume_count: u32,
+    pub light_count: u32,
+    pub shadow_steps: u32,
+    /// 1 with any fog or light.
+    pub present: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub permutation: [[u32; 4]; 64],
+}
+
+/// Twin: WGSL `FogSpheroid`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuFogSpheroid {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub density: f32,
+    pub noise: f32,
+    pub albedo: f32,
+    pub phase_g: f32,
+}
+
+/// Twin: WGSL `FogCluster`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuFogCluster {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub first: u32,
+    pub count: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+}
+
+/// Twin: WGSL `FogVolume`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuFogVolume {
+    pub center: [f32; 3],
+    pub shape: u32,
+    pub half_extent: [f32; 3],
+    pub density: f32,
+    pub edge_falloff: f32,
+    pub noise: f32,
+    pub albedo: f32,
+    pub phase_g: f32,
+}
+
+/// Twin: WGSL `LightParams`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuLight {
+    pub position: [f32; 3],
+    pub range: f32,
+    pub radiant_intensity: [f32; 3],
+    pub cos_inner: f32,
+    pub direction: [f32; 3],
+    pub cos_outer: f32,
+}
+
+impl From<&MediaFrame> for GpuMedia {
+    fn from(m: &MediaFrame) -> Self {
+        let (lo, hi) = if m.fog_bounds.is_empty() {
+            ([1.0f32; 3], [-1.0f32; 3])
+        } else {
+            (f3(m.fog_bounds.min), f3(m.fog_bounds.max))
+        };
+        let mut permutation = [[0u32; 4]; 64];
+        for (i, &p) in m.permutation.iter().enumerate() {
+            permutation[i / 4][i % 4] = p;
+        }
+        Self {
+            noise_offset: f3(m.noise_offset),
+            noise_frequency: m.noise_frequency as f32,
+            fog_bounds_min: lo,
+            height_fog_density: m.height_fog_density as f32,
+            fog_bounds_max: hi,
+            height_fog_base: m.height_fog_base as f32,
+            camera_altitude: m.camera_altitude as f32,
+            height_fog_scale_height: m.height_fog_scale_height as f32,
+            height_fog_albedo: m.height_fog_albedo as f32,
+            height_fog_g: m.height_fog_g as f32,
+            noise_octaves: m.noise_octaves,
+            cluster_count: m.clusters.len() as u32,
+            volume_count: m.volumes.len() as u32,
+            light_count: m.lights.len() as u32,
+            shadow_steps: m.shadow_steps,
+            present: m.is_present() as u32,
+            _pad0: 0,
+            _pad1: 0,
+            permutation,
+        }
+    }
+}
+
+/// The GPU copies of one frame's media arrays.
+pub struct GpuMediaArrays {
+    pub spheroids: Vec<GpuFogSpheroid>,
+    pub clusters: Vec<GpuFogCluster>,
+    pub volumes: Vec<GpuFogVolume>,
+    pub lights: Vec<GpuLight>,
+}
+
+impl From<&MediaFrame> for GpuMediaArrays {
+    fn from(m: &MediaFrame) -> Self {
+        Self {
+            spheroids: m
+                .spheroids
+                .iter()
+                .map(|s| GpuFogSpheroid {
+                    center: f3(s.center),
+                    radius: s.radius as f32,
+                    density: s.density as f32,
+                    noise: s.noise as f32,
+                    albedo: s.albedo as f32,
+                    phase_g: s.phase_g as f32,
+                })
+                .collect(),
+            clusters: m
+                .clusters
+                .iter()
+                .map(|c| GpuFogCluster {
+                    center: f3(c.center),
+                    radius: c.radius as f32,
+                    first: c.first,
+                    count: c.count,
+                    _pad0: 0,
+                    _pad1: 0,
+                })
+                .collect(),
+            volumes: m
+                .volumes
+                .iter()
+                .map(|v| GpuFogVolume {
+                    center: f3(v.center),
+                    shape: match v.shape {
+                        VolumeShape::Box => FOG_VOLUME_BOX,
+                        VolumeShape::Ellipsoid => FOG_VOLUME_ELLIPSOID,
+                    },
+                    half_extent: f3(v.half_extent),
+                    density: v.density as f32,
+                    edge_falloff: v.edge_falloff as f32,
+                    noise: v.noise as f32,
+                    albedo: v.albedo as f32,
+                    phase_g: v.phase_g as f32,
+                })
+                .collect(),
+            lights: m
+                .lights
+                .iter()
+                .map(|l| GpuLight {
+                    position: f3(l.position),
+                    range: l.range as f32,
+                    radiant_intensity: f3(l.radiant_intensity),
+                    cos_inner: l.cos_inner as f32,
+                    direction: f3(l.direction),
+                    cos_outer: l.cos_outer as f32,
+                })
+                .collect(),
+        }
+    }
+}
+
+/// A storage buffer that grows to hold its array (never empty: WebGPU
+/// binds no zero-sized buffer), made again only when it must grow.
+struct GrowingBuffer {
+    label: &'static str,
+    buffer: wgpu::Buffer,
+    capacity: u64,
+}
+
+impl GrowingBuffer {
+    fn new(ctx: &Context, label: &'static str, element: u64) -> Self {
+        Self { label, buffer: Self::make(ctx, label, element), capacity: element }
+    }
+
+    fn make(ctx: &Context, label: &str, size: u64) -> wgpu::Buffer {
+        ctx.create_buffer(label, size, wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST)
+    }
+
+    fn write(&mut self, ctx: &Context, bytes: &[u8]) {
+        let size = bytes.len() as u64;
+        if size > self.capacity {
+            let capacity = size.next_power_of_two();
+            self.buffer = Self::make(ctx, self.label, capacity);
+            self.capacity = capacity;
+        }
+        if size > 0 {
+            ctx.queue.write_buffer(&self.buffer, 0, bytes);
+        }
+    }
+}
+
+/// Group 0's media bindings, made once and written each frame.
+pub struct MediaBuffers {
+    pub uniform: wgpu::Buffer,
+    spheroids: GrowingBuffer,
+    clusters: GrowingBuffer,
+    volumes: GrowingBuffer,
+    lights: GrowingBuffer,
+}
+
+impl MediaBuffers {
+    pub fn new(ctx: &Context) -> Self {
+        let size = |n: usize| n as u64;
+        Self {
+            uniform: ctx.uniform_buffer("media", &<GpuMedia as Zeroable>::zeroed()),
+            spheroids: GrowingBuffer::new(ctx, "fog_spheroids", size(std::mem::size_of::<GpuFogSpheroid>())),
+            clusters: GrowingBuffer::new(ctx, "fog_clusters", size(std::mem::size_of::<GpuFogCluster>())),
+            volumes: GrowingBuffer::new(ctx, "fog_volumes", size(std::mem::size_of::<GpuFogVolume>())),
+            lights: GrowingBuffer::new(ctx, "lights", size(std::mem::size_of::<GpuLight>())),
+        }
+    }
+
+    /// Uploads the frame's media.
+    pub fn write(&mut self, ctx: &Context, media: &MediaFrame) {
+        ctx.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&GpuMedia::from(media)));
+        let a = GpuMediaArrays::from(media);
+        self.spheroids.write(ctx, bytemuck::cast_slice(&a.spheroids));
+        self.clusters.write(ctx, bytemuck::cast_slice(&a.clusters));
+        self.volumes.write(ctx, bytemuck::cast_slice(&a.volumes));
+        self.lights.write(ctx, bytemuck::cast_slice(&a.lights));
+    }
+
+    pub fn spheroids(&self) -> &wgpu::Buffer {
+        &self.spheroids.buffer
+    }
+
+    pub fn clusters(&self) -> &wgpu::Buffer {
+        &self.clusters.buffer
+    }
+
+    pub fn volumes(&self) -> &wgpu::Buffer {
+        &self.volumes.buffer
+    }
+
+    pub fn lights(&self) -> &wgpu::Buffer {
+        &self.lights.buffer
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shaders::{assert_layout, field_offsets as fields};
+    use std::mem::size_of;
+
+    #[test]
+    fn gpu_media_matches_wgsl() {
+        let rust = fields!(GpuMedia; noise_offset, noise_frequency, fog_bounds_min, height_fog_density,
+            fog_bounds_max, height_fog_base, camera_altitude, height_fog_scale_height, height_fog_albedo,
+            height_fog_g, noise_octaves, cluster_count, volume_count, light_count, shadow_steps, present,
+            _pad0, _pad1, permutation);
+        assert_layout("brute", "MediaParams", rust, size_of::<GpuMedia>());
+    }
+
+    #[test]
+    fn gpu_media_arrays_match_wgsl() {
+        let rust = fields!(GpuFogSpheroid; center, radius, density, noise, albedo, phase_g);
+        assert_layout("brute", "FogSpheroid", rust, size_of::<GpuFogSpheroid>());
+        let rust = fields!(GpuFogCluster; center, radius, first, count, _pad0, _pad1);
+        assert_layout("brute", "FogCluster", rust, size_of::<GpuFogCluster>());
+        let rust = fields!(GpuFogVolume; center, shape, half_extent, density, edge_falloff, noise, albedo, phase_g);
+        assert_layout("brute", "FogVolume", rust, size_of::<GpuFogVolume>());
+        let rust = fields!(GpuLight; position, range, radiant_intensity, cos_inner, direction, cos_outer);
+        assert_layout("brute", "LightParams", rust, size_of::<GpuLight>());
+    }
+}

@@ -1,0 +1,160 @@
+// Light scattered by the air and the fog towards the viewer: local lights,
+// and brute force's march through the atmosphere with fog (the ground
+// truth of the near level). Twin: reference::media_scattering.
+//
+// The entry file defines
+//   fn light_visibility(p: vec3<f32>) -> f32
+// (the sun's shadow map, or 1 for probes), as for common::single_scattering.
+
+#import common::types
+#import common::math
+#import common::bindings
+#import common::atmosphere
+#import common::scattering
+#import common::multiple_scattering
+#import common::media
+
+// What a local light delivers at a point before anything absorbs it on
+// the way: irradiance I spot window / d^2 (d clamped to
+// LIGHT_MIN_DISTANCE_M: a light is not a mathematical point), the unit
+// direction towards the light and the distance to it.
+struct LightArrival {
+    irradiance: vec3<f32>,            // W m^-2 nm^-1
+    to_light: vec3<f32>,
+    distance: f32,                    // m
+}
+
+// Inverse-square falloff times a window (1 - (d / range)^4)^2 that takes
+// it smoothly to 0 at the range, times the spot's cone: a smoothstep of
+// the cosine from the axis between cos_outer and cos_inner.
+fn local_light_arrival(light: LightParams, p: vec3<f32>) -> LightArrival {
+    let v = light.position - p;
+    let d2 = dot(v, v);
+    var arrival = LightArrival(vec3<f32>(0.0), vec3<f32>(0.0, 0.0, 1.0), 0.0);
+    if d2 >= light.range * light.range {
+        return arrival;
+    }
+    let d = sqrt(d2);
+    arrival.distance = d;
+    arrival.to_light = select(vec3<f32>(0.0, 0.0, 1.0), v / d, d > 0.0);
+    let x = d2 / (light.range * light.range);
+    let window = (1.0 - x * x) * (1.0 - x * x);
+    var spot = 1.0;
+    if light.cos_outer > -1.0 {
+        spot = smoothstep(light.cos_outer, light.cos_inner, dot(-arrival.to_light, light.direction));
+    }
+    arrival.irradiance = light.radiant_intensity * (spot * window / max(d2, LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M));
+    return arrival;
+}
+
+// Light of every local light scattered towards -dir per metre at p (air
+// layer densities and fog given): the arrival, times the transmittance
+// of the air (p's extinction over the distance: lights reach at most
+// 100 km) and of the fog between p and the light (fog_optical_depth,
+// `steps` steps), times the scattering and phase functions at nu =
+// dir . to_light. `air` false leaves the air out. W m^-2 sr^-1 nm^-1 per m
+fn local_lights_in_scattering(
+    atm: AtmosphereParams,
+    planet_center: vec3<f32>,
+    p: vec3<f32>,
+    dir: vec3<f32>,
+    densities: vec3<f32>,
+    fog: FogSample,
+    air: bool,
+    steps: u32,
+) -> vec3<f32> {
+    var sum = vec3<f32>(0.0);
+    let sigma_air = select(vec3<f32>(0.0), get_extinction(atm, densities), air);
+    let sigma_r = select(vec3<f32>(0.0), atm.rayleigh_scattering * densities.x, air);
+    let sigma_m = select(vec3<f32>(0.0), atm.mie_scattering * densities.y, air);
+    for (var i = 0u; i < media.light_count; i += 1u) {
+        let light = lights[i];
+        let a = local_light_arrival(light, p);
+        if all(a.irradiance == vec3<f32>(0.0)) {
+            continue;
+        }
+        let fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, a.to_light, a.distance, steps);
+        let transmittance = exp(-(sigma_air * a.distance + fog_depth));
+        let nu = dot(dir, a.to_light);
+        let scattering = sigma_r * rayleigh_phase_function(nu) + sigma_m * mie_phase_function(atm.mie_g, nu)
+            + vec3<f32>(fog.sigma_s * fog_phase(fog, nu));
+        sum += a.irradiance * transmittance * scattering;
+    }
+    return sum;
+}
+
+// Brute force with media: integrate_single_scattering's midpoint march
+// (`steps` equal segments, each homogeneous) with the fog added to the
+// air's extinction and scattering. The sun's source at each step is
+// E_sun T_sun V T_fog (sigma_s_R P_R + sigma_s_M P_M + sigma_s_fog P_HG),
+// T_fog the fog between the point and the sun (self-shadowing,
+// fog_optical_depth to infinity). With MEDIA_AMBIENT the air's multiple
+// scattering (unshadowed, as without fog) and the sky's light on the fog,
+// sigma_s_fog E_sky / (2 pi) (a uniform sky over the upper hemisphere,
+// scattered isotropically, and not dimmed by the fog), are added; with
+// MEDIA_AIR the air takes part at all (without it the sun arrives
+// unattenuated, for checks of the fog alone). Local lights at every step.
+// Marches steps first .. end of the `steps`, continuing from `state` (the
+// result of the steps before `first`; L 0 and T 1 at the start), so that
+// a march can run in chunks (constants::BRUTE_CHUNK_LOOP_BUDGET).
+fn integrate_media_scattering(
+    atm: AtmosphereParams,
+    lut: texture_2d<f32>,
+    ms_lut: texture_2d<f32>,
+    irradiance_lut: texture_2d<f32>,
+    planet_center: vec3<f32>,
+    sun_direction: vec3<f32>,
+    origin: vec3<f32>,
+    dir: vec3<f32>,
+    t_start: f32,
+    t_end: f32,
+    steps: u32,
+    first: u32,
+    end: u32,
+    flags: u32,
+    state: Scattering,
+) -> Scattering {
+    var result = state;
+    if t_end <= t_start {
+        return result;
+    }
+    let air = (flags & MEDIA_AIR) != 0u;
+    let ambient = (flags & MEDIA_AMBIENT) != 0u;
+    let nu = dot(dir, sun_direction);
+    let phase_r = rayleigh_phase_function(nu);
+    let phase_m = mie_phase_function(atm.mie_g, nu);
+    let dt = (t_end - t_start) / f32(steps);
+    for (var i = first; i < end; i += 1u) {
+        let t = t_start + (f32(i) + 0.5) * dt;
+        let p = origin + dir * t;
+        let to_p = p - planet_center;
+        let r = length(to_p);
+        let mu_s = dot(to_p, sun_direction) / r;
+        let densities = select(vec3<f32>(0.0), get_layer_densities(atm, r - atm.bottom_radius), air);
+        let fog = get_fog(p, get_fog_altitude(planet_center, p));
+        let sigma_t = get_extinction(atm, densities) + vec3<f32>(fog.sigma_t);
+        var sun_scattering = atm.rayleigh_scattering * densities.x * phase_r + atm.mie_scattering * densities.y * phase_m
+            + vec3<f32>(fog.sigma_s * fog_phase(fog, nu));
+        var j = vec3<f32>(0.0);
+        if any(sun_scattering > vec3<f32>(0.0)) {
+            var fog_depth = 0.0;
+            if media.height_fog_density > 0.0 || media.cluster_count + media.volume_count > 0u {
+                fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, sun_direction, -1.0,
+                    media.shadow_steps);
+            }
+            let t_sun = select(vec3<f32>(1.0), get_transmittance_to_sun(atm, lut, r, mu_s), air);
+            j = atm.solar_irradiance * t_sun * sun_scattering
+                * (light_visibility(p) * exp(-fog_depth));
+        }
+        if ambient {
+            j += multiple_scattering_in_scattering(atm, ms_lut, to_p, densities, sun_direction, dir);
+            if fog.sigma_s > 0.0 {
+                j += fog.sigma_s * get_sky_irradiance(atm, irradiance_lut, r, mu_s) / (2.0 * PI);
+            }
+        }
+        j += local_lights_in_scattering(atm, planet_center, p, dir, densities, fog, air, media.shadow_steps);
+        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+        result.transmittance *= exp(-sigma_t * dt);
+    }
+    return result;
+}
