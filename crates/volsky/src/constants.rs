@@ -236,3 +236,21 @@ pub const MEDIA_AMBIENT: u32 = 2;
 /// fog splits each pixel's march into chunks that stay under this
 /// (world::media::Media::loop_iterations_per_step). units: iterations
 pub const BRUTE_CHUNK_LOOP_BUDGET: u32 = 60_000;
+
+// The near level's froxels (near/, common::froxel).
+/// d0 of the froxels' depth slices: slice boundary u in [0, 1] lies at
+/// d0 ((1 + split / d0)^u - 1), so slices start about d0 ln(1 + split /
+/// d0) / depth thick (0.7 m with 64 slices to 1.5 km) and grow
+/// exponentially to the split. units: m
+pub const FROXEL_DEPTH_SCALE_M: f64 = 8.0;
+
+/// Threads per workgroup of light_lists.wgsl (one light cluster each).
+pub const LIGHT_LIST_WORKGROUP_SIZE: u32 = 64;
+
+/// Workgroup of froxel_lighting.wgsl (one froxel per thread).
+pub const FROXEL_WORKGROUP_SIZE: (u32, u32, u32) = (4, 4, 4);
+
+/// How far, in depth slices, a pixel's lookup into the froxel volume is
+/// dithered (a hash of the pixel, centred on 0): it trades the slices'
+/// banding for noise finer than a froxel. units: slices
+pub const NEAR_LOOKUP_DITHER: f64 = 0.5;

@@ -9,6 +9,7 @@ use crate::error::{Error, ParamError, Result};
 use crate::far::{DebugView, Far, FarSetup, SampleStats};
 use crate::gpu::FrameBindings;
 use crate::gpu::{Context, Readback, Timer};
+use crate::near::{Near, NearSetup};
 use crate::params::{Atmosphere, Scene, Terrain};
 use crate::reference::media::MediaFrame;
 use crate::reference::tonemap::ExposureReading;
@@ -66,6 +67,9 @@ pub struct RenderOptions {
     pub read_shadow_map: bool,
     /// A far-level debug view painted over the display image (method volsky).
     pub debug: DebugView,
+    /// The frame's number in a sequence: the near level's depth jitter
+    /// moves with it (near::frame_jitter); 0 for a single render.
+    pub frame_index: u32,
 }
 
 /// Per-frame measurements for `--stats-json` and benchmarks.
@@ -126,6 +130,7 @@ pub struct Renderer {
     scene_pass: ScenePass,
     brute: Brute,
     far: Far,
+    near: Near,
     composite: Composite,
     terrain: Option<(Terrain, f64, TerrainBuffer)>,
     shadow_map: Option<ShadowMap>,
@@ -171,6 +176,7 @@ impl Renderer {
             scene_pass: ScenePass::new(ctx),
             brute: Brute::new(ctx),
             far: Far::new(ctx),
+            near: Near::new(ctx),
             composite: Composite::new(ctx),
             terrain: None,
             shadow_map: None,
@@ -272,8 +278,15 @@ impl Renderer {
         self.prepare(scene)?;
         let (_, _, terrain) = self.terrain.as_ref().expect("prepare built the terrain");
         let setup = FrameSetup::new(scene, &terrain.heightfield);
-        let far_setup =
-            (method == Method::Volsky).then(|| FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug));
+        let mut near_setup = NearSetup::new(scene, &setup, options.frame_index);
+        near_setup.enabled &= method == Method::Volsky;
+        let far_setup = (method == Method::Volsky).then(|| {
+            let mut f = FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug);
+            if near_setup.enabled {
+                f.start_distance = near_setup.split;
+            }
+            f
+        });
         self.uniforms.write(&self.ctx, &GpuAtmosphere::from(&scene.atmosphere), &GpuFrame::from(&setup));
         let media = MediaFrame::new(
             &Media::new(&scene.fog, &scene.lights),
@@ -282,7 +295,7 @@ impl Renderer {
             scene.quality.media_shadow_steps,
         );
         self.media.write(&self.ctx, &media);
-        let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref());
+        let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &near_setup);
         let passes = self.timer.read(&self.ctx)?;
         let frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
         self.last_volsky = Some(far_setup.is_some());
@@ -293,14 +306,6 @@ impl Renderer {
     fn check_request(&self, scene: &Scene, method: Method, options: &RenderOptions) -> Result<()> {
         scene.validate()?;
         self.check_limits(scene)?;
-        if method == Method::Volsky && (scene.fog.is_present() || !scene.lights.is_empty()) {
-            return Err(Error::Param(ParamError {
-                field: "--method".into(),
-                value: "volsky on a scene with fog or local lights".into(),
-                allowed: "brute for such scenes: the near level, which renders them for volsky, is not built yet"
-                    .into(),
-            }));
-        }
         if options.debug != DebugView::None && method != Method::Volsky {
             return Err(Error::Param(ParamError {
                 field: "--debug".into(),
@@ -347,6 +352,7 @@ impl Renderer {
         options: &RenderOptions,
         setup: &FrameSetup,
         far_setup: Option<&FarSetup>,
+        near_setup: &NearSetup,
     ) -> Option<Readback> {
         let ctx = self.ctx.clone();
         let uniforms = &self.uniforms;
@@ -397,9 +403,12 @@ impl Renderer {
                 self.brute.encode(&ctx, enc, &bindings, distance, &targets.volume, chunks, timer)
             }
         }
-        // 5. Composite, exposure and tone map (and the debug views on top).
         let t = targets;
-        self.composite.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, &mut self.timer);
+        // 5. The near level in front of it (where the frame has one), then
+        // composite, exposure and tone map (and the debug views on top).
+        self.near.encode(&ctx, enc, &bindings, near_setup, &mut self.timer);
+        let near = self.near.composite_bindings();
+        self.composite.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, near, &mut self.timer);
         if let Some(f) = far_setup {
             self.far.encode_debug(&ctx, enc, &bindings, f, &t.volume, &t.output);
         }

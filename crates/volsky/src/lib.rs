@@ -16,6 +16,7 @@ pub mod error;
 pub mod far;
 pub mod frame;
 pub mod gpu;
+pub mod near;
 pub mod params;
 pub mod probe;
 pub mod reference;

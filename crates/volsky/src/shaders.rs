@@ -43,6 +43,7 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::media", include_str!("shaders/common/media.wgsl")),
     ("common::media_scattering", include_str!("shaders/common/media_scattering.wgsl")),
     ("common::brute_shadow", include_str!("shaders/common/brute_shadow.wgsl")),
+    ("common::froxel", include_str!("shaders/common/froxel.wgsl")),
 ];
 
 /// Every entry file: (pipeline label, source). File, label and Rust field share a name.
@@ -54,6 +55,9 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("scene_pass", include_str!("scene/scene_pass.wgsl")),
     ("brute", include_str!("baselines/brute.wgsl")),
     ("brute_continue", include_str!("baselines/brute_continue.wgsl")),
+    ("light_lists", include_str!("near/light_lists.wgsl")),
+    ("froxel_lighting", include_str!("near/froxel_lighting.wgsl")),
+    ("froxel_integrate", include_str!("near/froxel_integrate.wgsl")),
     ("composite", include_str!("composite/composite.wgsl")),
     ("exposure", include_str!("composite/exposure.wgsl")),
     ("tonemap", include_str!("composite/tonemap.wgsl")),
@@ -94,6 +98,7 @@ const FLOAT_CONSTANTS: &[(&str, f64)] = &[
     ("NOISE_OCTAVE_SHIFT", constants::NOISE_OCTAVE_SHIFT),
     ("HEIGHT_FOG_GRAZING_MU_FACTOR", constants::HEIGHT_FOG_GRAZING_MU_FACTOR),
     ("LIGHT_MIN_DISTANCE_M", constants::LIGHT_MIN_DISTANCE_M),
+    ("NEAR_LOOKUP_DITHER", constants::NEAR_LOOKUP_DITHER),
     ("LUMINOUS_EFFICACY_R", tonemap::LUMINOUS_EFFICACY_RGB[0]),
     ("LUMINOUS_EFFICACY_G", tonemap::LUMINOUS_EFFICACY_RGB[1]),
     ("LUMINOUS_EFFICACY_B", tonemap::LUMINOUS_EFFICACY_RGB[2]),
@@ -170,6 +175,10 @@ fn prelude() -> String {
         ("FOG_VOLUME_ELLIPSOID", constants::FOG_VOLUME_ELLIPSOID),
         ("MEDIA_AIR", constants::MEDIA_AIR),
         ("MEDIA_AMBIENT", constants::MEDIA_AMBIENT),
+        ("LIGHT_LIST_WORKGROUP_SIZE", constants::LIGHT_LIST_WORKGROUP_SIZE),
+        ("FROXEL_WORKGROUP_SIZE_X", constants::FROXEL_WORKGROUP_SIZE.0),
+        ("FROXEL_WORKGROUP_SIZE_Y", constants::FROXEL_WORKGROUP_SIZE.1),
+        ("FROXEL_WORKGROUP_SIZE_Z", constants::FROXEL_WORKGROUP_SIZE.2),
     ];
     let mut s = String::from("// Injected by volsky::shaders from Rust constants.\n");
     for (name, value) in consts {

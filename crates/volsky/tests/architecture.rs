@@ -16,7 +16,7 @@ const LAYERS: &[&[&str]] = &[
     &["reference"],
     &["gpu", "shaders", "resources"],
     &["atmosphere", "scene"],
-    &["far", "baselines", "probe"],
+    &["far", "near", "baselines", "probe"],
     &["composite"],
     &["frame"],
     &["bench", "sweep"],

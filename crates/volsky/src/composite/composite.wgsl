@@ -1,4 +1,7 @@
-// Compute pass: out = scene * T + L, the sun disk behind sky pixels. Writes
+// Compute pass: out = scene * T + L, the sun disk behind sky pixels, with
+// the near level in front where the frame has one: L = L_near + T_near
+// L_far and T = T_near T_far, the near level read at min(depth, split)
+// (common::froxel::near_lookup). Writes
 // linear radiance (hdr) and, per workgroup, the sum of ln luminance over its
 // pixels for the exposure pass. Rust: composite::Composite.
 
@@ -6,6 +9,7 @@
 #import common::bindings
 #import common::ray
 #import common::tonemap
+#import common::froxel
 
 @group(1) @binding(0) var scene_color: texture_2d<f32>;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -13,6 +17,9 @@
 @group(1) @binding(3) var transmittance: texture_2d<f32>;
 @group(1) @binding(4) var hdr: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var<storage, read_write> log_luminance_sums: array<f32>;
+@group(1) @binding(6) var<uniform> near: NearParams;
+@group(1) @binding(7) var near_inscatter: texture_3d<f32>;
+@group(1) @binding(8) var near_transmittance: texture_3d<f32>;
 
 const WORKGROUP_PIXELS: u32 = WORKGROUP_SIZE_X * WORKGROUP_SIZE_Y;
 var<workgroup> partial_sums: array<f32, WORKGROUP_PIXELS>;
@@ -28,11 +35,20 @@ fn main(
     var log_luminance = 0.0;
     if id.x < size.x && id.y < size.y {
         var scene = textureLoad(scene_color, id.xy, 0).rgb;
-        if textureLoad(scene_distance, id.xy, 0).x <= 0.0 {
+        let distance = textureLoad(scene_distance, id.xy, 0).x;
+        if distance <= 0.0 {
             let dir = camera_ray_direction(frame, vec2<f32>(id.xy) + 0.5);
             scene = sun_disk_radiance(atmosphere, dot(dir, frame.sun_direction));
         }
-        let radiance = scene * textureLoad(transmittance, id.xy, 0).rgb + textureLoad(inscatter, id.xy, 0).rgb;
+        var l = textureLoad(inscatter, id.xy, 0).rgb;
+        var t = textureLoad(transmittance, id.xy, 0).rgb;
+        if near.enabled != 0u {
+            let n = near_lookup(near, frame, near_inscatter, near_transmittance, id.xy,
+                select(near.split, distance, distance > 0.0));
+            l = n.inscatter + n.transmittance * l;
+            t = n.transmittance * t;
+        }
+        let radiance = scene * t + l;
         textureStore(hdr, id.xy, vec4<f32>(radiance, 1.0));
         log_luminance = log(max(photometric_luminance(radiance), LUMINANCE_FLOOR));
     }

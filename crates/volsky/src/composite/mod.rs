@@ -23,6 +23,9 @@ pass_group!(
         3 transmittance: view,
         4 hdr: view,
         5 log_luminance_sums: buffer,
+        6 near: buffer,
+        7 near_inscatter: view,
+        8 near_transmittance: view,
     }
 );
 
@@ -69,6 +72,7 @@ impl Composite {
         scene: &SceneTargets,
         volume: &VolumeTargets,
         output: &OutputTargets,
+        near: (&wgpu::Buffer, &wgpu::TextureView, &wgpu::TextureView),
         timer: &mut Timer,
     ) {
         let (x, y) = workgroups(volume.width, volume.height);
@@ -79,6 +83,9 @@ impl Composite {
             transmittance: &volume.transmittance_view,
             hdr: &output.hdr_view,
             log_luminance_sums: &output.log_luminance_sums,
+            near: near.0,
+            near_inscatter: near.1,
+            near_transmittance: near.2,
         };
         let timer_writes = timer.compute("composite");
         self.composite.encode(ctx, encoder, frame_bindings, &composite, Dispatch::Direct(x, y), timer_writes);

@@ -151,6 +151,8 @@ pub fn check_group<G: PassGroup>() {
 
 pub enum Dispatch<'a> {
     Direct(u32, u32),
+    /// Workgroups along x, y and z (the froxel volume).
+    Volume(u32, u32, u32),
     Indirect(&'a wgpu::Buffer),
 }
 
@@ -212,6 +214,7 @@ impl ComputePass {
         pass.set_bind_group(1, g1, &[]);
         match dispatch {
             Dispatch::Direct(x, y) => pass.dispatch_workgroups(x, y, 1),
+            Dispatch::Volume(x, y, z) => pass.dispatch_workgroups(x, y, z),
             Dispatch::Indirect(buffer) => pass.dispatch_workgroups_indirect(buffer, 0),
         }
     }

@@ -229,6 +229,19 @@ pub struct Quality {
     /// self-shadowing) and towards each local light, through the fog
     /// clusters and volumes (height fog has a closed form).
     pub media_shadow_steps: u32,
+    /// The near level's far end: froxels cover 0 .. split along each ray,
+    /// the far level split .. end (Algorithm 1). The near level runs where
+    /// the scene has fog or local lights; without them the far level
+    /// covers the whole ray. units: m
+    pub split_m: f64,
+    /// The froxel grid (x, y, depth slices; the depth count is T1 of
+    /// Algorithm 1); a 0 in x or y picks 160 x 90 at 1920 x 1080, scaled
+    /// with the output size.
+    pub froxels: [u32; 3],
+    /// Froxels per light cluster along x, y and depth: each cluster keeps
+    /// the list of lights whose range reaches it, and its froxels light
+    /// only those.
+    pub light_cluster_froxels: [u32; 3],
 }
 
 impl Default for Quality {
@@ -246,6 +259,9 @@ impl Default for Quality {
             pixel_refinement_threshold: 0.1,
             sky_view_table: true,
             media_shadow_steps: 16,
+            split_m: 1500.0,
+            froxels: [0, 0, 64],
+            light_cluster_froxels: [8, 8, 4],
         }
     }
 }
@@ -424,7 +440,36 @@ impl Atmosphere {
 /// Most samples one epipolar slice may hold (workgroup memory of refinement).
 pub const MAX_SAMPLES_PER_SLICE: u32 = 1024;
 
+/// Algorithm 1's sample distributions of the paper's Table 3: (name, T1,
+/// T2), T1 the near level's froxel depth slices and T2 the far level's
+/// steps (TN = T1 + T2; RatioL1 = T1 / TN).
+pub const PRESETS: &[(&str, u32, u32)] = &[("config1", 43, 43), ("config2", 30, 60), ("config3", 26, 70)];
+
 impl Quality {
+    /// Applies a PRESETS entry by name.
+    pub fn apply_preset(&mut self, name: &str) -> std::result::Result<(), ParamError> {
+        let Some(&(_, t1, t2)) = PRESETS.iter().find(|(n, _, _)| *n == name) else {
+            let names: Vec<&str> = PRESETS.iter().map(|(n, _, _)| *n).collect();
+            return Err(err("--preset", name, &names.join(", ")));
+        };
+        self.froxels[2] = t1;
+        self.far_steps = t2;
+        Ok(())
+    }
+
+    /// The froxel grid for an output size: `froxels`, or where x or y is 0,
+    /// 160 x 90 at 1920 x 1080 scaled with the width and height (at least 4).
+    pub fn froxel_grid(&self, width: u32, height: u32) -> [u32; 3] {
+        let auto = |n: u32, base: f64, px: u32, full: f64| {
+            if n != 0 {
+                n
+            } else {
+                ((base * px as f64 / full).round() as u32).max(4)
+            }
+        };
+        [auto(self.froxels[0], 160.0, width, 1920.0), auto(self.froxels[1], 90.0, height, 1080.0), self.froxels[2]]
+    }
+
     /// (slices, samples per slice) for a screen: the fields, or where 0, 1024
     /// and 256 at 1920x1080 scaled with the screen diagonal.
     pub fn epipolar_resolution(&self, width: u32, height: u32) -> (u32, u32) {
@@ -548,6 +593,16 @@ impl Scene {
         check_range("quality.inscatter_refinement_threshold", q.inscatter_refinement_threshold, 0.0, 10.0)?;
         check_range("quality.pixel_refinement_threshold", q.pixel_refinement_threshold, 0.0, 10.0)?;
         check_range_u32("quality.media_shadow_steps", q.media_shadow_steps, 1, 256)?;
+        check_range("quality.split_m", q.split_m, 10.0, 1.0e5)?;
+        for (axis, v, hi) in [("x", q.froxels[0], 1024), ("y", q.froxels[1], 1024)] {
+            if v != 0 {
+                check_range_u32(&format!("quality.froxels.{axis}"), v, 4, hi).map_err(auto_or)?;
+            }
+        }
+        check_range_u32("quality.froxels.depth", q.froxels[2], 4, 512)?;
+        for (axis, v) in ["x", "y", "depth"].iter().zip(q.light_cluster_froxels) {
+            check_range_u32(&format!("quality.light_cluster_froxels.{axis}"), v, 1, 64)?;
+        }
         self.fog.validate()?;
         media::validate_lights(&self.lights)?;
         let o = &self.output;

@@ -41,8 +41,9 @@ pub fn local_light_arrival(light: &LocalLight, p: DVec3) -> LightArrival {
     arrival
 }
 
+/// Twin of WGSL local_light_in_scattering.
 #[allow(clippy::too_many_arguments)]
-pub fn local_lights_in_scattering(
+pub fn local_light_in_scattering(
     atm: &Atmosphere,
     media: &MediaFrame,
     planet_center: DVec3,
@@ -52,7 +53,12 @@ pub fn local_lights_in_scattering(
     fog: FogSample,
     air: bool,
     steps: u32,
+    light: &LocalLight,
 ) -> DVec3 {
+    let a = local_light_arrival(light, p);
+    if a.irradiance == DVec3::ZERO {
+        return DVec3::ZERO;
+    }
     let (sigma_air, sigma_r, sigma_m) = if air {
         (
             get_extinction(atm, densities),
@@ -62,22 +68,74 @@ pub fn local_lights_in_scattering(
     } else {
         (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO)
     };
-    let mut sum = DVec3::ZERO;
-    for light in &media.lights {
-        let a = local_light_arrival(light, p);
-        if a.irradiance == DVec3::ZERO {
-            continue;
-        }
-        let fog_depth = fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, a.to_light, a.distance, steps);
-        let e = -(sigma_air * a.distance + DVec3::splat(fog_depth));
-        let transmittance = DVec3::new(e.x.exp(), e.y.exp(), e.z.exp());
-        let nu = dir.dot(a.to_light);
-        let scattering = sigma_r * rayleigh_phase_function(nu)
-            + sigma_m * mie_phase_function(atm.mie_g, nu)
-            + DVec3::splat(fog.sigma_s * fog_phase(fog, nu));
-        sum += a.irradiance * transmittance * scattering;
+    let fog_depth = fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, a.to_light, a.distance, steps);
+    let e = -(sigma_air * a.distance + DVec3::splat(fog_depth));
+    let transmittance = DVec3::new(e.x.exp(), e.y.exp(), e.z.exp());
+    let nu = dir.dot(a.to_light);
+    let scattering = sigma_r * rayleigh_phase_function(nu)
+        + sigma_m * mie_phase_function(atm.mie_g, nu)
+        + DVec3::splat(fog.sigma_s * fog_phase(fog, nu));
+    a.irradiance * transmittance * scattering
+}
+
+/// Twin of WGSL MediaSource.
+#[derive(Debug, Clone, Copy)]
+pub struct MediaSource {
+    pub j: DVec3,
+    pub sigma_t: DVec3,
+    pub densities: DVec3,
+    pub fog: FogSample,
+}
+
+/// Twin of WGSL media_phase.
+pub fn media_phase(atm: &Atmosphere, dir: DVec3, sun_direction: DVec3) -> DVec3 {
+    let nu = dir.dot(sun_direction);
+    DVec3::new(rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu), nu)
+}
+
+/// Twin of WGSL get_media_source; `light_visibility` is the entry file's
+/// visibility function.
+#[allow(clippy::too_many_arguments)]
+pub fn get_media_source(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    media: &MediaFrame,
+    planet_center: DVec3,
+    sun_direction: DVec3,
+    p: DVec3,
+    dir: DVec3,
+    phase: DVec3,
+    flags: u32,
+    light_visibility: &dyn Fn(DVec3) -> f64,
+) -> MediaSource {
+    let air = flags & MEDIA_AIR != 0;
+    let to_p = p - planet_center;
+    let r = to_p.length();
+    let mu_s = to_p.dot(sun_direction) / r;
+    let densities = if air { get_layer_densities(atm, r - atm.bottom_radius_m) } else { DVec3::ZERO };
+    let fog = get_fog(media, p, get_fog_altitude(media, planet_center, p));
+    let sigma_t = get_extinction(atm, densities) + DVec3::splat(fog.sigma_t);
+    let sun_scattering = rgb(atm.rayleigh_scattering) * densities.x * phase.x
+        + rgb(atm.mie_scattering) * densities.y * phase.y
+        + DVec3::splat(fog.sigma_s * fog_phase(fog, phase.z));
+    let mut j = DVec3::ZERO;
+    if sun_scattering.cmpgt(DVec3::ZERO).any() {
+        let has_fog = media.height_fog_density > 0.0 || !media.clusters.is_empty() || !media.volumes.is_empty();
+        let fog_depth = if has_fog {
+            fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, sun_direction, -1.0, media.shadow_steps)
+        } else {
+            0.0
+        };
+        let t_sun = if air { lut.get_transmittance_to_sun(atm, r, mu_s) } else { DVec3::ONE };
+        j = rgb(atm.solar_irradiance) * t_sun * sun_scattering * (light_visibility(p) * (-fog_depth).exp());
     }
-    sum
+    if flags & MEDIA_AMBIENT != 0 {
+        j += multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction, dir);
+        if fog.sigma_s > 0.0 {
+            j += fog.sigma_s * lut.get_sky_irradiance(atm, r, mu_s) / (2.0 * std::f64::consts::PI);
+        }
+    }
+    MediaSource { j, sigma_t, densities, fog }
 }
 
 /// Twin of WGSL integrate_media_scattering over all its steps from L 0
@@ -137,43 +195,28 @@ pub fn integrate_media_scattering_steps(
         return result;
     }
     let air = flags & MEDIA_AIR != 0;
-    let ambient = flags & MEDIA_AMBIENT != 0;
-    let nu = dir.dot(sun_direction);
-    let phase_r = rayleigh_phase_function(nu);
-    let phase_m = mie_phase_function(atm.mie_g, nu);
+    let phase = media_phase(atm, dir, sun_direction);
     let dt = (t_end - t_start) / steps as f64;
-    let has_fog = media.height_fog_density > 0.0 || !media.clusters.is_empty() || !media.volumes.is_empty();
     for i in first..end {
-        let t = t_start + (i as f64 + 0.5) * dt;
-        let p = origin + dir * t;
-        let to_p = p - planet_center;
-        let r = to_p.length();
-        let mu_s = to_p.dot(sun_direction) / r;
-        let densities = if air { get_layer_densities(atm, r - atm.bottom_radius_m) } else { DVec3::ZERO };
-        let fog = get_fog(media, p, get_fog_altitude(media, planet_center, p));
-        let sigma_t = get_extinction(atm, densities) + DVec3::splat(fog.sigma_t);
-        let sun_scattering = rgb(atm.rayleigh_scattering) * densities.x * phase_r
-            + rgb(atm.mie_scattering) * densities.y * phase_m
-            + DVec3::splat(fog.sigma_s * fog_phase(fog, nu));
-        let mut j = DVec3::ZERO;
-        if sun_scattering.cmpgt(DVec3::ZERO).any() {
-            let fog_depth = if has_fog {
-                fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, sun_direction, -1.0, media.shadow_steps)
-            } else {
-                0.0
-            };
-            let t_sun = if air { lut.get_transmittance_to_sun(atm, r, mu_s) } else { DVec3::ONE };
-            j = rgb(atm.solar_irradiance) * t_sun * sun_scattering * (light_visibility(p) * (-fog_depth).exp());
+        let p = origin + dir * (t_start + (i as f64 + 0.5) * dt);
+        let m = get_media_source(atm, lut, media, planet_center, sun_direction, p, dir, phase, flags, light_visibility);
+        let mut j = m.j;
+        for light in &media.lights {
+            j += local_light_in_scattering(
+                atm,
+                media,
+                planet_center,
+                p,
+                dir,
+                m.densities,
+                m.fog,
+                air,
+                media.shadow_steps,
+                light,
+            );
         }
-        if ambient {
-            j += multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction, dir);
-            if fog.sigma_s > 0.0 {
-                j += fog.sigma_s * lut.get_sky_irradiance(atm, r, mu_s) / (2.0 * std::f64::consts::PI);
-            }
-        }
-        j += local_lights_in_scattering(atm, media, planet_center, p, dir, densities, fog, air, media.shadow_steps);
-        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
-        let e = -sigma_t * dt;
+        result.inscatter += result.transmittance * j * segment_integral(m.sigma_t, dt);
+        let e = -m.sigma_t * dt;
         result.transmittance *= DVec3::new(e.x.exp(), e.y.exp(), e.z.exp());
     }
     result

@@ -47,13 +47,13 @@ fn local_light_arrival(light: LightParams, p: vec3<f32>) -> LightArrival {
     return arrival;
 }
 
-// Light of every local light scattered towards -dir per metre at p (air
-// layer densities and fog given): the arrival, times the transmittance
-// of the air (p's extinction over the distance: lights reach at most
-// 100 km) and of the fog between p and the light (fog_optical_depth,
-// `steps` steps), times the scattering and phase functions at nu =
-// dir . to_light. `air` false leaves the air out. W m^-2 sr^-1 nm^-1 per m
-fn local_lights_in_scattering(
+// One local light's light scattered towards -dir per metre at p (air
+// layer densities and fog given): the arrival, times the transmittance of
+// the air (p's extinction over the distance: lights reach at most 100 km)
+// and of the fog between p and the light (fog_optical_depth, `steps`
+// steps), times the scattering and phase functions at nu = dir .
+// to_light. `air` false leaves the air out. W m^-2 sr^-1 nm^-1 per m
+fn local_light_in_scattering(
     atm: AtmosphereParams,
     planet_center: vec3<f32>,
     p: vec3<f32>,
@@ -62,41 +62,94 @@ fn local_lights_in_scattering(
     fog: FogSample,
     air: bool,
     steps: u32,
+    light: LightParams,
 ) -> vec3<f32> {
-    var sum = vec3<f32>(0.0);
+    let a = local_light_arrival(light, p);
+    if all(a.irradiance == vec3<f32>(0.0)) {
+        return vec3<f32>(0.0);
+    }
     let sigma_air = select(vec3<f32>(0.0), get_extinction(atm, densities), air);
     let sigma_r = select(vec3<f32>(0.0), atm.rayleigh_scattering * densities.x, air);
     let sigma_m = select(vec3<f32>(0.0), atm.mie_scattering * densities.y, air);
-    for (var i = 0u; i < media.light_count; i += 1u) {
-        let light = lights[i];
-        let a = local_light_arrival(light, p);
-        if all(a.irradiance == vec3<f32>(0.0)) {
-            continue;
+    let fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, a.to_light, a.distance, steps);
+    let transmittance = exp(-(sigma_air * a.distance + fog_depth));
+    let nu = dot(dir, a.to_light);
+    let scattering = sigma_r * rayleigh_phase_function(nu) + sigma_m * mie_phase_function(atm.mie_g, nu)
+        + vec3<f32>(fog.sigma_s * fog_phase(fog, nu));
+    return a.irradiance * transmittance * scattering;
+}
+
+// What the medium does at one point of a ray along dir: its extinction
+// (air plus fog) and the light it scatters towards -dir per metre from the
+// sun and, with MEDIA_AMBIENT, the ambient terms, before local lights
+// (the caller adds local_light_in_scattering for the lights that reach
+// the point). The sun's source is E_sun T_sun V T_fog (sigma_s_R P_R +
+// sigma_s_M P_M + sigma_s_fog P_HG), V = light_visibility(p) and T_fog
+// the fog between the point and the sun (self-shadowing, fog_optical_depth
+// to infinity); the ambient terms are the air's multiple scattering
+// (unshadowed, as without fog) and the sky's light on the fog,
+// sigma_s_fog E_sky / (2 pi) (a uniform sky over the upper hemisphere,
+// scattered isotropically, not dimmed by the fog). Without MEDIA_AIR the
+// air takes no part and the sun arrives unattenuated (checks of the fog
+// alone). `phase` holds the air's phase functions at nu = dir . sun.
+struct MediaSource {
+    j: vec3<f32>,                     // W m^-2 sr^-1 nm^-1 per m
+    sigma_t: vec3<f32>,               // m^-1
+    densities: vec3<f32>,             // the air's layer densities (0 without MEDIA_AIR)
+    fog: FogSample,
+}
+
+fn get_media_source(
+    atm: AtmosphereParams,
+    lut: texture_2d<f32>,
+    ms_lut: texture_2d<f32>,
+    irradiance_lut: texture_2d<f32>,
+    planet_center: vec3<f32>,
+    sun_direction: vec3<f32>,
+    p: vec3<f32>,
+    dir: vec3<f32>,
+    phase: vec3<f32>,
+    flags: u32,
+) -> MediaSource {
+    let air = (flags & MEDIA_AIR) != 0u;
+    let to_p = p - planet_center;
+    let r = length(to_p);
+    let mu_s = dot(to_p, sun_direction) / r;
+    let densities = select(vec3<f32>(0.0), get_layer_densities(atm, r - atm.bottom_radius), air);
+    let fog = get_fog(p, get_fog_altitude(planet_center, p));
+    let sigma_t = get_extinction(atm, densities) + vec3<f32>(fog.sigma_t);
+    let sun_scattering = atm.rayleigh_scattering * densities.x * phase.x + atm.mie_scattering * densities.y * phase.y
+        + vec3<f32>(fog.sigma_s * fog_phase(fog, phase.z));
+    var j = vec3<f32>(0.0);
+    if any(sun_scattering > vec3<f32>(0.0)) {
+        var fog_depth = 0.0;
+        if media.height_fog_density > 0.0 || media.cluster_count + media.volume_count > 0u {
+            fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, sun_direction, -1.0, media.shadow_steps);
         }
-        let fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, a.to_light, a.distance, steps);
-        let transmittance = exp(-(sigma_air * a.distance + fog_depth));
-        let nu = dot(dir, a.to_light);
-        let scattering = sigma_r * rayleigh_phase_function(nu) + sigma_m * mie_phase_function(atm.mie_g, nu)
-            + vec3<f32>(fog.sigma_s * fog_phase(fog, nu));
-        sum += a.irradiance * transmittance * scattering;
+        let t_sun = select(vec3<f32>(1.0), get_transmittance_to_sun(atm, lut, r, mu_s), air);
+        j = atm.solar_irradiance * t_sun * sun_scattering * (light_visibility(p) * exp(-fog_depth));
     }
-    return sum;
+    if (flags & MEDIA_AMBIENT) != 0u {
+        j += multiple_scattering_in_scattering(atm, ms_lut, to_p, densities, sun_direction, dir);
+        if fog.sigma_s > 0.0 {
+            j += fog.sigma_s * get_sky_irradiance(atm, irradiance_lut, r, mu_s) / (2.0 * PI);
+        }
+    }
+    return MediaSource(j, sigma_t, densities, fog);
+}
+
+// The air's phase functions for a ray along dir (Rayleigh, Mie) and nu.
+fn media_phase(atm: AtmosphereParams, dir: vec3<f32>, sun_direction: vec3<f32>) -> vec3<f32> {
+    let nu = dot(dir, sun_direction);
+    return vec3<f32>(rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu), nu);
 }
 
 // Brute force with media: integrate_single_scattering's midpoint march
-// (`steps` equal segments, each homogeneous) with the fog added to the
-// air's extinction and scattering. The sun's source at each step is
-// E_sun T_sun V T_fog (sigma_s_R P_R + sigma_s_M P_M + sigma_s_fog P_HG),
-// T_fog the fog between the point and the sun (self-shadowing,
-// fog_optical_depth to infinity). With MEDIA_AMBIENT the air's multiple
-// scattering (unshadowed, as without fog) and the sky's light on the fog,
-// sigma_s_fog E_sky / (2 pi) (a uniform sky over the upper hemisphere,
-// scattered isotropically, and not dimmed by the fog), are added; with
-// MEDIA_AIR the air takes part at all (without it the sun arrives
-// unattenuated, for checks of the fog alone). Local lights at every step.
-// Marches steps first .. end of the `steps`, continuing from `state` (the
-// result of the steps before `first`; L 0 and T 1 at the start), so that
-// a march can run in chunks (constants::BRUTE_CHUNK_LOOP_BUDGET).
+// (`steps` equal segments, each homogeneous) with get_media_source's
+// extinction and source at each step, plus every local light. Marches
+// steps first .. end of the `steps`, continuing from `state` (the result
+// of the steps before `first`; L 0 and T 1 at the start), so that a march
+// can run in chunks (constants::BRUTE_CHUNK_LOOP_BUDGET).
 fn integrate_media_scattering(
     atm: AtmosphereParams,
     lut: texture_2d<f32>,
@@ -119,42 +172,18 @@ fn integrate_media_scattering(
         return result;
     }
     let air = (flags & MEDIA_AIR) != 0u;
-    let ambient = (flags & MEDIA_AMBIENT) != 0u;
-    let nu = dot(dir, sun_direction);
-    let phase_r = rayleigh_phase_function(nu);
-    let phase_m = mie_phase_function(atm.mie_g, nu);
+    let phase = media_phase(atm, dir, sun_direction);
     let dt = (t_end - t_start) / f32(steps);
     for (var i = first; i < end; i += 1u) {
-        let t = t_start + (f32(i) + 0.5) * dt;
-        let p = origin + dir * t;
-        let to_p = p - planet_center;
-        let r = length(to_p);
-        let mu_s = dot(to_p, sun_direction) / r;
-        let densities = select(vec3<f32>(0.0), get_layer_densities(atm, r - atm.bottom_radius), air);
-        let fog = get_fog(p, get_fog_altitude(planet_center, p));
-        let sigma_t = get_extinction(atm, densities) + vec3<f32>(fog.sigma_t);
-        var sun_scattering = atm.rayleigh_scattering * densities.x * phase_r + atm.mie_scattering * densities.y * phase_m
-            + vec3<f32>(fog.sigma_s * fog_phase(fog, nu));
-        var j = vec3<f32>(0.0);
-        if any(sun_scattering > vec3<f32>(0.0)) {
-            var fog_depth = 0.0;
-            if media.height_fog_density > 0.0 || media.cluster_count + media.volume_count > 0u {
-                fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, sun_direction, -1.0,
-                    media.shadow_steps);
-            }
-            let t_sun = select(vec3<f32>(1.0), get_transmittance_to_sun(atm, lut, r, mu_s), air);
-            j = atm.solar_irradiance * t_sun * sun_scattering
-                * (light_visibility(p) * exp(-fog_depth));
+        let p = origin + dir * (t_start + (f32(i) + 0.5) * dt);
+        let m = get_media_source(atm, lut, ms_lut, irradiance_lut, planet_center, sun_direction, p, dir, phase, flags);
+        var j = m.j;
+        for (var k = 0u; k < media.light_count; k += 1u) {
+            j += local_light_in_scattering(atm, planet_center, p, dir, m.densities, m.fog, air, media.shadow_steps,
+                lights[k]);
         }
-        if ambient {
-            j += multiple_scattering_in_scattering(atm, ms_lut, to_p, densities, sun_direction, dir);
-            if fog.sigma_s > 0.0 {
-                j += fog.sigma_s * get_sky_irradiance(atm, irradiance_lut, r, mu_s) / (2.0 * PI);
-            }
-        }
-        j += local_lights_in_scattering(atm, planet_center, p, dir, densities, fog, air, media.shadow_steps);
-        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
-        result.transmittance *= exp(-sigma_t * dt);
+        result.inscatter += result.transmittance * j * segment_integral(m.sigma_t, dt);
+        result.transmittance *= exp(-m.sigma_t * dt);
     }
     return result;
 }

@@ -158,3 +158,18 @@ struct LightParams {
     direction: vec3<f32>,             // the spot's unit axis
     cos_outer: f32,
 }
+
+// Twin: near::uniforms::GpuNear. The near level's froxel grid and light
+// clusters for the frame.
+struct NearParams {
+    froxels: vec3<u32>,               // froxels along x, y and depth
+    light_capacity: u32,              // list slots per light cluster
+    clusters: vec3<u32>,              // light clusters along x, y and depth
+    enabled: u32,                     // 1: the composite adds the near level
+    cluster_froxels: vec3<u32>,       // froxels per light cluster
+    jitter: f32,                      // where in its depth slice each froxel is lit this frame, 0 .. 1
+    split: f32,                       // m, where the near level ends and the far level starts
+    depth_scale: f32,                 // m, the depth slices' d0 (constants::FROXEL_DEPTH_SCALE_M)
+    _pad0: f32,
+    _pad1: f32,
+}

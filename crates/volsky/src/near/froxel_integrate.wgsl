@@ -1,0 +1,42 @@
+// Compute pass: the near level's integration (the paper's Fig. 7). One
+// thread per froxel column accumulates front to back, slice by slice, the
+// in-scattered light L and transmittance T to each slice's far boundary,
+// each slice homogeneous with its froxel's source and extinction (the
+// fog's from froxel_lighting, the air's at the froxel's altitude). The
+// composite reads the result at min(depth, split). Rust: near::Near.
+
+#import common::types
+#import common::bindings
+#import common::ray
+#import common::atmosphere
+#import common::scattering
+#import common::froxel
+
+@group(1) @binding(0) var<uniform> near: NearParams;
+@group(1) @binding(1) var froxel_source: texture_3d<f32>;
+@group(1) @binding(2) var near_inscatter: texture_storage_3d<rgba32float, write>;
+@group(1) @binding(3) var near_transmittance: texture_storage_3d<rgba32float, write>;
+
+@compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
+fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+    if any(id.xy >= near.froxels.xy) {
+        return;
+    }
+    let dir = camera_ray_direction(frame, froxel_pixel(near, frame, vec2<f32>(id.xy) + 0.5));
+    let slices = f32(near.froxels.z);
+    var l = vec3<f32>(0.0);
+    var t = vec3<f32>(1.0);
+    var d0 = 0.0;
+    for (var z = 0u; z < near.froxels.z; z += 1u) {
+        let d1 = froxel_depth(near, f32(z + 1u) / slices);
+        let p = dir * froxel_depth(near, (f32(z) + near.jitter) / slices);
+        let h = length(p - frame.planet_center) - atmosphere.bottom_radius;
+        let source = textureLoad(froxel_source, vec3<u32>(id.xy, z), 0);
+        let sigma_t = get_extinction(atmosphere, get_layer_densities(atmosphere, h)) + vec3<f32>(source.a);
+        l += t * source.rgb * segment_integral(sigma_t, d1 - d0);
+        t *= exp(-sigma_t * (d1 - d0));
+        textureStore(near_inscatter, vec3<u32>(id.xy, z), vec4<f32>(l, 1.0));
+        textureStore(near_transmittance, vec3<u32>(id.xy, z), vec4<f32>(t, 1.0));
+        d0 = d1;
+    }
+}

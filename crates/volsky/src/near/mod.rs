@@ -1,0 +1,262 @@
+//! The near level (the paper's high-level pipeline, IPMDE): a
+//! camera-aligned froxel volume from the camera to the split, whose
+//! depth slices grow exponentially (T1 of Algorithm 1). Three passes: the
+//! light lists of blocks of froxels (light clusters), the lighting and
+//! density at one jittered point per froxel (sun with shadow map and fog
+//! self-shadowing, ambient, the cluster's local lights), and the front-to-
+//! back integration of Fig. 7 into volumes of in-scattered light and
+//! transmittance that the composite reads at min(depth, split), in front
+//! of the far level (L = L_near + T_near L_far, T = T_near T_far).
+
+pub mod froxel;
+pub mod uniforms;
+
+pub use crate::constants::{FROXEL_DEPTH_SCALE_M, FROXEL_WORKGROUP_SIZE, LIGHT_LIST_WORKGROUP_SIZE};
+use crate::gpu::pass::pass_group;
+use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Timer};
+use crate::params::Scene;
+use crate::world::FrameSetup;
+use glam::UVec3;
+use uniforms::GpuNear;
+
+/// The near level's per-frame setup (f64), from which `GpuNear` is built.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct NearSetup {
+    /// Whether the frame has a near level (the scene has fog or lights).
+    pub enabled: bool,
+    pub froxels: UVec3,
+    pub cluster_froxels: UVec3,
+    pub clusters: UVec3,
+    /// List slots per light cluster: every light fits.
+    pub light_capacity: u32,
+    /// Where in its depth slice each froxel is lit, 0 .. 1. units: 1
+    pub jitter: f64,
+    /// units: m
+    pub split: f64,
+    /// units: m
+    pub depth_scale: f64,
+}
+
+/// The depth-slice jitter of frame `index`: the golden ratio's sequence
+/// from the slices' centres, so that successive frames light every part
+/// of each slice (frame 0, a single render, lights the centres).
+pub fn frame_jitter(index: u32) -> f64 {
+    (0.5 + index as f64 * 0.618_033_988_749_895).fract()
+}
+
+impl NearSetup {
+    pub fn new(scene: &Scene, frame: &FrameSetup, frame_index: u32) -> Self {
+        let q = &scene.quality;
+        let froxels = UVec3::from(q.froxel_grid(frame.width, frame.height));
+        let cluster_froxels = UVec3::from(q.light_cluster_froxels).min(froxels);
+        Self {
+            enabled: scene.fog.is_present() || !scene.lights.is_empty(),
+            froxels,
+            cluster_froxels,
+            clusters: (froxels + cluster_froxels - UVec3::ONE) / cluster_froxels,
+            light_capacity: (scene.lights.len() as u32).max(1),
+            jitter: frame_jitter(frame_index),
+            split: q.split_m,
+            depth_scale: FROXEL_DEPTH_SCALE_M,
+        }
+    }
+
+    pub fn cluster_count(&self) -> u32 {
+        self.clusters.x * self.clusters.y * self.clusters.z
+    }
+}
+
+pass_group!(
+    /// Group 1 of light_lists.wgsl.
+    LightListsGroup for "light_lists" {
+        0 near: buffer,
+        1 light_list_counts: buffer,
+        2 light_lists: buffer,
+    }
+);
+
+pass_group!(
+    /// Group 1 of froxel_lighting.wgsl.
+    FroxelLightingGroup for "froxel_lighting" {
+        0 near: buffer,
+        1 light_list_counts: buffer,
+        2 light_lists: buffer,
+        3 froxel_source: view,
+    }
+);
+
+pass_group!(
+    /// Group 1 of froxel_integrate.wgsl.
+    FroxelIntegrateGroup for "froxel_integrate" {
+        0 near: buffer,
+        1 froxel_source: view,
+        2 near_inscatter: view,
+        3 near_transmittance: view,
+    }
+);
+
+/// The froxel volumes of one grid size.
+struct Volumes {
+    froxels: UVec3,
+    source: wgpu::TextureView,
+    inscatter: wgpu::TextureView,
+    transmittance: wgpu::TextureView,
+}
+
+impl Volumes {
+    fn new(ctx: &Context, froxels: UVec3) -> Self {
+        let make = |label: &str| {
+            ctx.create_texture(&wgpu::TextureDescriptor {
+                label: Some(label),
+                size: wgpu::Extent3d { width: froxels.x, height: froxels.y, depth_or_array_layers: froxels.z },
+                mip_level_count: 1,
+                sample_count: 1,
+                dimension: wgpu::TextureDimension::D3,
+                format: wgpu::TextureFormat::Rgba32Float,
+                usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+                view_formats: &[],
+            })
+            .create_view(&Default::default())
+        };
+        Self {
+            froxels,
+            source: make("froxel_source"),
+            inscatter: make("near_inscatter"),
+            transmittance: make("near_transmittance"),
+        }
+    }
+}
+
+/// The light lists of one cluster count and capacity.
+struct Lists {
+    shape: (u32, u32),
+    counts: wgpu::Buffer,
+    lists: wgpu::Buffer,
+}
+
+pub struct Near {
+    uniform: wgpu::Buffer,
+    volumes: Volumes,
+    lists: Lists,
+    light_lists: ComputePass,
+    lighting: ComputePass,
+    integrate: ComputePass,
+}
+
+const STORAGE_READBACK: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE.union(wgpu::BufferUsages::COPY_SRC);
+
+impl Near {
+    /// Made with 1 x 1 x 1 volumes, which the composite binds (and ignores)
+    /// until a frame has a near level.
+    pub fn new(ctx: &Context) -> Self {
+        Self {
+            uniform: ctx.uniform_buffer("near", &<GpuNear as bytemuck::Zeroable>::zeroed()),
+            volumes: Volumes::new(ctx, UVec3::ONE),
+            lists: Lists {
+                shape: (1, 1),
+                counts: ctx.create_buffer("light_list_counts", 4, STORAGE_READBACK),
+                lists: ctx.create_buffer("light_lists", 4, STORAGE_READBACK),
+            },
+            light_lists: ComputePass::new(ctx, "light_lists"),
+            lighting: ComputePass::new(ctx, "froxel_lighting"),
+            integrate: ComputePass::new(ctx, "froxel_integrate"),
+        }
+    }
+
+    /// The near uniform and the integrated volumes, for the composite.
+    pub fn composite_bindings(&self) -> (&wgpu::Buffer, &wgpu::TextureView, &wgpu::TextureView) {
+        (&self.uniform, &self.volumes.inscatter, &self.volumes.transmittance)
+    }
+
+    /// Writes the frame's uniform (every frame: the composite reads it,
+    /// disabled or not) and, with a near level, records its three passes.
+    pub fn encode(
+        &mut self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        frame_bindings: &FrameBindings<'_>,
+        setup: &NearSetup,
+        timer: &mut Timer,
+    ) {
+        ctx.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&GpuNear::from(setup)));
+        if !setup.enabled {
+            return;
+        }
+        if self.volumes.froxels != setup.froxels {
+            self.volumes = Volumes::new(ctx, setup.froxels);
+        }
+        let shape = (setup.cluster_count(), setup.light_capacity);
+        if self.lists.shape != shape {
+            self.lists = Lists {
+                shape,
+                counts: ctx.create_buffer("light_list_counts", shape.0 as u64 * 4, STORAGE_READBACK),
+                lists: ctx.create_buffer("light_lists", shape.0 as u64 * shape.1 as u64 * 4, STORAGE_READBACK),
+            };
+        }
+        let (v, l) = (&self.volumes, &self.lists);
+        let group = LightListsGroup { near: &self.uniform, light_list_counts: &l.counts, light_lists: &l.lists };
+        let dispatch = Dispatch::Direct(setup.cluster_count().div_ceil(LIGHT_LIST_WORKGROUP_SIZE), 1);
+        self.light_lists.encode(ctx, encoder, frame_bindings, &group, dispatch, timer.compute("light_lists"));
+        let group = FroxelLightingGroup {
+            near: &self.uniform,
+            light_list_counts: &l.counts,
+            light_lists: &l.lists,
+            froxel_source: &v.source,
+        };
+        let (wx, wy, wz) = FROXEL_WORKGROUP_SIZE;
+        let n = setup.froxels;
+        let dispatch = Dispatch::Volume(n.x.div_ceil(wx), n.y.div_ceil(wy), n.z.div_ceil(wz));
+        self.lighting.encode(ctx, encoder, frame_bindings, &group, dispatch, timer.compute("froxel_lighting"));
+        let group = FroxelIntegrateGroup {
+            near: &self.uniform,
+            froxel_source: &v.source,
+            near_inscatter: &v.inscatter,
+            near_transmittance: &v.transmittance,
+        };
+        let (x, y) = workgroups(n.x, n.y);
+        self.integrate.encode(
+            ctx,
+            encoder,
+            frame_bindings,
+            &group,
+            Dispatch::Direct(x, y),
+            timer.compute("froxel_integrate"),
+        );
+    }
+
+    /// The last frame's light lists (after its submission): per cluster,
+    /// the indices of the lights that reach it.
+    pub fn read_light_lists(&self, ctx: &Context) -> crate::Result<Vec<Vec<u32>>> {
+        let (clusters, capacity) = self.lists.shape;
+        let counts = read(ctx, &self.lists.counts)?;
+        let lists = read(ctx, &self.lists.lists)?;
+        Ok((0..clusters as usize).map(|c| lists[c * capacity as usize..][..counts[c] as usize].to_vec()).collect())
+    }
+
+    /// (mean, max) lights per light cluster of the last frame.
+    pub fn read_lights_per_cluster(&self, ctx: &Context) -> crate::Result<(f64, u32)> {
+        let counts = read(ctx, &self.lists.counts)?;
+        let max = counts.iter().copied().max().unwrap_or(0);
+        Ok((counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, max))
+    }
+}
+
+/// A storage buffer's u32s, copied to a staging buffer and read.
+fn read(ctx: &Context, buffer: &wgpu::Buffer) -> crate::Result<Vec<u32>> {
+    let staging =
+        ctx.create_buffer("near readback", buffer.size(), wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    encoder.copy_buffer_to_buffer(buffer, 0, &staging, 0, buffer.size());
+    ctx.queue.submit([encoder.finish()]);
+    Ok(bytemuck::cast_slice(&ctx.read_buffer(&staging)?).to_vec())
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_groups_name_their_shaders_globals() {
+        crate::gpu::pass::check_group::<super::LightListsGroup>();
+        crate::gpu::pass::check_group::<super::FroxelLightingGroup>();
+        crate::gpu::pass::check_group::<super::FroxelIntegrateGroup>();
+    }
+}

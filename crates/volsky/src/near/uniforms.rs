@@ -1,0 +1,54 @@
+//! The near level's uniform: `GpuNear`, built from `NearSetup`.
+
+use super::NearSetup;
+use bytemuck::{Pod, Zeroable};
+
+/// Twin: WGSL `NearParams`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuNear {
+    pub froxels: [u32; 3],
+    pub light_capacity: u32,
+    pub clusters: [u32; 3],
+    /// 1: the composite adds the near level.
+    pub enabled: u32,
+    pub cluster_froxels: [u32; 3],
+    pub jitter: f32,
+    /// units: m
+    pub split: f32,
+    /// units: m
+    pub depth_scale: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+}
+
+impl From<&NearSetup> for GpuNear {
+    fn from(n: &NearSetup) -> Self {
+        Self {
+            froxels: n.froxels.to_array(),
+            light_capacity: n.light_capacity,
+            clusters: n.clusters.to_array(),
+            enabled: n.enabled as u32,
+            cluster_froxels: n.cluster_froxels.to_array(),
+            jitter: n.jitter as f32,
+            split: n.split as f32,
+            depth_scale: n.depth_scale as f32,
+            _pad0: 0.0,
+            _pad1: 0.0,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shaders::{assert_layout, field_offsets as fields};
+    use std::mem::size_of;
+
+    #[test]
+    fn gpu_near_matches_wgsl() {
+        let rust = fields!(GpuNear; froxels, light_capacity, clusters, enabled, cluster_froxels, jitter, split,
+            depth_scale, _pad0, _pad1);
+        assert_layout("froxel_lighting", "NearParams", rust, size_of::<GpuNear>());
+    }
+}

@@ -1,0 +1,130 @@
+// The near level's froxel grid: froxels are camera-aligned, x and y
+// across the screen and depth along each ray, in slices that grow
+// exponentially to the split; light clusters are blocks of froxels.
+// Twin: near::froxel.
+
+#import common::types
+#import common::ray
+#import common::scattering
+
+// Distance along the ray of depth coordinate u in [0, 1]:
+// d0 ((1 + split / d0)^u - 1). m
+fn froxel_depth(near: NearParams, u: f32) -> f32 {
+    return near.depth_scale * (pow(1.0 + near.split / near.depth_scale, u) - 1.0);
+}
+
+// Inverse of froxel_depth.
+fn froxel_depth_coordinate(near: NearParams, d: f32) -> f32 {
+    return log(1.0 + d / near.depth_scale) / log(1.0 + near.split / near.depth_scale);
+}
+
+// Pixel position of froxel-grid position xy (froxel units across the screen).
+fn froxel_pixel(near: NearParams, frame: FrameParams, xy: vec2<f32>) -> vec2<f32> {
+    return xy / vec2<f32>(near.froxels.xy) * frame.viewport_size;
+}
+
+struct Aabb {
+    lo: vec3<f32>,
+    hi: vec3<f32>,
+}
+
+// A box around light cluster c (camera-relative, m): its froxels' screen
+// rectangle and depth range [d_a, d_b] span a piece of the pyramid of the
+// rectangle's four corner rays, which lies between the planes across the
+// rectangle's centre ray at view depths d_a cos_min and d_b (cos_min: the
+// smallest cosine between a corner ray and the centre ray); the box holds
+// the pyramid's eight corners between those planes, and so the piece.
+fn get_cluster_bounds(near: NearParams, frame: FrameParams, c: vec3<u32>) -> Aabb {
+    let f0 = c * near.cluster_froxels;
+    let f1 = min(f0 + near.cluster_froxels, near.froxels);
+    let d_a = froxel_depth(near, f32(f0.z) / f32(near.froxels.z));
+    let d_b = froxel_depth(near, f32(f1.z) / f32(near.froxels.z));
+    let center = camera_ray_direction(frame, froxel_pixel(near, frame, 0.5 * vec2<f32>(f0.xy + f1.xy)));
+    var corners: array<vec3<f32>, 4>;
+    var cos_min = 1.0;
+    for (var k = 0u; k < 4u; k += 1u) {
+        let xy = vec2<f32>(f32(select(f0.x, f1.x, (k & 1u) != 0u)), f32(select(f0.y, f1.y, (k & 2u) != 0u)));
+        corners[k] = camera_ray_direction(frame, froxel_pixel(near, frame, xy));
+        cos_min = min(cos_min, dot(corners[k], center));
+    }
+    var box = Aabb(vec3<f32>(3.0e38), vec3<f32>(-3.0e38));
+    for (var k = 0u; k < 4u; k += 1u) {
+        let along = dot(corners[k], center);
+        for (var e = 0u; e < 2u; e += 1u) {
+            let z = select(d_a * cos_min, d_b, e == 1u);
+            let v = corners[k] * (z / along);
+            box.lo = min(box.lo, v);
+            box.hi = max(box.hi, v);
+        }
+    }
+    return box;
+}
+
+// True when the sphere (centre, radius) reaches the box.
+fn sphere_touches_box(center: vec3<f32>, radius: f32, box: Aabb) -> bool {
+    let d = clamp(center, box.lo, box.hi) - center;
+    return dot(d, d) <= radius * radius;
+}
+
+// A hash of a pixel in [0, 1) (the lookup's dither).
+fn pixel_hash(pixel: vec2<u32>) -> f32 {
+    var h = pixel.x * 1973u + pixel.y * 9277u + 26699u;
+    h = (h ^ (h >> 15u)) * 0x2c1b3c6du;
+    h = (h ^ (h >> 12u)) * 0x297a2d39u;
+    h = h ^ (h >> 15u);
+    return f32(h >> 8u) / 16777216.0;
+}
+
+// The near level at a pixel: L and T from the camera to distance d
+// (at most the split) read from the integrated volumes trilinearly by
+// hand (no filtering sampler needed). Froxel column centres sit at
+// half-froxel positions across the screen; depth texel k holds the result
+// at the far boundary of slice k, so depth coordinate u (in slices) falls
+// between texels u - 1 and u, and below 1 between the camera's (L 0, T 1)
+// and texel 0. The depth coordinate is dithered by the pixel's hash,
+// NEAR_LOOKUP_DITHER slices wide, against banding.
+fn near_lookup(
+    near: NearParams,
+    frame: FrameParams,
+    inscatter: texture_3d<f32>,
+    transmittance: texture_3d<f32>,
+    pixel: vec2<u32>,
+    d: f32,
+) -> Scattering {
+    let n = near.froxels;
+    let xy = clamp((vec2<f32>(pixel) + 0.5) / frame.viewport_size * vec2<f32>(n.xy) - 0.5, vec2<f32>(0.0),
+        vec2<f32>(n.xy - 1u));
+    let u = froxel_depth_coordinate(near, min(d, near.split)) * f32(n.z)
+        + (pixel_hash(pixel) - 0.5) * NEAR_LOOKUP_DITHER;
+    let z = clamp(u - 1.0, -1.0, f32(n.z - 1u));
+    let x0 = u32(floor(xy.x));
+    let y0 = u32(floor(xy.y));
+    let x1 = min(x0 + 1u, n.x - 1u);
+    let y1 = min(y0 + 1u, n.y - 1u);
+    let w = xy - floor(xy);
+    let z0 = floor(z);
+    let wz = z - z0;
+    var result = Scattering(vec3<f32>(0.0), vec3<f32>(0.0));
+    for (var k = 0u; k < 2u; k += 1u) {
+        let zi = i32(z0) + i32(k);
+        let weight_z = select(1.0 - wz, wz, k == 1u);
+        var l = vec3<f32>(0.0);
+        var t = vec3<f32>(1.0);
+        if zi >= 0 {
+            let zz = min(u32(zi), n.z - 1u);
+            let l00 = textureLoad(inscatter, vec3<u32>(x0, y0, zz), 0).rgb;
+            let l10 = textureLoad(inscatter, vec3<u32>(x1, y0, zz), 0).rgb;
+            let l01 = textureLoad(inscatter, vec3<u32>(x0, y1, zz), 0).rgb;
+            let l11 = textureLoad(inscatter, vec3<u32>(x1, y1, zz), 0).rgb;
+            let t00 = textureLoad(transmittance, vec3<u32>(x0, y0, zz), 0).rgb;
+            let t10 = textureLoad(transmittance, vec3<u32>(x1, y0, zz), 0).rgb;
+            let t01 = textureLoad(transmittance, vec3<u32>(x0, y1, zz), 0).rgb;
+            let t11 = textureLoad(transmittance, vec3<u32>(x1, y1, zz), 0).rgb;
+            l = mix(mix(l00, l10, w.x), mix(l01, l11, w.x), w.y);
+            t = mix(mix(t00, t10, w.x), mix(t01, t11, w.x), w.y);
+        }
+        result.inscatter += weight_z * l;
+        result.transmittance += weight_z * t;
+    }
+    return result;
+}
