@@ -254,3 +254,24 @@ pub const FROXEL_WORKGROUP_SIZE: (u32, u32, u32) = (4, 4, 4);
 /// dithered (a hash of the pixel, centred on 0): it trades the slices'
 /// banding for noise finer than a froxel. units: slices
 pub const NEAR_LOOKUP_DITHER: f64 = 0.5;
+
+/// Texels of the fog's light-space shadow volume along u, v (across the
+/// sun's rays) and w (along them): the clusters' and volumes' optical
+/// depth towards the sun, built once a frame (near::FogShadow) for the
+/// near and far levels' fog self-shadowing; brute force marches instead.
+pub const FOG_SHADOW_TEXELS: [u32; 3] = [128, 128, 128];
+
+/// integrate_media_scattering / get_media_source flag: the fog's
+/// self-shadowing from the light-space shadow volume (near and far
+/// levels) instead of a march towards the sun (brute force).
+pub const MEDIA_SHADOW_VOLUME: u32 = 4;
+
+/// Texels of the fog's density volume (the clusters' and volumes'
+/// extinction, scattering and phase over their box, which the far level
+/// samples): at most this many across the longer horizontal side, and
+/// this many in height.
+pub const FOG_DENSITY_TEXELS: [u32; 3] = [128, 128, 64];
+
+/// Midpoint steps through the fog's density volume of a pixel's own
+/// transmittance in the far level's unwarp.
+pub const FAR_FOG_TRANSMITTANCE_STEPS: u32 = 16;

@@ -223,6 +223,8 @@ impl Renderer {
             fog_clusters: self.media.clusters(),
             fog_volumes: self.media.volumes(),
             lights: self.media.lights(),
+            fog_shadow: &self.media.fog_shadow,
+            fog_density: &self.media.fog_density,
         };
         self.far.check_tree(&self.ctx, &bindings)
     }
@@ -280,7 +282,7 @@ impl Renderer {
         let setup = FrameSetup::new(scene, &terrain.heightfield);
         let mut near_setup = NearSetup::new(scene, &setup, options.frame_index);
         near_setup.enabled &= method == Method::Volsky;
-        let far_setup = (method == Method::Volsky).then(|| {
+        let mut far_setup = (method == Method::Volsky).then(|| {
             let mut f = FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug);
             if near_setup.enabled {
                 f.start_distance = near_setup.split;
@@ -291,10 +293,14 @@ impl Renderer {
         let media = MediaFrame::new(
             &Media::new(&scene.fog, &scene.lights),
             setup.camera_position,
-            setup.planet_center.length() - scene.atmosphere.bottom_radius_m,
+            (setup.planet_center.length() - scene.atmosphere.bottom_radius_m, scene.atmosphere.bottom_radius_m),
             scene.quality.media_shadow_steps,
+            setup.sun_direction,
         );
         self.media.write(&self.ctx, &media);
+        if let Some(f) = far_setup.as_mut().filter(|_| near_setup.enabled) {
+            f.fog = crate::far::FarFog::new(&media);
+        }
         let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &near_setup);
         let passes = self.timer.read(&self.ctx)?;
         let frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
@@ -381,6 +387,8 @@ impl Renderer {
             fog_clusters: self.media.clusters(),
             fog_volumes: self.media.volumes(),
             lights: self.media.lights(),
+            fog_shadow: &self.media.fog_shadow,
+            fog_density: &self.media.fog_density,
         };
         // 2. Sun shadow map, and 3. the scene's colour and distance: only the
         // terrain chunks that each view may see are drawn.
@@ -391,7 +399,9 @@ impl Renderer {
         let scissor = setup.ground_scissor(scene.atmosphere.bottom_radius_m);
         let timer = self.timer.render("scene");
         self.scene_pass.encode(&ctx, enc, &bindings, terrain, &scene_ranges, scissor, &targets.scene, timer);
-        // 4. Volumetric light.
+        // 4. Volumetric light: the fog's volumes where the frame has them
+        // (the far level reads them), then the far level or brute force.
+        self.near.encode_fog_volumes(&ctx, enc, &bindings, near_setup, &self.media, &mut self.timer);
         match (method, far_setup) {
             (Method::Volsky, Some(f)) => {
                 self.far.encode(&ctx, enc, &bindings, f, &targets.scene, &targets.volume, &mut self.timer)

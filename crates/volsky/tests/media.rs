@@ -39,7 +39,16 @@ const BOTTOM_RADIUS: f64 = 6_360_000.0;
 fn media_frame(fog: &Fog, lights: &[Light], steps: u32) -> (MediaFrame, DVec3) {
     let camera = DVec3::new(0.0, 0.0, 500.0);
     let planet_center = DVec3::new(0.0, 0.0, -BOTTOM_RADIUS) - camera;
-    (MediaFrame::new(&Media::new(fog, lights), camera, 500.0, steps), planet_center)
+    (
+        MediaFrame::new(
+            &Media::new(fog, lights),
+            camera,
+            (500.0, BOTTOM_RADIUS),
+            steps,
+            DVec3::new(0.3, 0.5, 0.4).normalize(),
+        ),
+        planet_center,
+    )
 }
 
 /// Height fog, two noisy clusters and two volumes around the camera.
@@ -107,9 +116,9 @@ fn gpu_fog_density_and_optical_depth_match_their_twin() {
     let gpu = probe.fog_points(&m, planet_center, &points, 16).unwrap();
     let (mut fogged, mut worst) = (0, [0.0f64; 4]);
     for ((p, dir, d), g) in points.iter().zip(&gpu) {
-        let h = get_fog_altitude(&m, planet_center, *p);
+        let h = get_fog_altitude(&m.height_fog, planet_center, *p);
         let fog = get_fog(&m, *p, h);
-        let depth = fog_optical_depth(&m, planet_center, BOTTOM_RADIUS, *p, *dir, *d, 16);
+        let depth = fog_optical_depth(&m, planet_center, *p, *dir, *d, 16);
         if fog.sigma_t > fog.sigma_t.min(0.0) + 2e-3 {
             fogged += 1;
         }

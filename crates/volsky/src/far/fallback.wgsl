@@ -54,7 +54,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
         nearest = select(i1, i0, s - s0 > 0.5);
     }
     let r = integrate_far(dir, extent.x, extent.y, slice_tree(far, shadow_lines[nearest], nearest), minmax_tree,
-        far.far_steps, &counts);
+        far.far_steps, far.fog, &counts);
     // Alphas for the debug views: no tree level, and 2 for a fallback pixel.
     textureStore(inscatter, at, vec4<f32>(r.inscatter, -1.0));
     textureStore(transmittance, at, vec4<f32>(r.transmittance, 2.0));

@@ -40,7 +40,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         atomicAdd(&counters[COUNTER_SKY_VIEW_SAMPLES], 1u);
     } else {
         let s = integrate_far(m.dir, m.t_start, m.t_end, slice_tree(far, shadow_lines[m.slice], m.slice), minmax_tree,
-            far.far_steps, &counts);
+            far.far_steps, far.fog, &counts);
         textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts, far.tree_levels)));
     }
     // The table's transmittance, not the march's: interpolation carries

@@ -84,6 +84,27 @@ pub struct FarSetup {
     pub sky_view: bool,
     /// The frame the sky-view table is laid out in.
     pub sky_view_frame: sky_view::SkyViewFrame,
+    /// The scene's fog as the far level marches it.
+    pub fog: FarFog,
+}
+
+/// The fog for the far level: height fog in closed form, the clusters and
+/// volumes from the light-space shadow volume and the density volume
+/// (near::Near builds both).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FarFog {
+    pub present: bool,
+    pub height_fog: crate::reference::media::HeightFog,
+    pub shadow: Option<crate::reference::media::FogGrid>,
+    pub density: Option<crate::reference::media::FogGrid>,
+}
+
+impl FarFog {
+    /// The fog of a frame's media (none where it has no fog).
+    pub fn new(media: &crate::reference::media::MediaFrame) -> Self {
+        let present = media.height_fog.density > 0.0 || !media.clusters.is_empty() || !media.volumes.is_empty();
+        Self { present, height_fog: media.height_fog, shadow: media.fog_shadow, density: media.fog_density }
+    }
 }
 
 /// The camera must be this far above the terrain's highest point for the
@@ -117,6 +138,20 @@ impl FarSetup {
                 && frame.camera_position.z > terrain_top_z + SKY_VIEW_MIN_CLEARANCE_M
                 && frame.sun_direction.z > 0.0,
             sky_view_frame: sky_view::sky_view_frame(&scene.atmosphere, frame.planet_center, frame.sun_direction),
+            fog: FarFog {
+                present: false,
+                height_fog: crate::reference::media::HeightFog {
+                    density: 0.0,
+                    base: 0.0,
+                    scale_height: 1.0,
+                    albedo: 0.0,
+                    phase_g: 0.0,
+                    camera_altitude: 0.0,
+                    bottom_radius: scene.atmosphere.bottom_radius_m,
+                },
+                shadow: None,
+                density: None,
+            },
         }
     }
 }

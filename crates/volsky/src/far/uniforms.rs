@@ -1,6 +1,7 @@
 //! The far level's uniform: `GpuFar`, built from `FarSetup`.
 
-use super::FarSetup;
+use super::{FarFog, FarSetup};
+use crate::resources::media::{GpuFogGrid, GpuHeightFog};
 use bytemuck::{Pod, Zeroable};
 
 /// Twin: WGSL `FarParams`.
@@ -39,6 +40,34 @@ pub struct GpuFar {
     pub sky_view_horizon_zenith: f32,
     pub sky_view_towards_sun: [f32; 3],
     pub _pad0: f32,
+    pub fog: GpuFarFog,
+}
+
+/// Twin: WGSL `FarFog`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuFarFog {
+    pub height_fog: GpuHeightFog,
+    pub shadow: GpuFogGrid,
+    pub density: GpuFogGrid,
+    pub present: u32,
+    pub _pad0: u32,
+    pub _pad1: u32,
+    pub _pad2: u32,
+}
+
+impl From<&FarFog> for GpuFarFog {
+    fn from(f: &FarFog) -> Self {
+        Self {
+            height_fog: GpuHeightFog::from(&f.height_fog),
+            shadow: GpuFogGrid::from(f.shadow.as_ref()),
+            density: GpuFogGrid::from(f.density.as_ref()),
+            present: f.present as u32,
+            _pad0: 0,
+            _pad1: 0,
+            _pad2: 0,
+        }
+    }
 }
 
 impl From<&FarSetup> for GpuFar {
@@ -66,6 +95,7 @@ impl From<&FarSetup> for GpuFar {
             sky_view_horizon_zenith: f.sky_view_frame.horizon_zenith as f32,
             sky_view_towards_sun: f.sky_view_frame.towards_sun.as_vec3().to_array(),
             _pad0: 0.0,
+            fog: GpuFarFog::from(&f.fog),
         }
     }
 }
@@ -81,7 +111,9 @@ mod tests {
         let rust = fields!(GpuFar; epipole, screen_size, slices, samples_per_slice,
             initial_sample_step, far_steps, refinement_threshold, start_distance, tree_leaves,
             tree_levels, far_point_distance, debug_view, inscatter_refinement_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_refinement_threshold, sky_view,
-            sky_view_up, sky_view_horizon_zenith, sky_view_towards_sun, _pad0);
+            sky_view_up, sky_view_horizon_zenith, sky_view_towards_sun, _pad0, fog);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
+        let rust = fields!(GpuFarFog; height_fog, shadow, density, present, _pad0, _pad1, _pad2);
+        assert_layout("march", "FarFog", rust, size_of::<GpuFarFog>());
     }
 }

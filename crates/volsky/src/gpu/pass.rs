@@ -18,6 +18,8 @@ pub struct FrameBindings<'a> {
     pub fog_clusters: &'a wgpu::Buffer,
     pub fog_volumes: &'a wgpu::Buffer,
     pub lights: &'a wgpu::Buffer,
+    pub fog_shadow: &'a wgpu::TextureView,
+    pub fog_density: &'a wgpu::TextureView,
 }
 
 impl FrameBindings<'_> {
@@ -40,6 +42,8 @@ impl FrameBindings<'_> {
                     9 => self.fog_clusters.as_entire_binding(),
                     10 => self.fog_volumes.as_entire_binding(),
                     11 => self.lights.as_entire_binding(),
+                    12 => wgpu::BindingResource::TextureView(self.fog_shadow),
+                    13 => wgpu::BindingResource::TextureView(self.fog_density),
                     _ => panic!("group 0 has no binding {b}"),
                 };
                 (b, resource)

@@ -3,7 +3,8 @@
 // and the fog's extinction and the light they scatter towards the camera,
 // from the sun (shadow map, transmittance table, fog self-shadowing),
 // the ambient terms and the local lights of the froxel's light cluster
-// (common::media_scattering, as brute force evaluates them). Writes the
+// (common::media_scattering, as brute force evaluates them, the fog's
+// self-shadowing from the light-space shadow volume). Writes the
 // source J (rgb) and the fog's extinction (a); the air's is recomputed
 // from the altitude where it is integrated. Rust: near::Near.
 
@@ -36,7 +37,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let p = dir * froxel_depth(near, (f32(id.z) + near.jitter) / f32(near.froxels.z));
     let phase = media_phase(atmosphere, dir, frame.sun_direction);
     let m = get_media_source(atmosphere, optical_depth_lut, multiple_scattering_lut, sky_irradiance_lut,
-        frame.planet_center, frame.sun_direction, p, dir, phase, MEDIA_AIR | MEDIA_AMBIENT);
+        frame.planet_center, frame.sun_direction, p, dir, phase, MEDIA_AIR | MEDIA_AMBIENT | MEDIA_SHADOW_VOLUME);
     var j = m.j;
     let c = id / near.cluster_froxels;
     let cluster = (c.z * near.clusters.y + c.y) * near.clusters.x + c.x;

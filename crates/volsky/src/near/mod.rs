@@ -15,6 +15,7 @@ pub use crate::constants::{FROXEL_DEPTH_SCALE_M, FROXEL_WORKGROUP_SIZE, LIGHT_LI
 use crate::gpu::pass::pass_group;
 use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Timer};
 use crate::params::Scene;
+use crate::resources::media::MediaBuffers;
 use crate::world::FrameSetup;
 use glam::UVec3;
 use uniforms::GpuNear;
@@ -35,6 +36,8 @@ pub struct NearSetup {
     pub split: f64,
     /// units: m
     pub depth_scale: f64,
+    /// The fog's shadow volume's texels, where the scene has clusters or volumes.
+    pub fog_shadow_size: Option<UVec3>,
 }
 
 /// The depth-slice jitter of frame `index`: the golden ratio's sequence
@@ -58,6 +61,8 @@ impl NearSetup {
             jitter: frame_jitter(frame_index),
             split: q.split_m,
             depth_scale: FROXEL_DEPTH_SCALE_M,
+            fog_shadow_size: (!scene.fog.clusters.is_empty() || !scene.fog.volumes.is_empty())
+                .then(|| UVec3::from(crate::constants::FOG_SHADOW_TEXELS)),
         }
     }
 
@@ -65,6 +70,20 @@ impl NearSetup {
         self.clusters.x * self.clusters.y * self.clusters.z
     }
 }
+
+pass_group!(
+    /// Group 1 of fog_shadow.wgsl.
+    FogShadowGroup for "fog_shadow" {
+        0 fog_shadow_out: view,
+    }
+);
+
+pass_group!(
+    /// Group 1 of fog_density.wgsl.
+    FogDensityGroup for "fog_density" {
+        0 fog_density_out: view,
+    }
+);
 
 pass_group!(
     /// Group 1 of light_lists.wgsl.
@@ -138,6 +157,8 @@ pub struct Near {
     uniform: wgpu::Buffer,
     volumes: Volumes,
     lists: Lists,
+    fog_shadow: ComputePass,
+    fog_density: ComputePass,
     light_lists: ComputePass,
     lighting: ComputePass,
     integrate: ComputePass,
@@ -157,6 +178,8 @@ impl Near {
                 counts: ctx.create_buffer("light_list_counts", 4, STORAGE_READBACK),
                 lists: ctx.create_buffer("light_lists", 4, STORAGE_READBACK),
             },
+            fog_shadow: ComputePass::new(ctx, "fog_shadow"),
+            fog_density: ComputePass::new(ctx, "fog_density"),
             light_lists: ComputePass::new(ctx, "light_lists"),
             lighting: ComputePass::new(ctx, "froxel_lighting"),
             integrate: ComputePass::new(ctx, "froxel_integrate"),
@@ -168,8 +191,41 @@ impl Near {
         (&self.uniform, &self.volumes.inscatter, &self.volumes.transmittance)
     }
 
+    /// With a near level, where the scene has clusters or volumes, records
+    /// the passes that build the fog's shadow and density volumes, which
+    /// both levels read: before the far level.
+    pub fn encode_fog_volumes(
+        &mut self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        frame_bindings: &FrameBindings<'_>,
+        setup: &NearSetup,
+        media: &MediaBuffers,
+        timer: &mut Timer,
+    ) {
+        let Some(size) = setup.fog_shadow_size.filter(|_| setup.enabled) else {
+            return;
+        };
+        let group = FogShadowGroup { fog_shadow_out: &media.fog_shadow };
+        let (x, y) = workgroups(size.x, size.y);
+        self.fog_shadow.encode(
+            ctx,
+            encoder,
+            frame_bindings,
+            &group,
+            Dispatch::Direct(x, y),
+            timer.compute("fog_shadow"),
+        );
+        let group = FogDensityGroup { fog_density_out: &media.fog_density };
+        let n = media.fog_density_size();
+        let (wx, wy, wz) = FROXEL_WORKGROUP_SIZE;
+        let dispatch = Dispatch::Volume(n[0].div_ceil(wx), n[1].div_ceil(wy), n[2].div_ceil(wz));
+        self.fog_density.encode(ctx, encoder, frame_bindings, &group, dispatch, timer.compute("fog_density"));
+    }
+
     /// Writes the frame's uniform (every frame: the composite reads it,
-    /// disabled or not) and, with a near level, records its three passes.
+    /// disabled or not) and, with a near level, records its passes: the
+    /// light lists, the lighting, the integration.
     pub fn encode(
         &mut self,
         ctx: &Context,
@@ -255,6 +311,8 @@ fn read(ctx: &Context, buffer: &wgpu::Buffer) -> crate::Result<Vec<u32>> {
 mod tests {
     #[test]
     fn the_groups_name_their_shaders_globals() {
+        crate::gpu::pass::check_group::<super::FogShadowGroup>();
+        crate::gpu::pass::check_group::<super::FogDensityGroup>();
         crate::gpu::pass::check_group::<super::LightListsGroup>();
         crate::gpu::pass::check_group::<super::FroxelLightingGroup>();
         crate::gpu::pass::check_group::<super::FroxelIntegrateGroup>();

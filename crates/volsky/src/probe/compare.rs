@@ -129,8 +129,8 @@ pub fn media(
     let planet_center = DVec3::new(0.0, 0.0, -atm.bottom_radius_m) - from;
     let altitude = planet_center.length() - atm.bottom_radius_m;
     let media = crate::world::media::Media::new(&scene.fog, &scene.lights);
-    let frame = MediaFrame::new(&media, from, altitude, scene.quality.media_shadow_steps);
     let sun = crate::world::sun_direction(scene.sun.elevation_deg, scene.sun.azimuth_deg);
+    let frame = MediaFrame::new(&media, from, (altitude, atm.bottom_radius_m), scene.quality.media_shadow_steps, sun);
     let flags = if air { crate::constants::MEDIA_AIR } else { 0 };
     let gpu = probe.media_segments(&frame, planet_center, sun, &[(DVec3::ZERO, to - from)], steps, flags)?[0];
     let tables = AtmosphereTables::build(atm);

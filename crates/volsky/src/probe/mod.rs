@@ -152,14 +152,16 @@ impl Probe {
                     2 => tv(&self.lut.view),
                     5 => tv(&self.sky_luts.multiple_scattering_view),
                     6 => tv(&self.sky_luts.sky_irradiance_view),
-                    7..=11 => {
+                    7..=13 => {
                         let m = media.expect("a probe that reads the media is given them");
                         match slot {
                             7 => m.uniform.as_entire_binding(),
                             8 => m.spheroids().as_entire_binding(),
                             9 => m.clusters().as_entire_binding(),
                             10 => m.volumes().as_entire_binding(),
-                            _ => m.lights().as_entire_binding(),
+                            11 => m.lights().as_entire_binding(),
+                            12 => tv(&m.fog_shadow),
+                            _ => tv(&m.fog_density),
                         }
                     }
                     _ => panic!("a probe shader uses group-0 slot {slot}, which probes do not bind"),

@@ -36,14 +36,14 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let o = i * PROBE_MEDIA_OUTPUTS;
     let p = a.xyz;
     if a.w == 0.0 {
-        let h = get_fog_altitude(frame.planet_center, p);
+        let h = get_fog_altitude(media.height_fog, frame.planet_center, p);
         let fog = get_fog(p, h);
         outputs[o] = fog.sigma_t;
         outputs[o + 1u] = fog.sigma_s;
         outputs[o + 2u] = fog.sigma_s_g;
         outputs[o + 3u] = fog_noise(p);
         outputs[o + 4u] = h;
-        outputs[o + 5u] = fog_optical_depth(frame.planet_center, atmosphere.bottom_radius, p, b.xyz, b.w, u32(c.y));
+        outputs[o + 5u] = fog_optical_depth(frame.planet_center, p, b.xyz, b.w, u32(c.y));
         outputs[o + 6u] = 0.0;
         outputs[o + 7u] = 0.0;
         return;

@@ -128,23 +128,91 @@ pub struct MediaFrame {
     pub permutation: [u32; 256],
     /// Box around the clusters and volumes, camera-relative (empty: min > max).
     pub fog_bounds: Aabb,
-    pub height_fog_density: f64,
-    pub height_fog_base: f64,
-    pub height_fog_scale_height: f64,
-    pub height_fog_albedo: f64,
-    pub height_fog_g: f64,
-    /// units: m
-    pub camera_altitude: f64,
+    pub height_fog: HeightFog,
     pub shadow_steps: u32,
     pub spheroids: Vec<Spheroid>,
     pub clusters: Vec<ClusterFrame>,
     pub volumes: Vec<VolumeFrame>,
     pub lights: Vec<LocalLight>,
+    /// The light-space shadow volume's grid, where there are clusters or volumes.
+    pub fog_shadow: Option<FogGrid>,
+    /// The density volume's grid (axis-aligned over the fog's box), where
+    /// there are clusters or volumes.
+    pub fog_density: Option<FogGrid>,
+}
+
+/// The fog's light-space shadow volume: a box aligned with the sun's rays
+/// around the clusters and volumes, w towards the sun, whose texels hold
+/// their optical depth towards the sun (near::FogShadow builds it).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FogGrid {
+    /// Camera-relative corner (texel coordinates 0, 0, 0). units: m
+    pub origin: DVec3,
+    /// Unit axes u, v (across the sun's rays) and w (towards the sun).
+    pub axes: [DVec3; 3],
+    /// The box's sides along the axes. units: m
+    pub extent: DVec3,
+    pub size: glam::UVec3,
+}
+
+impl FogGrid {
+    /// The box of `bounds` (camera-relative) in the sun's frame.
+    pub fn new(bounds: &Aabb, sun_direction: DVec3, size: glam::UVec3) -> Self {
+        let w = sun_direction.normalize();
+        let u = w.cross(if w.z.abs() < 0.9 { DVec3::Z } else { DVec3::X }).normalize();
+        let v = w.cross(u);
+        let axes = [u, v, w];
+        let (mut lo, mut hi) = (DVec3::splat(f64::INFINITY), DVec3::splat(f64::NEG_INFINITY));
+        for k in 0..8 {
+            let c = DVec3::new(
+                if k & 1 != 0 { bounds.max.x } else { bounds.min.x },
+                if k & 2 != 0 { bounds.max.y } else { bounds.min.y },
+                if k & 4 != 0 { bounds.max.z } else { bounds.min.z },
+            );
+            let q = DVec3::new(c.dot(u), c.dot(v), c.dot(w));
+            lo = lo.min(q);
+            hi = hi.max(q);
+        }
+        Self { origin: u * lo.x + v * lo.y + w * lo.z, axes, extent: (hi - lo).max(DVec3::splat(1.0)), size }
+    }
+
+    /// The density volume's grid over `bounds` (camera-relative): texels
+    /// across of at most FOG_DENSITY_TEXELS[0] along the longer horizontal
+    /// side (square in x and y), FOG_DENSITY_TEXELS[2] in z.
+    pub fn axis_aligned(bounds: &Aabb) -> Self {
+        let [across, _, up] = crate::constants::FOG_DENSITY_TEXELS;
+        let extent = (bounds.max - bounds.min).max(DVec3::splat(1.0));
+        let cell = extent.x.max(extent.y) / across as f64;
+        let size = glam::UVec3::new(
+            ((extent.x / cell).ceil() as u32).clamp(2, across),
+            ((extent.y / cell).ceil() as u32).clamp(2, across),
+            up,
+        );
+        Self { origin: bounds.min, axes: [DVec3::X, DVec3::Y, DVec3::Z], extent, size }
+    }
+
+    /// Axis i in texels per metre.
+    pub fn texels_per_m(&self, i: usize) -> DVec3 {
+        self.axes[i] * (self.size[i] as f64 / self.extent[i])
+    }
+
+    /// Metres along the sun per texel in w.
+    pub fn texel_step(&self) -> f64 {
+        self.extent.z / self.size.z as f64
+    }
 }
 
 impl MediaFrame {
-    /// `media` seen from a camera at world `camera_position`, `camera_altitude` above the sphere.
-    pub fn new(media: &Media, camera_position: DVec3, camera_altitude: f64, shadow_steps: u32) -> Self {
+    /// `media` seen from a camera at world `camera_position`, at an altitude
+    /// above a sphere of radius `bottom_radius`, with the sun towards
+    /// `sun_direction`.
+    pub fn new(
+        media: &Media,
+        camera_position: DVec3,
+        (camera_altitude, bottom_radius): (f64, f64),
+        shadow_steps: u32,
+        sun_direction: DVec3,
+    ) -> Self {
         let fog = &media.fog;
         let rel = |p: DVec3| p - camera_position;
         let wind = DVec3::from(fog.wind_m_per_s);
@@ -164,12 +232,15 @@ impl MediaFrame {
             noise_octaves: fog.noise_octaves,
             permutation: media.permutation,
             fog_bounds,
-            height_fog_density: fog.density_per_m,
-            height_fog_base: fog.base_height_m,
-            height_fog_scale_height: fog.scale_height_m,
-            height_fog_albedo: fog.albedo,
-            height_fog_g: fog.phase_g,
-            camera_altitude,
+            height_fog: HeightFog {
+                density: fog.density_per_m,
+                base: fog.base_height_m,
+                scale_height: fog.scale_height_m,
+                albedo: fog.albedo,
+                phase_g: fog.phase_g,
+                camera_altitude,
+                bottom_radius,
+            },
             shadow_steps,
             spheroids: media.spheroids.iter().map(|s| Spheroid { center: rel(s.center), ..*s }).collect(),
             clusters: media
@@ -203,16 +274,37 @@ impl MediaFrame {
                     LocalLight { position: rel(l.position), ..l }
                 })
                 .collect(),
+            fog_shadow: (!fog_bounds.is_empty()).then(|| {
+                FogGrid::new(&fog_bounds, sun_direction, glam::UVec3::from(crate::constants::FOG_SHADOW_TEXELS))
+            }),
+            fog_density: (!fog_bounds.is_empty()).then(|| FogGrid::axis_aligned(&fog_bounds)),
         }
     }
 
     /// True with any fog or light.
     pub fn is_present(&self) -> bool {
-        self.height_fog_density > 0.0
+        self.height_fog.density > 0.0
             || !self.clusters.is_empty()
             || !self.volumes.is_empty()
             || !self.lights.is_empty()
     }
+}
+
+/// Twin of WGSL HeightFog.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct HeightFog {
+    /// units: m^-1
+    pub density: f64,
+    /// units: m
+    pub base: f64,
+    /// units: m
+    pub scale_height: f64,
+    pub albedo: f64,
+    pub phase_g: f64,
+    /// units: m
+    pub camera_altitude: f64,
+    /// units: m
+    pub bottom_radius: f64,
 }
 
 /// Twin of WGSL FogSample.
@@ -234,34 +326,34 @@ pub fn fog_phase(fog: FogSample, nu: f64) -> f64 {
     henyey_greenstein_phase(g, nu)
 }
 
-pub fn get_fog_altitude(media: &MediaFrame, planet_center: DVec3, p: DVec3) -> f64 {
+pub fn get_fog_altitude(hf: &HeightFog, planet_center: DVec3, p: DVec3) -> f64 {
     let d = p.dot(p) - 2.0 * p.dot(planet_center);
-    media.camera_altitude + d / ((p - planet_center).length() + planet_center.length())
+    hf.camera_altitude + d / ((p - planet_center).length() + planet_center.length())
 }
 
-pub fn height_fog_density(media: &MediaFrame, h: f64) -> f64 {
-    media.height_fog_density * (-(h - media.height_fog_base).max(0.0) / media.height_fog_scale_height).exp()
+pub fn height_fog_density(hf: &HeightFog, h: f64) -> f64 {
+    hf.density * (-(h - hf.base).max(0.0) / hf.scale_height).exp()
 }
 
-pub fn height_fog_column(media: &MediaFrame, h: f64) -> f64 {
-    let hs = media.height_fog_scale_height;
-    let x = h - media.height_fog_base;
-    media.height_fog_density * if x < 0.0 { x - hs } else { -hs * (-x / hs).exp() }
+pub fn height_fog_column(hf: &HeightFog, h: f64) -> f64 {
+    let hs = hf.scale_height;
+    let x = h - hf.base;
+    hf.density * if x < 0.0 { x - hs } else { -hs * (-x / hs).exp() }
 }
 
-pub fn height_fog_optical_depth(media: &MediaFrame, h: f64, mu: f64, d: f64, bottom_radius: f64) -> f64 {
-    if media.height_fog_density <= 0.0 {
+pub fn height_fog_optical_depth(hf: &HeightFog, h: f64, mu: f64, d: f64) -> f64 {
+    if hf.density <= 0.0 {
         return 0.0;
     }
-    let hs = media.height_fog_scale_height;
+    let hs = hf.scale_height;
     if d < 0.0 {
-        let mu_min = HEIGHT_FOG_GRAZING_MU_FACTOR * (hs / bottom_radius).sqrt();
-        return -height_fog_column(media, h) / mu.max(mu_min);
+        let mu_min = HEIGHT_FOG_GRAZING_MU_FACTOR * (hs / hf.bottom_radius).sqrt();
+        return -height_fog_column(hf, h) / mu.max(mu_min);
     }
     if (mu * d).abs() < 1e-3 * hs {
-        return height_fog_density(media, h + 0.5 * mu * d) * d;
+        return height_fog_density(hf, h + 0.5 * mu * d) * d;
     }
-    (height_fog_column(media, h + mu * d) - height_fog_column(media, h)) / mu
+    (height_fog_column(hf, h + mu * d) - height_fog_column(hf, h)) / mu
 }
 
 pub fn spheroid_density(s: &Spheroid, p: DVec3, f: f64) -> f64 {
@@ -329,10 +421,11 @@ pub fn get_local_fog(media: &MediaFrame, p: DVec3) -> FogSample {
 
 pub fn get_fog(media: &MediaFrame, p: DVec3, h: f64) -> FogSample {
     let mut fog = get_local_fog(media, p);
-    let sigma_t = height_fog_density(media, h);
+    let hf = &media.height_fog;
+    let sigma_t = height_fog_density(hf, h);
     fog.sigma_t += sigma_t;
-    fog.sigma_s += media.height_fog_albedo * sigma_t;
-    fog.sigma_s_g += media.height_fog_albedo * sigma_t * media.height_fog_g;
+    fog.sigma_s += hf.albedo * sigma_t;
+    fog.sigma_s_g += hf.albedo * sigma_t * hf.phase_g;
     fog
 }
 
@@ -346,18 +439,10 @@ pub fn fog_bounds_segment(media: &MediaFrame, p: DVec3, dir: DVec3, t_max: f64) 
     (lo.max_element().max(0.0), hi.min_element().min(t_max))
 }
 
-pub fn fog_optical_depth(
-    media: &MediaFrame,
-    planet_center: DVec3,
-    bottom_radius: f64,
-    p: DVec3,
-    dir: DVec3,
-    d: f64,
-    steps: u32,
-) -> f64 {
+pub fn fog_optical_depth(media: &MediaFrame, planet_center: DVec3, p: DVec3, dir: DVec3, d: f64, steps: u32) -> f64 {
     let up = (p - planet_center).normalize();
-    let mut depth =
-        height_fog_optical_depth(media, get_fog_altitude(media, planet_center, p), dir.dot(up), d, bottom_radius);
+    let hf = &media.height_fog;
+    let mut depth = height_fog_optical_depth(hf, get_fog_altitude(hf, planet_center, p), dir.dot(up), d);
     if media.clusters.is_empty() && media.volumes.is_empty() {
         return depth;
     }
@@ -378,7 +463,7 @@ mod tests {
     use crate::params::media::{Fog, FogCluster, FogVolume};
 
     fn frame_of(fog: &Fog) -> MediaFrame {
-        MediaFrame::new(&Media::new(fog, &[]), DVec3::new(0.0, 0.0, 100.0), 100.0, 16)
+        MediaFrame::new(&Media::new(fog, &[]), DVec3::new(0.0, 0.0, 100.0), (100.0, 6_360_000.0), 16, DVec3::Z)
     }
 
     #[test]
@@ -406,16 +491,17 @@ mod tests {
         for (h, mu, d) in [(10.0, 0.3, 900.0), (200.0, -0.2, 1200.0), (40.0, 0.0, 500.0), (300.0, 0.05, 3000.0)] {
             let n = 100_000;
             let dt = d / n as f64;
-            let numeric: f64 = (0..n).map(|i| height_fog_density(&m, h + mu * (i as f64 + 0.5) * dt) * dt).sum();
-            let closed = height_fog_optical_depth(&m, h, mu, d, r);
+            let numeric: f64 =
+                (0..n).map(|i| height_fog_density(&m.height_fog, h + mu * (i as f64 + 0.5) * dt) * dt).sum();
+            let closed = height_fog_optical_depth(&m.height_fog, h, mu, d);
             assert!((closed - numeric).abs() < 1e-6 * numeric.max(1.0), "h {h} mu {mu} d {d}: {closed} vs {numeric}");
         }
         // Towards infinity, rising: H rho(h) / mu above the base.
-        let up = height_fog_optical_depth(&m, 130.0, 0.5, -1.0, r);
-        assert!((up - 80.0 * height_fog_density(&m, 130.0) / 0.5).abs() < 1e-9);
+        let up = height_fog_optical_depth(&m.height_fog, 130.0, 0.5, -1.0);
+        assert!((up - 80.0 * height_fog_density(&m.height_fog, 130.0) / 0.5).abs() < 1e-9);
         // Level: the sphere's grazing depth sqrt(pi R H / 2) rho.
-        let level = height_fog_optical_depth(&m, 130.0, 0.0, -1.0, r);
-        let grazing = (std::f64::consts::PI * r * 80.0 / 2.0).sqrt() * height_fog_density(&m, 130.0);
+        let level = height_fog_optical_depth(&m.height_fog, 130.0, 0.0, -1.0);
+        let grazing = (std::f64::consts::PI * r * 80.0 / 2.0).sqrt() * height_fog_density(&m.height_fog, 130.0);
         assert!((level / grazing - 1.0).abs() < 1e-9, "{level} vs {grazing}");
     }
 

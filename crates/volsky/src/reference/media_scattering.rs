@@ -68,7 +68,7 @@ pub fn local_light_in_scattering(
     } else {
         (DVec3::ZERO, DVec3::ZERO, DVec3::ZERO)
     };
-    let fog_depth = fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, a.to_light, a.distance, steps);
+    let fog_depth = fog_optical_depth(media, planet_center, p, a.to_light, a.distance, steps);
     let e = -(sigma_air * a.distance + DVec3::splat(fog_depth));
     let transmittance = DVec3::new(e.x.exp(), e.y.exp(), e.z.exp());
     let nu = dir.dot(a.to_light);
@@ -94,7 +94,9 @@ pub fn media_phase(atm: &Atmosphere, dir: DVec3, sun_direction: DVec3) -> DVec3 
 }
 
 /// Twin of WGSL get_media_source; `light_visibility` is the entry file's
-/// visibility function.
+/// visibility function. The CPU has no shadow volume: with
+/// MEDIA_SHADOW_VOLUME it marches what the volume holds (the clusters' and
+/// volumes' depth towards the sun, fog_optical_depth), as without.
 #[allow(clippy::too_many_arguments)]
 pub fn get_media_source(
     atm: &Atmosphere,
@@ -113,16 +115,16 @@ pub fn get_media_source(
     let r = to_p.length();
     let mu_s = to_p.dot(sun_direction) / r;
     let densities = if air { get_layer_densities(atm, r - atm.bottom_radius_m) } else { DVec3::ZERO };
-    let fog = get_fog(media, p, get_fog_altitude(media, planet_center, p));
+    let fog = get_fog(media, p, get_fog_altitude(&media.height_fog, planet_center, p));
     let sigma_t = get_extinction(atm, densities) + DVec3::splat(fog.sigma_t);
     let sun_scattering = rgb(atm.rayleigh_scattering) * densities.x * phase.x
         + rgb(atm.mie_scattering) * densities.y * phase.y
         + DVec3::splat(fog.sigma_s * fog_phase(fog, phase.z));
     let mut j = DVec3::ZERO;
     if sun_scattering.cmpgt(DVec3::ZERO).any() {
-        let has_fog = media.height_fog_density > 0.0 || !media.clusters.is_empty() || !media.volumes.is_empty();
+        let has_fog = media.height_fog.density > 0.0 || !media.clusters.is_empty() || !media.volumes.is_empty();
         let fog_depth = if has_fog {
-            fog_optical_depth(media, planet_center, atm.bottom_radius_m, p, sun_direction, -1.0, media.shadow_steps)
+            fog_optical_depth(media, planet_center, p, sun_direction, -1.0, media.shadow_steps)
         } else {
             0.0
         };

@@ -77,8 +77,9 @@ pub fn render(
     let media = super::media::MediaFrame::new(
         &crate::world::media::Media::new(&scene.fog, &scene.lights),
         frame.camera_position,
-        frame.planet_center.length() - atm.bottom_radius_m,
+        (frame.planet_center.length() - atm.bottom_radius_m, atm.bottom_radius_m),
         scene.quality.media_shadow_steps,
+        frame.sun_direction,
     );
     let radiance: Vec<DVec3> = (0..w * h)
         .into_par_iter()

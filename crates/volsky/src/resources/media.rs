@@ -6,11 +6,77 @@
 use crate::constants::{FOG_VOLUME_BOX, FOG_VOLUME_ELLIPSOID};
 use crate::gpu::Context;
 use crate::params::media::VolumeShape;
-use crate::reference::media::MediaFrame;
+use crate::reference::media::{FogGrid, HeightFog, MediaFrame};
 use bytemuck::{Pod, Zeroable};
 
 fn f3(v: glam::DVec3) -> [f32; 3] {
     v.as_vec3().to_array()
+}
+
+/// Twin: WGSL `HeightFog`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuHeightFog {
+    pub density: f32,
+    pub base: f32,
+    pub scale_height: f32,
+    pub albedo: f32,
+    pub phase_g: f32,
+    pub camera_altitude: f32,
+    pub bottom_radius: f32,
+    pub _pad0: f32,
+}
+
+impl From<&HeightFog> for GpuHeightFog {
+    fn from(h: &HeightFog) -> Self {
+        Self {
+            density: h.density as f32,
+            base: h.base as f32,
+            scale_height: h.scale_height as f32,
+            albedo: h.albedo as f32,
+            phase_g: h.phase_g as f32,
+            camera_altitude: h.camera_altitude as f32,
+            bottom_radius: h.bottom_radius as f32,
+            _pad0: 0.0,
+        }
+    }
+}
+
+/// Twin: WGSL `FogGrid`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, Pod, Zeroable)]
+pub struct GpuFogGrid {
+    pub origin: [f32; 3],
+    pub enabled: u32,
+    pub u: [f32; 3],
+    pub _pad0: f32,
+    pub v: [f32; 3],
+    pub _pad1: f32,
+    pub w: [f32; 3],
+    pub step: f32,
+    pub size: [u32; 3],
+    pub _pad2: u32,
+}
+
+impl From<Option<&FogGrid>> for GpuFogGrid {
+    /// None: a disabled 1 x 1 x 1 grid.
+    fn from(g: Option<&FogGrid>) -> Self {
+        match g {
+            None => Self { size: [1; 3], ..Zeroable::zeroed() },
+            Some(g) => Self {
+                origin: f3(g.origin),
+                enabled: 1,
+                u: f3(g.texels_per_m(0)),
+                _pad0: 0.0,
+                v: f3(g.texels_per_m(1)),
+                _pad1: 0.0,
+                w: f3(g.texels_per_m(2)),
+                step: g.texel_step() as f32,
+                size: g.size.to_array(),
+                _pad2: 0,
+            },
+        }
+    }
 }
 
 /// Twin: WGSL `MediaParams`.
@@ -20,22 +86,17 @@ pub struct GpuMedia {
     pub noise_offset: [f32; 3],
     pub noise_frequency: f32,
     pub fog_bounds_min: [f32; 3],
-    pub height_fog_density: f32,
-    pub fog_bounds_max: [f32; 3],
-    pub height_fog_base: f32,
-    pub camera_altitude: f32,
-    pub height_fog_scale_height: f32,
-    pub height_fog_albedo: f32,
-    pub height_fog_g: f32,
     pub noise_octaves: u32,
+    pub fog_bounds_max: [f32; 3],
     pub cluster_count: u32,
     pub volume_count: u32,
     pub light_count: u32,
     pub shadow_steps: u32,
     /// 1 with any fog or light.
     pub present: u32,
-    pub _pad0: u32,
-    pub _pad1: u32,
+    pub height_fog: GpuHeightFog,
+    pub fog_shadow: GpuFogGrid,
+    pub fog_density: GpuFogGrid,
     pub permutation: [[u32; 4]; 64],
 }
 
@@ -104,21 +165,16 @@ impl From<&MediaFrame> for GpuMedia {
             noise_offset: f3(m.noise_offset),
             noise_frequency: m.noise_frequency as f32,
             fog_bounds_min: lo,
-            height_fog_density: m.height_fog_density as f32,
-            fog_bounds_max: hi,
-            height_fog_base: m.height_fog_base as f32,
-            camera_altitude: m.camera_altitude as f32,
-            height_fog_scale_height: m.height_fog_scale_height as f32,
-            height_fog_albedo: m.height_fog_albedo as f32,
-            height_fog_g: m.height_fog_g as f32,
             noise_octaves: m.noise_octaves,
+            fog_bounds_max: hi,
             cluster_count: m.clusters.len() as u32,
             volume_count: m.volumes.len() as u32,
             light_count: m.lights.len() as u32,
             shadow_steps: m.shadow_steps,
             present: m.is_present() as u32,
-            _pad0: 0,
-            _pad1: 0,
+            height_fog: GpuHeightFog::from(&m.height_fog),
+            fog_shadow: GpuFogGrid::from(m.fog_shadow.as_ref()),
+            fog_density: GpuFogGrid::from(m.fog_density.as_ref()),
             permutation,
         }
     }
@@ -222,9 +278,30 @@ impl GrowingBuffer {
     }
 }
 
+fn fog_volume(ctx: &Context, label: &str, format: wgpu::TextureFormat, [x, y, z]: [u32; 3]) -> wgpu::TextureView {
+    ctx.create_texture(&wgpu::TextureDescriptor {
+        label: Some(label),
+        size: wgpu::Extent3d { width: x, height: y, depth_or_array_layers: z },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D3,
+        format,
+        usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+        view_formats: &[],
+    })
+    .create_view(&Default::default())
+}
+
 /// Group 0's media bindings, made once and written each frame.
 pub struct MediaBuffers {
     pub uniform: wgpu::Buffer,
+    /// The fog's light-space shadow volume (near::FogShadow writes it):
+    /// 1 x 1 x 1 while the frame has no clusters or volumes.
+    pub fog_shadow: wgpu::TextureView,
+    fog_shadow_size: [u32; 3],
+    /// The fog's density volume (near::Near's fog_density pass writes it).
+    pub fog_density: wgpu::TextureView,
+    fog_density_size: [u32; 3],
     spheroids: GrowingBuffer,
     clusters: GrowingBuffer,
     volumes: GrowingBuffer,
@@ -236,6 +313,10 @@ impl MediaBuffers {
         let size = |n: usize| n as u64;
         Self {
             uniform: ctx.uniform_buffer("media", &<GpuMedia as Zeroable>::zeroed()),
+            fog_shadow: fog_volume(ctx, "fog_shadow", wgpu::TextureFormat::R32Float, [1; 3]),
+            fog_shadow_size: [1; 3],
+            fog_density: fog_volume(ctx, "fog_density", wgpu::TextureFormat::Rgba32Float, [1; 3]),
+            fog_density_size: [1; 3],
             spheroids: GrowingBuffer::new(ctx, "fog_spheroids", size(std::mem::size_of::<GpuFogSpheroid>())),
             clusters: GrowingBuffer::new(ctx, "fog_clusters", size(std::mem::size_of::<GpuFogCluster>())),
             volumes: GrowingBuffer::new(ctx, "fog_volumes", size(std::mem::size_of::<GpuFogVolume>())),
@@ -243,14 +324,29 @@ impl MediaBuffers {
         }
     }
 
-    /// Uploads the frame's media.
+    /// Uploads the frame's media (and makes the shadow volume its size).
     pub fn write(&mut self, ctx: &Context, media: &MediaFrame) {
+        let size = media.fog_shadow.map_or([1; 3], |g| g.size.to_array());
+        if size != self.fog_shadow_size {
+            self.fog_shadow = fog_volume(ctx, "fog_shadow", wgpu::TextureFormat::R32Float, size);
+            self.fog_shadow_size = size;
+        }
+        let size = media.fog_density.map_or([1; 3], |g| g.size.to_array());
+        if size != self.fog_density_size {
+            self.fog_density = fog_volume(ctx, "fog_density", wgpu::TextureFormat::Rgba32Float, size);
+            self.fog_density_size = size;
+        }
         ctx.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&GpuMedia::from(media)));
         let a = GpuMediaArrays::from(media);
         self.spheroids.write(ctx, bytemuck::cast_slice(&a.spheroids));
         self.clusters.write(ctx, bytemuck::cast_slice(&a.clusters));
         self.volumes.write(ctx, bytemuck::cast_slice(&a.volumes));
         self.lights.write(ctx, bytemuck::cast_slice(&a.lights));
+    }
+
+    /// Texels of the density volume.
+    pub fn fog_density_size(&self) -> [u32; 3] {
+        self.fog_density_size
     }
 
     pub fn spheroids(&self) -> &wgpu::Buffer {
@@ -278,11 +374,15 @@ mod tests {
 
     #[test]
     fn gpu_media_matches_wgsl() {
-        let rust = fields!(GpuMedia; noise_offset, noise_frequency, fog_bounds_min, height_fog_density,
-            fog_bounds_max, height_fog_base, camera_altitude, height_fog_scale_height, height_fog_albedo,
-            height_fog_g, noise_octaves, cluster_count, volume_count, light_count, shadow_steps, present,
-            _pad0, _pad1, permutation);
+        let rust = fields!(GpuMedia; noise_offset, noise_frequency, fog_bounds_min, noise_octaves, fog_bounds_max,
+            cluster_count, volume_count, light_count, shadow_steps, present, height_fog, fog_shadow, fog_density,
+            permutation);
         assert_layout("brute", "MediaParams", rust, size_of::<GpuMedia>());
+        let rust = fields!(GpuHeightFog; density, base, scale_height, albedo, phase_g, camera_altitude,
+            bottom_radius, _pad0);
+        assert_layout("brute", "HeightFog", rust, size_of::<GpuHeightFog>());
+        let rust = fields!(GpuFogGrid; origin, enabled, u, _pad0, v, _pad1, w, step, size, _pad2);
+        assert_layout("brute", "FogGrid", rust, size_of::<GpuFogGrid>());
     }
 
     #[test]

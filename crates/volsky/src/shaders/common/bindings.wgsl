@@ -16,3 +16,5 @@
 @group(0) @binding(9) var<storage, read> fog_clusters: array<FogCluster>;
 @group(0) @binding(10) var<storage, read> fog_volumes: array<FogVolume>;
 @group(0) @binding(11) var<storage, read> lights: array<LightParams>;
+@group(0) @binding(12) var fog_shadow: texture_3d<f32>;
+@group(0) @binding(13) var fog_density: texture_3d<f32>;

@@ -7,7 +7,8 @@
 // resolved at the shadow map's resolution whatever the step length. A
 // sample on a slice walks its own slice's tree; a fallback pixel, which lies
 // between two slices, walks the nearer one's. Shadowed steps only
-// attenuate; the march stops once the transmittance is ~0.
+// attenuate; the march stops once the transmittance is ~0. Where the
+// scene has fog, each step adds it (far_fog_source).
 // Twin: far::march::integrate_far.
 //
 // The caller passes the tree to walk and the trees' texture (tree_walk);
@@ -19,8 +20,72 @@
 #import common::tree_walk
 #import common::scattering
 #import common::multiple_scattering
+#import common::media
 
 // FAR_MIN_TRANSMITTANCE comes from far::march (prelude).
+
+// The fog at a step's midpoint p (air layer densities given), for scenes
+// with fog: its extinction (a), and in rgb the sun's light scattered by
+// the air and the fog, dimmed by the step's lit fraction and by the fog
+// between p and the sun (height fog's closed form plus the shadow volume,
+// as the near level), plus the sky's light on the fog (as
+// get_media_source's ambient term). The clusters and volumes come from the
+// density volume. Local lights are the near level's alone: a scene puts
+// its split beyond the lights that matter.
+fn far_fog_source(fog: FarFog, p: vec3<f32>, densities: vec3<f32>, nu: f32, visibility: f32) -> vec4<f32> {
+    let to_p = p - frame.planet_center;
+    let r = length(to_p);
+    let mu_s = dot(to_p, frame.sun_direction) / r;
+    let hf = fog.height_fog;
+    let h = get_fog_altitude(hf, frame.planet_center, p);
+    var local = fog_density_sample(fog.density, fog_density, p);
+    let sigma_h = height_fog_density(hf, h);
+    let sigma_t = local.sigma_t + sigma_h;
+    let sigma_s = local.sigma_s + hf.albedo * sigma_h;
+    let sample = FogSample(sigma_t, sigma_s, local.sigma_s_g + hf.albedo * sigma_h * hf.phase_g);
+    var j = vec3<f32>(0.0);
+    if sigma_s > 0.0 {
+        j = sigma_s * get_sky_irradiance(atmosphere, sky_irradiance_lut, r, mu_s) / (2.0 * PI);
+    }
+    if visibility > 0.0 {
+        let fog_depth = height_fog_optical_depth(hf, h, dot(frame.sun_direction, to_p / r), -1.0)
+            + fog_shadow_depth(fog.shadow, fog_shadow, p);
+        let scattering = atmosphere.rayleigh_scattering * densities.x * rayleigh_phase_function(nu)
+            + atmosphere.mie_scattering * densities.y * mie_phase_function(atmosphere.mie_g, nu)
+            + vec3<f32>(sigma_s * fog_phase(sample, nu));
+        j += atmosphere.solar_irradiance * get_transmittance_to_sun(atmosphere, optical_depth_lut, r, mu_s)
+            * scattering * (visibility * exp(-fog_depth));
+    }
+    return vec4<f32>(j, sigma_t);
+}
+
+// The fog's optical depth from camera-relative p along unit dir for length
+// d, as the far level sees it: height fog in closed form, the density
+// volume by `steps` midpoint steps over the ray's stretch inside its box.
+fn far_fog_optical_depth(fog: FarFog, p: vec3<f32>, dir: vec3<f32>, d: f32, steps: u32) -> f32 {
+    let hf = fog.height_fog;
+    let up = normalize(p - frame.planet_center);
+    var depth = height_fog_optical_depth(hf, get_fog_altitude(hf, frame.planet_center, p), dot(dir, up), d);
+    if fog.density.enabled == 0u {
+        return depth;
+    }
+    // The density volume's box, by its axis-aligned grid.
+    let lo = fog.density.origin;
+    let hi = lo + vec3<f32>(fog.density.size) / vec3<f32>(fog.density.u.x, fog.density.v.y, fog.density.w.z);
+    let inv = 1.0 / select(dir, vec3<f32>(1e-20), abs(dir) < vec3<f32>(1e-20));
+    let a = (lo - p) * inv;
+    let b = (hi - p) * inv;
+    let t0 = max(max(min(a.x, b.x), min(a.y, b.y)), max(min(a.z, b.z), 0.0));
+    let t1 = min(min(max(a.x, b.x), max(a.y, b.y)), min(max(a.z, b.z), d));
+    if t1 <= t0 {
+        return depth;
+    }
+    let dt = (t1 - t0) / f32(steps);
+    for (var i = 0u; i < steps; i += 1u) {
+        depth += fog_density_sample(fog.density, fog_density, p + dir * (t0 + (f32(i) + 0.5) * dt)).sigma_t * dt;
+    }
+    return depth;
+}
 
 fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
     return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));
@@ -33,6 +98,7 @@ fn integrate_far(
     tree: SliceTree,
     minmax_tree: texture_2d<f32>,
     steps: u32,
+    fog: FarFog,
     counters: ptr<function, TreeCounters>,
 ) -> Scattering {
     var result: Scattering;
@@ -55,13 +121,17 @@ fn integrate_far(
         let p = dir * (0.5 * (t0 + t1));
         let to_p = p - frame.planet_center;
         let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
-        let sigma_t = get_extinction(atmosphere, densities);
+        var sigma_t = get_extinction(atmosphere, densities);
         let c1 = shadow_map_coords(frame, dir * t1);
         let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
         c0 = c1;
         var j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
             frame.sun_direction, dir);
-        if visibility > 0.0 {
+        if fog.present != 0u {
+            let f = far_fog_source(fog, p, densities, nu, visibility);
+            sigma_t += vec3<f32>(f.a);
+            j += f.rgb;
+        } else if visibility > 0.0 {
             j += sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
                 phase_r, phase_m) * visibility;
         }

@@ -37,23 +37,23 @@ fn fog_phase(fog: FogSample, nu: f32) -> f32 {
 // altitude plus the change, (|p|^2 - 2 p . c) / (|p - c| + |c|): exact,
 // without the cancellation of |p - c| - R in f32 (half a metre at Earth's
 // radius), which height fog with a scale height of metres would see.
-fn get_fog_altitude(planet_center: vec3<f32>, p: vec3<f32>) -> f32 {
+fn get_fog_altitude(hf: HeightFog, planet_center: vec3<f32>, p: vec3<f32>) -> f32 {
     let d = dot(p, p) - 2.0 * dot(p, planet_center);
-    return media.camera_altitude + d / (length(p - planet_center) + length(planet_center));
+    return hf.camera_altitude + d / (length(p - planet_center) + length(planet_center));
 }
 
 // Height fog's extinction at altitude h: uniform up to the base, then
 // falling by e every scale height. m^-1
-fn height_fog_density(h: f32) -> f32 {
-    return media.height_fog_density * exp(-max(h - media.height_fog_base, 0.0) / media.height_fog_scale_height);
+fn height_fog_density(hf: HeightFog, h: f32) -> f32 {
+    return hf.density * exp(-max(h - hf.base, 0.0) / hf.scale_height);
 }
 
 // The antiderivative of height_fog_density over altitude (continuous at the
 // base, 0 at infinite altitude). m^-1 m
-fn height_fog_column(h: f32) -> f32 {
-    let hs = media.height_fog_scale_height;
-    let x = h - media.height_fog_base;
-    return media.height_fog_density * select(-hs * exp(-x / hs), x - hs, x < 0.0);
+fn height_fog_column(hf: HeightFog, h: f32) -> f32 {
+    let hs = hf.scale_height;
+    let x = h - hf.base;
+    return hf.density * select(-hs * exp(-x / hs), x - hs, x < 0.0);
 }
 
 // Height fog's optical depth from altitude h along a direction whose
@@ -62,20 +62,20 @@ fn height_fog_column(h: f32) -> f32 {
 // Towards infinity a level or descending ray takes the grazing ray's
 // depth: mu at least HEIGHT_FOG_GRAZING_MU_FACTOR sqrt(H / R), where the
 // flat depth H rho / mu equals the spherical planet's sqrt(pi R H / 2) rho
-// at the horizon (R: the sphere's radius, media.camera_altitude's).
-fn height_fog_optical_depth(h: f32, mu: f32, d: f32, bottom_radius: f32) -> f32 {
-    if media.height_fog_density <= 0.0 {
+// at the horizon (R: the sphere's radius).
+fn height_fog_optical_depth(hf: HeightFog, h: f32, mu: f32, d: f32) -> f32 {
+    if hf.density <= 0.0 {
         return 0.0;
     }
-    let hs = media.height_fog_scale_height;
+    let hs = hf.scale_height;
     if d < 0.0 {
-        let mu_min = HEIGHT_FOG_GRAZING_MU_FACTOR * sqrt(hs / bottom_radius);
-        return -height_fog_column(h) / max(mu, mu_min);
+        let mu_min = HEIGHT_FOG_GRAZING_MU_FACTOR * sqrt(hs / hf.bottom_radius);
+        return -height_fog_column(hf, h) / max(mu, mu_min);
     }
     if abs(mu * d) < 1e-3 * hs {
-        return height_fog_density(h + 0.5 * mu * d) * d;
+        return height_fog_density(hf, h + 0.5 * mu * d) * d;
     }
-    return (height_fog_column(h + mu * d) - height_fog_column(h)) / mu;
+    return (height_fog_column(hf, h + mu * d) - height_fog_column(hf, h)) / mu;
 }
 
 // A spheroid's extinction at p with the noise field's value f there (eq.
@@ -168,10 +168,11 @@ fn get_local_fog(p: vec3<f32>) -> FogSample {
 // All the fog at p: height fog at its altitude h plus get_local_fog.
 fn get_fog(p: vec3<f32>, h: f32) -> FogSample {
     var fog = get_local_fog(p);
-    let sigma_t = height_fog_density(h);
+    let hf = media.height_fog;
+    let sigma_t = height_fog_density(hf, h);
     fog.sigma_t += sigma_t;
-    fog.sigma_s += media.height_fog_albedo * sigma_t;
-    fog.sigma_s_g += media.height_fog_albedo * sigma_t * media.height_fog_g;
+    fog.sigma_s += hf.albedo * sigma_t;
+    fog.sigma_s_g += hf.albedo * sigma_t * hf.phase_g;
     return fog;
 }
 
@@ -192,10 +193,10 @@ fn fog_bounds_segment(p: vec3<f32>, dir: vec3<f32>, t_max: f32) -> vec2<f32> {
 // infinity, towards the sun): height fog in closed form
 // (height_fog_optical_depth), clusters and volumes by `steps` midpoint
 // steps over the ray's stretch inside their box.
-fn fog_optical_depth(planet_center: vec3<f32>, bottom_radius: f32, p: vec3<f32>, dir: vec3<f32>, d: f32,
-    steps: u32) -> f32 {
+fn fog_optical_depth(planet_center: vec3<f32>, p: vec3<f32>, dir: vec3<f32>, d: f32, steps: u32) -> f32 {
     let up = normalize(p - planet_center);
-    var depth = height_fog_optical_depth(get_fog_altitude(planet_center, p), dot(dir, up), d, bottom_radius);
+    let hf = media.height_fog;
+    var depth = height_fog_optical_depth(hf, get_fog_altitude(hf, planet_center, p), dot(dir, up), d);
     if media.cluster_count + media.volume_count == 0u {
         return depth;
     }
@@ -208,4 +209,54 @@ fn fog_optical_depth(planet_center: vec3<f32>, bottom_radius: f32, p: vec3<f32>,
         depth += get_local_fog(p + dir * (seg.x + (f32(i) + 0.5) * dt)).sigma_t * dt;
     }
     return depth;
+}
+
+// Texel coordinates of camera-relative p in a fog volume's grid.
+fn fog_grid_coordinates(grid: FogGrid, p: vec3<f32>) -> vec3<f32> {
+    let r = p - grid.origin;
+    return vec3<f32>(dot(r, grid.u), dot(r, grid.v), dot(r, grid.w));
+}
+
+// A volume's texels at texel coordinates q (centres at half-integers),
+// trilinear by hand, q clamped to the texel centres.
+fn fog_grid_sample(grid: FogGrid, volume: texture_3d<f32>, q: vec3<f32>) -> vec4<f32> {
+    let c = clamp(q - 0.5, vec3<f32>(0.0), vec3<f32>(grid.size) - 1.0);
+    let i0 = vec3<u32>(floor(c));
+    let i1 = min(i0 + 1u, grid.size - 1u);
+    let f = c - floor(c);
+    var sum = vec4<f32>(0.0);
+    for (var k = 0u; k < 8u; k += 1u) {
+        let pick = vec3<bool>((k & 1u) != 0u, (k & 2u) != 0u, (k & 4u) != 0u);
+        let w = select(1.0 - f, f, pick);
+        sum += w.x * w.y * w.z * textureLoad(volume, select(i0, i1, pick), 0);
+    }
+    return sum;
+}
+
+// The clusters' and volumes' optical depth from p towards the sun, from the
+// light-space shadow volume (near::FogShadow): 0 where the sun's ray
+// through p misses the volume's box or p lies beyond its sunward face, the
+// whole column's where p lies beyond its far face.
+fn fog_shadow_depth(grid: FogGrid, volume: texture_3d<f32>, p: vec3<f32>) -> f32 {
+    if grid.enabled == 0u {
+        return 0.0;
+    }
+    let q = fog_grid_coordinates(grid, p);
+    let n = vec3<f32>(grid.size);
+    if q.x < 0.0 || q.y < 0.0 || q.x > n.x || q.y > n.y || q.z > n.z {
+        return 0.0;
+    }
+    return fog_grid_sample(grid, volume, q).x;
+}
+
+// The clusters' and volumes' fog at p from the density volume
+// (near::FogShadow's fog_density pass): 0 outside its box.
+fn fog_density_sample(grid: FogGrid, volume: texture_3d<f32>, p: vec3<f32>) -> FogSample {
+    let q = fog_grid_coordinates(grid, p);
+    let n = vec3<f32>(grid.size);
+    if grid.enabled == 0u || any(q < vec3<f32>(0.0)) || any(q > n) {
+        return FogSample(0.0, 0.0, 0.0);
+    }
+    let v = fog_grid_sample(grid, volume, q);
+    return FogSample(v.x, v.y, v.z);
 }

@@ -71,7 +71,7 @@ fn local_light_in_scattering(
     let sigma_air = select(vec3<f32>(0.0), get_extinction(atm, densities), air);
     let sigma_r = select(vec3<f32>(0.0), atm.rayleigh_scattering * densities.x, air);
     let sigma_m = select(vec3<f32>(0.0), atm.mie_scattering * densities.y, air);
-    let fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, a.to_light, a.distance, steps);
+    let fog_depth = fog_optical_depth(planet_center, p, a.to_light, a.distance, steps);
     let transmittance = exp(-(sigma_air * a.distance + fog_depth));
     let nu = dot(dir, a.to_light);
     let scattering = sigma_r * rayleigh_phase_function(nu) + sigma_m * mie_phase_function(atm.mie_g, nu)
@@ -86,7 +86,8 @@ fn local_light_in_scattering(
 // the point). The sun's source is E_sun T_sun V T_fog (sigma_s_R P_R +
 // sigma_s_M P_M + sigma_s_fog P_HG), V = light_visibility(p) and T_fog
 // the fog between the point and the sun (self-shadowing, fog_optical_depth
-// to infinity); the ambient terms are the air's multiple scattering
+// to infinity, or with MEDIA_SHADOW_VOLUME the height fog's closed form
+// plus fog_shadow_depth); the ambient terms are the air's multiple scattering
 // (unshadowed, as without fog) and the sky's light on the fog,
 // sigma_s_fog E_sky / (2 pi) (a uniform sky over the upper hemisphere,
 // scattered isotropically, not dimmed by the fog). Without MEDIA_AIR the
@@ -116,15 +117,20 @@ fn get_media_source(
     let r = length(to_p);
     let mu_s = dot(to_p, sun_direction) / r;
     let densities = select(vec3<f32>(0.0), get_layer_densities(atm, r - atm.bottom_radius), air);
-    let fog = get_fog(p, get_fog_altitude(planet_center, p));
+    let fog = get_fog(p, get_fog_altitude(media.height_fog, planet_center, p));
     let sigma_t = get_extinction(atm, densities) + vec3<f32>(fog.sigma_t);
     let sun_scattering = atm.rayleigh_scattering * densities.x * phase.x + atm.mie_scattering * densities.y * phase.y
         + vec3<f32>(fog.sigma_s * fog_phase(fog, phase.z));
     var j = vec3<f32>(0.0);
     if any(sun_scattering > vec3<f32>(0.0)) {
         var fog_depth = 0.0;
-        if media.height_fog_density > 0.0 || media.cluster_count + media.volume_count > 0u {
-            fog_depth = fog_optical_depth(planet_center, atm.bottom_radius, p, sun_direction, -1.0, media.shadow_steps);
+        if (flags & MEDIA_SHADOW_VOLUME) != 0u {
+            let up = normalize(p - planet_center);
+            let hf = media.height_fog;
+            fog_depth = height_fog_optical_depth(hf, get_fog_altitude(hf, planet_center, p), dot(sun_direction, up), -1.0)
+                + fog_shadow_depth(media.fog_shadow, fog_shadow, p);
+        } else if media.height_fog.density > 0.0 || media.cluster_count + media.volume_count > 0u {
+            fog_depth = fog_optical_depth(planet_center, p, sun_direction, -1.0, media.shadow_steps);
         }
         let t_sun = select(vec3<f32>(1.0), get_transmittance_to_sun(atm, lut, r, mu_s), air);
         j = atm.solar_irradiance * t_sun * sun_scattering * (light_visibility(p) * exp(-fog_depth));

@@ -80,6 +80,19 @@ struct FarParams {
     sky_view_horizon_zenith: f32,     //   the camera's vertical, the horizon's zenith angle (rad),
     sky_view_towards_sun: vec3<f32>,  //   the horizontal towards the sun
     _pad0: f32,
+    fog: FarFog,                      // the scene's fog, for the far level's march
+}
+
+// Twin: far::uniforms::GpuFarFog. The fog as the far level reads it: height
+// fog in closed form, the clusters and volumes from volume textures.
+struct FarFog {
+    height_fog: HeightFog,
+    shadow: FogGrid,                  // the clusters' and volumes' depth towards the sun (fog_shadow)
+    density: FogGrid,                 // their extinction and scattering (fog_density)
+    present: u32,                     // 1: the scene has fog
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
 }
 
 // The exposure a frame is shown at, written by the exposure pass.
@@ -91,28 +104,53 @@ struct ExposureResult {
     _pad0: f32,
 }
 
+// Twin: resources::media::GpuHeightFog. Exponential height fog: uniform
+// up to the base, falling by e every scale height above it.
+struct HeightFog {
+    density: f32,                     // m^-1 at the base and below; 0 = none
+    base: f32,                        // altitude, m
+    scale_height: f32,                // m
+    albedo: f32,
+    phase_g: f32,
+    camera_altitude: f32,             // m above the planet's sphere
+    bottom_radius: f32,               // m, the sphere's
+    _pad0: f32,
+}
+
+// Twin: resources::media::GpuFogGrid. The frame of a volume texture of
+// the fog: the texel coordinates of camera-relative p are
+// (dot(p - origin, u), dot(p - origin, v), dot(p - origin, w)), texel
+// centres at half-integers.
+struct FogGrid {
+    origin: vec3<f32>,                // camera-relative, m
+    enabled: u32,                     // 1 when the volume holds anything
+    u: vec3<f32>,                     // texels per m along the volume's axes
+    _pad0: f32,
+    v: vec3<f32>,
+    _pad1: f32,
+    w: vec3<f32>,
+    step: f32,                        // m per texel along w
+    size: vec3<u32>,                  // texels
+    _pad2: u32,
+}
+
 // Twin: resources::media::GpuMedia. The frame's fog and lights (params::media):
-// height fog, the noise field, and the counts of the arrays in
-// common::bindings. Positions are camera-relative.
+// height fog, the noise field, the fog's light-space shadow volume and the
+// counts of the arrays in common::bindings. Positions are camera-relative.
 struct MediaParams {
     noise_offset: vec3<f32>,          // m: the noise field is sampled at (p + noise_offset) noise_frequency
     noise_frequency: f32,             // m^-1
     fog_bounds_min: vec3<f32>,        // box around every fog cluster and volume, camera-relative m
-    height_fog_density: f32,          // m^-1 at height_fog_base and below
-    fog_bounds_max: vec3<f32>,
-    height_fog_base: f32,             // altitude, m
-    camera_altitude: f32,             // m above the planet's sphere
-    height_fog_scale_height: f32,     // m
-    height_fog_albedo: f32,
-    height_fog_g: f32,
     noise_octaves: u32,
+    fog_bounds_max: vec3<f32>,
     cluster_count: u32,
     volume_count: u32,
     light_count: u32,
     shadow_steps: u32,                // midpoint steps of the fog marches towards the sun and the lights
     present: u32,                     // 1 with any fog or light
-    _pad0: u32,
-    _pad1: u32,
+    height_fog: HeightFog,
+    fog_shadow: FogGrid,              // the clusters' and volumes' depth towards the sun (fog_shadow pass)
+    fog_density: FogGrid,             // their extinction and scattering (fog_density pass)
     permutation: array<vec4<u32>, 64>, // improved Perlin noise's permutation of 0..255, four per element
 }
 
