@@ -54,6 +54,13 @@ pub struct RenderArgs {
     /// Vertical field of view, degrees.
     #[arg(long, allow_negative_numbers = true)]
     fov_deg: Option<f64>,
+    /// Algorithm 1's sample distribution (the paper's Table 3): config1
+    /// (43 froxel slices / 43 far steps), config2 (30 / 60), config3 (26 / 70).
+    #[arg(long)]
+    preset: Option<String>,
+    /// Where the near level ends and the far level starts, metres (quality.split_m).
+    #[arg(long)]
+    split_m: Option<f64>,
     /// Time in seconds (fog.time_s): the fog's noise drifts with the wind.
     #[arg(long, allow_negative_numbers = true)]
     time_s: Option<f64>,
@@ -164,6 +171,12 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     if let Some(t) = args.time_s {
         scene.fog.time_s = t;
     }
+    if let Some(p) = &args.preset {
+        scene.quality.apply_preset(p)?;
+    }
+    if let Some(d) = args.split_m {
+        scene.quality.split_m = d;
+    }
     if let Some(s) = args.steps {
         if method != Method::Brute {
             return Err(param("--steps", s, "only with --method brute (the far level's steps are --far-steps)"));
@@ -241,6 +254,7 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
                 "camera_position_m": frame.setup.camera_position.to_array(),
                 "samples": s.samples,
                 "work": s.work,
+                "near": s.near,
                 "exposure": frame.exposure,
             }),
         )?;

@@ -144,10 +144,9 @@ fn bad_media_exit_2_naming_the_field() {
     let light = "{ position_m = [0.0, 0.0, 10.0], intensity_cd = 100.0 },\n";
     std::fs::write(&many, format!("lights = [\n{}]\n", light.repeat(1025))).unwrap();
     assert_bad_input(&["render", "--method", "brute", "--scene", many.to_str().unwrap()], "at most 1024 lights");
-    // The far level alone cannot render fog or lights: refused, not
-    // rendered without them.
-    assert_bad_input(&["render", "--scene", "airport-dusk"], "--method");
     assert_bad_input(&["probe", "media", "--from", "0,0,100", "--to", "0,1", "--no-atmosphere"], "--to");
+    assert_bad_input(&["render", "--preset", "config9"], "--preset");
+    assert_bad_input(&["render", "--split-m", "5"], "quality.split_m");
     assert_bad_input(&["probe", "media", "--from", "0,0,-500", "--to", "0,10,100"], "--from");
 }
 

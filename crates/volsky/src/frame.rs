@@ -89,6 +89,23 @@ pub struct FrameStats {
     /// What the volumetric pass did, in counts that carry over from one
     /// adapter to another.
     pub work: WorkCounts,
+    /// The near level's grid and light lists (frames that have one).
+    pub near: Option<NearStats>,
+}
+
+/// The near level of a frame, for `--stats-json`.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct NearStats {
+    /// Froxels along x, y and depth.
+    pub froxels: [u32; 3],
+    /// Light clusters along x, y and depth.
+    pub light_clusters: [u32; 3],
+    /// units: m
+    pub split_m: f64,
+    pub lights: u32,
+    /// Lights in a light cluster's list, mean and most.
+    pub lights_per_cluster_mean: f64,
+    pub lights_per_cluster_max: u32,
 }
 
 /// The volumetric pass's work in one frame: what a GPU pays for whatever
@@ -143,6 +160,8 @@ pub struct Renderer {
     /// Whether the last frame used method volsky (so the far resources and
     /// the uniforms are its), for checks that replay it; None before one.
     last_volsky: Option<bool>,
+    /// The last frame's near level, if it had one.
+    last_near: Option<NearSetup>,
 }
 
 /// The frame's uniform buffers (group 0's first two bindings), made once.
@@ -185,6 +204,7 @@ impl Renderer {
             uniforms: Uniforms::new(ctx),
             media: MediaBuffers::new(ctx),
             last_volsky: None,
+            last_near: None,
         }
     }
 
@@ -195,6 +215,15 @@ impl Renderer {
     /// The terrain of the last frame (for the CPU reference).
     pub fn heightfield(&self) -> Option<&Heightfield> {
         self.terrain.as_ref().map(|(_, _, t)| &t.heightfield)
+    }
+
+    /// The last frame's near level and its light lists (per light cluster,
+    /// the indices of the lights that reach it), if it had a near level.
+    pub fn read_near_light_lists(&self) -> Result<Option<(NearSetup, Vec<Vec<u32>>)>> {
+        match self.last_near {
+            Some(n) => Ok(Some((n, self.near.read_light_lists(&self.ctx)?))),
+            None => Ok(None),
+        }
     }
 
     /// The sky-view table of the last volsky frame that used it.
@@ -303,7 +332,19 @@ impl Renderer {
         }
         let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &near_setup);
         let passes = self.timer.read(&self.ctx)?;
-        let frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
+        let mut frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
+        if near_setup.enabled {
+            let (mean, max) = self.near.read_lights_per_cluster(&self.ctx)?;
+            frame.stats.near = Some(NearStats {
+                froxels: near_setup.froxels.to_array(),
+                light_clusters: near_setup.clusters.to_array(),
+                split_m: near_setup.split,
+                lights: scene.lights.len() as u32,
+                lights_per_cluster_mean: mean,
+                lights_per_cluster_max: max,
+            });
+        }
+        self.last_near = near_setup.enabled.then_some(near_setup);
         self.last_volsky = Some(far_setup.is_some());
         Ok(frame)
     }
@@ -480,8 +521,18 @@ impl Renderer {
             (passes.iter().map(|(_, ms)| ms).sum(), "gpu_timestamps")
         };
         let method = method.name().to_string();
-        let stats =
-            FrameStats { adapter: ctx.adapter_name(), width, height, method, passes, total_ms, timing, samples, work };
+        let stats = FrameStats {
+            adapter: ctx.adapter_name(),
+            width,
+            height,
+            method,
+            passes,
+            total_ms,
+            timing,
+            samples,
+            work,
+            near: None,
+        };
         Ok(Frame { width, height, hdr, ldr, exposure, setup, shadow_map, stats })
     }
 }

@@ -28,6 +28,6 @@ pub mod sweep;
 pub mod world;
 
 pub use error::{Error, ParamError, Result};
-pub use frame::{Frame, FrameStats, Method, RenderOptions, Renderer, WorkCounts};
+pub use frame::{Frame, FrameStats, Method, NearStats, RenderOptions, Renderer, WorkCounts};
 pub use gpu::Context;
 pub use params::Scene;

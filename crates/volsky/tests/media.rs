@@ -17,20 +17,10 @@ use volsky::reference::noise::fog_noise;
 use volsky::reference::render::{render as reference_render, Visibility};
 use volsky::reference::shadow::ShadowMapData;
 use volsky::world::media::Media;
-use volsky::{Context, Method, RenderOptions, Renderer};
+use volsky::{Method, RenderOptions, Renderer};
 
-fn gpu() -> Option<Context> {
-    match Context::new() {
-        Ok(ctx) => Some(ctx),
-        Err(e) => {
-            if std::env::var_os("CI").is_some() || std::env::var_os("VOLSKY_REQUIRE_GPU").is_some() {
-                panic!("no GPU adapter, and CI/VOLSKY_REQUIRE_GPU forbids skipping: {e}");
-            }
-            eprintln!("SKIPPED: no GPU adapter ({e})");
-            None
-        }
-    }
-}
+mod common;
+use common::gpu;
 
 const BOTTOM_RADIUS: f64 = 6_360_000.0;
 

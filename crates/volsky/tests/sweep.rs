@@ -7,24 +7,14 @@
 //! skips, when no adapter is found under CI or VOLSKY_REQUIRE_GPU.
 
 use volsky::sweep::{self, Goals, SweepConfig};
-use volsky::{Context, Renderer, Scene};
+use volsky::{Renderer, Scene};
 
 /// Views in the CI sweep (the issue asks for at least 24) and their seed.
 const VIEWS: u32 = 24;
 const SEED: u64 = 1;
 
-fn gpu() -> Option<Context> {
-    match Context::new() {
-        Ok(ctx) => Some(ctx),
-        Err(e) => {
-            if std::env::var_os("CI").is_some() || std::env::var_os("VOLSKY_REQUIRE_GPU").is_some() {
-                panic!("no GPU adapter, and CI/VOLSKY_REQUIRE_GPU forbids skipping: {e}");
-            }
-            eprintln!("SKIPPED: no GPU adapter ({e})");
-            None
-        }
-    }
-}
+mod common;
+use common::gpu;
 
 /// Lavapipe (llvmpipe, LLVM 15.0.6) measured, seed 1, with multiple
 /// scattering: median 0.0021, worst view 0.0044 (view 18, 7.5 km up into a

@@ -1,0 +1,362 @@
+//! The two-level pipeline (near level + far level, Algorithm 1) against
+//! converged brute force with the same fog and lights, the split's seam,
+//! and the light lists against their CPU twin. Bounds were set on lavapipe
+//! (llvmpipe, LLVM 15.0.6); each says what it measured. Fails, never
+//! skips, when no adapter is found under CI or VOLSKY_REQUIRE_GPU.
+
+use glam::{DVec3, UVec3};
+use volsky::composite::metrics::{flip_map, flip_stats, COMPARISON_EXPOSURE};
+use volsky::near::froxel::{get_cluster_bounds, sphere_box_gap};
+use volsky::params::media::{Fog, FogCluster, FogVolume, Light, LightKind, VolumeShape};
+use volsky::reference::media::LocalLight;
+use volsky::rng::SplitMix64;
+use volsky::{Frame, Method, RenderOptions, Renderer, Scene};
+
+mod common;
+use common::gpu;
+
+fn rgb(v: &[u8]) -> Vec<u8> {
+    v.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
+}
+
+fn flip(a: &Frame, b: &Frame) -> (f64, f64) {
+    let (mean, p99) = flip_stats(&flip_map(a.width, a.height, &rgb(&a.ldr), &rgb(&b.ldr)));
+    (mean, p99)
+}
+
+/// The default terrain at 160 x 90, a fixed exposure and a small shadow map.
+fn base(camera_agl: f64, pitch_deg: f64) -> Scene {
+    let mut s = Scene::default_scene();
+    s.output.set_fixed_exposure(COMPARISON_EXPOSURE);
+    s.output.width = 160;
+    s.output.height = 90;
+    s.quality.shadow_map_size = 1024;
+    s.terrain.resolution = 256;
+    s.camera.position_m = [0.0, -17_000.0, 0.0];
+    s.camera.agl_m = Some(camera_agl);
+    s.camera.pitch_deg = pitch_deg;
+    s
+}
+
+/// Ground fog that the camera sits in, a warm point light and a spot:
+/// looking along the horizon, so the far level carries the height fog past
+/// the split (1.5 km) for tens of kilometres.
+fn ground_fog() -> Scene {
+    let mut s = base(30.0, 2.0);
+    s.sun.elevation_deg = 10.0;
+    s.sun.azimuth_deg = 30.0;
+    s.fog = Fog { density_per_m: 0.003, base_height_m: 300.0, scale_height_m: 50.0, ..Default::default() };
+    s.lights = vec![
+        Light {
+            position_m: [60.0, -16_700.0, 150.0],
+            intensity_cd: Some(2.0e5),
+            color: Some([1.0, 0.7, 0.4]),
+            range_m: 600.0,
+            ..Default::default()
+        },
+        Light {
+            kind: LightKind::Spot,
+            position_m: [-80.0, -16_800.0, 180.0],
+            direction: [0.2, 0.4, -1.0],
+            intensity_cd: Some(1.0e6),
+            range_m: 500.0,
+            inner_cone_deg: 10.0,
+            outer_cone_deg: 20.0,
+            ..Default::default()
+        },
+    ];
+    s
+}
+
+/// Looking down into noisy clusters, an ellipsoid and lights, so that
+/// every ray meets the ground within a few kilometres and 256 brute-force
+/// steps converge.
+fn clusters_below() -> Scene {
+    let mut s = base(250.0, -35.0);
+    s.sun.elevation_deg = 9.0;
+    s.sun.azimuth_deg = 40.0;
+    s.fog = Fog {
+        density_per_m: 0.0008,
+        base_height_m: 250.0,
+        scale_height_m: 100.0,
+        noise_octaves: 2,
+        noise_scale_m: 250.0,
+        clusters: vec![FogCluster {
+            center_m: [100.0, -16_700.0, 200.0],
+            offset_std_m: [150.0, 150.0, 30.0],
+            spheroids: 8,
+            radius_m: 120.0,
+            density_per_m: 0.006,
+            noise: 0.6,
+            ..Default::default()
+        }],
+        volumes: vec![FogVolume {
+            shape: VolumeShape::Ellipsoid,
+            center_m: [-200.0, -16_600.0, 220.0],
+            half_extent_m: [200.0, 200.0, 80.0],
+            density_per_m: 0.004,
+            edge_falloff_m: 50.0,
+            ..Default::default()
+        }],
+        ..Default::default()
+    };
+    s.lights = vec![Light {
+        position_m: [0.0, -16_750.0, 260.0],
+        intensity_cd: Some(3.0e5),
+        color: Some([1.0, 0.7, 0.4]),
+        range_m: 700.0,
+        ..Default::default()
+    }];
+    s
+}
+
+fn render(r: &mut Renderer, scene: &Scene, method: Method) -> Frame {
+    r.render(scene, method, &RenderOptions::default()).unwrap()
+}
+
+#[test]
+fn two_levels_match_converged_brute_force_on_fog_and_lights() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    // (name, scene, reference steps, bound on volsky's mean FLIP). Measured
+    // on lavapipe: ground fog 0.035 (brute force at 128 steps 0.33: its
+    // equal steps over tens of kilometres skip the fog near the camera);
+    // clusters below 0.049 (brute force at 64 steps 0.029). The near
+    // level's froxels are 6 x 6 pixels here and its depth slices tens of
+    // metres at the split, so edges of the fog and the spot's cone are
+    // softer than the reference's: bounds of 1.5 times what was measured.
+    for (name, scene, steps, bound) in
+        [("ground fog", ground_fog(), 1024, 0.053), ("clusters below", clusters_below(), 256, 0.074)]
+    {
+        let mut reference = scene.clone();
+        reference.quality.steps = steps;
+        let truth = render(&mut r, &reference, Method::Brute);
+        let volsky = render(&mut r, &scene, Method::Volsky);
+        let near = volsky.stats.near.expect("a scene with fog has a near level");
+        assert_eq!(near.froxels, [13, 8, 64], "{name}: froxels at 160x90");
+        let (mean, p99) = flip(&truth, &volsky);
+        let mut coarse = scene.clone();
+        coarse.quality.steps = 64;
+        let (brute_mean, _) = flip(&truth, &render(&mut r, &coarse, Method::Brute));
+        eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
+        assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against {steps}-step brute force (bound {bound})");
+        assert!(volsky.hdr.iter().all(|v| v.is_finite()), "{name}: NaN or Inf");
+        // The fog is there: the same view without it differs.
+        let mut clear = scene.clone();
+        clear.fog = Fog::default();
+        clear.lights.clear();
+        let (without, _) = flip(&render(&mut r, &clear, Method::Volsky), &volsky);
+        assert!(without > 0.05, "{name}: fog changes the image by mean FLIP {without} only");
+    }
+}
+
+/// Mean luminance of each row of an image (sRGB values, enough for a step).
+fn row_profile(f: &Frame) -> Vec<f64> {
+    (0..f.height as usize)
+        .map(|y| {
+            let row = &f.ldr[y * f.width as usize * 4..(y + 1) * f.width as usize * 4];
+            row.chunks_exact(4).map(|p| 0.2126 * p[0] as f64 + 0.7152 * p[1] as f64 + 0.0722 * p[2] as f64).sum::<f64>()
+                / f.width as f64
+        })
+        .collect()
+}
+
+#[test]
+fn moving_the_split_leaves_no_seam() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    // Looking down the ground fog: the ground's distance grows up the image
+    // through both splits, so a seam would be a step across rows.
+    let mut scene = ground_fog();
+    scene.camera.pitch_deg = -12.0;
+    scene.lights.clear();
+    let mut frames = Vec::new();
+    for split in [300.0, 1500.0] {
+        let mut s = scene.clone();
+        s.quality.split_m = split;
+        frames.push(render(&mut r, &s, Method::Volsky));
+    }
+    let (mean, p99) = flip(&frames[0], &frames[1]);
+    eprintln!("split 300 m against 1500 m: mean FLIP {mean:.4}, p99 {p99:.3}");
+    // Measured 0.0995 on lavapipe, and this is not a seam: it is the far
+    // level's error with the camera inside dense fog, which the split at
+    // 1.5 km hides behind a near level of transmittance exp(-4.5). Against
+    // 1024-step brute force at 320x180 this view scores 0.019 with the
+    // split at 1.5 km and 0.089 at 300 m (0.112 with the far level from
+    // 10 m): the far level's fog in-scattering over the rays that leave the
+    // fog is short (a brighter, pinker sky and horizon). The issue stays
+    // open on it; the bound is the measurement plus 20 % so that the test
+    // catches it getting worse. The seam itself is the profile check below.
+    assert!(mean <= 0.12, "split 300 m against 1500 m: mean FLIP {mean}");
+    // The ground's rows, below the horizon (row 27 of 90 at this pitch);
+    // the splits fall near rows 66 (300 m) and 35 (1.5 km).
+    for (split, f) in [(300, &frames[0]), (1500, &frames[1])] {
+        let p = row_profile(f);
+        assert!(seams(&p[30..]).is_empty(), "split {split} m: steps at rows {:?} (from 30)", seams(&p[30..]));
+    }
+    // The check finds a step of 6 grey levels added to a smooth profile.
+    let smooth: Vec<f64> = (0..60).map(|i| 100.0 + 0.5 * i as f64).collect();
+    let stepped: Vec<f64> = smooth.iter().enumerate().map(|(i, v)| v + if i >= 30 { 6.0 } else { 0.0 }).collect();
+    assert!(seams(&smooth).is_empty() && seams(&stepped) == vec![29], "{:?}", seams(&stepped));
+}
+
+/// Rows of a luminance profile whose step to the next row is more than
+/// twice the larger of the steps beside it (plus one grey level for
+/// rounding): a seam, where the profile's own gradient changes slowly.
+fn seams(profile: &[f64]) -> Vec<usize> {
+    let jumps: Vec<f64> = profile.windows(2).map(|w| (w[1] - w[0]).abs()).collect();
+    (1..jumps.len() - 1).filter(|&i| jumps[i] > 2.0 * jumps[i - 1].max(jumps[i + 1]) + 1.0).collect()
+}
+
+#[test]
+fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut scene = base(100.0, -5.0);
+    scene.output.width = 320;
+    scene.output.height = 180;
+    scene.fog.density_per_m = 2.0e-4;
+    let mut rng = SplitMix64(11);
+    scene.lights = (0..256)
+        .map(|_| Light {
+            position_m: [
+                rng.uniform(-1500.0, 1500.0),
+                -17_000.0 + rng.uniform(-300.0, 2000.0),
+                rng.uniform(0.0, 400.0),
+            ],
+            radiant_intensity: Some([1.0; 3]),
+            range_m: rng.uniform(20.0, 400.0),
+            ..Default::default()
+        })
+        .collect();
+    let frame = render(&mut r, &scene, Method::Volsky);
+    let (near, lists) = r.read_near_light_lists().unwrap().expect("a near level");
+    assert_eq!(lists.len() as u32, near.cluster_count());
+    let lights: Vec<LocalLight> = scene
+        .lights
+        .iter()
+        .map(|l| {
+            let l = LocalLight::from_params(l);
+            LocalLight { position: l.position - frame.setup.camera_position, ..l }
+        })
+        .collect();
+    let (mut listed, mut borderline) = (0usize, 0usize);
+    for (index, list) in lists.iter().enumerate() {
+        let n = near.clusters;
+        let i = index as u32;
+        let c = UVec3::new(i % n.x, (i / n.x) % n.y, i / (n.x * n.y));
+        let b = get_cluster_bounds(&near, &frame.setup, c);
+        for (k, l) in lights.iter().enumerate() {
+            let gap = sphere_box_gap(l.position, l.range, &b);
+            let on_gpu = list.contains(&(k as u32));
+            // f32 on the GPU against f64 here: a light within a centimetre
+            // (and 1e-5 of its range) of the box's surface may go either way.
+            if gap.abs() < 0.01 + 1e-5 * l.range {
+                borderline += 1;
+                continue;
+            }
+            assert_eq!(on_gpu, gap < 0.0, "cluster {c}, light {k}: gap {gap} m, listed {on_gpu}");
+            listed += on_gpu as usize;
+        }
+    }
+    eprintln!("{listed} (cluster, light) pairs listed, {borderline} on a box's surface");
+    assert!(listed > 256, "the lights reach few clusters: {listed}");
+    let stats = frame.stats.near.unwrap();
+    assert_eq!(stats.lights, 256);
+    assert!(stats.lights_per_cluster_max as usize <= 256 && stats.lights_per_cluster_mean > 0.0);
+}
+
+/// Seeded random views with random fog and lights: height fog, often a
+/// cluster or a box, and a few lights, looking down at the ground within
+/// a few kilometres (so that 384 brute-force steps converge).
+fn random_fog_views(n: u32, seed: u64) -> Vec<Scene> {
+    let mut rng = SplitMix64(seed);
+    (0..n)
+        .map(|_| {
+            let mut s = base(rng.uniform(30.0, 400.0), rng.uniform(-45.0, -30.0));
+            s.camera.position_m = [rng.uniform(-8000.0, 8000.0), rng.uniform(-16_000.0, -6000.0), 0.0];
+            s.camera.yaw_deg = rng.uniform(0.0, 360.0);
+            s.sun.elevation_deg = rng.uniform(4.0, 50.0);
+            s.sun.azimuth_deg = rng.uniform(0.0, 360.0);
+            s.fog.density_per_m = rng.uniform(2.0e-4, 2.0e-3);
+            s.fog.scale_height_m = rng.uniform(40.0, 300.0);
+            s.fog.noise_octaves = 2;
+            s
+        })
+        .collect()
+}
+
+#[test]
+fn two_levels_stay_close_to_brute_force_over_random_fog_views() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut rng = SplitMix64(5);
+    let mut worst: f64 = 0.0;
+    let mut means = Vec::new();
+    for (i, mut scene) in random_fog_views(8, 3).into_iter().enumerate() {
+        // The fog's base and media near where the camera looks, from its
+        // ground position.
+        let hf = volsky::world::Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
+        let [x, y, _] = scene.camera.position_m;
+        let ground = volsky::world::ground_z(&hf, scene.atmosphere.bottom_radius_m, x, y);
+        scene.fog.base_height_m = ground + rng.uniform(0.0, 150.0);
+        let yaw = scene.camera.yaw_deg.to_radians();
+        let ahead = DVec3::new(x + 400.0 * yaw.sin(), y + 400.0 * yaw.cos(), ground);
+        if i % 2 == 0 {
+            scene.fog.volumes.push(FogVolume {
+                center_m: [ahead.x, ahead.y, ground + 60.0],
+                half_extent_m: [200.0, 150.0, 60.0],
+                density_per_m: rng.uniform(0.002, 0.006),
+                edge_falloff_m: 30.0,
+                noise: 0.5,
+                ..Default::default()
+            });
+        }
+        for k in 0..(i % 4) {
+            scene.lights.push(Light {
+                position_m: [ahead.x + 80.0 * k as f64, ahead.y - 50.0 * k as f64, ground + 20.0],
+                intensity_cd: Some(rng.uniform(1.0e4, 3.0e5)),
+                range_m: 500.0,
+                ..Default::default()
+            });
+        }
+        let mut reference = scene.clone();
+        reference.quality.steps = 384;
+        let truth = render(&mut r, &reference, Method::Brute);
+        let volsky = render(&mut r, &scene, Method::Volsky);
+        let (mean, p99) = flip(&truth, &volsky);
+        eprintln!("view {i}: volsky mean FLIP {mean:.4}, p99 {p99:.3}");
+        worst = worst.max(mean);
+        means.push(mean);
+    }
+    means.sort_by(f64::total_cmp);
+    let median = means[means.len() / 2];
+    eprintln!("median {median:.4}, worst {worst:.4}");
+    // Measured on lavapipe (seed 3): median 0.0227, worst 0.0343 (view 1).
+    // The froxels are 12 pixels wide at 160x90 and the depth slices grow
+    // to tens of metres, so fog edges and the ground's fogged shading blur:
+    // bounds 1.5 times the measurements.
+    assert!(median <= 0.034, "median mean FLIP {median}");
+    assert!(worst <= 0.052, "worst mean FLIP {worst}");
+}
+
+#[test]
+fn the_embedded_fog_scenes_render_with_both_levels() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    for (name, lights) in [("fog-valley", 0), ("airport-dusk", 280)] {
+        let mut scene = Scene::named_or_file(name).unwrap();
+        scene.output.width = 160;
+        scene.output.height = 90;
+        let frame = render(&mut r, &scene, Method::Volsky);
+        let near = frame.stats.near.expect("fog and lights make a near level");
+        assert_eq!(near.lights, lights, "{name}");
+        assert!(frame.hdr.iter().all(|v| v.is_finite()), "{name}: NaN or Inf");
+        let passes: Vec<&str> = frame.stats.passes.iter().map(|(n, _)| n.as_str()).collect();
+        for pass in ["light_lists", "froxel_lighting", "froxel_integrate", "march", "unwarp"] {
+            assert!(passes.contains(&pass), "{name}: no {pass} pass in {passes:?}");
+        }
+        // fog-valley's clusters are baked into the shadow and density volumes.
+        assert_eq!(passes.contains(&"fog_density"), name == "fog-valley", "{name}: {passes:?}");
+    }
+}
