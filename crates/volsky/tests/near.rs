@@ -360,3 +360,29 @@ fn the_embedded_fog_scenes_render_with_both_levels() {
         assert_eq!(passes.contains(&"fog_density"), name == "fog-valley", "{name}: {passes:?}");
     }
 }
+
+/// With fog and lights, as without, frames after the first create no
+/// buffer, texture or bind group: the media's buffers and volumes, the
+/// froxel volumes, the light lists and brute force's chunk targets are
+/// kept while their sizes hold.
+#[test]
+fn fog_frames_after_warm_up_create_nothing() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut scene = clusters_below();
+    scene.quality.steps = 48;
+    for method in [Method::Volsky, Method::Brute] {
+        render(&mut r, &scene, method);
+    }
+    let warm = ctx.allocations();
+    for (yaw, sun, time) in [(40.0, 20.0, 5.0), (200.0, 6.0, 60.0)] {
+        scene.camera.yaw_deg = yaw;
+        scene.sun.elevation_deg = sun;
+        scene.fog.time_s = time;
+        for method in [Method::Volsky, Method::Brute] {
+            let frame = render(&mut r, &scene, method);
+            assert!(frame.hdr.iter().all(|v| v.is_finite()));
+            assert_eq!(ctx.allocations(), warm, "{} at yaw {yaw}, sun {sun} created resources", method.name());
+        }
+    }
+}

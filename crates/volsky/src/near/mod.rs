@@ -13,7 +13,7 @@ pub mod uniforms;
 
 pub use crate::constants::{FROXEL_DEPTH_SCALE_M, FROXEL_WORKGROUP_SIZE, LIGHT_LIST_WORKGROUP_SIZE};
 use crate::gpu::pass::pass_group;
-use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Timer};
+use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Readback, Timer};
 use crate::params::Scene;
 use crate::resources::media::MediaBuffers;
 use crate::world::FrameSetup;
@@ -146,11 +146,24 @@ impl Volumes {
     }
 }
 
-/// The light lists of one cluster count and capacity.
+/// The light lists of one cluster count and capacity, and the readback
+/// of the counts (copied every frame, for the stats).
 struct Lists {
     shape: (u32, u32),
     counts: wgpu::Buffer,
     lists: wgpu::Buffer,
+    counts_readback: Readback,
+}
+
+impl Lists {
+    fn new(ctx: &Context, (clusters, capacity): (u32, u32)) -> Self {
+        Self {
+            shape: (clusters, capacity),
+            counts: ctx.create_buffer("light_list_counts", clusters as u64 * 4, STORAGE_READBACK),
+            lists: ctx.create_buffer("light_lists", clusters as u64 * capacity as u64 * 4, STORAGE_READBACK),
+            counts_readback: Readback::new_buffer(ctx, "light_list_counts readback", clusters as u64 * 4),
+        }
+    }
 }
 
 pub struct Near {
@@ -173,11 +186,7 @@ impl Near {
         Self {
             uniform: ctx.uniform_buffer("near", &<GpuNear as bytemuck::Zeroable>::zeroed()),
             volumes: Volumes::new(ctx, UVec3::ONE),
-            lists: Lists {
-                shape: (1, 1),
-                counts: ctx.create_buffer("light_list_counts", 4, STORAGE_READBACK),
-                lists: ctx.create_buffer("light_lists", 4, STORAGE_READBACK),
-            },
+            lists: Lists::new(ctx, (1, 1)),
             fog_shadow: ComputePass::new(ctx, "fog_shadow"),
             fog_density: ComputePass::new(ctx, "fog_density"),
             light_lists: ComputePass::new(ctx, "light_lists"),
@@ -243,11 +252,7 @@ impl Near {
         }
         let shape = (setup.cluster_count(), setup.light_capacity);
         if self.lists.shape != shape {
-            self.lists = Lists {
-                shape,
-                counts: ctx.create_buffer("light_list_counts", shape.0 as u64 * 4, STORAGE_READBACK),
-                lists: ctx.create_buffer("light_lists", shape.0 as u64 * shape.1 as u64 * 4, STORAGE_READBACK),
-            };
+            self.lists = Lists::new(ctx, shape);
         }
         let (v, l) = (&self.volumes, &self.lists);
         let group = LightListsGroup { near: &self.uniform, light_list_counts: &l.counts, light_lists: &l.lists };
@@ -281,7 +286,8 @@ impl Near {
     }
 
     /// The last frame's light lists (after its submission): per cluster,
-    /// the indices of the lights that reach it.
+    /// the indices of the lights that reach it. For tests: it makes two
+    /// staging buffers.
     pub fn read_light_lists(&self, ctx: &Context) -> crate::Result<Vec<Vec<u32>>> {
         let (clusters, capacity) = self.lists.shape;
         let counts = read(ctx, &self.lists.counts)?;
@@ -289,9 +295,11 @@ impl Near {
         Ok((0..clusters as usize).map(|c| lists[c * capacity as usize..][..counts[c] as usize].to_vec()).collect())
     }
 
-    /// (mean, max) lights per light cluster of the last frame.
+    /// (mean, max) lights per light cluster of the last frame (after its
+    /// submission; creates nothing).
     pub fn read_lights_per_cluster(&self, ctx: &Context) -> crate::Result<(f64, u32)> {
-        let counts = read(ctx, &self.lists.counts)?;
+        let bytes = ctx.read_buffer(&self.lists.counts_readback.buffer)?;
+        let counts: &[u32] = bytemuck::cast_slice(&bytes);
         let max = counts.iter().copied().max().unwrap_or(0);
         Ok((counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, max))
     }
