@@ -283,6 +283,7 @@ impl Near {
             Dispatch::Direct(x, y),
             timer.compute("froxel_integrate"),
         );
+        self.lists.counts_readback.copy_buffer(encoder, &self.lists.counts);
     }
 
     /// The last frame's light lists (after its submission): per cluster,
