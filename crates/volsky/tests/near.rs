@@ -68,7 +68,7 @@ fn ground_fog() -> Scene {
     s
 }
 
-/// Looking down into noisy clusters, an ellipsoid and lights, so that
+/// Looking down into a noisy cluster, an ellipsoid and a light, so that
 /// every ray meets the ground within a few kilometres and 256 brute-force
 /// steps converge.
 fn clusters_below() -> Scene {
@@ -119,14 +119,15 @@ fn two_levels_match_converged_brute_force_on_fog_and_lights() {
     let Some(ctx) = gpu() else { return };
     let mut r = Renderer::new(&ctx);
     // (name, scene, reference steps, bound on volsky's mean FLIP). Measured
-    // on lavapipe: ground fog 0.035 (brute force at 128 steps 0.33: its
+    // on lavapipe: ground fog 0.0362 (brute force at 64 steps 0.227: its
     // equal steps over tens of kilometres skip the fog near the camera);
-    // clusters below 0.049 (brute force at 64 steps 0.029). The near
-    // level's froxels are 6 x 6 pixels here and its depth slices tens of
-    // metres at the split, so edges of the fog and the spot's cone are
-    // softer than the reference's: bounds of 1.5 times what was measured.
+    // clusters below 0.0337 (brute force at 64 steps 0.0014: its rays are
+    // short there). The near level's froxels are 12 pixels wide at 160x90
+    // (13 x 8 of them) and its depth slices tens of metres at the split, so
+    // the fog's edges, the spot's cone and the ground's fogged shading
+    // blur: the near level's resolution. Bounds 1.5 times the measurements.
     for (name, scene, steps, bound) in
-        [("ground fog", ground_fog(), 1024, 0.053), ("clusters below", clusters_below(), 256, 0.074)]
+        [("ground fog", ground_fog(), 1024, 0.054), ("clusters below", clusters_below(), 256, 0.051)]
     {
         let mut reference = scene.clone();
         reference.quality.steps = steps;
@@ -178,16 +179,15 @@ fn moving_the_split_leaves_no_seam() {
     }
     let (mean, p99) = flip(&frames[0], &frames[1]);
     eprintln!("split 300 m against 1500 m: mean FLIP {mean:.4}, p99 {p99:.3}");
-    // Measured 0.0995 on lavapipe, and this is not a seam: it is the far
-    // level's error with the camera inside dense fog, which the split at
-    // 1.5 km hides behind a near level of transmittance exp(-4.5). Against
-    // 1024-step brute force at 320x180 this view scores 0.019 with the
-    // split at 1.5 km and 0.089 at 300 m (0.112 with the far level from
-    // 10 m): the far level's fog in-scattering over the rays that leave the
-    // fog is short (a brighter, pinker sky and horizon). The issue stays
-    // open on it; the bound is the measurement plus 20 % so that the test
-    // catches it getting worse. The seam itself is the profile check below.
-    assert!(mean <= 0.12, "split 300 m against 1500 m: mean FLIP {mean}");
+    // Measured 0.0253 on lavapipe: the two levels sample the fog
+    // differently (froxels 12 pixels wide against the far level's samples
+    // and growing steps), so moving the split moves which one renders the
+    // fog from 300 m to 1.5 km; against 1024-step brute force at 320x180
+    // the split at 1.5 km scores 0.022 and at 300 m 0.015. (Before the far
+    // level's samples took the fog's transmittance into their carry, this
+    // was 0.0995.) Bound 1.5 times the measurement; the seam itself is the
+    // profile check below.
+    assert!(mean <= 0.038, "split 300 m against 1500 m: mean FLIP {mean}");
     // The ground's rows, below the horizon (row 27 of 90 at this pitch);
     // the splits fall near rows 66 (300 m) and 35 (1.5 km).
     for (split, f) in [(300, &frames[0]), (1500, &frames[1])] {
@@ -266,8 +266,8 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
     assert!(stats.lights_per_cluster_max as usize <= 256 && stats.lights_per_cluster_mean > 0.0);
 }
 
-/// Seeded random views with random fog and lights: height fog, often a
-/// cluster or a box, and a few lights, looking down at the ground within
+/// Seeded random views with random fog and lights: height fog, on every
+/// other view a noisy box, and up to three lights, looking down at the ground within
 /// a few kilometres (so that 384 brute-force steps converge).
 fn random_fog_views(n: u32, seed: u64) -> Vec<Scene> {
     let mut rng = SplitMix64(seed);
@@ -332,7 +332,7 @@ fn two_levels_stay_close_to_brute_force_over_random_fog_views() {
     means.sort_by(f64::total_cmp);
     let median = means[means.len() / 2];
     eprintln!("median {median:.4}, worst {worst:.4}");
-    // Measured on lavapipe (seed 3): median 0.0227, worst 0.0343 (view 1).
+    // Measured on lavapipe (seed 3): median 0.0227, worst 0.0344 (view 1).
     // The froxels are 12 pixels wide at 160x90 and the depth slices grow
     // to tens of metres, so fog edges and the ground's fogged shading blur:
     // bounds 1.5 times the measurements.

@@ -11,6 +11,7 @@
 #import common::epipolar
 #import common::scattering
 #import common::sample_source
+#import common::far_march
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var interpolation_source: texture_2d<u32>;
@@ -54,8 +55,16 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let coords = textureLoad(epipolar_coordinates, vec2<u32>(k, slice), 0);
         let dir = camera_ray_direction(frame, coords.xy);
         let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
+        let t_start = max(seg.t_start, far.start_distance);
         transmittance = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir,
-            max(seg.t_start, far.start_distance), coords.z);
+            t_start, coords.z);
+        // With fog, times the fog's along the ray, as the unwarp takes the
+        // pixels' (a table-only T here made sky pixels in fog too bright:
+        // their in-scattering per unit opacity came out of 1 - T_table).
+        if far.fog.present != 0u && coords.z > t_start {
+            transmittance *= exp(-far_fog_optical_depth(far.fog, dir * t_start, dir, coords.z - t_start,
+                FAR_FOG_TRANSMITTANCE_STEPS));
+        }
         // Whether the ray ends on a surface (terrain or the planet's sphere)
         // rather than leaving the atmosphere: unwarp blends like with like.
         surface = select(1.0, 0.0, !seg.hits_ground && coords.z >= 0.9999 * seg.t_end);
