@@ -184,6 +184,33 @@ impl Uniforms {
     }
 }
 
+/// The frame's group-0 bindings, from the pieces of the renderer that hold them.
+fn frame_bindings<'a>(
+    uniforms: &'a Uniforms,
+    lut: &'a OpticalDepthLut,
+    shadow_map: &'a ShadowMap,
+    terrain: &'a TerrainBuffer,
+    sky_luts: &'a SkyLuts,
+    media: &'a MediaBuffers,
+) -> FrameBindings<'a> {
+    FrameBindings {
+        atmosphere: &uniforms.atmosphere,
+        frame: &uniforms.frame,
+        optical_depth_lut: &lut.view,
+        shadow_map: &shadow_map.view,
+        terrain_heights: &terrain.buffer,
+        multiple_scattering_lut: &sky_luts.multiple_scattering_view,
+        sky_irradiance_lut: &sky_luts.sky_irradiance_view,
+        media: &media.uniform,
+        fog_spheroids: media.spheroids(),
+        fog_clusters: media.clusters(),
+        fog_volumes: media.volumes(),
+        lights: media.lights(),
+        fog_shadow: &media.fog_shadow,
+        fog_density: &media.fog_density,
+    }
+}
+
 impl Renderer {
     pub fn new(ctx: &Context) -> Self {
         Self {
@@ -239,22 +266,8 @@ impl Renderer {
             return Err(Error::Gpu("the last frame did not use method volsky".into()));
         }
         let (_, _, terrain) = self.terrain.as_ref().expect("a frame was rendered");
-        let bindings = FrameBindings {
-            atmosphere: &self.uniforms.atmosphere,
-            frame: &self.uniforms.frame,
-            optical_depth_lut: &self.lut.view,
-            shadow_map: &self.shadow_map.as_ref().expect("a frame was rendered").view,
-            terrain_heights: &terrain.buffer,
-            multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
-            sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
-            media: &self.media.uniform,
-            fog_spheroids: self.media.spheroids(),
-            fog_clusters: self.media.clusters(),
-            fog_volumes: self.media.volumes(),
-            lights: self.media.lights(),
-            fog_shadow: &self.media.fog_shadow,
-            fog_density: &self.media.fog_density,
-        };
+        let shadow_map = self.shadow_map.as_ref().expect("a frame was rendered");
+        let bindings = frame_bindings(&self.uniforms, &self.lut, shadow_map, terrain, &self.sky_luts, &self.media);
         self.far.check_tree(&self.ctx, &bindings)
     }
 
@@ -415,22 +428,7 @@ impl Renderer {
         let (_, _, terrain) = self.terrain.as_ref().expect("prepare built the terrain");
         let shadow_map = self.shadow_map.as_ref().expect("prepare built the shadow map");
         let (_, targets) = self.targets.as_ref().expect("prepare built the targets");
-        let bindings = FrameBindings {
-            atmosphere: &uniforms.atmosphere,
-            frame: &uniforms.frame,
-            optical_depth_lut: &self.lut.view,
-            shadow_map: &shadow_map.view,
-            terrain_heights: &terrain.buffer,
-            multiple_scattering_lut: &self.sky_luts.multiple_scattering_view,
-            sky_irradiance_lut: &self.sky_luts.sky_irradiance_view,
-            media: &self.media.uniform,
-            fog_spheroids: self.media.spheroids(),
-            fog_clusters: self.media.clusters(),
-            fog_volumes: self.media.volumes(),
-            lights: self.media.lights(),
-            fog_shadow: &self.media.fog_shadow,
-            fog_density: &self.media.fog_density,
-        };
+        let bindings = frame_bindings(uniforms, &self.lut, shadow_map, terrain, &self.sky_luts, &self.media);
         // 2. Sun shadow map, and 3. the scene's colour and distance: only the
         // terrain chunks that each view may see are drawn.
         let shadow_ranges = terrain.visible_ranges(&setup.light_from_camera, setup.camera_position);

@@ -109,6 +109,19 @@ pub fn chunk_steps(steps: u32, per_step: u64) -> u32 {
     ((crate::constants::BRUTE_CHUNK_LOOP_BUDGET as u64 / per_step.max(1)).max(1) as u32).min(steps)
 }
 
+/// Steps of brute force's march per chunk (one dispatch each) through a
+/// scene's fog and lights, within constants::BRUTE_CHUNK_LOOP_BUDGET
+/// (loop_iterations_per_step, from the counts alone: no spheroid is
+/// drawn); `steps` (one chunk) without media.
+pub fn brute_chunk_steps(fog: &Fog, lights: &[Light], steps: u32, shadow_steps: u32) -> u32 {
+    if !fog.is_present() && lights.is_empty() {
+        return steps;
+    }
+    let spheroids = fog.clusters.iter().map(|k| k.spheroids as usize).sum();
+    let counts = [fog.clusters.len(), spheroids, fog.volumes.len(), lights.len()];
+    chunk_steps(steps, loop_iterations_per_step(counts, fog.noise_octaves, shadow_steps))
+}
+
 /// A standard normal variate (Box-Muller).
 fn normal(rng: &mut SplitMix64) -> f64 {
     let u1 = 1.0 - rng.next_f64();
@@ -178,24 +191,9 @@ impl Media {
         }
     }
 
-    /// An upper bound on the loop iterations that one step of brute
-    /// force's march through these media takes on the GPU
-    /// (loop_iterations_per_step).
-    pub fn loop_iterations_per_step(&self, shadow_steps: u32) -> u64 {
-        loop_iterations_per_step(
-            [self.clusters.len(), self.spheroids.len(), self.volumes.len(), self.lights.len()],
-            self.fog.noise_octaves,
-            shadow_steps,
-        )
-    }
-
-    /// Steps of brute force's march per chunk (one dispatch each) within
-    /// constants::BRUTE_CHUNK_LOOP_BUDGET; `steps` (one chunk) without media.
+    /// Steps of brute force's march per chunk (brute_chunk_steps).
     pub fn brute_chunk_steps(&self, steps: u32, shadow_steps: u32) -> u32 {
-        if !self.is_present() {
-            return steps;
-        }
-        chunk_steps(steps, self.loop_iterations_per_step(shadow_steps))
+        brute_chunk_steps(&self.fog, &self.lights, steps, shadow_steps)
     }
 
     /// True when there is fog or a light: the frame's volumetric passes

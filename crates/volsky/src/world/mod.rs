@@ -128,7 +128,7 @@ pub struct FrameSetup {
     pub terrain_cell_size: f64,
     pub terrain_resolution: u32,
     pub steps: u32,
-    /// Brute force's steps per chunk (world::media::Media::brute_chunk_steps).
+    /// Brute force's steps per chunk (world::media::brute_chunk_steps).
     pub brute_chunk_steps: u32,
     pub exposure: Exposure,
     pub tonemap: Tonemap,
@@ -171,8 +171,12 @@ impl FrameSetup {
             terrain_cell_size: hf.cell_m,
             terrain_resolution: hf.resolution,
             steps: scene.quality.steps,
-            brute_chunk_steps: media::Media::new(&scene.fog, &scene.lights)
-                .brute_chunk_steps(scene.quality.steps, scene.quality.media_shadow_steps),
+            brute_chunk_steps: media::brute_chunk_steps(
+                &scene.fog,
+                &scene.lights,
+                scene.quality.steps,
+                scene.quality.media_shadow_steps,
+            ),
             exposure: scene.output.exposure_mode(),
             tonemap: scene.output.tonemap,
         }
