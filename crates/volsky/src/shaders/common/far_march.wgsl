@@ -107,6 +107,13 @@ fn integrate_far(
     if t_end <= t_start {
         return result;
     }
+    // With fog, the march of its own: one loop here with the fog's branch
+    // inside made lavapipe run the far march 1.7 times slower on scenes
+    // without fog (1080p default view, march 337 -> 587 ms, every count and
+    // pixel the same), since it steps through code that no lane takes.
+    if fog.present != 0u {
+        return integrate_far_fog(dir, t_start, t_end, tree, minmax_tree, steps, fog, counters);
+    }
     let nu = dot(dir, frame.sun_direction);
     let phase_r = rayleigh_phase_function(nu);
     let phase_m = mie_phase_function(atmosphere.mie_g, nu);
@@ -121,20 +128,57 @@ fn integrate_far(
         let p = dir * (0.5 * (t0 + t1));
         let to_p = p - frame.planet_center;
         let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
-        var sigma_t = get_extinction(atmosphere, densities);
+        let sigma_t = get_extinction(atmosphere, densities);
         let c1 = shadow_map_coords(frame, dir * t1);
         let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
         c0 = c1;
         var j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
             frame.sun_direction, dir);
-        if fog.present != 0u {
-            let f = far_fog_source(fog, p, densities, nu, visibility);
-            sigma_t += vec3<f32>(f.a);
-            j += f.rgb;
-        } else if visibility > 0.0 {
+        if visibility > 0.0 {
             j += sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
                 phase_r, phase_m) * visibility;
         }
+        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+        result.transmittance *= exp(-sigma_t * dt);
+        if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z)) < FAR_MIN_TRANSMITTANCE {
+            break;
+        }
+    }
+    return result;
+}
+
+// integrate_far's march with the fog added at every step (far_fog_source
+// in place of sun_in_scattering, and the fog's extinction).
+fn integrate_far_fog(
+    dir: vec3<f32>,
+    t_start: f32,
+    t_end: f32,
+    tree: SliceTree,
+    minmax_tree: texture_2d<f32>,
+    steps: u32,
+    fog: FarFog,
+    counters: ptr<function, TreeCounters>,
+) -> Scattering {
+    var result = Scattering(vec3<f32>(0.0), vec3<f32>(1.0));
+    let nu = dot(dir, frame.sun_direction);
+    let span = t_end - t_start;
+    var cache: NodeCache;
+    cache.valid = false;
+    var c0 = shadow_map_coords(frame, dir * t_start);
+    for (var i = 0u; i < steps; i += 1u) {
+        let t0 = t_start + far_step_boundary(i, steps, span);
+        let t1 = t_start + far_step_boundary(i + 1u, steps, span);
+        let dt = t1 - t0;
+        let p = dir * (0.5 * (t0 + t1));
+        let to_p = p - frame.planet_center;
+        let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
+        let c1 = shadow_map_coords(frame, dir * t1);
+        let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
+        c0 = c1;
+        let f = far_fog_source(fog, p, densities, nu, visibility);
+        let sigma_t = get_extinction(atmosphere, densities) + vec3<f32>(f.a);
+        let j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
+            frame.sun_direction, dir) + f.rgb;
         result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         result.transmittance *= exp(-sigma_t * dt);
         if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z)) < FAR_MIN_TRANSMITTANCE {
