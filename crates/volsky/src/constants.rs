@@ -275,3 +275,8 @@ pub const FOG_DENSITY_TEXELS: [u32; 3] = [128, 128, 64];
 /// Midpoint steps through the fog's density volume of a pixel's own
 /// transmittance in the far level's unwarp.
 pub const FAR_FOG_TRANSMITTANCE_STEPS: u32 = 16;
+
+/// Midpoint steps over the split's blend zone of the far level's
+/// transmittance (common::far_march::far_transmittance): the zone is a
+/// fraction of the split, where air and fog vary little.
+pub const FAR_BLEND_STEPS: u32 = 8;

@@ -327,7 +327,10 @@ impl Renderer {
         let mut far_setup = (method == Method::Volsky).then(|| {
             let mut f = FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug);
             if near_setup.enabled {
-                f.start_distance = near_setup.split;
+                // The far level starts at the blend zone; the sky-view table
+                // has neither the zone nor the fog.
+                f.start_distance = near_setup.blend_start;
+                f.sky_view = false;
             }
             f
         });
@@ -341,7 +344,7 @@ impl Renderer {
         );
         self.media.write(&self.ctx, &media);
         if let Some(f) = far_setup.as_mut().filter(|_| near_setup.enabled) {
-            f.fog = crate::far::FarFog::new(&media);
+            f.fog = crate::far::FarFog::new(&media, (near_setup.blend_start, near_setup.split));
         }
         let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &near_setup);
         let passes = self.timer.read(&self.ctx)?;
@@ -457,7 +460,8 @@ impl Renderer {
         // composite, exposure and tone map (and the debug views on top).
         self.near.encode(&ctx, enc, &bindings, near_setup, &mut self.timer);
         let near = self.near.composite_bindings();
-        self.composite.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, near, &mut self.timer);
+        let with_near = near_setup.enabled;
+        self.composite.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, near, with_near, &mut self.timer);
         if let Some(f) = far_setup {
             self.far.encode_debug(&ctx, enc, &bindings, f, &t.volume, &t.output);
         }

@@ -179,6 +179,7 @@ fn prelude() -> String {
         ("MEDIA_AMBIENT", constants::MEDIA_AMBIENT),
         ("MEDIA_SHADOW_VOLUME", constants::MEDIA_SHADOW_VOLUME),
         ("FAR_FOG_TRANSMITTANCE_STEPS", constants::FAR_FOG_TRANSMITTANCE_STEPS),
+        ("FAR_BLEND_STEPS", constants::FAR_BLEND_STEPS),
         ("LIGHT_LIST_WORKGROUP_SIZE", constants::LIGHT_LIST_WORKGROUP_SIZE),
         ("FROXEL_WORKGROUP_SIZE_X", constants::FROXEL_WORKGROUP_SIZE.0),
         ("FROXEL_WORKGROUP_SIZE_Y", constants::FROXEL_WORKGROUP_SIZE.1),

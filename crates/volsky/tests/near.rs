@@ -386,3 +386,40 @@ fn fog_frames_after_warm_up_create_nothing() {
         }
     }
 }
+
+/// Mean radiance (green band) of a frame.
+fn mean_radiance(f: &Frame) -> f64 {
+    f.hdr.chunks_exact(4).map(|p| p[1] as f64).sum::<f64>() / (f.hdr.len() / 4) as f64
+}
+
+#[test]
+fn the_split_blend_zone_shares_the_medium_between_the_levels() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    // Over the blend zone the near level takes 1 - w of the medium and the
+    // far level w, so the frame may change with the zone's width only by
+    // how the two levels sample it, never by medium counted twice or lost.
+    for (name, mut scene) in [("ground fog", ground_fog()), ("clusters below", clusters_below())] {
+        scene.quality.split_m = 800.0;
+        scene.camera.pitch_deg = scene.camera.pitch_deg.min(-12.0);
+        let frames: Vec<Frame> = [0.0, 0.4]
+            .iter()
+            .map(|&b| {
+                let mut s = scene.clone();
+                s.quality.split_blend = b;
+                render(&mut r, &s, Method::Volsky)
+            })
+            .collect();
+        let (mean, _) = flip(&frames[0], &frames[1]);
+        let (hard, blended) = (mean_radiance(&frames[0]), mean_radiance(&frames[1]));
+        eprintln!("{name}: split blend 0 against 0.4: mean FLIP {mean:.4}, mean radiance {hard:.5} / {blended:.5}");
+        // Measured on lavapipe: 0.0086 and 0.0065 (mean radiance within
+        // 0.1 %). With the far level's share left out of its march (the
+        // zone's medium counted twice) the same renders differed by 0.031
+        // and 0.053, the mean radiance by 0.9 % and 6 %. Bounds 1.5 times the
+        // measurements, and a radiance change of 0.5 %.
+        let bound = if name == "ground fog" { 0.013 } else { 0.010 };
+        assert!(mean <= bound, "{name}: split blend 0 against 0.4: mean FLIP {mean} (bound {bound})");
+        assert!((blended / hard - 1.0).abs() < 0.005, "{name}: mean radiance {hard} against {blended}");
+    }
+}

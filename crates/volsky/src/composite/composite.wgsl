@@ -21,6 +21,10 @@
 @group(1) @binding(7) var near_inscatter: texture_3d<f32>;
 @group(1) @binding(8) var near_transmittance: texture_3d<f32>;
 
+// true in the pipeline of frames with a near level (composite::Composite):
+// frames without one run a shader without its lookup.
+override NEAR_LEVEL: bool = false;
+
 const WORKGROUP_PIXELS: u32 = WORKGROUP_SIZE_X * WORKGROUP_SIZE_Y;
 var<workgroup> partial_sums: array<f32, WORKGROUP_PIXELS>;
 
@@ -42,7 +46,7 @@ fn main(
         }
         var l = textureLoad(inscatter, id.xy, 0).rgb;
         var t = textureLoad(transmittance, id.xy, 0).rgb;
-        if near.enabled != 0u {
+        if NEAR_LEVEL {
             let n = near_lookup(near, frame, near_inscatter, near_transmittance, id.xy,
                 select(near.split, distance, distance > 0.0));
             l = n.inscatter + n.transmittance * l;

@@ -7,7 +7,7 @@ pub mod image_io;
 pub mod metrics;
 
 pub use crate::constants::EXPOSURE_WORKGROUP_SIZE;
-use crate::gpu::pass::pass_group;
+use crate::gpu::pass::{pass_group, SwitchedPass};
 use crate::gpu::FrameBindings;
 use crate::gpu::{workgroups, ComputePass, Context, Dispatch, Timer};
 use crate::resources::OutputTargets;
@@ -48,7 +48,8 @@ pass_group!(
 
 /// The composite, exposure and tone-map passes.
 pub struct Composite {
-    composite: ComputePass,
+    /// With and without the near level (NEAR_LEVEL, composite.wgsl).
+    composite: SwitchedPass,
     exposure: ComputePass,
     tonemap: ComputePass,
 }
@@ -56,7 +57,7 @@ pub struct Composite {
 impl Composite {
     pub fn new(ctx: &Context) -> Self {
         Self {
-            composite: ComputePass::new(ctx, "composite"),
+            composite: SwitchedPass::new(ctx, "composite", "NEAR_LEVEL"),
             exposure: ComputePass::new(ctx, "exposure"),
             tonemap: ComputePass::new(ctx, "tonemap"),
         }
@@ -73,6 +74,7 @@ impl Composite {
         volume: &VolumeTargets,
         output: &OutputTargets,
         near: (&wgpu::Buffer, &wgpu::TextureView, &wgpu::TextureView),
+        near_enabled: bool,
         timer: &mut Timer,
     ) {
         let (x, y) = workgroups(volume.width, volume.height);
@@ -88,7 +90,8 @@ impl Composite {
             near_transmittance: near.2,
         };
         let timer_writes = timer.compute("composite");
-        self.composite.encode(ctx, encoder, frame_bindings, &composite, Dispatch::Direct(x, y), timer_writes);
+        let pass = self.composite.get(ctx, near_enabled);
+        pass.encode(ctx, encoder, frame_bindings, &composite, Dispatch::Direct(x, y), timer_writes);
         let exposure =
             ExposureGroup { log_luminance_sums: &output.log_luminance_sums, exposure_result: &output.exposure };
         let timer_writes = timer.compute("exposure");

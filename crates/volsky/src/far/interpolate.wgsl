@@ -56,15 +56,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let dir = camera_ray_direction(frame, coords.xy);
         let seg = get_ray_segment(atmosphere, frame.planet_center, vec3<f32>(0.0), dir);
         let t_start = max(seg.t_start, far.start_distance);
-        transmittance = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir,
-            t_start, coords.z);
-        // With fog, times the fog's along the ray, as the unwarp takes the
+        // With fog, the fog's along the ray is in it, as in the unwarp's
         // pixels' (a table-only T here made sky pixels in fog too bright:
         // their in-scattering per unit opacity came out of 1 - T_table).
-        if far.fog.present != 0u && coords.z > t_start {
-            transmittance *= exp(-far_fog_optical_depth(far.fog, dir * t_start, dir, coords.z - t_start,
-                FAR_FOG_TRANSMITTANCE_STEPS));
-        }
+        transmittance = far_transmittance(far.fog, dir, t_start, coords.z);
         // Whether the ray ends on a surface (terrain or the planet's sphere)
         // rather than leaving the atmosphere: unwarp blends like with like.
         surface = select(1.0, 0.0, !seg.hits_ground && coords.z >= 0.9999 * seg.t_end);

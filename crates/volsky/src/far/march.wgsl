@@ -43,14 +43,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             far.far_steps, far.fog, &counts);
         textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts, far.tree_levels)));
     }
-    // The table's transmittance (times the fog's, as the unwarp takes the
-    // pixels'), not the march's: interpolation carries L / (1 - T) between
+    // The table's transmittance (behind a near level with the fog's and the
+    // blend zone's, as the unwarp takes the pixels'), not the march's: interpolation carries L / (1 - T) between
     // rays, and the pixels' own T comes from the table.
-    var t = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, m.dir, m.t_start, m.t_end);
-    if far.fog.present != 0u && m.t_end > m.t_start {
-        t *= exp(-far_fog_optical_depth(far.fog, m.dir * m.t_start, m.dir, m.t_end - m.t_start,
-            FAR_FOG_TRANSMITTANCE_STEPS));
-    }
+    let t = far_transmittance(far.fog, m.dir, m.t_start, m.t_end);
     textureStore(marched_transmittance, vec2<u32>(m.k, m.slice), vec4<f32>(t, 1.0));
     atomicAdd(&counters[COUNTER_TREE_NODES_VISITED], counts.nodes_visited);
     atomicAdd(&counters[COUNTER_SHADOW_MAP_FETCHES], counts.shadow_map_fetches);

@@ -20,6 +20,7 @@ pub use crate::constants::{
     MINMAX_WORKGROUP_SIZE, REFINE_WORKGROUP_SIZE, SLICE_ENDS_WORKGROUP_SIZE,
 };
 use crate::far::uniforms::GpuFar;
+use crate::gpu::pass::SwitchedPass;
 use crate::gpu::{texture_2d, workgroups, ComputePass, Context, Dispatch, FrameBindings, Readback, Timer};
 use crate::params::Scene;
 use crate::resources::VolumeTargets;
@@ -90,20 +91,31 @@ pub struct FarSetup {
 
 /// The fog for the far level: height fog in closed form, the clusters and
 /// volumes from the light-space shadow volume and the density volume
-/// (near::Near builds both).
+/// (near::Near builds both), and the split's blend zone.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FarFog {
+    /// Whether a near level lies in front (the scene has fog or lights):
+    /// the far level's march adds the fog and the blend zone.
     pub present: bool,
+    /// The blend zone before the split (start, end = the split): the far
+    /// level's share of the medium rises from 0 to 1 over it. units: m
+    pub blend: (f64, f64),
     pub height_fog: crate::reference::media::HeightFog,
     pub shadow: Option<crate::reference::media::FogGrid>,
     pub density: Option<crate::reference::media::FogGrid>,
 }
 
 impl FarFog {
-    /// The fog of a frame's media (none where it has no fog).
-    pub fn new(media: &crate::reference::media::MediaFrame) -> Self {
-        let present = media.height_fog.density > 0.0 || !media.clusters.is_empty() || !media.volumes.is_empty();
-        Self { present, height_fog: media.height_fog, shadow: media.fog_shadow, density: media.fog_density }
+    /// The fog of a frame's media behind a near level whose blend zone is
+    /// `blend` (start, split).
+    pub fn new(media: &crate::reference::media::MediaFrame, blend: (f64, f64)) -> Self {
+        Self {
+            present: true,
+            blend,
+            height_fog: media.height_fog,
+            shadow: media.fog_shadow,
+            density: media.fog_density,
+        }
     }
 }
 
@@ -140,6 +152,7 @@ impl FarSetup {
             sky_view_frame: sky_view::sky_view_frame(&scene.atmosphere, frame.planet_center, frame.sun_direction),
             fog: FarFog {
                 present: false,
+                blend: (0.0, 0.0),
                 height_fog: crate::reference::media::HeightFog {
                     density: 0.0,
                     base: 0.0,
@@ -290,11 +303,13 @@ pub struct Far {
     refine_inscatter: ComputePass,
     march_args: ComputePass,
     minmax_tree: ComputePass,
-    march: ComputePass,
-    interpolate: ComputePass,
-    unwarp: ComputePass,
+    // With and without the near level's code (FAR_BEHIND_NEAR,
+    // common::far_march).
+    march: SwitchedPass,
+    interpolate: SwitchedPass,
+    unwarp: SwitchedPass,
     fallback_args: ComputePass,
-    fallback: ComputePass,
+    fallback: SwitchedPass,
     sky_view_pipeline: ComputePass,
     /// The sky-view table of the last frame that used it.
     pub sky_view_lut: wgpu::Texture,
@@ -321,11 +336,11 @@ impl Far {
             refine_inscatter: p("refine_inscatter"),
             march_args: p("march_args"),
             minmax_tree: p("minmax_tree"),
-            march: p("march"),
-            interpolate: p("interpolate"),
-            unwarp: p("unwarp"),
+            march: SwitchedPass::new(ctx, "march", "FAR_BEHIND_NEAR"),
+            interpolate: SwitchedPass::new(ctx, "interpolate", "FAR_BEHIND_NEAR"),
+            unwarp: SwitchedPass::new(ctx, "unwarp", "FAR_BEHIND_NEAR"),
             fallback_args: p("fallback_args"),
-            fallback: p("fallback"),
+            fallback: SwitchedPass::new(ctx, "fallback", "FAR_BEHIND_NEAR"),
             sky_view_pipeline: p("sky_view_lut"),
             sky_view_lut_view: sky_view_lut.create_view(&Default::default()),
             sky_view_lut,
@@ -444,7 +459,7 @@ impl Far {
                 Dispatch::Direct(1, 1),
                 None,
             );
-            self.march.encode(
+            self.march.get(ctx, setup.fog.present).encode(
                 ctx,
                 encoder,
                 frame_bindings,
@@ -463,7 +478,7 @@ impl Far {
                 timer.compute(batch),
             );
         }
-        self.interpolate.encode(
+        self.interpolate.get(ctx, setup.fog.present).encode(
             ctx,
             encoder,
             frame_bindings,
@@ -481,7 +496,7 @@ impl Far {
             timer.compute("interpolate"),
         );
         let (px, py) = workgroups(volume.width, volume.height);
-        self.unwarp.encode(
+        self.unwarp.get(ctx, setup.fog.present).encode(
             ctx,
             encoder,
             frame_bindings,
@@ -509,7 +524,7 @@ impl Far {
             Dispatch::Direct(1, 1),
             None,
         );
-        self.fallback.encode(
+        self.fallback.get(ctx, setup.fog.present).encode(
             ctx,
             encoder,
             frame_bindings,

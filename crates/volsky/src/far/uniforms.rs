@@ -50,10 +50,12 @@ pub struct GpuFarFog {
     pub height_fog: GpuHeightFog,
     pub shadow: GpuFogGrid,
     pub density: GpuFogGrid,
-    pub present: u32,
+    /// units: m
+    pub blend_start: f32,
+    /// units: m
+    pub blend_end: f32,
     pub _pad0: u32,
     pub _pad1: u32,
-    pub _pad2: u32,
 }
 
 impl From<&FarFog> for GpuFarFog {
@@ -62,10 +64,10 @@ impl From<&FarFog> for GpuFarFog {
             height_fog: GpuHeightFog::from(&f.height_fog),
             shadow: GpuFogGrid::from(f.shadow.as_ref()),
             density: GpuFogGrid::from(f.density.as_ref()),
-            present: f.present as u32,
+            blend_start: f.blend.0 as f32,
+            blend_end: f.blend.1 as f32,
             _pad0: 0,
             _pad1: 0,
-            _pad2: 0,
         }
     }
 }
@@ -113,7 +115,7 @@ mod tests {
             tree_levels, far_point_distance, debug_view, inscatter_refinement_threshold, epipole_w, horizon_mu_min, horizon_mu_max, pixel_refinement_threshold, sky_view,
             sky_view_up, sky_view_horizon_zenith, sky_view_towards_sun, _pad0, fog);
         assert_layout("march", "FarParams", rust, size_of::<GpuFar>());
-        let rust = fields!(GpuFarFog; height_fog, shadow, density, present, _pad0, _pad1, _pad2);
+        let rust = fields!(GpuFarFog; height_fog, shadow, density, blend_start, blend_end, _pad0, _pad1);
         assert_layout("march", "FarFog", rust, size_of::<GpuFarFog>());
     }
 }

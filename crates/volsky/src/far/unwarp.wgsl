@@ -2,9 +2,9 @@
 // and, on each, the two samples around its projection, and blends them
 // (common::unwarp, whose header gives the weights and the carry; twin
 // far::unwarp). Shadows do not change transmittance, so the pixel's own
-// comes exact from the optical depth table (get_far_ray_transmittance),
-// times the fog's along the ray where the scene has fog
-// (far_fog_optical_depth), rather than from its neighbours. A pixel goes on the fallback list
+// comes exact from the optical depth table, behind a near level with the
+// fog's and the split's blend zone (common::far_march::far_transmittance),
+// rather than from its neighbours. A pixel goes on the fallback list
 // (counted), which the fallback pass ray-marches, when it is left with too
 // little weight, lies in the band along the planet's horizon, or its
 // samples disagree (far.pixel_refinement_threshold) and those of the nearer
@@ -72,12 +72,7 @@ fn unwarp_pixel(id: vec3<u32>) -> bool {
     let end_distance = extent.y;
     let log_length = log(max(end_distance - start_distance, 1e-3));
     let cutoff = 2.0 * log(1.0 + far.refinement_threshold);
-    var t_pixel = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir,
-        start_distance, end_distance);
-    if far.fog.present != 0u && end_distance > start_distance {
-        t_pixel *= exp(-far_fog_optical_depth(far.fog, dir * start_distance, dir, end_distance - start_distance,
-            FAR_FOG_TRANSMITTANCE_STEPS));
-    }
+    let t_pixel = far_transmittance(far.fog, dir, start_distance, end_distance);
     // A sky pixel that no terrain shadow can reach takes the sky-view
     // table's sky along its own ray (tree level -1: none decided).
     if surface_distance <= 0.0 && sky_view_serves(far.sky_view, dir) {

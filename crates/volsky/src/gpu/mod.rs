@@ -249,7 +249,12 @@ pub struct FramePipeline {
 
 impl FramePipeline {
     pub fn new(device: &wgpu::Device, label: &str) -> Self {
-        Self { pipeline: compute_pipeline(device, label), group0: group0_slots(label, &["main"]) }
+        Self::with_constants(device, label, &[])
+    }
+
+    /// With values for the shader's `override` constants.
+    pub fn with_constants(device: &wgpu::Device, label: &str, constants: &[(&str, f64)]) -> Self {
+        Self { pipeline: compute_pipeline_with(device, label, constants), group0: group0_slots(label, &["main"]) }
     }
 }
 

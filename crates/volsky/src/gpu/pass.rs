@@ -153,6 +153,35 @@ pub fn check_group<G: PassGroup>() {
     assert_eq!(rust, group1_globals(G::ENTRY), "{}'s group 1", G::ENTRY);
 }
 
+/// A pass whose shader keeps code behind a boolean `override` constant: a
+/// pipeline with it false, and one with it true made on first use. A
+/// constant rather than a uniform for code that frames either always or
+/// never run (the near level's, in the far level and the composite), so
+/// that frames without it run a shader without its branches: lavapipe
+/// steps through branches that no lane takes (with the fog's branch inside
+/// the far march's loop, scenes without fog ran it 1.7 times slower).
+pub struct SwitchedPass {
+    label: &'static str,
+    constant: &'static str,
+    off: ComputePass,
+    on: Option<ComputePass>,
+}
+
+impl SwitchedPass {
+    pub fn new(ctx: &Context, label: &'static str, constant: &'static str) -> Self {
+        Self { label, constant, off: ComputePass::new(ctx, label), on: None }
+    }
+
+    /// The pass with the constant `on`.
+    pub fn get(&mut self, ctx: &Context, on: bool) -> &mut ComputePass {
+        if !on {
+            return &mut self.off;
+        }
+        let (label, constant) = (self.label, self.constant);
+        self.on.get_or_insert_with(|| ComputePass::with_constants(ctx, label, &[(constant, 1.0)]))
+    }
+}
+
 pub enum Dispatch<'a> {
     Direct(u32, u32),
     /// Workgroups along x, y and z (the froxel volume).
@@ -171,7 +200,16 @@ pub struct ComputePass {
 
 impl ComputePass {
     pub fn new(ctx: &Context, label: &'static str) -> Self {
-        Self { label, pipeline: FramePipeline::new(&ctx.device, label), groups: Cached::default() }
+        Self::with_constants(ctx, label, &[])
+    }
+
+    /// With values for the shader's `override` constants.
+    pub fn with_constants(ctx: &Context, label: &'static str, constants: &[(&str, f64)]) -> Self {
+        Self {
+            label,
+            pipeline: FramePipeline::with_constants(&ctx.device, label, constants),
+            groups: Cached::default(),
+        }
     }
 
     /// Records the pass: group 0 from the frame's bindings (none where the

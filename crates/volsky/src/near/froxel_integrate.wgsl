@@ -2,7 +2,8 @@
 // thread per froxel column accumulates front to back, slice by slice, the
 // in-scattered light L and transmittance T to each slice's far boundary,
 // each slice homogeneous with its froxel's source and extinction (the
-// fog's from froxel_lighting, the air's at the froxel's altitude). The
+// fog's from froxel_lighting, the air's at the froxel's altitude), in the
+// split's blend zone weighted by the near level's share of the medium. The
 // composite reads the result at min(depth, split). Rust: near::Near.
 
 #import common::types
@@ -32,8 +33,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let p = dir * froxel_depth(near, (f32(z) + near.jitter) / slices);
         let h = length(p - frame.planet_center) - atmosphere.bottom_radius;
         let source = textureLoad(froxel_source, vec3<u32>(id.xy, z), 0);
-        let sigma_t = get_extinction(atmosphere, get_layer_densities(atmosphere, h)) + vec3<f32>(source.a);
-        l += t * source.rgb * segment_integral(sigma_t, d1 - d0);
+        // In the split's blend zone the near level takes its share of the
+        // medium (the far level the rest).
+        let share = 1.0 - split_blend(near.blend_start, near.split, 0.5 * (d0 + d1));
+        let sigma_t = share * (get_extinction(atmosphere, get_layer_densities(atmosphere, h)) + vec3<f32>(source.a));
+        l += t * share * source.rgb * segment_integral(sigma_t, d1 - d0);
         t *= exp(-sigma_t * (d1 - d0));
         textureStore(near_inscatter, vec3<u32>(id.xy, z), vec4<f32>(l, 1.0));
         textureStore(near_transmittance, vec3<u32>(id.xy, z), vec4<f32>(t, 1.0));

@@ -34,6 +34,9 @@ pub struct NearSetup {
     pub jitter: f64,
     /// units: m
     pub split: f64,
+    /// Where the blend zone before the split starts (quality.split_blend):
+    /// the far level starts here. units: m
+    pub blend_start: f64,
     /// units: m
     pub depth_scale: f64,
     /// The fog's shadow volume's texels, where the scene has clusters or volumes.
@@ -60,6 +63,7 @@ impl NearSetup {
             light_capacity: (scene.lights.len() as u32).max(1),
             jitter: frame_jitter(frame_index),
             split: q.split_m,
+            blend_start: q.split_m * (1.0 - q.split_blend),
             depth_scale: FROXEL_DEPTH_SCALE_M,
             fog_shadow_size: (!scene.fog.clusters.is_empty() || !scene.fog.volumes.is_empty())
                 .then(|| UVec3::from(crate::constants::FOG_SHADOW_TEXELS)),
@@ -232,8 +236,8 @@ impl Near {
         self.fog_density.encode(ctx, encoder, frame_bindings, &group, dispatch, timer.compute("fog_density"));
     }
 
-    /// Writes the frame's uniform (every frame: the composite reads it,
-    /// disabled or not) and, with a near level, records its passes: the
+    /// Writes the frame's uniform (every frame) and, with a near level,
+    /// records its passes: the
     /// light lists, the lighting, the integration.
     pub fn encode(
         &mut self,

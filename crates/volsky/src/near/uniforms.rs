@@ -10,15 +10,15 @@ pub struct GpuNear {
     pub froxels: [u32; 3],
     pub light_capacity: u32,
     pub clusters: [u32; 3],
-    /// 1: the composite adds the near level.
-    pub enabled: u32,
+    pub _pad0: u32,
     pub cluster_froxels: [u32; 3],
     pub jitter: f32,
     /// units: m
     pub split: f32,
     /// units: m
     pub depth_scale: f32,
-    pub _pad0: f32,
+    /// Where the blend zone before the split starts. units: m
+    pub blend_start: f32,
     pub _pad1: f32,
 }
 
@@ -28,12 +28,12 @@ impl From<&NearSetup> for GpuNear {
             froxels: n.froxels.to_array(),
             light_capacity: n.light_capacity,
             clusters: n.clusters.to_array(),
-            enabled: n.enabled as u32,
+            _pad0: 0,
             cluster_froxels: n.cluster_froxels.to_array(),
             jitter: n.jitter as f32,
             split: n.split as f32,
             depth_scale: n.depth_scale as f32,
-            _pad0: 0.0,
+            blend_start: n.blend_start as f32,
             _pad1: 0.0,
         }
     }
@@ -47,8 +47,8 @@ mod tests {
 
     #[test]
     fn gpu_near_matches_wgsl() {
-        let rust = fields!(GpuNear; froxels, light_capacity, clusters, enabled, cluster_froxels, jitter, split,
-            depth_scale, _pad0, _pad1);
+        let rust = fields!(GpuNear; froxels, light_capacity, clusters, _pad0, cluster_froxels, jitter, split,
+            depth_scale, blend_start, _pad1);
         assert_layout("froxel_lighting", "NearParams", rust, size_of::<GpuNear>());
     }
 }

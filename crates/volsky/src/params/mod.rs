@@ -234,6 +234,11 @@ pub struct Quality {
     /// the scene has fog or local lights; without them the far level
     /// covers the whole ray. units: m
     pub split_m: f64,
+    /// The blend zone before the split, as a fraction of split_m: over
+    /// [split (1 - b), split] the near level's share of the medium falls
+    /// smoothly from 1 to 0 and the far level's rises from 0 to 1, so that
+    /// the change of level leaves no seam (0: a hard split). units: 1
+    pub split_blend: f64,
     /// The froxel grid (x, y, depth slices; the depth count is T1 of
     /// Algorithm 1); a 0 in x or y picks 160 x 90 at 1920 x 1080, scaled
     /// with the output size.
@@ -260,6 +265,7 @@ impl Default for Quality {
             sky_view_table: true,
             media_shadow_steps: 16,
             split_m: 1500.0,
+            split_blend: 0.2,
             froxels: [0, 0, 64],
             light_cluster_froxels: [8, 8, 4],
         }
@@ -594,6 +600,7 @@ impl Scene {
         check_range("quality.pixel_refinement_threshold", q.pixel_refinement_threshold, 0.0, 10.0)?;
         check_range_u32("quality.media_shadow_steps", q.media_shadow_steps, 1, 256)?;
         check_range("quality.split_m", q.split_m, 10.0, 1.0e5)?;
+        check_range("quality.split_blend", q.split_blend, 0.0, 0.9)?;
         for (axis, v, hi) in [("x", q.froxels[0], 1024), ("y", q.froxels[1], 1024)] {
             if v != 0 {
                 check_range_u32(&format!("quality.froxels.{axis}"), v, 4, hi).map_err(auto_or)?;

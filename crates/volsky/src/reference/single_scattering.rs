@@ -22,6 +22,18 @@ pub fn segment_integral(sigma_t: DVec3, dt: f64) -> DVec3 {
     DVec3::new(f(sigma_t.x), f(sigma_t.y), f(sigma_t.z))
 }
 
+/// Twin of WGSL split_blend (common::scattering): the far level's share of
+/// the medium at distance t in the split's blend zone [start, end], 0 at
+/// its start rising smoothly to 1 at the split; the near level's is 1
+/// minus it. A hard split without a zone.
+pub fn split_blend(start: f64, end: f64, t: f64) -> f64 {
+    if end <= start {
+        return if t >= end { 1.0 } else { 0.0 };
+    }
+    let x = ((t - start) / (end - start)).clamp(0.0, 1.0);
+    x * x * (3.0 - 2.0 * x)
+}
+
 /// Twin of WGSL sun_in_scattering: E_sun T_sun (sigma_s_R P_R + sigma_s_M P_M).
 pub fn sun_in_scattering(
     atm: &Atmosphere,
@@ -148,6 +160,29 @@ pub fn integrate_sky_ray(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_split_blend_rises_smoothly_from_0_to_1_over_the_zone() {
+        let (a, b) = (1200.0, 1500.0);
+        assert_eq!(split_blend(a, b, 0.0), 0.0);
+        assert_eq!(split_blend(a, b, a), 0.0);
+        assert_eq!(split_blend(a, b, b), 1.0);
+        assert_eq!(split_blend(a, b, 9000.0), 1.0);
+        let mut last = 0.0;
+        for i in 0..=300 {
+            let t = a + i as f64;
+            let w = split_blend(a, b, t);
+            assert!(w >= last, "falls at {t}");
+            // Symmetric about the zone's middle: the two levels' shares
+            // mirror each other.
+            assert!((w + split_blend(a, b, a + b - t) - 1.0).abs() < 1e-12);
+            last = w;
+        }
+        // Flat at both ends (no kink where the zone starts and ends).
+        assert!(split_blend(a, b, a + 1.0) < 1e-4 && split_blend(a, b, b - 1.0) > 1.0 - 1e-4);
+        // A hard split.
+        assert_eq!((split_blend(b, b, b - 1e-3), split_blend(b, b, b)), (0.0, 1.0));
+    }
 
     /// Plane-parallel limit: with a huge planet and Rayleigh only, a zenith
     /// view from the ground sees

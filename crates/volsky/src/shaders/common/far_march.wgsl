@@ -7,8 +7,9 @@
 // resolved at the shadow map's resolution whatever the step length. A
 // sample on a slice walks its own slice's tree; a fallback pixel, which lies
 // between two slices, walks the nearer one's. Shadowed steps only
-// attenuate; the march stops once the transmittance is ~0. Where the
-// scene has fog, each step adds it (far_fog_source).
+// attenuate; the march stops once the transmittance is ~0. Behind a near
+// level (FAR_BEHIND_NEAR), each step adds the fog (far_fog_source) and
+// takes the far level's share of the medium in the split's blend zone.
 // Twin: far::march::integrate_far.
 //
 // The caller passes the tree to walk and the trees' texture (tree_walk);
@@ -16,6 +17,7 @@
 
 #import common::atmosphere
 #import common::bindings
+#import common::ray
 #import common::shadow
 #import common::tree_walk
 #import common::scattering
@@ -23,6 +25,12 @@
 #import common::media
 
 // FAR_MIN_TRANSMITTANCE comes from far::march (prelude).
+
+// true in the pipelines of frames with a near level in front (the scene
+// has fog or lights; far::NearVariants): the march adds the fog and weights
+// the medium in the split's blend zone, and the transmittance has both. A
+// pipeline constant, so that the far level alone runs none of that code.
+override FAR_BEHIND_NEAR: bool = false;
 
 // The fog at a step's midpoint p (air layer densities given), for scenes
 // with fog: its extinction (a), and in rgb the sun's light scattered by
@@ -87,6 +95,45 @@ fn far_fog_optical_depth(fog: FarFog, p: vec3<f32>, dir: vec3<f32>, d: f32, step
     return depth;
 }
 
+// The fog's extinction at camera-relative p, as the far level sees it. m^-1
+fn far_fog_extinction(fog: FarFog, p: vec3<f32>) -> f32 {
+    let hf = fog.height_fog;
+    return height_fog_density(hf, get_fog_altitude(hf, frame.planet_center, p))
+        + fog_density_sample(fog.density, fog_density, p).sigma_t;
+}
+
+// The far level's transmittance from t_start to t_end along unit dir, as
+// its march accumulates it: the air's from the optical depth table, and
+// behind a near level the fog's too, with the medium in the split's blend
+// zone weighted by the far level's share (FAR_BLEND_STEPS midpoint steps;
+// the zone is short, the air and fog there smooth).
+fn far_transmittance(fog: FarFog, dir: vec3<f32>, t_start: f32, t_end: f32) -> vec3<f32> {
+    if !FAR_BEHIND_NEAR {
+        return get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir, t_start, t_end);
+    }
+    if t_end <= t_start {
+        return vec3<f32>(1.0);
+    }
+    let zone_end = clamp(fog.blend_end, t_start, t_end);
+    var t = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, dir, zone_end, t_end);
+    if t_end > zone_end {
+        t *= exp(-far_fog_optical_depth(fog, dir * zone_end, dir, t_end - zone_end, FAR_FOG_TRANSMITTANCE_STEPS));
+    }
+    if zone_end > t_start {
+        let dt = (zone_end - t_start) / f32(FAR_BLEND_STEPS);
+        var depth = vec3<f32>(0.0);
+        for (var i = 0u; i < FAR_BLEND_STEPS; i += 1u) {
+            let d = t_start + (f32(i) + 0.5) * dt;
+            let p = dir * d;
+            let densities = get_layer_densities(atmosphere, length(p - frame.planet_center) - atmosphere.bottom_radius);
+            depth += split_blend(fog.blend_start, fog.blend_end, d) * dt
+                * (get_extinction(atmosphere, densities) + vec3<f32>(far_fog_extinction(fog, p)));
+        }
+        t *= exp(-depth);
+    }
+    return t;
+}
+
 fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
     return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));
 }
@@ -107,11 +154,12 @@ fn integrate_far(
     if t_end <= t_start {
         return result;
     }
-    // With fog, the march of its own: one loop here with the fog's branch
-    // inside made lavapipe run the far march 1.7 times slower on scenes
-    // without fog (1080p default view, march 337 -> 587 ms, every count and
-    // pixel the same), since it steps through code that no lane takes.
-    if fog.present != 0u {
+    // Behind a near level, the march of its own. On lavapipe a branch on
+    // FAR_BEHIND_NEAR inside this loop still cost the scenes without fog
+    // (1080p default view, march 333 -> 500 to 650 ms with every pixel the
+    // same), as the fog's branch on a uniform did (337 -> 587 ms): the
+    // early return costs nothing.
+    if FAR_BEHIND_NEAR {
         return integrate_far_fog(dir, t_start, t_end, tree, minmax_tree, steps, fog, counters);
     }
     let nu = dot(dir, frame.sun_direction);
@@ -147,8 +195,10 @@ fn integrate_far(
     return result;
 }
 
-// integrate_far's march with the fog added at every step (far_fog_source
-// in place of sun_in_scattering, and the fog's extinction).
+// integrate_far's march behind a near level: the fog added at every step
+// (far_fog_source in place of sun_in_scattering, and the fog's
+// extinction), and the medium weighted by the far level's share of it in
+// the split's blend zone.
 fn integrate_far_fog(
     dir: vec3<f32>,
     t_start: f32,
@@ -176,9 +226,12 @@ fn integrate_far_fog(
         let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
         c0 = c1;
         let f = far_fog_source(fog, p, densities, nu, visibility);
-        let sigma_t = get_extinction(atmosphere, densities) + vec3<f32>(f.a);
-        let j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
-            frame.sun_direction, dir) + f.rgb;
+        // In the split's blend zone the far level takes its share of the
+        // medium (the near level the rest).
+        let share = split_blend(fog.blend_start, fog.blend_end, 0.5 * (t0 + t1));
+        let sigma_t = share * (get_extinction(atmosphere, densities) + vec3<f32>(f.a));
+        let j = share * (multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
+            frame.sun_direction, dir) + f.rgb);
         result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
         result.transmittance *= exp(-sigma_t * dt);
         if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z)) < FAR_MIN_TRANSMITTANCE {

@@ -70,3 +70,14 @@ fn sun_in_scattering(
     return atm.solar_irradiance * get_transmittance_to_sun(atm, lut, r, mu_s)
         * (atm.rayleigh_scattering * densities.x * phase_r + atm.mie_scattering * densities.y * phase_m);
 }
+
+// The far level's share of the medium at distance t along a ray, in the
+// split's blend zone [start, end]: 0 at its start rising smoothly to 1 at
+// the split (the near level takes 1 minus it); a hard split without a zone.
+// Twin: reference::single_scattering::split_blend.
+fn split_blend(start: f32, end: f32, t: f32) -> f32 {
+    if end <= start {
+        return select(0.0, 1.0, t >= end);
+    }
+    return smoothstep(start, end, t);
+}

@@ -89,10 +89,10 @@ struct FarFog {
     height_fog: HeightFog,
     shadow: FogGrid,                  // the clusters' and volumes' depth towards the sun (fog_shadow)
     density: FogGrid,                 // their extinction and scattering (fog_density)
-    present: u32,                     // 1: the scene has fog
+    blend_start: f32,                 // m, the split's blend zone (the far level starts here) ..
+    blend_end: f32,                   // m, .. and the split, where the far level takes the whole medium
     _pad0: u32,
     _pad1: u32,
-    _pad2: u32,
 }
 
 // The exposure a frame is shown at, written by the exposure pass.
@@ -203,11 +203,11 @@ struct NearParams {
     froxels: vec3<u32>,               // froxels along x, y and depth
     light_capacity: u32,              // list slots per light cluster
     clusters: vec3<u32>,              // light clusters along x, y and depth
-    enabled: u32,                     // 1: the composite adds the near level
+    _pad0: u32,
     cluster_froxels: vec3<u32>,       // froxels per light cluster
     jitter: f32,                      // where in its depth slice each froxel is lit this frame, 0 .. 1
     split: f32,                       // m, where the near level ends and the far level starts
     depth_scale: f32,                 // m, the depth slices' d0 (constants::FROXEL_DEPTH_SCALE_M)
-    _pad0: f32,
+    blend_start: f32,                 // m, where the blend zone before the split starts (split_blend)
     _pad1: f32,
 }
