@@ -40,11 +40,37 @@ pub struct BenchArgs {
     /// Write the results as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Bench the near level instead (issue 12): frame cost with 1, 16, ...
+    /// local lights, then Algorithm 1's presets (Table 3) with time, the
+    /// near level's share and FLIP. --scenes, --methods and
+    /// --equal-quality-steps do not apply.
+    #[arg(long)]
+    near: bool,
+    /// With --near: the scene whose lights are subsampled (a seeded random
+    /// subset of each count).
+    #[arg(long, default_value = "airport-dusk")]
+    light_scene: String,
+    /// With --near: the light counts, comma-separated; the first is the
+    /// one the others are relative to.
+    #[arg(long, default_value = "1,16,64,256")]
+    light_counts: String,
+    /// With --near: the scenes that every preset runs on.
+    #[arg(long, default_value = "fog-valley,airport-dusk")]
+    preset_scenes: String,
+    /// With --near: the size FLIP is scored at (brute force through media at
+    /// full size takes hours on a CPU adapter); times are at --width x --height.
+    #[arg(long, default_value_t = 320)]
+    flip_width: u32,
+    #[arg(long, default_value_t = 180)]
+    flip_height: u32,
 }
 
 pub fn run(args: BenchArgs) -> Result<(), Error> {
     check_range("--frames", args.frames as f64, 1.0, 1000.0)?;
     check_range("--reference-steps", args.reference_steps as f64, 1.0, 4096.0)?;
+    if args.near {
+        return run_near(args);
+    }
     let methods: Vec<Method> =
         args.methods.split(',').map(|m| Method::parse_field("--methods", m.trim())).collect::<Result<_, _>>()?;
     let mut equal_quality_steps = bench::parse_steps("--equal-quality-steps", &args.equal_quality_steps)?;
@@ -83,6 +109,102 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     print_bench(&report);
     if let Some(path) = &args.json {
         write_json(path, &serde_json::to_value(&report).expect("the report serialises"))?;
+    }
+    Ok(())
+}
+
+fn load(name: &str, width: u32, height: u32) -> Result<Scene, Error> {
+    let mut scene = Scene::named_or_file(name)?;
+    scene.output.width = width;
+    scene.output.height = height;
+    volsky::world::check_scene(&scene)?;
+    Ok(scene)
+}
+
+fn run_near(args: BenchArgs) -> Result<(), Error> {
+    for (field, v) in [("--flip-width", args.flip_width), ("--flip-height", args.flip_height)] {
+        check_range(field, v as f64, 16.0, 8192.0)?;
+    }
+    let light_counts = bench::parse_counts(
+        "--light-counts",
+        &args.light_counts,
+        volsky::params::media::MAX_LIGHTS as u32,
+        "light counts",
+    )?;
+    if light_counts.is_empty() {
+        return Err(param("--light-counts", &args.light_counts, "one or more light counts"));
+    }
+    let mut preset_scenes = Vec::new();
+    for name in args.preset_scenes.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        preset_scenes.push((name.to_string(), load(name, args.width, args.height)?));
+    }
+    let config = bench::near::NearBenchConfig {
+        width: args.width,
+        height: args.height,
+        frames: args.frames,
+        flip_width: args.flip_width,
+        flip_height: args.flip_height,
+        reference_steps: args.reference_steps,
+        light_scene: (args.light_scene.clone(), load(&args.light_scene, args.width, args.height)?),
+        light_counts,
+        preset_scenes,
+    };
+    bench::near::check_config(&config)?;
+    let ctx = Context::new()?;
+    let mut renderer = Renderer::new(&ctx);
+    eprintln!("volsky bench --near: {}x{} on {}", args.width, args.height, ctx.adapter_name());
+    let r = bench::near::run(&mut renderer, &config, |line| eprintln!("{line}"))?;
+    let f = |v: Option<f64>, scale: f64, unit: &str| v.map(|s| format!("{:.1}{unit}", s * scale)).unwrap_or("-".into());
+    println!("adapter: {} ({})", r.adapter, r.timing);
+    println!("{}x{}, median of {} interleaved frames", r.width, r.height, r.frames);
+    println!();
+    println!("Local lights (scene {}, a seeded random subset of its lights)", r.light_scene);
+    println!(
+        "| lights | lights per cluster (mean / most) | frame ms | near ms | wall ms | frame / first | wall / first |"
+    );
+    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    for l in &r.lights {
+        println!(
+            "| {} | {:.2} / {} | {:.1} | {} | {:.1} | {:.2}x | {:.2}x |",
+            l.lights,
+            l.lights_per_cluster_mean,
+            l.lights_per_cluster_max,
+            l.timing.total_ms,
+            f(l.near_ms, 1.0, ""),
+            l.timing.wall_ms,
+            l.frame_ratio,
+            l.wall_ratio
+        );
+    }
+    println!();
+    println!(
+        "Presets (Algorithm 1, the paper's Table 3): FLIP at {}x{} against brute force with {} steps",
+        r.flip_width, r.flip_height, r.reference_steps
+    );
+    println!("froxel passes by wall clock: the frame's wall ms less that of the same frame with a 4x4x4 froxel grid");
+    println!(
+        "| scene | preset | T1 / T2 | frame ms | near ms | near share | wall ms | froxel wall ms | froxel share | FLIP mean | FLIP p99 |"
+    );
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
+    for p in &r.presets {
+        println!(
+            "| {} | {} | {} / {} | {:.1} | {} | {} | {:.1} | {:.1} | {:.1} % | {:.4} | {:.4} |",
+            p.scene,
+            p.preset,
+            p.t1,
+            p.t2,
+            p.timing.total_ms,
+            f(p.near_ms, 1.0, ""),
+            f(p.near_share, 100.0, " %"),
+            p.timing.wall_ms,
+            p.froxel_wall_ms,
+            100.0 * p.froxel_wall_share,
+            p.flip.mean,
+            p.flip.p99
+        );
+    }
+    if let Some(path) = &args.json {
+        write_json(path, &serde_json::to_value(&r).expect("the report serialises"))?;
     }
     Ok(())
 }

@@ -6,6 +6,8 @@
 //! frame. Speed-ups are ratios measured in one run on one adapter; the work
 //! counts (rays marched, shadow-map texels, tree nodes) do not depend on it.
 
+pub mod near;
+
 use crate::composite::metrics;
 use crate::error::{Error, Result};
 use crate::frame::{Method, RenderOptions, Renderer, WorkCounts};
@@ -344,15 +346,21 @@ pub fn run(
 /// Parses a comma-separated list of brute-force step counts (`field` names
 /// the flag in errors).
 pub fn parse_steps(field: &str, s: &str) -> Result<Vec<u32>> {
+    parse_counts(field, s, 4096, "step counts")
+}
+
+/// Parses a comma-separated list of counts in 1 ..= max, sorted and
+/// without repeats (`what` names them in errors).
+pub fn parse_counts(field: &str, s: &str, max: u32, what: &str) -> Result<Vec<u32>> {
     let mut v = s
         .split(',')
         .filter(|t| !t.trim().is_empty())
         .map(|t| {
-            t.trim().parse::<u32>().ok().filter(|n| (1..=4096).contains(n)).ok_or_else(|| {
+            t.trim().parse::<u32>().ok().filter(|n| (1..=max).contains(n)).ok_or_else(|| {
                 Error::Param(crate::ParamError {
                     field: field.into(),
                     value: s.into(),
-                    allowed: "comma-separated step counts in 1 ..= 4096".into(),
+                    allowed: format!("comma-separated {what} in 1 ..= {max}"),
                 })
             })
         })
