@@ -107,9 +107,12 @@ pub struct RenderArgs {
     /// Per-pass GPU timings and frame facts as JSON.
     #[arg(long)]
     stats_json: Option<PathBuf>,
-    /// Far-level debug view over the image (method volsky): epipolar (slices,
+    /// Debug view over the image (method volsky): epipolar (slices,
     /// samples by kind: green initial, red refined, blue interpolated; yellow
-    /// fallback pixels) or tree (deciding tree level: red leaves .. blue root).
+    /// fallback pixels), tree (deciding tree level: red leaves .. blue root),
+    /// or froxels[:K] (the near level's depth slice K, the middle one by
+    /// default: red lights per light cluster, cyan the fog's extinction,
+    /// froxel edges dark; scenes with fog or lights).
     #[arg(long)]
     debug: Option<String>,
 }
@@ -134,9 +137,10 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         None => Scene::default_scene(),
     };
     let method = Method::parse(&args.method)?;
+    let froxels = args.debug.as_deref().and_then(|d| d.strip_prefix("froxels"));
     let debug = match &args.debug {
-        Some(d) => volsky::far::DebugView::parse(d)?,
-        None => volsky::far::DebugView::None,
+        Some(d) if froxels.is_none() => volsky::far::DebugView::parse(d)?,
+        _ => volsky::far::DebugView::None,
     };
     if let Some(w) = args.width {
         scene.output.width = w;
@@ -230,7 +234,20 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     volsky::world::check_scene(&scene)?;
     let ctx = Context::new()?;
     let mut renderer = Renderer::new(&ctx);
-    let frame = renderer.render(&scene, method, &RenderOptions { debug, ..Default::default() })?;
+    // froxels[:K]: the middle slice by default (the renderer checks K).
+    let debug_froxels = match froxels {
+        None => None,
+        Some("") => Some(scene.quality.froxel_grid(scene.output.width, scene.output.height)[2] / 2),
+        Some(k) => Some(k.strip_prefix(':').and_then(|k| k.parse::<u32>().ok()).ok_or_else(|| {
+            param(
+                "--debug",
+                args.debug.as_deref().unwrap_or(""),
+                "epipolar, tree, froxels or froxels:K (a depth slice)",
+            )
+        })?),
+    };
+    let options = RenderOptions { debug, debug_froxels, ..Default::default() };
+    let frame = renderer.render(&scene, method, &options)?;
     image_io::write_png(&args.output, frame.width, frame.height, &frame.ldr)?;
     if let Some(exr) = &args.exr {
         image_io::write_exr(exr, frame.width, frame.height, &frame.hdr)?;

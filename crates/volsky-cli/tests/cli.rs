@@ -69,6 +69,11 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--method", "magic"], "--method");
     assert_bad_input(&["render", "--debug", "rays"], "--debug");
     assert_bad_input(&["render", "--width", "64", "--height", "36", "--method", "brute", "--debug", "tree"], "--debug");
+    // The froxel view needs a near level, and a slice the grid has.
+    assert_bad_input(&["render", "--width", "64", "--height", "36", "--debug", "froxels"], "--debug");
+    let fog = ["render", "--scene", "fog-valley", "--width", "64", "--height", "36", "--debug"];
+    assert_bad_input(&[&fog[..], &["froxels:64"]].concat(), "--debug");
+    assert_bad_input(&[&fog[..], &["froxels:a"]].concat(), "--debug");
     assert_bad_input(&["render", "--slices", "3"], "quality.slices");
     assert_bad_input(&["render", "--samples-per-slice", "4096"], "quality.samples_per_slice");
     assert_bad_input(&["bench", "--methods", "brute,fast"], "`--methods`");
@@ -134,6 +139,7 @@ fn bad_media_exit_2_naming_the_field() {
         ("[[lights]]\nrange_m = 100.0\n", "lights[0].radiant_intensity"),
         ("[[lights]]\nintensity_cd = 10.0\nradiant_intensity = [1.0, 1.0, 1.0]\n", "lights[0].intensity_cd"),
         ("[[lights]]\nradiant_intensity = [1.0, -1.0, 1.0]\n", "lights[0].radiant_intensity.g"),
+        ("[quality]\nsplit_blend = 1.5\n", "quality.split_blend"),
     ];
     for (i, (text, field)) in cases.iter().enumerate() {
         let path = tmp(&format!("media_{i}.toml"));
@@ -398,6 +404,37 @@ fn debug_views_paint_over_the_image() {
     let blues = b.pixels().filter(|p| p.0[2] > 200 && p.0[0] < 90).count();
     let reds = b.pixels().filter(|p| p.0[0] > 200 && p.0[1] < 90 && p.0[2] < 90).count();
     assert!(greens > 50 && blues > 50 && reds > 50, "greens {greens}, blues {blues}, reds {reds}");
+}
+
+#[test]
+fn the_froxel_debug_view_shows_the_fog_and_the_light_clusters() {
+    if !gpu() {
+        return;
+    }
+    let plain = tmp("froxels_plain.png");
+    let debug = tmp("froxels_debug.png");
+    // airport-dusk's slice 44 of 64 lies about 1.2 km out: ground fog below
+    // the horizon, the runway's lights in the light clusters above it.
+    for (path, extra) in [(&plain, None), (&debug, Some("froxels:44"))] {
+        let mut args = vec!["render", "--scene", "airport-dusk", "--width", "160", "--height", "90"];
+        args.extend(["-o", path.to_str().unwrap()]);
+        if let Some(view) = extra {
+            args.extend(["--debug", view]);
+        }
+        let o = volsky(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let load = |p: &PathBuf| image::open(p).unwrap().to_rgb8();
+    let (a, b) = (load(&plain), load(&debug));
+    let differing = a.pixels().zip(b.pixels()).filter(|(p, q)| p != q).count();
+    assert!(differing > 160 * 90 / 2, "the froxel view paints most pixels ({differing})");
+    let count = |rows: std::ops::Range<u32>, f: &dyn Fn(&image::Rgb<u8>) -> bool| {
+        rows.flat_map(|y| (0..160).map(move |x| (x, y))).filter(|&(x, y)| f(b.get_pixel(x, y))).count()
+    };
+    let cyan = count(60..90, &|p| p.0[1] as i32 > p.0[0] as i32 + 40 && p.0[2] as i32 > p.0[0] as i32 + 40);
+    let red = count(0..30, &|p| p.0[0] as i32 > p.0[1] as i32 + 40);
+    assert!(cyan > 160 * 30 / 2, "fog (cyan) below: {cyan} pixels");
+    assert!(red > 160 * 30 / 4, "lights (red) above: {red} pixels");
 }
 
 #[test]

@@ -70,6 +70,9 @@ pub struct RenderOptions {
     /// The frame's number in a sequence: the near level's depth jitter
     /// moves with it (near::frame_jitter); 0 for a single render.
     pub frame_index: u32,
+    /// `--debug froxels`: this depth slice of the near level's froxels
+    /// (fog extinction and lights per cluster) over the image.
+    pub debug_froxels: Option<u32>,
 }
 
 /// Per-frame measurements for `--stats-json` and benchmarks.
@@ -323,6 +326,7 @@ impl Renderer {
         let (_, _, terrain) = self.terrain.as_ref().expect("prepare built the terrain");
         let setup = FrameSetup::new(scene, &terrain.heightfield);
         let mut near_setup = NearSetup::new(scene, &setup, options.frame_index);
+        near_setup.debug_slice = options.debug_froxels;
         near_setup.enabled &= method == Method::Volsky;
         let mut far_setup = (method == Method::Volsky).then(|| {
             let mut f = FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug);
@@ -369,6 +373,28 @@ impl Renderer {
     fn check_request(&self, scene: &Scene, method: Method, options: &RenderOptions) -> Result<()> {
         scene.validate()?;
         self.check_limits(scene)?;
+        if let Some(slice) = options.debug_froxels {
+            let near = scene.fog.is_present() || !scene.lights.is_empty();
+            if method != Method::Volsky || !near {
+                return Err(Error::Param(ParamError {
+                    field: "--debug".into(),
+                    value: format!(
+                        "froxels with --method {}{}",
+                        method.name(),
+                        if near { "" } else { " and no fog or lights" }
+                    ),
+                    allowed: "froxels with --method volsky on a scene with fog or local lights".into(),
+                }));
+            }
+            let slices = scene.quality.froxel_grid(scene.output.width, scene.output.height)[2];
+            if slice >= slices {
+                return Err(Error::Param(ParamError {
+                    field: "--debug".into(),
+                    value: format!("froxels:{slice}"),
+                    allowed: format!("froxels:0 ..= froxels:{} (quality.froxels' depth slices)", slices - 1),
+                }));
+            }
+        }
         if options.debug != DebugView::None && method != Method::Volsky {
             return Err(Error::Param(ParamError {
                 field: "--debug".into(),
@@ -465,6 +491,7 @@ impl Renderer {
         if let Some(f) = far_setup {
             self.far.encode_debug(&ctx, enc, &bindings, f, &t.volume, &t.output);
         }
+        self.near.encode_debug(&ctx, enc, &bindings, near_setup, &t.output);
         // 6. Readback.
         t.hdr_readback.copy_from(enc, &t.output.hdr, wgpu::TextureAspect::All);
         t.ldr_readback.copy_from(enc, &t.output.ldr, wgpu::TextureAspect::All);

@@ -58,6 +58,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("light_lists", include_str!("near/light_lists.wgsl")),
     ("froxel_lighting", include_str!("near/froxel_lighting.wgsl")),
     ("froxel_integrate", include_str!("near/froxel_integrate.wgsl")),
+    ("debug_froxels", include_str!("near/debug_froxels.wgsl")),
     ("fog_shadow", include_str!("near/fog_shadow.wgsl")),
     ("fog_density", include_str!("near/fog_density.wgsl")),
     ("composite", include_str!("composite/composite.wgsl")),

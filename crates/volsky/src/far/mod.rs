@@ -54,7 +54,11 @@ impl DebugView {
         match s {
             "epipolar" => Ok(DebugView::Epipolar),
             "tree" => Ok(DebugView::Tree),
-            _ => Err(crate::ParamError { field: "--debug".into(), value: s.into(), allowed: "epipolar, tree".into() }),
+            _ => Err(crate::ParamError {
+                field: "--debug".into(),
+                value: s.into(),
+                allowed: "epipolar, tree, froxels or froxels:K (a depth slice)".into(),
+            }),
         }
     }
 }

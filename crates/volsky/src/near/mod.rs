@@ -41,6 +41,8 @@ pub struct NearSetup {
     pub depth_scale: f64,
     /// The fog's shadow volume's texels, where the scene has clusters or volumes.
     pub fog_shadow_size: Option<UVec3>,
+    /// The depth slice that --debug froxels shows (RenderOptions::debug_froxels).
+    pub debug_slice: Option<u32>,
 }
 
 /// The depth-slice jitter of frame `index`: the golden ratio's sequence
@@ -67,6 +69,7 @@ impl NearSetup {
             depth_scale: FROXEL_DEPTH_SCALE_M,
             fog_shadow_size: (!scene.fog.clusters.is_empty() || !scene.fog.volumes.is_empty())
                 .then(|| UVec3::from(crate::constants::FOG_SHADOW_TEXELS)),
+            debug_slice: None,
         }
     }
 
@@ -105,6 +108,18 @@ pass_group!(
         1 light_list_counts: buffer,
         2 light_lists: buffer,
         3 froxel_source: view,
+    }
+);
+
+pass_group!(
+    /// Group 1 of debug_froxels.wgsl.
+    DebugFroxelsGroup for "debug_froxels" {
+        0 near: buffer,
+        1 froxel_source: view,
+        2 light_list_counts: buffer,
+        3 hdr: view,
+        4 ldr: view,
+        5 exposure_result: buffer,
     }
 );
 
@@ -179,6 +194,7 @@ pub struct Near {
     light_lists: ComputePass,
     lighting: ComputePass,
     integrate: ComputePass,
+    debug: ComputePass,
 }
 
 const STORAGE_READBACK: wgpu::BufferUsages = wgpu::BufferUsages::STORAGE.union(wgpu::BufferUsages::COPY_SRC);
@@ -196,6 +212,7 @@ impl Near {
             light_lists: ComputePass::new(ctx, "light_lists"),
             lighting: ComputePass::new(ctx, "froxel_lighting"),
             integrate: ComputePass::new(ctx, "froxel_integrate"),
+            debug: ComputePass::new(ctx, "debug_froxels"),
         }
     }
 
@@ -290,6 +307,31 @@ impl Near {
         self.lists.counts_readback.copy_buffer(encoder, &self.lists.counts);
     }
 
+    /// Paints --debug froxels over the display image (after the tone map),
+    /// where the frame has a near level and asks for it.
+    pub fn encode_debug(
+        &mut self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        frame_bindings: &FrameBindings<'_>,
+        setup: &NearSetup,
+        output: &crate::resources::OutputTargets,
+    ) {
+        if !setup.enabled || setup.debug_slice.is_none() {
+            return;
+        }
+        let group = DebugFroxelsGroup {
+            near: &self.uniform,
+            froxel_source: &self.volumes.source,
+            light_list_counts: &self.lists.counts,
+            hdr: &output.hdr_view,
+            ldr: &output.ldr_view,
+            exposure_result: &output.exposure,
+        };
+        let (x, y) = workgroups(output.hdr.width(), output.hdr.height());
+        self.debug.encode(ctx, encoder, frame_bindings, &group, Dispatch::Direct(x, y), None);
+    }
+
     /// The last frame's light lists (after its submission): per cluster,
     /// the indices of the lights that reach it. For tests: it makes two
     /// staging buffers.
@@ -329,5 +371,6 @@ mod tests {
         crate::gpu::pass::check_group::<super::LightListsGroup>();
         crate::gpu::pass::check_group::<super::FroxelLightingGroup>();
         crate::gpu::pass::check_group::<super::FroxelIntegrateGroup>();
+        crate::gpu::pass::check_group::<super::DebugFroxelsGroup>();
     }
 }

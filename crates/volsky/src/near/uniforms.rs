@@ -19,7 +19,8 @@ pub struct GpuNear {
     pub depth_scale: f32,
     /// Where the blend zone before the split starts. units: m
     pub blend_start: f32,
-    pub _pad1: f32,
+    /// The depth slice that --debug froxels shows.
+    pub debug_slice: u32,
 }
 
 impl From<&NearSetup> for GpuNear {
@@ -34,7 +35,7 @@ impl From<&NearSetup> for GpuNear {
             split: n.split as f32,
             depth_scale: n.depth_scale as f32,
             blend_start: n.blend_start as f32,
-            _pad1: 0.0,
+            debug_slice: n.debug_slice.unwrap_or(0),
         }
     }
 }
@@ -48,7 +49,7 @@ mod tests {
     #[test]
     fn gpu_near_matches_wgsl() {
         let rust = fields!(GpuNear; froxels, light_capacity, clusters, _pad0, cluster_froxels, jitter, split,
-            depth_scale, blend_start, _pad1);
+            depth_scale, blend_start, debug_slice);
         assert_layout("froxel_lighting", "NearParams", rust, size_of::<GpuNear>());
     }
 }

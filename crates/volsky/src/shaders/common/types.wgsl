@@ -209,5 +209,5 @@ struct NearParams {
     split: f32,                       // m, where the near level ends and the far level starts
     depth_scale: f32,                 // m, the depth slices' d0 (constants::FROXEL_DEPTH_SCALE_M)
     blend_start: f32,                 // m, where the blend zone before the split starts (split_blend)
-    _pad1: f32,
+    debug_slice: u32,                 // the depth slice --debug froxels shows
 }
