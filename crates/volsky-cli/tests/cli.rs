@@ -140,12 +140,22 @@ fn bad_media_exit_2_naming_the_field() {
         ("[[lights]]\nintensity_cd = 10.0\nradiant_intensity = [1.0, 1.0, 1.0]\n", "lights[0].intensity_cd"),
         ("[[lights]]\nradiant_intensity = [1.0, -1.0, 1.0]\n", "lights[0].radiant_intensity.g"),
         ("[quality]\nsplit_blend = 1.5\n", "quality.split_blend"),
+        ("[quality]\nspot_shadow_map_size = 32\n", "quality.spot_shadow_map_size"),
+        ("[[lights]]\nintensity_cd = 10.0\nshadow = true\n", "lights[0].shadow"),
+        (
+            "[[lights]]\nkind = \"spot\"\nintensity_cd = 10.0\nshadow = true\nouter_cone_deg = 80.0\n",
+            "lights[0].outer_cone_deg",
+        ),
     ];
     for (i, (text, field)) in cases.iter().enumerate() {
         let path = tmp(&format!("media_{i}.toml"));
         std::fs::write(&path, text).unwrap();
         assert_bad_input(&["render", "--method", "brute", "--scene", path.to_str().unwrap()], field);
     }
+    let shadowed = tmp("many_shadowed_spots.toml");
+    let spot = "{ kind = \"spot\", position_m = [0.0, 0.0, 10.0], intensity_cd = 100.0, shadow = true },\n";
+    std::fs::write(&shadowed, format!("lights = [\n{}]\n", spot.repeat(9))).unwrap();
+    assert_bad_input(&["render", "--method", "brute", "--scene", shadowed.to_str().unwrap()], "lights[8].shadow");
     let many = tmp("many_lights.toml");
     let light = "{ position_m = [0.0, 0.0, 10.0], intensity_cd = 100.0 },\n";
     std::fs::write(&many, format!("lights = [\n{}]\n", light.repeat(1025))).unwrap();

@@ -218,6 +218,16 @@ pub const HEIGHT_FOG_GRAZING_MU_FACTOR: f64 = 0.797_884_560_802_865_4;
 /// units: m
 pub const LIGHT_MIN_DISTANCE_M: f64 = 0.25;
 
+/// A shadowed spot's shadow map starts this far from the light. units: m
+pub const SPOT_SHADOW_NEAR_M: f64 = 0.5;
+/// A point is lit by a shadowed spot while its distance along the spot's
+/// axis, less SPOT_SHADOW_BIAS_M plus SPOT_SHADOW_BIAS_SLOPE times that
+/// distance, is at most the map's (the terrain's own triangles and the
+/// texels' footprint on slopes would otherwise shadow the ground that they
+/// are). units: m, 1
+pub const SPOT_SHADOW_BIAS_M: f64 = 1.0;
+pub const SPOT_SHADOW_BIAS_SLOPE: f64 = 0.01;
+
 /// FogVolume.shape on the GPU.
 pub const FOG_VOLUME_BOX: u32 = 0;
 pub const FOG_VOLUME_ELLIPSOID: u32 = 1;

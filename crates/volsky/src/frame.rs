@@ -11,12 +11,12 @@ use crate::gpu::FrameBindings;
 use crate::gpu::{Context, Readback, Timer};
 use crate::near::{Near, NearSetup};
 use crate::params::{Atmosphere, Scene, Terrain};
-use crate::reference::media::MediaFrame;
+use crate::reference::media::{MediaFrame, SpotShadowView};
 use crate::reference::tonemap::ExposureReading;
 use crate::resources::media::MediaBuffers;
 use crate::resources::uniforms::{GpuAtmosphere, GpuFrame};
 use crate::resources::{OutputTargets, VolumeTargets};
-use crate::scene::{ScenePass, SceneTargets, ShadowMap, ShadowMapPass, TerrainBuffer};
+use crate::scene::{ScenePass, SceneTargets, ShadowMap, ShadowMapPass, SpotShadowPass, TerrainBuffer};
 use crate::world::media::Media;
 use crate::world::{FrameSetup, Heightfield};
 
@@ -147,6 +147,7 @@ pub struct Renderer {
     sky_luts: SkyLuts,
     lut_atmosphere: Option<Atmosphere>,
     shadow_map_pass: ShadowMapPass,
+    spot_shadow_pass: SpotShadowPass,
     scene_pass: ScenePass,
     brute: Brute,
     far: Far,
@@ -211,6 +212,8 @@ fn frame_bindings<'a>(
         lights: media.lights(),
         fog_shadow: &media.fog_shadow,
         fog_density: &media.fog_density,
+        spot_shadow_matrices: media.spot_shadow_matrices(),
+        spot_shadow_atlas: &media.spot_shadow_atlas.view,
     }
 }
 
@@ -222,6 +225,7 @@ impl Renderer {
             sky_luts: SkyLuts::new(ctx),
             lut_atmosphere: None,
             shadow_map_pass: ShadowMapPass::new(ctx),
+            spot_shadow_pass: SpotShadowPass::new(ctx),
             scene_pass: ScenePass::new(ctx),
             brute: Brute::new(ctx),
             far: Far::new(ctx),
@@ -256,6 +260,18 @@ impl Renderer {
         }
     }
 
+    /// The last frame's spot shadow atlas (its depths, row-major; a 1 x 1
+    /// placeholder without shadowed spots), and the size of its tiles.
+    pub fn read_spot_shadow_atlas(&self) -> Result<(Vec<f32>, u32)> {
+        let atlas = &self.media.spot_shadow_atlas;
+        let (w, h) = (atlas.texture.width(), atlas.texture.height());
+        let r = Readback::new(&self.ctx, "spot_shadow_atlas readback", w, h, 4);
+        let mut encoder = self.ctx.device.create_command_encoder(&Default::default());
+        r.copy_from(&mut encoder, &atlas.texture, wgpu::TextureAspect::DepthOnly);
+        self.ctx.queue.submit([encoder.finish()]);
+        Ok((bytemuck::cast_slice(&r.read(&self.ctx)?).to_vec(), atlas.size))
+    }
+
     /// The sky-view table of the last volsky frame that used it.
     pub fn read_sky_view_lut(&self) -> Result<Vec<f32>> {
         self.far.read_sky_view_lut(&self.ctx)
@@ -285,6 +301,19 @@ impl Renderer {
                 allowed: format!(
                     "at most {} (one min-max tree texture row each) on adapter {}",
                     limits.max_texture_dimension_2d, self.ctx.info.name
+                ),
+            }));
+        }
+        // The spot shadow atlas: a row of tiles.
+        let tiles = scene.lights.iter().filter(|l| l.shadow).count() as u32;
+        if tiles * scene.quality.spot_shadow_map_size > limits.max_texture_dimension_2d {
+            return Err(Error::Param(ParamError {
+                field: "quality.spot_shadow_map_size".into(),
+                value: scene.quality.spot_shadow_map_size.to_string(),
+                allowed: format!(
+                    "at most {} with {tiles} shadowed spots (one atlas row) on adapter {}",
+                    limits.max_texture_dimension_2d / tiles.max(1),
+                    self.ctx.info.name
                 ),
             }));
         }
@@ -347,10 +376,12 @@ impl Renderer {
             setup.sun_direction,
         );
         self.media.write(&self.ctx, &media);
+        let spot_views: Vec<SpotShadowView> = media.lights.iter().filter_map(|l| l.shadow_view()).collect();
+        self.media.prepare_spot_shadows(&self.ctx, scene.quality.spot_shadow_map_size, spot_views.len() as u32);
         if let Some(f) = far_setup.as_mut().filter(|_| near_setup.enabled) {
             f.fog = crate::far::FarFog::new(&media, (near_setup.blend_start, near_setup.split));
         }
-        let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &near_setup);
+        let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &near_setup, &spot_views);
         let passes = self.timer.read(&self.ctx)?;
         let mut frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
         if near_setup.enabled {
@@ -434,6 +465,7 @@ impl Renderer {
 
     /// Records the frame's stages in order, each opening its own timer, and
     /// submits them; returns the shadow map's readback if asked for.
+    #[allow(clippy::too_many_arguments)]
     fn encode(
         &mut self,
         scene: &Scene,
@@ -442,6 +474,7 @@ impl Renderer {
         setup: &FrameSetup,
         far_setup: Option<&FarSetup>,
         near_setup: &NearSetup,
+        spot_views: &[SpotShadowView],
     ) -> Option<Readback> {
         let ctx = self.ctx.clone();
         let uniforms = &self.uniforms;
@@ -464,6 +497,14 @@ impl Renderer {
         let scene_ranges = terrain.visible_ranges(&setup.clip_from_camera, setup.camera_position);
         let timer = self.timer.render("shadow_map");
         self.shadow_map_pass.encode(&ctx, enc, shadow_map, &bindings, terrain, &shadow_ranges, timer);
+        // The shadowed spots' maps, one tile each.
+        if !spot_views.is_empty() {
+            let tile_ranges: Vec<_> =
+                spot_views.iter().map(|v| terrain.visible_ranges(&v.clip_from_camera, setup.camera_position)).collect();
+            let atlas = &self.media.spot_shadow_atlas;
+            let timer = self.timer.render("spot_shadow_maps");
+            self.spot_shadow_pass.encode(&ctx, enc, atlas, &bindings, terrain, &tile_ranges, timer);
+        }
         let scissor = setup.ground_scissor(scene.atmosphere.bottom_radius_m);
         let timer = self.timer.render("scene");
         self.scene_pass.encode(&ctx, enc, &bindings, terrain, &scene_ranges, scissor, &targets.scene, timer);

@@ -423,3 +423,142 @@ fn the_split_blend_zone_shares_the_medium_between_the_levels() {
         assert!((blended / hard - 1.0).abs() < 0.005, "{name}: mean radiance {hard} against {blended}");
     }
 }
+
+/// Ground fog at night lit by a spot 20 m above the ground, looking north
+/// along rising terrain, seen from 300 m up.
+fn spot_scene(position_agl: f64, direction: [f64; 3], shadow: bool) -> Scene {
+    let mut s = base(300.0, -25.0);
+    // Night: the spot alone, at an exposure that shows its beam.
+    s.output.set_fixed_exposure(3000.0);
+    s.sun.elevation_deg = -6.0;
+    s.fog = Fog { density_per_m: 0.002, base_height_m: 2000.0, scale_height_m: 200.0, ..Default::default() };
+    let hf = volsky::world::Heightfield::generate(&s.terrain, s.atmosphere.bottom_radius_m);
+    let (x, y) = (0.0, -16_700.0);
+    let ground = hf.surface_at(x, y).map_or(0.0, |(z, _)| z);
+    s.lights = vec![Light {
+        kind: LightKind::Spot,
+        position_m: [x, y, ground + position_agl],
+        direction,
+        intensity_cd: Some(5.0e6),
+        range_m: 2500.0,
+        inner_cone_deg: 25.0,
+        outer_cone_deg: 40.0,
+        shadow,
+        ..Default::default()
+    }];
+    s
+}
+
+#[test]
+fn spot_shadow_maps_hold_the_terrain_seen_from_the_light_and_shadow_its_light() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let scene = spot_scene(20.0, [0.0, 1.0, -0.02], true);
+    let frame = render(&mut r, &scene, Method::Volsky);
+    let (atlas, size) = r.read_spot_shadow_atlas().unwrap();
+    assert_eq!((size, atlas.len()), (512, 512 * 512));
+    // Every 16th texel: the map's depth made linear against the distance
+    // along the axis at which the ray through the texel's centre meets
+    // the CPU's heightfield; where the ray meets none within the range,
+    // the map is empty (cleared to 1).
+    let hf = r.heightfield().unwrap().clone();
+    let camera = frame.setup.camera_position;
+    let light = LocalLight {
+        position: DVec3::from(scene.lights[0].position_m) - camera,
+        shadow_tile: Some(0),
+        ..LocalLight::from_params(&scene.lights[0])
+    };
+    let view = light.shadow_view().unwrap();
+    let inverse = view.clip_from_camera.inverse();
+    let (mut agree, mut hits, mut empty, mut misses) = (0, 0, 0, 0);
+    for j in (8..512).step_by(16) {
+        for i in (8..512).step_by(16) {
+            let ndc = glam::DVec2::new((i as f64 + 0.5) / 256.0 - 1.0, 1.0 - (j as f64 + 0.5) / 256.0);
+            let a = inverse * glam::DVec4::new(ndc.x, ndc.y, 0.0, 1.0);
+            let b = inverse * glam::DVec4::new(ndc.x, ndc.y, 1.0, 1.0);
+            let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
+            let dir = (b - a).normalize();
+            let d = atlas[j * 512 + i] as f64;
+            match hf.intersect_ray(a + camera, dir, 0.0, (b - a).length()) {
+                Some(t) => {
+                    hits += 1;
+                    let z_cpu = (a + dir * t - light.position).dot(light.direction);
+                    let z_map = view.near * view.far / (view.far - d * (view.far - view.near));
+                    agree += ((z_map - z_cpu).abs() <= 2.0 + 0.01 * z_cpu) as u32;
+                }
+                None => {
+                    misses += 1;
+                    empty += (d >= 0.999_999) as u32;
+                }
+            }
+        }
+    }
+    eprintln!("spot shadow map: {agree} of {hits} hits agree, {empty} of {misses} misses empty");
+    // Measured: every one (582 hits, 442 misses). Texels on a ridge's edge
+    // may fall either side of it: 98 % each.
+    assert!(hits > 200 && misses > 100, "the view holds terrain and sky: {hits} hits, {misses} misses");
+    assert!(agree as f64 >= 0.98 * hits as f64, "{agree} of {hits} texels hold the terrain's distance");
+    assert!(empty as f64 >= 0.98 * misses as f64, "{empty} of {misses} texels without terrain are empty");
+
+    // The lookup's twin on the map against the CPU's heightfield: points in
+    // the cone are lit where no terrain lies between them and the spot.
+    let mut rng = SplitMix64(5);
+    let (mut same, mut tried, mut hidden, mut hidden_same) = (0, 0, 0, 0);
+    while tried < 8000 {
+        let ndc = glam::DVec2::new(rng.uniform(-0.7, 0.7), rng.uniform(-0.7, 0.7));
+        let a = inverse * glam::DVec4::new(ndc.x, ndc.y, 0.0, 1.0);
+        let b = inverse * glam::DVec4::new(ndc.x, ndc.y, 1.0, 1.0);
+        let (a, b) = (a.truncate() / a.w, b.truncate() / b.w);
+        let p = a + (b - a) * rng.uniform(0.01, 0.8);
+        let to_p = p - light.position;
+        // Points under the terrain are in no one's view; skip them.
+        let world = p + camera;
+        if hf.surface_at(world.x, world.y).is_some_and(|(z, _)| world.z < z + 3.0) {
+            continue;
+        }
+        tried += 1;
+        let cast = hf.intersect_ray(light.position + camera, to_p.normalize(), 0.0, to_p.length()).is_none();
+        let twin = volsky::reference::media::spot_shadow_visibility(&view, &atlas, 512, p);
+        same += ((twin > 0.5) == cast) as u32;
+        hidden += (!cast) as u32;
+        hidden_same += (!cast && twin <= 0.5) as u32;
+    }
+    eprintln!(
+        "spot shadow lookup: {same} of {tried} points agree with the heightfield ({hidden_same} of {hidden} hidden)"
+    );
+    assert!(hidden > 50, "the cone holds points that the terrain hides: {hidden}");
+    assert!(hidden_same as f64 >= 0.9 * hidden as f64, "{hidden_same} of {hidden} hidden points dark");
+    // Points within a texel or the bias of a ridge's shadow edge may fall
+    // either side: 97 % of all, 90 % of the hidden ones.
+    assert!(same as f64 >= 0.97 * tried as f64, "{same} of {tried}");
+
+    // A spot 30 m under the ground shining up: unshadowed its beam lights
+    // the fog above the ground; shadowed the ground stops all of it, for
+    // both methods.
+    let mut radiance = Vec::new();
+    for method in [Method::Volsky, Method::Brute] {
+        let mut per = Vec::new();
+        for (shadow, light) in [(false, true), (true, true), (false, false)] {
+            let mut s = spot_scene(-30.0, [0.0, 0.3, 1.0], shadow);
+            s.quality.steps = 128;
+            if !light {
+                s.lights[0].intensity_cd = Some(0.0);
+            }
+            per.push(mean_radiance(&render(&mut r, &s, method)));
+        }
+        eprintln!("{}: beam {:.3e}, shadowed {:.3e}, dark {:.3e}", method.name(), per[0], per[1], per[2]);
+        radiance.push(per);
+    }
+    // Measured: the shadowed beam adds 11 % of the beam with volsky and
+    // 0.8 % by brute force. Brute force's is the light that reaches within
+    // the bias (1 m plus 1 %) above the ground; volsky's froxels that
+    // straddle the ground take the light of their sample when it lies
+    // under the ground, between the spot and the surface, where the spot
+    // does shine. Bounds: 15 % and 2 %.
+    for ((method, per), bound) in ["volsky", "brute"].iter().zip(&radiance).zip([0.15, 0.02]) {
+        let beam = per[0] - per[2];
+        assert!(beam > 0.3 * per[2], "{method}: the unshadowed beam adds {beam} to {}", per[2]);
+        let left = per[1] - per[2];
+        assert!(left.abs() <= bound * beam, "{method}: the shadowed beam adds {left} of {beam} (bound {bound})");
+    }
+}

@@ -20,6 +20,8 @@ pub struct FrameBindings<'a> {
     pub lights: &'a wgpu::Buffer,
     pub fog_shadow: &'a wgpu::TextureView,
     pub fog_density: &'a wgpu::TextureView,
+    pub spot_shadow_matrices: &'a wgpu::Buffer,
+    pub spot_shadow_atlas: &'a wgpu::TextureView,
 }
 
 impl FrameBindings<'_> {
@@ -44,6 +46,8 @@ impl FrameBindings<'_> {
                     11 => self.lights.as_entire_binding(),
                     12 => wgpu::BindingResource::TextureView(self.fog_shadow),
                     13 => wgpu::BindingResource::TextureView(self.fog_density),
+                    14 => self.spot_shadow_matrices.as_entire_binding(),
+                    15 => wgpu::BindingResource::TextureView(self.spot_shadow_atlas),
                     _ => panic!("group 0 has no binding {b}"),
                 };
                 (b, resource)

@@ -22,6 +22,12 @@ pub const MAX_SPHEROIDS_PER_CLUSTER: u32 = 256;
 pub const MAX_FOG_VOLUMES: usize = 64;
 /// Most local lights in a scene.
 pub const MAX_LIGHTS: usize = 1024;
+/// Spot lights with a shadow map at most (one tile each of the frame's
+/// spot shadow atlas).
+pub const MAX_SHADOWED_SPOTS: usize = 8;
+/// A shadowed spot's outer cone at most: its shadow map is a perspective
+/// view of twice that angle. units: deg
+pub const MAX_SHADOWED_CONE_DEG: f64 = 75.0;
 
 /// Fog: exponential height fog, pseudo-spheroid clusters and volumes, with
 /// one noise field (improved Perlin noise, drifting with the wind) shared by
@@ -204,6 +210,10 @@ pub struct Light {
     pub inner_cone_deg: f64,
     /// Spots: no light outside this angle from the axis. units: deg
     pub outer_cone_deg: f64,
+    /// Spots: the terrain shadows the light, through a shadow map of the
+    /// terrain seen from the light (quality.spot_shadow_map_size).
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub shadow: bool,
 }
 
 impl Default for Light {
@@ -218,6 +228,7 @@ impl Default for Light {
             range_m: 1000.0,
             inner_cone_deg: 20.0,
             outer_cone_deg: 30.0,
+            shadow: false,
         }
     }
 }
@@ -332,6 +343,15 @@ impl Light {
             check_range(&format!("{field}.outer_cone_deg"), self.outer_cone_deg, 0.1, 90.0)?;
             check_range(&format!("{field}.inner_cone_deg"), self.inner_cone_deg, 0.0, self.outer_cone_deg)
                 .map_err(|e| ParamError { allowed: format!("{} (up to outer_cone_deg)", e.allowed), ..e })?;
+            if self.shadow && self.outer_cone_deg > MAX_SHADOWED_CONE_DEG {
+                return Err(err(
+                    &format!("{field}.outer_cone_deg"),
+                    self.outer_cone_deg,
+                    &format!("at most {MAX_SHADOWED_CONE_DEG} with shadow = true"),
+                ));
+            }
+        } else if self.shadow {
+            return Err(err(&format!("{field}.shadow"), "true", "false for point lights (spots cast shadows)"));
         }
         Ok(())
     }
@@ -344,6 +364,16 @@ pub fn validate_lights(lights: &[Light]) -> Result<(), ParamError> {
     }
     for (i, l) in lights.iter().enumerate() {
         l.validate(&format!("lights[{i}]"))?;
+    }
+    let shadowed = lights.iter().filter(|l| l.shadow).count();
+    if shadowed > MAX_SHADOWED_SPOTS {
+        let i =
+            lights.iter().enumerate().filter(|(_, l)| l.shadow).nth(MAX_SHADOWED_SPOTS).map(|(i, _)| i).unwrap_or(0);
+        return Err(err(
+            &format!("lights[{i}].shadow"),
+            format!("true ({shadowed} shadowed spots)"),
+            &format!("at most {MAX_SHADOWED_SPOTS} spots with shadow = true"),
+        ));
     }
     Ok(())
 }

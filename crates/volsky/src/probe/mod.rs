@@ -152,7 +152,7 @@ impl Probe {
                     2 => tv(&self.lut.view),
                     5 => tv(&self.sky_luts.multiple_scattering_view),
                     6 => tv(&self.sky_luts.sky_irradiance_view),
-                    7..=13 => {
+                    7..=15 => {
                         let m = media.expect("a probe that reads the media is given them");
                         match slot {
                             7 => m.uniform.as_entire_binding(),
@@ -161,7 +161,9 @@ impl Probe {
                             10 => m.volumes().as_entire_binding(),
                             11 => m.lights().as_entire_binding(),
                             12 => tv(&m.fog_shadow),
-                            _ => tv(&m.fog_density),
+                            13 => tv(&m.fog_density),
+                            14 => m.spot_shadow_matrices().as_entire_binding(),
+                            _ => tv(&m.spot_shadow_atlas.view),
                         }
                     }
                     _ => panic!("a probe shader uses group-0 slot {slot}, which probes do not bind"),

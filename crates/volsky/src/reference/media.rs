@@ -24,6 +24,9 @@ pub struct LocalLight {
     /// Cosines of the inner and outer cone angles (spots; -1 for points). units: 1
     pub cos_inner: f64,
     pub cos_outer: f64,
+    /// Shadowed spots: the tile of the spot shadow atlas (in the scene's
+    /// order of shadowed spots).
+    pub shadow_tile: Option<u32>,
 }
 
 fn invert3(m: [[f64; 3]; 3]) -> [[f64; 3]; 3] {
@@ -89,8 +92,85 @@ impl LocalLight {
             range: l.range_m,
             cos_inner,
             cos_outer,
+            shadow_tile: None,
         }
     }
+}
+
+/// A shadowed spot's shadow map: the perspective view of the terrain from
+/// the light along its axis, twice the outer cone wide (a square tile of
+/// the frame's spot shadow atlas; wgpu's depth range 0 .. 1 from `near` to
+/// `far`, the light's range).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SpotShadowView {
+    /// Clip space from the light's frame (camera-relative in a MediaFrame).
+    pub clip_from_camera: glam::DMat4,
+    /// units: m
+    pub near: f64,
+    pub far: f64,
+}
+
+impl LocalLight {
+    /// The shadow map's view, for shadowed spots.
+    pub fn shadow_view(&self) -> Option<SpotShadowView> {
+        self.shadow_tile?;
+        // The light's frame, looking down -z along the axis.
+        let f = self.direction;
+        let up = if f.z.abs() > 0.9 { DVec3::Y } else { DVec3::Z };
+        let side = f.cross(up).normalize();
+        let u = side.cross(f);
+        let eye = self.position;
+        let view = glam::DMat4::from_cols(
+            glam::DVec4::new(side.x, u.x, -f.x, 0.0),
+            glam::DVec4::new(side.y, u.y, -f.y, 0.0),
+            glam::DVec4::new(side.z, u.z, -f.z, 0.0),
+            glam::DVec4::new(-side.dot(eye), -u.dot(eye), f.dot(eye), 1.0),
+        );
+        // Perspective, twice the outer cone wide, depth 0 at near and 1 at far.
+        let near = crate::constants::SPOT_SHADOW_NEAR_M;
+        let far = self.range.max(2.0 * near);
+        let focal = 1.0 / self.cos_outer.clamp(-1.0, 1.0).acos().tan();
+        let projection = glam::DMat4::from_cols(
+            glam::DVec4::new(focal, 0.0, 0.0, 0.0),
+            glam::DVec4::new(0.0, focal, 0.0, 0.0),
+            glam::DVec4::new(0.0, 0.0, far / (near - far), -1.0),
+            glam::DVec4::new(0.0, 0.0, near * far / (near - far), 0.0),
+        );
+        Some(SpotShadowView { clip_from_camera: projection * view, near, far })
+    }
+}
+
+/// Twin of WGSL spot_shadow_visibility (common::media_scattering) on one
+/// tile (`depths`, `size` x `size` row-major, as the atlas holds it): the
+/// 2x2 PCF of "lit" verdicts, distance along the axis less the bias
+/// against the map's depth made linear; 1 outside the map.
+pub fn spot_shadow_visibility(view: &SpotShadowView, depths: &[f32], size: u32, p: DVec3) -> f64 {
+    let clip = view.clip_from_camera * p.extend(1.0);
+    if clip.w <= view.near {
+        return 1.0;
+    }
+    let ndc = glam::DVec2::new(clip.x, clip.y) / clip.w;
+    if ndc.x.abs() > 1.0 || ndc.y.abs() > 1.0 {
+        return 1.0;
+    }
+    let n = size as f64;
+    let x = glam::DVec2::new(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * n - 0.5;
+    let f = x - x.floor();
+    let z = clip.w - (crate::constants::SPOT_SHADOW_BIAS_M + crate::constants::SPOT_SHADOW_BIAS_SLOPE * clip.w);
+    let lit = |i: f64, j: f64| {
+        let (i, j) = (i.clamp(0.0, n - 1.0) as usize, j.clamp(0.0, n - 1.0) as usize);
+        let d = depths[j * size as usize + i] as f64;
+        let linear = view.near * view.far / (view.far - d * (view.far - view.near));
+        if z <= linear {
+            1.0
+        } else {
+            0.0
+        }
+    };
+    let (x0, y0) = (x.x.floor(), x.y.floor());
+    let top = lit(x0, y0) * (1.0 - f.x) + lit(x0 + 1.0, y0) * f.x;
+    let bottom = lit(x0, y0 + 1.0) * (1.0 - f.x) + lit(x0 + 1.0, y0 + 1.0) * f.x;
+    top * (1.0 - f.y) + bottom * f.y
 }
 
 /// A fog volume, camera-relative.
@@ -269,9 +349,13 @@ impl MediaFrame {
             lights: media
                 .lights
                 .iter()
-                .map(|l| {
+                .scan(0u32, |tiles, l| {
+                    let shadow_tile = l.shadow.then(|| {
+                        *tiles += 1;
+                        *tiles - 1
+                    });
                     let l = LocalLight::from_params(l);
-                    LocalLight { position: rel(l.position), ..l }
+                    Some(LocalLight { position: rel(l.position), shadow_tile, ..l })
                 })
                 .collect(),
             fog_shadow: (!fog_bounds.is_empty()).then(|| {
@@ -461,6 +545,44 @@ pub fn fog_optical_depth(media: &MediaFrame, planet_center: DVec3, p: DVec3, dir
 mod tests {
     use super::*;
     use crate::params::media::{Fog, FogCluster, FogVolume};
+
+    #[test]
+    fn a_spot_shadow_view_looks_along_the_axis_over_the_outer_cone() {
+        let params = Light {
+            kind: LightKind::Spot,
+            position_m: [10.0, -20.0, 30.0],
+            direction: [0.3, 1.0, -0.4],
+            intensity_cd: Some(1.0),
+            range_m: 800.0,
+            outer_cone_deg: 35.0,
+            shadow: true,
+            ..Default::default()
+        };
+        let light = LocalLight { shadow_tile: Some(0), ..LocalLight::from_params(&params) };
+        let v = light.shadow_view().unwrap();
+        let project = |p: DVec3| {
+            let c = v.clip_from_camera * p.extend(1.0);
+            (c.truncate() / c.w, c.w)
+        };
+        // On the axis: the map's centre, depth 0 at near and 1 at far, w the distance.
+        for (d, depth) in [(v.near, 0.0), (v.far, 1.0)] {
+            let (ndc, w) = project(light.position + light.direction * d);
+            assert!(ndc.x.abs() < 1e-9 && ndc.y.abs() < 1e-9 && (ndc.z - depth).abs() < 1e-9, "{ndc}");
+            assert!((w - d).abs() < 1e-9);
+        }
+        // On the outer cone, in any direction around the axis: the circle
+        // inscribed in the map.
+        let side = light.direction.any_orthonormal_vector();
+        for k in 0..8 {
+            let a = k as f64 * std::f64::consts::FRAC_PI_4;
+            let across = side * a.cos() + light.direction.cross(side) * a.sin();
+            let theta = 35f64.to_radians();
+            let (ndc, _) = project(light.position + (light.direction * theta.cos() + across * theta.sin()) * 100.0);
+            assert!((ndc.x.hypot(ndc.y) - 1.0).abs() < 1e-9, "{ndc}");
+        }
+        // Lights without a shadow have no view.
+        assert!(LocalLight::from_params(&params).shadow_view().is_none());
+    }
 
     fn frame_of(fog: &Fog) -> MediaFrame {
         MediaFrame::new(&Media::new(fog, &[]), DVec3::new(0.0, 0.0, 100.0), (100.0, 6_360_000.0), 16, DVec3::Z)

@@ -148,6 +148,12 @@ pub struct GpuLight {
     pub cos_inner: f32,
     pub direction: [f32; 3],
     pub cos_outer: f32,
+    /// Shadowed spots: the tile of the spot shadow atlas; -1 none.
+    pub shadow_tile: i32,
+    /// units: m
+    pub shadow_near: f32,
+    pub shadow_far: f32,
+    pub _pad0: u32,
 }
 
 impl From<&MediaFrame> for GpuMedia {
@@ -186,6 +192,8 @@ pub struct GpuMediaArrays {
     pub clusters: Vec<GpuFogCluster>,
     pub volumes: Vec<GpuFogVolume>,
     pub lights: Vec<GpuLight>,
+    /// Per shadowed spot (in tile order), clip space from the camera's frame.
+    pub spot_shadow_matrices: Vec<[f32; 16]>,
 }
 
 impl From<&MediaFrame> for GpuMediaArrays {
@@ -242,7 +250,17 @@ impl From<&MediaFrame> for GpuMediaArrays {
                     cos_inner: l.cos_inner as f32,
                     direction: f3(l.direction),
                     cos_outer: l.cos_outer as f32,
+                    shadow_tile: l.shadow_tile.map_or(-1, |t| t as i32),
+                    shadow_near: l.shadow_view().map_or(0.0, |v| v.near as f32),
+                    shadow_far: l.shadow_view().map_or(0.0, |v| v.far as f32),
+                    _pad0: 0,
                 })
+                .collect(),
+            spot_shadow_matrices: m
+                .lights
+                .iter()
+                .filter_map(|l| l.shadow_view())
+                .map(|v| v.clip_from_camera.as_mat4().to_cols_array())
                 .collect(),
         }
     }
@@ -306,6 +324,38 @@ pub struct MediaBuffers {
     clusters: GrowingBuffer,
     volumes: GrowingBuffer,
     lights: GrowingBuffer,
+    spot_shadow_matrices: GrowingBuffer,
+    /// The shadowed spots' shadow maps, a row of square tiles (a 1 x 1
+    /// placeholder while the frame has none; scene::SpotShadowPass draws it).
+    pub spot_shadow_atlas: SpotShadowAtlas,
+}
+
+/// The depth atlas of the shadowed spots: `tiles` square tiles of `size`
+/// texels side by side.
+pub struct SpotShadowAtlas {
+    pub texture: wgpu::Texture,
+    pub view: wgpu::TextureView,
+    pub size: u32,
+    pub tiles: u32,
+}
+
+impl SpotShadowAtlas {
+    fn new(ctx: &Context, size: u32, tiles: u32) -> Self {
+        let texture = ctx.create_texture(&wgpu::TextureDescriptor {
+            label: Some("spot_shadow_atlas"),
+            size: wgpu::Extent3d { width: size * tiles.max(1), height: size, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Depth32Float,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT
+                | wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Self { texture, view, size, tiles }
+    }
 }
 
 impl MediaBuffers {
@@ -321,6 +371,8 @@ impl MediaBuffers {
             clusters: GrowingBuffer::new(ctx, "fog_clusters", size(std::mem::size_of::<GpuFogCluster>())),
             volumes: GrowingBuffer::new(ctx, "fog_volumes", size(std::mem::size_of::<GpuFogVolume>())),
             lights: GrowingBuffer::new(ctx, "lights", size(std::mem::size_of::<GpuLight>())),
+            spot_shadow_matrices: GrowingBuffer::new(ctx, "spot_shadow_matrices", 64),
+            spot_shadow_atlas: SpotShadowAtlas::new(ctx, 1, 1),
         }
     }
 
@@ -342,6 +394,21 @@ impl MediaBuffers {
         self.clusters.write(ctx, bytemuck::cast_slice(&a.clusters));
         self.volumes.write(ctx, bytemuck::cast_slice(&a.volumes));
         self.lights.write(ctx, bytemuck::cast_slice(&a.lights));
+        self.spot_shadow_matrices.write(ctx, bytemuck::cast_slice(&a.spot_shadow_matrices));
+    }
+
+    /// Makes the spot shadow atlas `tiles` tiles of `size` texels (kept while
+    /// that does not change; 1 x 1 without tiles).
+    pub fn prepare_spot_shadows(&mut self, ctx: &Context, size: u32, tiles: u32) {
+        let size = if tiles == 0 { 1 } else { size };
+        let a = &self.spot_shadow_atlas;
+        if (a.size, a.tiles) != (size, tiles) {
+            self.spot_shadow_atlas = SpotShadowAtlas::new(ctx, size, tiles);
+        }
+    }
+
+    pub fn spot_shadow_matrices(&self) -> &wgpu::Buffer {
+        &self.spot_shadow_matrices.buffer
     }
 
     /// Texels of the density volume.
@@ -393,7 +460,8 @@ mod tests {
         assert_layout("brute", "FogCluster", rust, size_of::<GpuFogCluster>());
         let rust = fields!(GpuFogVolume; center, shape, half_extent, density, edge_falloff, noise, albedo, phase_g);
         assert_layout("brute", "FogVolume", rust, size_of::<GpuFogVolume>());
-        let rust = fields!(GpuLight; position, range, radiant_intensity, cos_inner, direction, cos_outer);
+        let rust = fields!(GpuLight; position, range, radiant_intensity, cos_inner, direction, cos_outer,
+            shadow_tile, shadow_near, shadow_far, _pad0);
         assert_layout("brute", "LightParams", rust, size_of::<GpuLight>());
     }
 }

@@ -50,9 +50,15 @@ impl TerrainBuffer {
     /// Draws these index ranges of the mesh (the pass's pipeline and bind
     /// groups already set).
     fn draw(&self, pass: &mut wgpu::RenderPass<'_>, ranges: &[Range<u32>]) {
+        self.draw_instance(pass, ranges, 0);
+    }
+
+    /// Draws these index ranges as instance `instance` (the shader's
+    /// instance_index).
+    fn draw_instance(&self, pass: &mut wgpu::RenderPass<'_>, ranges: &[Range<u32>], instance: u32) {
         pass.set_index_buffer(self.indices.slice(..), wgpu::IndexFormat::Uint32);
         for r in ranges {
-            pass.draw_indexed(r.clone(), 0, 0..1);
+            pass.draw_indexed(r.clone(), 0, instance..instance + 1);
         }
     }
 }
@@ -179,6 +185,71 @@ impl ShadowMapPass {
 }
 
 /// Camera-resolution targets of the scene pass.
+/// The depth-only pass that draws the terrain from every shadowed spot into
+/// its tile of the spot shadow atlas (resources::media::SpotShadowAtlas),
+/// all tiles in one render pass.
+pub struct SpotShadowPass {
+    pipeline: wgpu::RenderPipeline,
+    group0: Vec<u32>,
+    group: Cached<wgpu::BindGroup>,
+}
+
+impl SpotShadowPass {
+    pub fn new(ctx: &Context) -> Self {
+        let module = crate::shaders::module(&ctx.device, "spot_shadow_map");
+        let pipeline = render_pipeline(
+            &ctx.device,
+            &module,
+            "spot_shadow_map",
+            "vs_main",
+            None,
+            &[],
+            wgpu::CompareFunction::Less,
+            true,
+        );
+        Self { pipeline, group0: crate::gpu::group0_slots("spot_shadow_map", &["vs_main"]), group: Cached::default() }
+    }
+
+    /// `tile_ranges`: per tile, the terrain's index ranges that its view may see.
+    pub fn encode(
+        &mut self,
+        ctx: &Context,
+        encoder: &mut wgpu::CommandEncoder,
+        atlas: &crate::resources::media::SpotShadowAtlas,
+        frame_bindings: &FrameBindings<'_>,
+        terrain: &TerrainBuffer,
+        tile_ranges: &[Vec<Range<u32>>],
+        timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+    ) {
+        let pipeline = &self.pipeline;
+        let entries = frame_bindings.entries(&self.group0);
+        let group = self.group.get(&[&entries], || {
+            crate::gpu::bind_group(ctx, "spot_shadow_map", &pipeline.get_bind_group_layout(0), &entries)
+        });
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("spot_shadow_map"),
+            color_attachments: &[],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &atlas.view,
+                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+                stencil_ops: None,
+            }),
+            timestamp_writes,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        pass.set_bind_group(0, group, &[]);
+        let size = atlas.size as f32;
+        for (tile, ranges) in tile_ranges.iter().enumerate() {
+            let x = tile as u32 * atlas.size;
+            pass.set_viewport(x as f32, 0.0, size, size, 0.0, 1.0);
+            pass.set_scissor_rect(x, 0, atlas.size, atlas.size);
+            terrain.draw_instance(&mut pass, ranges, tile as u32);
+        }
+    }
+}
+
 pub struct SceneTargets {
     pub color: wgpu::Texture,
     pub color_view: wgpu::TextureView,

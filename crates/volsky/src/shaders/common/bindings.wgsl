@@ -18,3 +18,5 @@
 @group(0) @binding(11) var<storage, read> lights: array<LightParams>;
 @group(0) @binding(12) var fog_shadow: texture_3d<f32>;
 @group(0) @binding(13) var fog_density: texture_3d<f32>;
+@group(0) @binding(14) var<storage, read> spot_shadow_matrices: array<mat4x4<f32>>;
+@group(0) @binding(15) var spot_shadow_atlas: texture_depth_2d;

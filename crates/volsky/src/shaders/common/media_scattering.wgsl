@@ -47,12 +47,59 @@ fn local_light_arrival(light: LightParams, p: vec3<f32>) -> LightArrival {
     return arrival;
 }
 
+// The fraction of a shadowed spot's light that the terrain lets through
+// to p: the 2x2 PCF of the spot's tile of spot_shadow_atlas (the terrain
+// seen from the light), comparing distances along the spot's axis (the
+// map's depth made linear) less SPOT_SHADOW_BIAS_M plus
+// SPOT_SHADOW_BIAS_SLOPE of the distance; 1 for lights without a shadow
+// map and outside the map (where the spot's cone gives no light).
+// Twin: reference::media::spot_shadow_visibility.
+fn spot_shadow_visibility(light: LightParams, p: vec3<f32>) -> f32 {
+    if light.shadow_tile < 0 {
+        return 1.0;
+    }
+    let clip = spot_shadow_matrices[u32(light.shadow_tile)] * vec4<f32>(p, 1.0);
+    if clip.w <= light.shadow_near {
+        return 1.0;
+    }
+    let ndc = clip.xy / clip.w;
+    if any(abs(ndc) > vec2<f32>(1.0)) {
+        return 1.0;
+    }
+    let n = i32(textureDimensions(spot_shadow_atlas).y);
+    let x = vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * f32(n) - 0.5;
+    let f = x - floor(x);
+    let i0 = vec2<i32>(floor(x));
+    let z = clip.w - (SPOT_SHADOW_BIAS_M + SPOT_SHADOW_BIAS_SLOPE * clip.w);
+    // Four taps written out: a loop here would count against lavapipe's
+    // per-invocation loop budget (world::media::loop_iterations_per_step).
+    let a = clamp(i0, vec2<i32>(0), vec2<i32>(n - 1));
+    let b = clamp(i0 + 1, vec2<i32>(0), vec2<i32>(n - 1));
+    let x0 = light.shadow_tile * n;
+    let l00 = spot_shadow_lit(light, vec2<i32>(x0 + a.x, a.y), z);
+    let l10 = spot_shadow_lit(light, vec2<i32>(x0 + b.x, a.y), z);
+    let l01 = spot_shadow_lit(light, vec2<i32>(x0 + a.x, b.y), z);
+    let l11 = spot_shadow_lit(light, vec2<i32>(x0 + b.x, b.y), z);
+    return mix(mix(l00, l10, f.x), mix(l01, l11, f.x), f.y);
+}
+
+// 1 where atlas texel t's depth, made linear, is at least distance z along
+// the spot's axis.
+fn spot_shadow_lit(light: LightParams, t: vec2<i32>, z: f32) -> f32 {
+    let d = textureLoad(spot_shadow_atlas, t, 0);
+    let near = light.shadow_near;
+    let far = light.shadow_far;
+    return select(0.0, 1.0, z <= near * far / (far - d * (far - near)));
+}
+
 // One local light's light scattered towards -dir per metre at p (air
 // layer densities and fog given): the arrival, times the transmittance of
 // the air (p's extinction over the distance: lights reach at most 100 km)
 // and of the fog between p and the light (fog_optical_depth, `steps`
 // steps), times the scattering and phase functions at nu = dir .
-// to_light. `air` false leaves the air out. W m^-2 sr^-1 nm^-1 per m
+// to_light, times the terrain's shadow for shadowed spots
+// (spot_shadow_visibility). `air` false leaves the air out.
+// W m^-2 sr^-1 nm^-1 per m
 fn local_light_in_scattering(
     atm: AtmosphereParams,
     planet_center: vec3<f32>,
@@ -68,6 +115,10 @@ fn local_light_in_scattering(
     if all(a.irradiance == vec3<f32>(0.0)) {
         return vec3<f32>(0.0);
     }
+    let visibility = spot_shadow_visibility(light, p);
+    if visibility <= 0.0 {
+        return vec3<f32>(0.0);
+    }
     let sigma_air = select(vec3<f32>(0.0), get_extinction(atm, densities), air);
     let sigma_r = select(vec3<f32>(0.0), atm.rayleigh_scattering * densities.x, air);
     let sigma_m = select(vec3<f32>(0.0), atm.mie_scattering * densities.y, air);
@@ -76,7 +127,7 @@ fn local_light_in_scattering(
     let nu = dot(dir, a.to_light);
     let scattering = sigma_r * rayleigh_phase_function(nu) + sigma_m * mie_phase_function(atm.mie_g, nu)
         + vec3<f32>(fog.sigma_s * fog_phase(fog, nu));
-    return a.irradiance * transmittance * scattering;
+    return a.irradiance * transmittance * scattering * visibility;
 }
 
 // What the medium does at one point of a ray along dir: its extinction

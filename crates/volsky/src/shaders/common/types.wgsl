@@ -195,6 +195,10 @@ struct LightParams {
     cos_inner: f32,
     direction: vec3<f32>,             // the spot's unit axis
     cos_outer: f32,
+    shadow_tile: i32,                 // shadowed spots: the tile of spot_shadow_atlas; -1 none
+    shadow_near: f32,                 // m, the shadow map's depth range
+    shadow_far: f32,                  // m
+    _pad0: u32,
 }
 
 // Twin: near::uniforms::GpuNear. The near level's froxel grid and light
