@@ -102,6 +102,36 @@ fn render_pipeline(
     })
 }
 
+/// A depth-only render pass into `view` (cleared to 1) with `pipeline` and
+/// its group 0 (from the frame's bindings, cached) set.
+fn begin_depth_pass<'e>(
+    ctx: &Context,
+    encoder: &'e mut wgpu::CommandEncoder,
+    (label, pipeline, group0, group): (&str, &wgpu::RenderPipeline, &[u32], &mut Cached<wgpu::BindGroup>),
+    frame_bindings: &FrameBindings<'_>,
+    view: &wgpu::TextureView,
+    timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
+) -> wgpu::RenderPass<'e> {
+    let entries = frame_bindings.entries(group0);
+    let group =
+        group.get(&[&entries], || crate::gpu::bind_group(ctx, label, &pipeline.get_bind_group_layout(0), &entries));
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some(label),
+        color_attachments: &[],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view,
+            depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
+            stencil_ops: None,
+        }),
+        timestamp_writes,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    pass.set_pipeline(pipeline);
+    pass.set_bind_group(0, group, &[]);
+    pass
+}
+
 /// The sun's shadow map: the terrain's depth seen from the sun, rebuilt
 /// when `quality.shadow_map_size` changes.
 pub struct ShadowMap {
@@ -161,25 +191,14 @@ impl ShadowMapPass {
         terrain_ranges: &[Range<u32>],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let pipeline = &self.pipeline;
-        let entries = frame_bindings.entries(&self.group0);
-        let group = self.group.get(&[&entries], || {
-            crate::gpu::bind_group(ctx, "shadow_map", &pipeline.get_bind_group_layout(0), &entries)
-        });
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("shadow_map"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &target.view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
+        let mut pass = begin_depth_pass(
+            ctx,
+            encoder,
+            ("shadow_map", &self.pipeline, &self.group0, &mut self.group),
+            frame_bindings,
+            &target.view,
             timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, group, &[]);
+        );
         terrain.draw(&mut pass, terrain_ranges);
     }
 }
@@ -221,25 +240,14 @@ impl SpotShadowPass {
         tile_ranges: &[Vec<Range<u32>>],
         timestamp_writes: Option<wgpu::RenderPassTimestampWrites<'_>>,
     ) {
-        let pipeline = &self.pipeline;
-        let entries = frame_bindings.entries(&self.group0);
-        let group = self.group.get(&[&entries], || {
-            crate::gpu::bind_group(ctx, "spot_shadow_map", &pipeline.get_bind_group_layout(0), &entries)
-        });
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("spot_shadow_map"),
-            color_attachments: &[],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: &atlas.view,
-                depth_ops: Some(wgpu::Operations { load: wgpu::LoadOp::Clear(1.0), store: wgpu::StoreOp::Store }),
-                stencil_ops: None,
-            }),
+        let mut pass = begin_depth_pass(
+            ctx,
+            encoder,
+            ("spot_shadow_map", &self.pipeline, &self.group0, &mut self.group),
+            frame_bindings,
+            &atlas.view,
             timestamp_writes,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(&self.pipeline);
-        pass.set_bind_group(0, group, &[]);
+        );
         let size = atlas.size as f32;
         for (tile, ranges) in tile_ranges.iter().enumerate() {
             let x = tile as u32 * atlas.size;
