@@ -178,7 +178,7 @@ fn run_near(args: BenchArgs) -> Result<(), Error> {
     }
     println!();
     println!(
-        "Presets (Algorithm 1, the paper's Table 3): FLIP at {}x{} against brute force with {} steps",
+        "Presets (Algorithm 1, the paper's Table 3): FLIP at {}x{} against brute force with {} steps, at the exposure the scene's settings give it",
         r.flip_width, r.flip_height, r.reference_steps
     );
     println!("froxel passes by wall clock: the frame's wall ms less that of the same frame with a 4x4x4 froxel grid");

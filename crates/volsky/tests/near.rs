@@ -366,6 +366,40 @@ fn the_embedded_fog_scenes_render_with_both_levels() {
 /// froxel volumes, the light lists and brute force's chunk targets are
 /// kept while their sizes hold.
 #[test]
+fn the_embedded_fog_scenes_against_brute_force() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    // Each at the exposure that auto exposure gives the reference (the
+    // fixed comparison exposure shows airport-dusk nearly black, where any
+    // error passes), 160 x 90 to keep CI short (the bench scores both at
+    // 320 x 180: 0.029 and 0.200 for config1).
+    // Measured on lavapipe: fog-valley 0.0496 (brute force at 64 steps
+    // 0.0345), airport-dusk 0.2110 (brute force at 64 steps 0.1104). At
+    // 160 x 90 the froxels are 13 x 8, each 6.7 degrees tall: fog-valley's
+    // valley fog and near shafts are smeared over them, and airport-dusk's
+    // light halos are froxel-sized blocks where brute force draws compact
+    // glows, and its ground fog, tens of metres thick, is unresolved along
+    // the horizon. That last error is a known defect of the near level
+    // (issue 12 is open), not a tolerance: these bounds, 1.5 times the
+    // measurements, guard against it growing.
+    for (name, bound) in [("fog-valley", 0.075), ("airport-dusk", 0.32)] {
+        let mut scene = Scene::named_or_file(name).unwrap();
+        scene.output.width = 160;
+        scene.output.height = 90;
+        let mut reference = scene.clone();
+        reference.quality.steps = 256;
+        let truth = render(&mut r, &reference, Method::Brute);
+        scene.output.set_fixed_exposure(truth.exposure.exposure);
+        let (mean, p99) = flip(&truth, &render(&mut r, &scene, Method::Volsky));
+        let mut coarse = scene.clone();
+        coarse.quality.steps = 64;
+        let (brute_mean, _) = flip(&truth, &render(&mut r, &coarse, Method::Brute));
+        eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
+        assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against 256-step brute force (bound {bound})");
+    }
+}
+
+#[test]
 fn fog_frames_after_warm_up_create_nothing() {
     let Some(ctx) = gpu() else { return };
     let mut r = Renderer::new(&ctx);

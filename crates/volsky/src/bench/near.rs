@@ -6,7 +6,8 @@
 //!   FLIP against converged brute force with the same media and lights.
 //!
 //! Brute force through media at full size takes hours on a CPU adapter, so
-//! FLIP is scored at its own (smaller) size; times are at the bench's size.
+//! FLIP is scored at its own (smaller) size, at the exposure the scene's
+//! own settings give the reference; times are at the bench's size.
 //! Per-pass timestamps give the near level's share. On lavapipe they do
 //! not: a pass's time lands in other passes or between them (at 640 x 360,
 //! airport-dusk's froxel lighting read 0.02 ms with 64 depth slices and
@@ -77,8 +78,12 @@ pub struct PresetRow {
     /// its share of the frame's wall clock.
     pub froxel_wall_ms: f64,
     pub froxel_wall_share: f64,
-    /// Against brute force at the FLIP size.
+    /// Against brute force at the FLIP size, both at the exposure of
+    /// `flip_exposure`.
     pub flip: Flip,
+    /// The factor on radiance that the scene's exposure settings gave the
+    /// reference. units: sr nm m^2 W^-1
+    pub flip_exposure: f64,
 }
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -190,12 +195,22 @@ pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMu
     let mut presets = Vec::new();
     for (name, scene) in &config.preset_scenes {
         log(&format!("presets: scene {name}"));
-        let small = sized(scene, config.flip_width, config.flip_height)?;
-        let mut reference_scene = small.clone();
+        // Scored at the exposure the scene's own settings give the
+        // reference (auto exposure unless it fixes one): the fixed
+        // comparison exposure of the day scenes shows a dusk scene nearly
+        // black, and nearly any error passes unseen there.
+        let mut reference_scene = scene.clone();
+        reference_scene.output.width = config.flip_width;
+        reference_scene.output.height = config.flip_height;
         reference_scene.quality.steps = config.reference_steps;
-        let reference = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr;
+        reference_scene.validate()?;
+        let truth = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?;
+        let (reference, exposure) = (truth.ldr, truth.exposure.exposure);
+        let mut small = sized(scene, config.flip_width, config.flip_height)?;
+        small.output.set_fixed_exposure(exposure);
         let mut configs = Vec::new();
         let mut flips = Vec::new();
+        log(&format!("  reference exposure {exposure:.4}"));
         for &(preset, _, _) in PRESETS {
             let mut s = small.clone();
             s.quality.apply_preset(preset)?;
@@ -230,6 +245,7 @@ pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMu
                 minimal_grid,
                 timing,
                 flip,
+                flip_exposure: exposure,
             });
         }
     }
