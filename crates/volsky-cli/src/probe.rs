@@ -49,7 +49,7 @@ pub enum ProbeCommand {
     /// in-scattered radiance arriving at --from from the direction of --to
     /// (single scattering of the sun and every light, with the fog's
     /// self-shadowing and the fog between each light and each point, no
-    /// ambient light, the sun unshadowed by terrain), GPU beside CPU.
+    /// ambient light, the sun and shadowed spots unshadowed by terrain), GPU beside CPU.
     Media {
         /// Scene: an embedded name or a scene file; its fog, lights, sun
         /// and atmosphere are used.

@@ -384,6 +384,22 @@ fn probe_media_prints_gpu_and_cpu() {
             assert!(t[0] == t[2], "fog alone is grey: {t:?}");
         }
     }
+    // A shadowed spot: the probe has no terrain, so it shadows nothing
+    // (its atlas is a placeholder), on the GPU as on the CPU.
+    let spot = tmp("probe_media_spot.toml");
+    std::fs::write(
+        &spot,
+        "[fog]\ndensity_per_m = 0.002\nbase_height_m = 500.0\n[[lights]]\nkind = \"spot\"\n\
+         position_m = [0.0, 400.0, 130.0]\ndirection = [0.0, 0.0, -1.0]\nintensity_cd = 5000.0\nshadow = true\n",
+    )
+    .unwrap();
+    let mut a = vec!["probe", "media", "--scene", spot.to_str().unwrap(), "--from", "0,0,100"];
+    a.extend(["--to", "0,900,100", "--no-atmosphere", "--json"]);
+    let o = volsky(&a);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (gpu, _) = gpu_and_cpu(&v["in_scattering"]);
+    assert!(gpu.iter().all(|&x| x > 0.0), "the spot lights the fog under it: {gpu:?}");
 }
 
 #[test]

@@ -130,7 +130,13 @@ pub fn media(
     let altitude = planet_center.length() - atm.bottom_radius_m;
     let media = crate::world::media::Media::new(&scene.fog, &scene.lights);
     let sun = crate::world::sun_direction(scene.sun.elevation_deg, scene.sun.azimuth_deg);
-    let frame = MediaFrame::new(&media, from, (altitude, atm.bottom_radius_m), scene.quality.media_shadow_steps, sun);
+    let mut frame =
+        MediaFrame::new(&media, from, (altitude, atm.bottom_radius_m), scene.quality.media_shadow_steps, sun);
+    // The probe has no terrain: it shadows neither the sun nor the spots
+    // (its atlas is an empty placeholder).
+    for light in &mut frame.lights {
+        light.shadow_tile = None;
+    }
     let flags = if air { crate::constants::MEDIA_AIR } else { 0 };
     let gpu = probe.media_segments(&frame, planet_center, sun, &[(DVec3::ZERO, to - from)], steps, flags)?[0];
     let tables = AtmosphereTables::build(atm);
