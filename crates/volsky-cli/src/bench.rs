@@ -84,11 +84,7 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     }
     let mut scenes = Vec::new();
     for name in args.scenes.split(',').map(str::trim).filter(|n| !n.is_empty()) {
-        let mut scene = Scene::named_or_file(name)?;
-        scene.output.width = args.width;
-        scene.output.height = args.height;
-        volsky::world::check_scene(&scene)?;
-        scenes.push((name.to_string(), scene));
+        scenes.push((name.to_string(), load(name, args.width, args.height)?));
     }
     if scenes.is_empty() {
         return Err(param("--scenes", &args.scenes, "one or more embedded scene names or scene files"));
@@ -113,6 +109,7 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     Ok(())
 }
 
+/// A scene by name or file at the bench's size, checked against the terrain.
 fn load(name: &str, width: u32, height: u32) -> Result<Scene, Error> {
     let mut scene = Scene::named_or_file(name)?;
     scene.output.width = width;

@@ -189,6 +189,17 @@ fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames
         .collect())
 }
 
+/// `scene` at `width` x `height` and the fixed comparison exposure,
+/// validated.
+fn comparison_scene(scene: &Scene, width: u32, height: u32) -> Result<Scene> {
+    let mut s = scene.clone();
+    s.output.width = width;
+    s.output.height = height;
+    s.output.set_fixed_exposure(crate::composite::metrics::COMPARISON_EXPOSURE);
+    s.validate()?;
+    Ok(s)
+}
+
 /// Refuses a bench that cannot mean anything, before any rendering: a
 /// reference with no more steps than the brute force it scores.
 pub fn check_config(scenes: &[(String, Scene)], config: &BenchConfig) -> Result<()> {
@@ -222,11 +233,7 @@ pub fn run(
     let adapter = renderer.context().adapter_name();
     let mut out = Vec::new();
     for (name, base) in scenes {
-        let mut scene = base.clone();
-        scene.output.width = width;
-        scene.output.height = height;
-        scene.output.set_fixed_exposure(crate::composite::metrics::COMPARISON_EXPOSURE);
-        scene.validate()?;
+        let scene = comparison_scene(base, width, height)?;
         log(&format!("scene {name}"));
         let mut reference_scene = scene.clone();
         reference_scene.quality.steps = config.reference_steps;

@@ -405,7 +405,7 @@ impl Renderer {
         scene.validate()?;
         self.check_limits(scene)?;
         if let Some(slice) = options.debug_froxels {
-            let near = scene.fog.is_present() || !scene.lights.is_empty();
+            let near = scene.has_media();
             if method != Method::Volsky || !near {
                 return Err(Error::Param(ParamError {
                     field: "--debug".into(),

@@ -16,7 +16,7 @@
 //! light ratios are taken from both, and the froxel passes are also timed
 //! as the difference from the same frame with a 4 x 4 x 4 grid.
 
-use super::{flip_of, time_interleaved, Timing};
+use super::{comparison_scene, flip_of, time_interleaved, Timing};
 use crate::error::{Error, Result};
 use crate::frame::{Method, RenderOptions, Renderer};
 use crate::params::{Scene, PRESETS};
@@ -145,21 +145,12 @@ pub fn check_config(config: &NearBenchConfig) -> Result<()> {
     Ok(())
 }
 
-fn sized(scene: &Scene, width: u32, height: u32) -> Result<Scene> {
-    let mut s = scene.clone();
-    s.output.width = width;
-    s.output.height = height;
-    s.output.set_fixed_exposure(crate::composite::metrics::COMPARISON_EXPOSURE);
-    s.validate()?;
-    Ok(s)
-}
-
 pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMut(&str)) -> Result<NearBenchReport> {
     check_config(config)?;
     let (w, h) = (config.width, config.height);
     let (light_name, light_base) = &config.light_scene;
     log(&format!("lights: scene {light_name}"));
-    let base = sized(light_base, w, h)?;
+    let base = comparison_scene(light_base, w, h)?;
     let configs: Vec<(Scene, Method)> =
         config.light_counts.iter().map(|&n| (with_light_subset(&base, n, 1), Method::Volsky)).collect();
     let mut per_cluster = Vec::new();
@@ -206,7 +197,7 @@ pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMu
         reference_scene.validate()?;
         let truth = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?;
         let (reference, exposure) = (truth.ldr, truth.exposure.exposure);
-        let mut small = sized(scene, config.flip_width, config.flip_height)?;
+        let mut small = comparison_scene(scene, config.flip_width, config.flip_height)?;
         small.output.set_fixed_exposure(exposure);
         let mut configs = Vec::new();
         let mut flips = Vec::new();
@@ -218,7 +209,7 @@ pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMu
             let flip = flip_of(config.flip_width, config.flip_height, &reference, &f.ldr);
             log(&format!("  {preset}: FLIP {:.4} at {}x{}", flip.mean, config.flip_width, config.flip_height));
             flips.push(flip);
-            let mut full = sized(scene, w, h)?;
+            let mut full = comparison_scene(scene, w, h)?;
             full.quality.apply_preset(preset)?;
             let mut minimal = full.clone();
             minimal.quality.froxels = [4, 4, 4];

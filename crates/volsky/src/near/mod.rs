@@ -58,7 +58,7 @@ impl NearSetup {
         let froxels = UVec3::from(q.froxel_grid(frame.width, frame.height));
         let cluster_froxels = UVec3::from(q.light_cluster_froxels).min(froxels);
         Self {
-            enabled: scene.fog.is_present() || !scene.lights.is_empty(),
+            enabled: scene.has_media(),
             froxels,
             cluster_froxels,
             clusters: (froxels + cluster_froxels - UVec3::ONE) / cluster_froxels,

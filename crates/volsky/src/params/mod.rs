@@ -510,6 +510,11 @@ pub const MAX_CAMERA_ALTITUDE_M: f64 = 1.0e6;
 pub const MIN_CAMERA_ALTITUDE_M: f64 = 0.5;
 
 impl Scene {
+    /// True with fog or a local light: `--method volsky` runs its near level.
+    pub fn has_media(&self) -> bool {
+        self.fog.is_present() || !self.lights.is_empty()
+    }
+
     /// Parses a scene file's text; `path` only labels errors.
     pub fn from_toml(text: &str, path: &str) -> Result<Scene> {
         let scene: Scene =

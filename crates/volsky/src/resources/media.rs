@@ -243,17 +243,20 @@ impl From<&MediaFrame> for GpuMediaArrays {
             lights: m
                 .lights
                 .iter()
-                .map(|l| GpuLight {
-                    position: f3(l.position),
-                    range: l.range as f32,
-                    radiant_intensity: f3(l.radiant_intensity),
-                    cos_inner: l.cos_inner as f32,
-                    direction: f3(l.direction),
-                    cos_outer: l.cos_outer as f32,
-                    shadow_tile: l.shadow_tile.map_or(-1, |t| t as i32),
-                    shadow_near: l.shadow_view().map_or(0.0, |v| v.near as f32),
-                    shadow_far: l.shadow_view().map_or(0.0, |v| v.far as f32),
-                    _pad0: 0,
+                .map(|l| {
+                    let view = l.shadow_view();
+                    GpuLight {
+                        position: f3(l.position),
+                        range: l.range as f32,
+                        radiant_intensity: f3(l.radiant_intensity),
+                        cos_inner: l.cos_inner as f32,
+                        direction: f3(l.direction),
+                        cos_outer: l.cos_outer as f32,
+                        shadow_tile: l.shadow_tile.map_or(-1, |t| t as i32),
+                        shadow_near: view.map_or(0.0, |v| v.near as f32),
+                        shadow_far: view.map_or(0.0, |v| v.far as f32),
+                        _pad0: 0,
+                    }
                 })
                 .collect(),
             spot_shadow_matrices: m
