@@ -20,7 +20,7 @@ use volsky::world::media::Media;
 use volsky::{Method, RenderOptions, Renderer};
 
 mod common;
-use common::gpu;
+use common::{gpu, sun_2005_airlight};
 
 const BOTTOM_RADIUS: f64 = 6_360_000.0;
 
@@ -199,30 +199,6 @@ fn homogeneous_fog_transmittance_is_exp_minus_sigma_t_d() {
             );
         }
     }
-}
-
-/// Sun, Ramamoorthi, Narasimhan and Nayar 2005, "A practical analytic
-/// single scattering model for real time rendering": a point light of
-/// intensity I at distance D from the viewer, at angle gamma from the
-/// view ray, in a homogeneous medium (sigma_t, sigma_s, isotropic phase)
-/// gives, over the ray's first T metres,
-/// L = sigma_s I exp(-sigma_t D cos gamma) / (2 pi D sin gamma)
-///     * integral from gamma/2 to xi_1 of exp(-sigma_t D sin gamma tan xi) dxi,
-/// xi_1 = pi/4 + atan((T - D cos gamma) / (D sin gamma)) / 2: their F
-/// function, here by Simpson's rule.
-fn sun_2005_airlight(sigma_t: f64, sigma_s: f64, intensity: f64, d: f64, gamma: f64, t: f64) -> f64 {
-    let a1 = sigma_t * d * gamma.sin();
-    let (lo, hi) =
-        (gamma / 2.0, std::f64::consts::FRAC_PI_4 + 0.5 * ((t - d * gamma.cos()) / (d * gamma.sin())).atan());
-    let n = 20_000;
-    let h = (hi - lo) / n as f64;
-    let f = |xi: f64| (-a1 * xi.tan()).exp();
-    let mut s = f(lo) + f(hi);
-    for i in 1..n {
-        s += f(lo + i as f64 * h) * if i % 2 == 1 { 4.0 } else { 2.0 };
-    }
-    sigma_s * intensity * (-sigma_t * d * gamma.cos()).exp() / (2.0 * std::f64::consts::PI * d * gamma.sin()) * s * h
-        / 3.0
 }
 
 #[test]
@@ -406,4 +382,42 @@ fn gpu_brute_with_fog_matches_the_cpu_reference_image() {
     let clear_frame = renderer.render(&clear, Method::Brute, &RenderOptions::default()).unwrap();
     let (clear_mean, _) = flip_stats(&flip_map(160, 90, &rgb(&clear_frame.ldr), &rgb(&frame.ldr)));
     assert!(clear_mean > 0.1, "fog changes the image by mean FLIP {clear_mean} only");
+}
+
+/// Brute force through many lights runs its whole march: lavapipe ends
+/// every loop of an invocation once they have taken 65 535 iterations
+/// between them, and brute force splits its march into chunks under that
+/// (world::media::loop_iterations_per_step). With airport-dusk's 279 lights
+/// and the per-light cost that bound used to assume, chunks of 53 steps ran
+/// past the limit and the march stopped short: the sky came out 11 % darker
+/// (log-average luminance) than without the lights. Here the lights are
+/// made negligible (1e-6 cd), so that the image must equal the image
+/// without them, and the fog is left out, so that only the lights' loop
+/// costs anything.
+#[test]
+fn brute_force_through_many_lights_marches_every_step() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scene = Scene::named_or_file("airport-dusk").unwrap();
+    scene.output.width = 160;
+    scene.output.height = 90;
+    scene.output.set_fixed_exposure(COMPARISON_EXPOSURE);
+    scene.quality.steps = 48;
+    scene.fog = Fog::default();
+    scene.lights.retain(|l| l.intensity_cd.is_some_and(|cd| cd < 1.0e5));
+    for l in &mut scene.lights {
+        l.intensity_cd = Some(1.0e-6);
+    }
+    assert!(scene.lights.len() >= 250, "{} lights", scene.lights.len());
+    let mut dark = scene.clone();
+    dark.lights.clear();
+    let radiance = |s: &Scene, r: &mut Renderer| {
+        let f = r.render(s, Method::Brute, &RenderOptions::default()).unwrap();
+        f.hdr.chunks_exact(4).map(|p| p[1] as f64).sum::<f64>() / (f.hdr.len() / 4) as f64
+    };
+    let (with, without) = (radiance(&scene, &mut renderer), radiance(&dark, &mut renderer));
+    eprintln!("mean radiance with {} negligible lights {with:.6e}, without {without:.6e}", scene.lights.len());
+    // The lights add at most 1e-6 cd each: the two must agree to f32
+    // rounding of the sums (a march cut short loses 10 % and more).
+    assert!((with / without - 1.0).abs() < 1e-4, "with {with}, without {without}");
 }

@@ -83,13 +83,13 @@ pub struct Media {
 /// common::media_scattering's march takes with `counts` (clusters,
 /// spheroids, volumes, lights): the fog's density (the cluster, spheroid,
 /// volume and noise-octave loops), the march towards the sun through it,
-/// and for every light the same march. Each iteration counts 2 and each
-/// loop 2 more: lavapipe's limiter counts a `continue` as well as the
-/// loop's end. Measured there (a march cut short, its steps counted
-/// against the CPU twin), with 16 shadow steps: one box of fog, 149 per
-/// step (this bound: 310), with one light 284 (602); two clusters of 28
-/// spheroids, two volumes and 4 noise octaves, 1 129 (1 432), with two
-/// lights 3 449 (4 128).
+/// and for every light LIGHT_LOOP_ITERATIONS plus the same march. Each
+/// iteration counts 2 and each loop 2 more: lavapipe's limiter counts a
+/// `continue` as well as the loop's end. Measured there (a march cut
+/// short, its steps counted against the CPU twin), with 16 shadow steps:
+/// one box of fog, 149 per step (this bound: 310), with one light 284
+/// (608); two clusters of 28 spheroids, two volumes and 4 noise octaves,
+/// 1 129 (1 438), with two lights 3 449 (4 140).
 pub fn loop_iterations_per_step(counts: [usize; 4], noise_octaves: u32, shadow_steps: u32) -> u64 {
     let [clusters, spheroids, volumes, lights] = counts.map(|c| c as u64);
     // Without clusters and volumes the fog is height fog alone, whose
@@ -100,8 +100,18 @@ pub fn loop_iterations_per_step(counts: [usize; 4], noise_octaves: u32, shadow_s
         let density = 2 * (clusters + spheroids + volumes + noise_octaves as u64) + 2 * clusters + 6;
         (density, 2 + shadow_steps as u64 * (density + 2))
     };
-    4 + density + march + lights * (2 + march)
+    4 + density + march + lights * (LIGHT_LOOP_ITERATIONS + march)
 }
+
+/// What one light costs a step of brute force's march on lavapipe's
+/// limiter besides its fog march. Measured with airport-dusk's 279
+/// lights and no fog (their intensity made negligible, so that a cut
+/// march shows as a darker sky than without them): a one-chunk march was
+/// cut between 32 and 40 steps, so a step takes between 1 638 and 2 048
+/// iterations, 5.9 to 7.3 a light. The earlier 2 + 2 a light (1 126 a
+/// step) let chunks of 53 steps run past the limit, and brute force lost
+/// the far part of its rays through many lights. units: iterations
+pub const LIGHT_LOOP_ITERATIONS: u64 = 8;
 
 /// Steps per chunk of a march whose steps take `per_step` loop iterations,
 /// within constants::BRUTE_CHUNK_LOOP_BUDGET (at least 1, at most `steps`).
