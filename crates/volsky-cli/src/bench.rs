@@ -157,15 +157,17 @@ fn run_near(args: BenchArgs) -> Result<(), Error> {
     println!();
     println!("Local lights (scene {}, a seeded random subset of its lights)", r.light_scene);
     println!(
-        "| lights | lights per cluster (mean / most) | frame ms | near ms | wall ms | frame / first | wall / first |"
+        "| lights | lights per cluster (mean / most) | halos per tile (mean / most) | frame ms | near ms | wall ms | frame / first | wall / first |"
     );
-    println!("|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---:|---:|---:|---:|---:|---:|---:|---:|");
     for l in &r.lights {
         println!(
-            "| {} | {:.2} / {} | {:.1} | {} | {:.1} | {:.2}x | {:.2}x |",
+            "| {} | {:.2} / {} | {:.2} / {} | {:.1} | {} | {:.1} | {:.2}x | {:.2}x |",
             l.lights,
             l.lights_per_cluster_mean,
             l.lights_per_cluster_max,
+            l.halos_per_tile_mean,
+            l.halos_per_tile_max,
             l.timing.total_ms,
             f(l.near_ms, 1.0, ""),
             l.timing.wall_ms,

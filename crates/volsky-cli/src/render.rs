@@ -11,12 +11,13 @@ use volsky::{Context, Error, Method, RenderOptions, Renderer, Scene};
 #[derive(Args)]
 pub struct RenderArgs {
     /// Scene: an embedded name (default, side-lit, sun-behind, horizon,
-    /// high-altitude, high-sun; with fog and lights, brute force only for
-    /// now: fog-valley, airport-dusk) or a scene file (TOML); see
+    /// high-altitude, high-sun; with fog and lights: fog-valley,
+    /// airport-dusk) or a scene file (TOML); see
     /// crates/volsky/src/params/default_scene.toml.
     #[arg(long)]
     scene: Option<String>,
-    /// Volumetric method: volsky (epipolar sampling with min-max trees) or brute.
+    /// Volumetric method: volsky (the near level's froxels in front of the
+    /// far level's epipolar sampling with min-max trees) or brute.
     #[arg(long, default_value = "volsky")]
     method: String,
     /// Image width in pixels (output.width).
@@ -61,6 +62,10 @@ pub struct RenderArgs {
     /// Where the near level ends and the far level starts, metres (quality.split_m).
     #[arg(long)]
     split_m: Option<f64>,
+    /// Local lights' halos, drawn per pixel within this many froxels of each
+    /// light (quality.halo_froxels; 0 leaves the lights to the froxels).
+    #[arg(long)]
+    halo_froxels: Option<f64>,
     /// Time in seconds (fog.time_s): the fog's noise drifts with the wind.
     #[arg(long, allow_negative_numbers = true)]
     time_s: Option<f64>,
@@ -180,6 +185,9 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     }
     if let Some(d) = args.split_m {
         scene.quality.split_m = d;
+    }
+    if let Some(h) = args.halo_froxels {
+        scene.quality.halo_froxels = h;
     }
     if let Some(s) = args.steps {
         if method != Method::Brute {

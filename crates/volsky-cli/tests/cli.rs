@@ -140,6 +140,7 @@ fn bad_media_exit_2_naming_the_field() {
         ("[[lights]]\nintensity_cd = 10.0\nradiant_intensity = [1.0, 1.0, 1.0]\n", "lights[0].intensity_cd"),
         ("[[lights]]\nradiant_intensity = [1.0, -1.0, 1.0]\n", "lights[0].radiant_intensity.g"),
         ("[quality]\nsplit_blend = 1.5\n", "quality.split_blend"),
+        ("[quality]\nhalo_froxels = -1.0\n", "quality.halo_froxels"),
         ("[quality]\nspot_shadow_map_size = 32\n", "quality.spot_shadow_map_size"),
         ("[[lights]]\nintensity_cd = 10.0\nshadow = true\n", "lights[0].shadow"),
         (
@@ -163,6 +164,7 @@ fn bad_media_exit_2_naming_the_field() {
     assert_bad_input(&["probe", "media", "--from", "0,0,100", "--to", "0,1", "--no-atmosphere"], "--to");
     assert_bad_input(&["render", "--preset", "config9"], "--preset");
     assert_bad_input(&["render", "--split-m", "5"], "quality.split_m");
+    assert_bad_input(&["render", "--halo-froxels", "9"], "quality.halo_froxels");
     assert_bad_input(&["probe", "media", "--from", "0,0,-500", "--to", "0,10,100"], "--from");
 }
 

@@ -265,6 +265,20 @@ pub const FROXEL_WORKGROUP_SIZE: (u32, u32, u32) = (4, 4, 4);
 /// banding for noise finer than a froxel. units: slices
 pub const NEAR_LOOKUP_DITHER: f64 = 0.5;
 
+/// quality.halo_froxels' default: a local light's halo (the peak of its
+/// inverse square, which a froxel grid cannot hold) is integrated per
+/// pixel within this many froxels of the light (the larger of a depth
+/// slice and a froxel's width there: near::froxel::light_halo_radius), and
+/// the froxels hold the smooth rest
+/// (common::media_scattering::light_falloff_smooth). units: froxels
+pub const HALO_FROXELS: f64 = 2.0;
+/// The halo's radius is at least this: twice LIGHT_MIN_DISTANCE_M keeps
+/// the smooth part under the inverse square everywhere. units: m
+pub const HALO_MIN_RADIUS_M: f64 = 1.0;
+/// Samples of near_halos' quadrature along a pixel's chord through each
+/// halo, equiangular about the light (the inverse square cancels). units: 1
+pub const HALO_SAMPLES: u32 = 6;
+
 /// Texels of the fog's light-space shadow volume along u, v (across the
 /// sun's rays) and w (along them): the clusters' and volumes' optical
 /// depth towards the sun, built once a frame (near::FogShadow) for the

@@ -109,6 +109,10 @@ pub struct NearStats {
     /// Lights in a light cluster's list, mean and most.
     pub lights_per_cluster_mean: f64,
     pub lights_per_cluster_max: u32,
+    /// Lights in a screen tile's halo list (near_halos: the lights whose
+    /// halo each pixel integrates), mean and most.
+    pub halos_per_tile_mean: f64,
+    pub halos_per_tile_max: u32,
 }
 
 /// The volumetric pass's work in one frame: what a GPU pays for whatever
@@ -260,6 +264,15 @@ impl Renderer {
         }
     }
 
+    /// The last frame's halo lists (per screen tile, the indices of the
+    /// lights whose halo reaches its column), if it had a near level.
+    pub fn read_near_halo_lists(&self) -> Result<Option<Vec<Vec<u32>>>> {
+        match self.last_near {
+            Some(_) => Ok(Some(self.near.read_halo_lists(&self.ctx)?)),
+            None => Ok(None),
+        }
+    }
+
     /// The last frame's spot shadow atlas (its depths, row-major; a 1 x 1
     /// placeholder without shadowed spots), and the size of its tiles.
     pub fn read_spot_shadow_atlas(&self) -> Result<(Vec<f32>, u32)> {
@@ -386,6 +399,7 @@ impl Renderer {
         let mut frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
         if near_setup.enabled {
             let (mean, max) = self.near.read_lights_per_cluster(&self.ctx)?;
+            let (halos_mean, halos_max) = self.near.read_halos_per_tile(&self.ctx)?;
             frame.stats.near = Some(NearStats {
                 froxels: near_setup.froxels.to_array(),
                 light_clusters: near_setup.clusters.to_array(),
@@ -393,6 +407,8 @@ impl Renderer {
                 lights: scene.lights.len() as u32,
                 lights_per_cluster_mean: mean,
                 lights_per_cluster_max: max,
+                halos_per_tile_mean: halos_mean,
+                halos_per_tile_max: halos_max,
             });
         }
         self.last_near = near_setup.enabled.then_some(near_setup);
@@ -525,7 +541,8 @@ impl Renderer {
         let t = targets;
         // 5. The near level in front of it (where the frame has one), then
         // composite, exposure and tone map (and the debug views on top).
-        self.near.encode(&ctx, enc, &bindings, near_setup, &mut self.timer);
+        let (distance, size) = (&t.scene.distance_view, (t.volume.width, t.volume.height));
+        self.near.encode(&ctx, enc, &bindings, near_setup, distance, size, &mut self.timer);
         let near = self.near.composite_bindings();
         let with_near = near_setup.enabled;
         self.composite.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, near, with_near, &mut self.timer);

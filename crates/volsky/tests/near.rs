@@ -4,16 +4,16 @@
 //! (llvmpipe, LLVM 15.0.6); each says what it measured. Fails, never
 //! skips, when no adapter is found under CI or VOLSKY_REQUIRE_GPU.
 
-use glam::{DVec3, UVec3};
+use glam::{DVec3, UVec2, UVec3};
 use volsky::composite::metrics::{flip_map, flip_stats, COMPARISON_EXPOSURE};
-use volsky::near::froxel::{get_cluster_bounds, sphere_box_gap};
+use volsky::near::froxel::{get_cluster_bounds, light_halo_radius, sphere_box_gap, sphere_touches_column};
 use volsky::params::media::{Fog, FogCluster, FogVolume, Light, LightKind, VolumeShape};
 use volsky::reference::media::LocalLight;
 use volsky::rng::SplitMix64;
 use volsky::{Frame, Method, RenderOptions, Renderer, Scene};
 
 mod common;
-use common::gpu;
+use common::{gpu, sun_2005_airlight};
 
 fn rgb(v: &[u8]) -> Vec<u8> {
     v.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
@@ -261,6 +261,31 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
     }
     eprintln!("{listed} (cluster, light) pairs listed, {borderline} on a box's surface");
     assert!(listed > 256, "the lights reach few clusters: {listed}");
+    // The halo lists: per screen tile, the lights whose halo (the sphere of
+    // light_halo_radius, within the range) reaches its column of froxels.
+    let halos = r.read_near_halo_lists().unwrap().expect("a near level");
+    assert_eq!(halos.len() as u32, near.tile_count());
+    let (mut halo_listed, mut halo_borderline) = (0usize, 0usize);
+    for (index, list) in halos.iter().enumerate() {
+        let t = UVec2::new(index as u32 % near.clusters.x, index as u32 / near.clusters.x);
+        for (k, l) in lights.iter().enumerate() {
+            let radius = light_halo_radius(&near, l.position).min(l.range);
+            let on_gpu = list.contains(&(k as u32));
+            let e = 0.01 + 1e-5 * radius;
+            let (outer, inner) = (
+                sphere_touches_column(&near, &frame.setup, t, l.position, radius + e),
+                sphere_touches_column(&near, &frame.setup, t, l.position, radius - e),
+            );
+            if outer != inner {
+                halo_borderline += 1;
+                continue;
+            }
+            assert_eq!(on_gpu, inner, "tile {t}, light {k}: halo radius {radius} m, listed {on_gpu}");
+            halo_listed += on_gpu as usize;
+        }
+    }
+    eprintln!("{halo_listed} (tile, light) halo pairs listed, {halo_borderline} on a column's surface");
+    assert!(halo_listed > 64, "the halos reach few tiles: {halo_listed}");
     let stats = frame.stats.near.unwrap();
     assert_eq!(stats.lights, 256);
     assert!(stats.lights_per_cluster_max as usize <= 256 && stats.lights_per_cluster_mean > 0.0);
@@ -353,7 +378,7 @@ fn the_embedded_fog_scenes_render_with_both_levels() {
         assert_eq!(near.lights, lights, "{name}");
         assert!(frame.hdr.iter().all(|v| v.is_finite()), "{name}: NaN or Inf");
         let passes: Vec<&str> = frame.stats.passes.iter().map(|(n, _)| n.as_str()).collect();
-        for pass in ["light_lists", "froxel_lighting", "froxel_integrate", "march", "unwarp"] {
+        for pass in ["light_lists", "froxel_lighting", "froxel_integrate", "near_halos", "march", "unwarp"] {
             assert!(passes.contains(&pass), "{name}: no {pass} pass in {passes:?}");
         }
         // fog-valley's clusters are baked into the shadow and density volumes.
@@ -371,18 +396,18 @@ fn the_embedded_fog_scenes_against_brute_force() {
     let mut r = Renderer::new(&ctx);
     // Each at the exposure that auto exposure gives the reference (the
     // fixed comparison exposure shows airport-dusk nearly black, where any
-    // error passes), 160 x 90 to keep CI short (the bench scores both at
-    // 320 x 180: 0.029 and 0.200 for config1).
+    // error passes), 160 x 90 to keep CI short.
     // Measured on lavapipe: fog-valley 0.0496 (brute force at 64 steps
-    // 0.0345), airport-dusk 0.2110 (brute force at 64 steps 0.1104). At
+    // 0.0345), airport-dusk 0.0534 (brute force at 64 steps 0.0055). At
     // 160 x 90 the froxels are 13 x 8, each 6.7 degrees tall: fog-valley's
     // valley fog and near shafts are smeared over them, and airport-dusk's
-    // light halos are froxel-sized blocks where brute force draws compact
-    // glows, and its ground fog, tens of metres thick, is unresolved along
-    // the horizon. That last error is a known defect of the near level
-    // (issue 12 is open), not a tolerance: these bounds, 1.5 times the
-    // measurements, guard against it growing.
-    for (name, bound) in [("fog-valley", 0.075), ("airport-dusk", 0.32)] {
+    // ground fog, tens of metres thick, is unresolved along the horizon
+    // (its lights' halos are drawn per pixel: near_halos). The bounds are
+    // 1.5 times the measurements. (airport-dusk measured 0.21 here before
+    // brute force's march through its 279 lights was fixed: lavapipe's loop
+    // limiter cut that march short, so the reference itself was wrong;
+    // tests/media.rs brute_force_through_many_lights_marches_every_step.)
+    for (name, bound) in [("fog-valley", 0.075), ("airport-dusk", 0.08)] {
         let mut scene = Scene::named_or_file(name).unwrap();
         scene.output.width = 160;
         scene.output.height = 90;
@@ -595,4 +620,151 @@ fn spot_shadow_maps_hold_the_terrain_seen_from_the_light_and_shadow_its_light() 
         let left = per[1] - per[2];
         assert!(left.abs() <= bound * beam, "{method}: the shadowed beam adds {left} of {beam} (bound {bound})");
     }
+}
+
+/// Two rows of 12 lamps (3000 cd, 6 to 27 m above the ground, 60 m apart)
+/// running away from a camera 20 m up in ground fog at dusk.
+fn lamps_in_fog() -> Scene {
+    let mut s = base(20.0, -2.0);
+    s.camera.fov_y_deg = 50.0;
+    s.sun.elevation_deg = -5.0;
+    s.sun.azimuth_deg = 250.0;
+    s.fog = Fog {
+        density_per_m: 0.004,
+        base_height_m: 170.0,
+        scale_height_m: 40.0,
+        albedo: 0.95,
+        phase_g: 0.6,
+        ..Default::default()
+    };
+    s.lights = (0..24)
+        .map(|k| Light {
+            position_m: [if k % 2 == 0 { -20.0 } else { 20.0 }, -16_940.0 + 60.0 * (k / 2) as f64, 150.0],
+            intensity_cd: Some(3000.0),
+            color: Some([1.0, 0.85, 0.6]),
+            range_m: 400.0,
+            ..Default::default()
+        })
+        .collect();
+    s
+}
+
+/// Mean FLIP over the rows where the lamps glow (the middle 40 % of the
+/// image).
+fn flip_over_lamps(a: &Frame, b: &Frame) -> f64 {
+    let map = flip_map(a.width, a.height, &rgb(&a.ldr), &rgb(&b.ldr));
+    let (y0, y1) = (a.height as usize * 3 / 10, a.height as usize * 7 / 10);
+    let rows = &map[y0 * a.width as usize..y1 * a.width as usize];
+    rows.iter().map(|&v| v as f64).sum::<f64>() / rows.len() as f64
+}
+
+#[test]
+fn lamps_in_fog_glow_per_pixel_as_brute_force_draws_them() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut scene = lamps_in_fog();
+    let mut reference = scene.clone();
+    reference.quality.steps = 256;
+    reference.output.exposure = None;
+    let truth = render(&mut r, &reference, Method::Brute);
+    scene.output.set_fixed_exposure(truth.exposure.exposure);
+    let halos = render(&mut r, &scene, Method::Volsky);
+    let mut blocks = scene.clone();
+    blocks.quality.halo_froxels = 0.0;
+    let without = render(&mut r, &blocks, Method::Volsky);
+    let (on, off) = (flip_over_lamps(&truth, &halos), flip_over_lamps(&truth, &without));
+    let stats = halos.stats.near.unwrap();
+    eprintln!(
+        "lamps in fog: mean FLIP over the lamps {on:.4} with halos, {off:.4} without; whole image {:.4} / {:.4}; \
+         halos per tile {:.1} (max {})",
+        flip(&truth, &halos).0,
+        flip(&truth, &without).0,
+        stats.halos_per_tile_mean,
+        stats.halos_per_tile_max
+    );
+    // Measured on lavapipe: 0.0736 over the lamps' rows with halos, 0.1005
+    // without (whole image 0.0754 / 0.0869). Much of what is left is the
+    // sky seen through the fog, common to both.
+    assert!(stats.halos_per_tile_max > 0, "no halo was listed");
+    assert!(on < 0.85 * off, "halos {on} against froxel-only lights {off}");
+    assert!(on < 0.11, "halos {on}");
+}
+
+/// The two-level pipeline's image of one point light in a box of
+/// homogeneous isotropic fog, with the sun's light off, against Sun et al.
+/// 2005 per pixel (tests/common::sun_2005_airlight): the froxels' smooth
+/// part plus the pixels' halos make the whole inverse square.
+#[test]
+fn a_point_light_in_homogeneous_fog_renders_as_sun_2005_per_pixel() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut scene = base(3000.0, 8.0);
+    scene.atmosphere.solar_irradiance = [0.0; 3];
+    let (sigma_t, albedo, intensity) = (0.004, 0.9, 50.0);
+    // The camera stands 3 km above the ground at (0, -17 000), which is
+    // at 138 m there; the box holds everything the view sees within the
+    // split (1.5 km), past which the fog has let through e^-6 of the light.
+    let camera_z = 3138.0;
+    scene.fog = Fog {
+        volumes: vec![FogVolume {
+            center_m: [0.0, -17_000.0, camera_z],
+            half_extent_m: [3000.0, 3000.0, 1500.0],
+            density_per_m: sigma_t,
+            albedo,
+            phase_g: 0.0,
+            ..Default::default()
+        }],
+        ..Default::default()
+    };
+    let offset = DVec3::new(25.0, 160.0, 12.0);
+    scene.lights = vec![Light {
+        position_m: [offset.x, -17_000.0 + offset.y, camera_z + offset.z],
+        radiant_intensity: Some([intensity; 3]),
+        range_m: 1.0e5,
+        ..Default::default()
+    }];
+    let mut errors = Vec::new();
+    for halo_froxels in [2.0, 0.0] {
+        scene.quality.halo_froxels = halo_froxels;
+        let frame = render(&mut r, &scene, Method::Volsky);
+        let s = DVec3::from(scene.lights[0].position_m) - frame.setup.camera_position;
+        let (w, h) = (frame.width as usize, frame.height as usize);
+        let (mut sum, mut count, mut worst) = (0.0, 0usize, 0.0f64);
+        let mut peak = 0.0f64;
+        let closed: Vec<f64> = (0..w * h)
+            .map(|i| {
+                let dir =
+                    frame.setup.camera_ray_direction(glam::DVec2::new((i % w) as f64 + 0.5, (i / w) as f64 + 0.5));
+                let gamma = (s.dot(dir) / s.length()).clamp(-1.0, 1.0).acos();
+                let v = sun_2005_airlight(sigma_t, albedo * sigma_t, intensity, s.length(), gamma, 1500.0);
+                peak = peak.max(v);
+                v
+            })
+            .collect();
+        for (i, &c) in closed.iter().enumerate() {
+            // Where the glow is: within 1/100 of its peak.
+            if c < 0.01 * peak {
+                continue;
+            }
+            let g = frame.hdr[4 * i + 1] as f64;
+            let e = (g / c - 1.0).abs();
+            sum += e;
+            worst = worst.max(e);
+            count += 1;
+        }
+        let mean = sum / count as f64;
+        eprintln!(
+            "halo_froxels {halo_froxels}: {count} pixels in the glow, relative error mean {mean:.4}, worst {worst:.3}"
+        );
+        errors.push((mean, worst));
+    }
+    // Measured on lavapipe at 160 x 90: with halos a mean relative error
+    // of 0.021 over the glow's 3 586 pixels (worst 0.099), with the
+    // froxels alone 0.51 (worst 6.2: the glow smeared over 12-pixel
+    // froxels). What is left: the froxels' trilinear smooth part, the 6
+    // halo samples, the air (not in the closed form, 1/300 of the fog's
+    // extinction) and f32. The bounds are about 2.5 times the measurements.
+    let ((with, with_worst), (without, _)) = (errors[0], errors[1]);
+    assert!(with < 0.5 * without, "halos {with} against froxels alone {without}");
+    assert!(with < 0.05 && with_worst < 0.25, "mean {with}, worst {with_worst}");
 }

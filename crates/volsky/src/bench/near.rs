@@ -24,7 +24,8 @@ use crate::rng::SplitMix64;
 use crate::sweep::Flip;
 
 /// The near level's passes (frame stats names).
-pub const NEAR_PASSES: &[&str] = &["fog_shadow", "fog_density", "light_lists", "froxel_lighting", "froxel_integrate"];
+pub const NEAR_PASSES: &[&str] =
+    &["fog_shadow", "fog_density", "light_lists", "froxel_lighting", "froxel_integrate", "near_halos"];
 
 /// The near bench's settings.
 #[derive(Debug, Clone)]
@@ -53,6 +54,10 @@ pub struct LightRow {
     pub near_ms: Option<f64>,
     pub lights_per_cluster_mean: f64,
     pub lights_per_cluster_max: u32,
+    /// Lights in a screen tile's halo list (each pixel integrates their
+    /// halos), mean and most.
+    pub halos_per_tile_mean: f64,
+    pub halos_per_tile_max: u32,
     /// Frame time (GPU timestamps' sum) over the first row's.
     pub frame_ratio: f64,
     /// Wall clock of the render call over the first row's.
@@ -158,12 +163,14 @@ pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMu
         let f = renderer.render(scene, *method, &RenderOptions::default())?;
         let near = f.stats.near.expect("a scene with lights has a near level");
         log(&format!(
-            "  {:>4} lights: {:.2} per cluster (most {})",
+            "  {:>4} lights: {:.2} per cluster (most {}), {:.2} halos per tile (most {})",
             scene.lights.len(),
             near.lights_per_cluster_mean,
-            near.lights_per_cluster_max
+            near.lights_per_cluster_max,
+            near.halos_per_tile_mean,
+            near.halos_per_tile_max
         ));
-        per_cluster.push((near.lights_per_cluster_mean, near.lights_per_cluster_max));
+        per_cluster.push(near);
     }
     let timings = time_interleaved(renderer, &configs, config.frames)?;
     let first = timings[0].clone();
@@ -172,11 +179,13 @@ pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMu
         .iter()
         .zip(timings)
         .zip(per_cluster)
-        .map(|((&n, timing), (mean, max))| LightRow {
+        .map(|((&n, timing), near)| LightRow {
             lights: n,
             near_ms: near_ms(&timing),
-            lights_per_cluster_mean: mean,
-            lights_per_cluster_max: max,
+            lights_per_cluster_mean: near.lights_per_cluster_mean,
+            lights_per_cluster_max: near.lights_per_cluster_max,
+            halos_per_tile_mean: near.halos_per_tile_mean,
+            halos_per_tile_max: near.halos_per_tile_max,
             frame_ratio: timing.total_ms / first.total_ms,
             wall_ratio: timing.wall_ms / first.wall_ms,
             timing,

@@ -1,7 +1,8 @@
 // Compute pass: out = scene * T + L, the sun disk behind sky pixels, with
 // the near level in front where the frame has one: L = L_near + T_near
 // L_far and T = T_near T_far, the near level read at min(depth, split)
-// (common::froxel::near_lookup). Writes
+// (common::froxel::near_lookup), its lights' halos (near_halos) added to
+// L_near. Writes
 // linear radiance (hdr) and, per workgroup, the sum of ln luminance over its
 // pixels for the exposure pass. Rust: composite::Composite.
 
@@ -20,6 +21,7 @@
 @group(1) @binding(6) var<uniform> near: NearParams;
 @group(1) @binding(7) var near_inscatter: texture_3d<f32>;
 @group(1) @binding(8) var near_transmittance: texture_3d<f32>;
+@group(1) @binding(9) var near_halos: texture_2d<f32>;
 
 // true in the pipeline of frames with a near level (composite::Composite):
 // frames without one run a shader without its lookup.
@@ -49,7 +51,7 @@ fn main(
         if NEAR_LEVEL {
             let n = near_lookup(near, frame, near_inscatter, near_transmittance, id.xy,
                 select(near.split, distance, distance > 0.0));
-            l = n.inscatter + n.transmittance * l;
+            l = n.inscatter + textureLoad(near_halos, id.xy, 0).rgb + n.transmittance * l;
             t = n.transmittance * t;
         }
         let radiance = scene * t + l;

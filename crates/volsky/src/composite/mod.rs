@@ -26,6 +26,7 @@ pass_group!(
         6 near: buffer,
         7 near_inscatter: view,
         8 near_transmittance: view,
+        9 near_halos: view,
     }
 );
 
@@ -73,7 +74,7 @@ impl Composite {
         scene: &SceneTargets,
         volume: &VolumeTargets,
         output: &OutputTargets,
-        near: (&wgpu::Buffer, &wgpu::TextureView, &wgpu::TextureView),
+        near: crate::near::NearBindings<'_>,
         near_enabled: bool,
         timer: &mut Timer,
     ) {
@@ -85,9 +86,10 @@ impl Composite {
             transmittance: &volume.transmittance_view,
             hdr: &output.hdr_view,
             log_luminance_sums: &output.log_luminance_sums,
-            near: near.0,
-            near_inscatter: near.1,
-            near_transmittance: near.2,
+            near: near.uniform,
+            near_inscatter: near.inscatter,
+            near_transmittance: near.transmittance,
+            near_halos: near.halos,
         };
         let timer_writes = timer.compute("composite");
         let pass = self.composite.get(ctx, near_enabled);

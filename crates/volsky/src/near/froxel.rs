@@ -17,6 +17,34 @@ pub fn froxel_pixel(near: &NearSetup, frame: &FrameSetup, xy: DVec2) -> DVec2 {
     xy / DVec2::new(near.froxels.x as f64, near.froxels.y as f64) * DVec2::new(frame.width as f64, frame.height as f64)
 }
 
+/// Twin of WGSL light_halo_radius. units: m
+pub fn light_halo_radius(near: &NearSetup, c: DVec3) -> f64 {
+    if near.halo_froxels <= 0.0 {
+        return 0.0;
+    }
+    let d = c.length();
+    let slice = (d + near.depth_scale) * (1.0 + near.split / near.depth_scale).ln() / near.froxels.z as f64;
+    (near.halo_froxels * slice.max(d * near.froxel_angle)).max(crate::constants::HALO_MIN_RADIUS_M)
+}
+
+/// Twin of WGSL sphere_touches_column.
+pub fn sphere_touches_column(near: &NearSetup, frame: &FrameSetup, t: glam::UVec2, center: DVec3, radius: f64) -> bool {
+    let f0 = t * near.cluster_froxels.truncate();
+    let f1 = (f0 + near.cluster_froxels.truncate()).min(near.froxels.truncate());
+    let ray = |x: u32, y: u32| frame.camera_ray_direction(froxel_pixel(near, frame, DVec2::new(x as f64, y as f64)));
+    let mid = frame.camera_ray_direction(froxel_pixel(near, frame, 0.5 * (f0 + f1).as_dvec2()));
+    let along = center.dot(mid);
+    if along < -radius || along > near.split + radius {
+        return false;
+    }
+    let corners = [ray(f0.x, f0.y), ray(f1.x, f0.y), ray(f1.x, f1.y), ray(f0.x, f1.y)];
+    (0..4).all(|k| {
+        let n = corners[k].cross(corners[(k + 1) % 4]).normalize();
+        let n = if n.dot(mid) < 0.0 { -n } else { n };
+        n.dot(center) >= -radius
+    })
+}
+
 /// Twin of WGSL Aabb. units: m (camera-relative)
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Aabb {

@@ -4,9 +4,10 @@
 // from the sun (shadow map, transmittance table, fog self-shadowing),
 // the ambient terms and the local lights of the froxel's light cluster
 // (common::media_scattering, as brute force evaluates them, the fog's
-// self-shadowing from the light-space shadow volume). Writes the
-// source J (rgb) and the fog's extinction (a); the air's is recomputed
-// from the altitude where it is integrated. Rust: near::Near.
+// self-shadowing from the light-space shadow volume), each light's
+// inverse square in its smooth part only (near_halos adds the halo).
+// Writes the source J (rgb) and the fog's extinction (a); the air's is
+// recomputed from the altitude where it is integrated. Rust: near::Near.
 
 #import common::types
 #import common::bindings
@@ -45,7 +46,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     for (var k = 0u; k < count; k += 1u) {
         let light = lights[light_lists[cluster * near.light_capacity + k]];
         j += local_light_in_scattering(atmosphere, frame.planet_center, p, dir, m.densities, m.fog, true,
-            media.shadow_steps, light);
+            media.shadow_steps, light, light_halo_radius(near, light.position));
     }
     textureStore(froxel_source, id, vec4<f32>(j, m.fog.sigma_t));
 }

@@ -6,7 +6,11 @@
 //! self-shadowing, ambient, the cluster's local lights), and the front-to-
 //! back integration of Fig. 7 into volumes of in-scattered light and
 //! transmittance that the composite reads at min(depth, split), in front
-//! of the far level (L = L_near + T_near L_far, T = T_near T_far).
+//! of the far level (L = L_near + T_near L_far, T = T_near T_far). The
+//! froxels hold each local light's inverse square in its smooth part; a
+//! fourth pass integrates the peak near each light (its halo) per pixel,
+//! for the lights of the screen tile's halo list, and the composite adds
+//! it to L_near.
 
 pub mod froxel;
 pub mod uniforms;
@@ -39,8 +43,14 @@ pub struct NearSetup {
     pub blend_start: f64,
     /// units: m
     pub depth_scale: f64,
+    /// A froxel's width at the screen's centre, 2 tan(fov_y / 2) / froxels.y
+    /// (the halos' radius: froxel::light_halo_radius). units: rad
+    pub froxel_angle: f64,
     /// The fog's shadow volume's texels, where the scene has clusters or volumes.
     pub fog_shadow_size: Option<UVec3>,
+    /// quality.halo_froxels: the lights' halos' radius in froxels, 0 = no
+    /// halos. units: froxels
+    pub halo_froxels: f64,
     /// The depth slice that --debug froxels shows (RenderOptions::debug_froxels).
     pub debug_slice: Option<u32>,
 }
@@ -67,14 +77,21 @@ impl NearSetup {
             split: q.split_m,
             blend_start: q.split_m * (1.0 - q.split_blend),
             depth_scale: FROXEL_DEPTH_SCALE_M,
+            froxel_angle: 2.0 * (0.5 * scene.camera.fov_y_deg.to_radians()).tan() / froxels.y as f64,
             fog_shadow_size: (!scene.fog.clusters.is_empty() || !scene.fog.volumes.is_empty())
                 .then(|| UVec3::from(crate::constants::FOG_SHADOW_TEXELS)),
+            halo_froxels: q.halo_froxels,
             debug_slice: None,
         }
     }
 
     pub fn cluster_count(&self) -> u32 {
         self.clusters.x * self.clusters.y * self.clusters.z
+    }
+
+    /// Screen tiles of the halo lists: the clusters' x, y.
+    pub fn tile_count(&self) -> u32 {
+        self.clusters.x * self.clusters.y
     }
 }
 
@@ -98,6 +115,20 @@ pass_group!(
         0 near: buffer,
         1 light_list_counts: buffer,
         2 light_lists: buffer,
+        3 halo_list_counts: buffer,
+        4 halo_lists: buffer,
+    }
+);
+
+pass_group!(
+    /// Group 1 of near_halos.wgsl.
+    NearHalosGroup for "near_halos" {
+        0 near: buffer,
+        1 halo_list_counts: buffer,
+        2 halo_lists: buffer,
+        3 scene_distance: view,
+        4 near_transmittance: view,
+        5 near_halos: view,
     }
 );
 
@@ -165,35 +196,75 @@ impl Volumes {
     }
 }
 
-/// The light lists of one cluster count and capacity, and the readback
-/// of the counts (copied every frame, for the stats).
+/// The light lists of one cluster count, tile count and capacity, and
+/// the readbacks of the counts (copied every frame, for the stats).
 struct Lists {
-    shape: (u32, u32),
+    shape: (u32, u32, u32),
     counts: wgpu::Buffer,
     lists: wgpu::Buffer,
     counts_readback: Readback,
+    halo_counts: wgpu::Buffer,
+    halo_lists: wgpu::Buffer,
+    halo_counts_readback: Readback,
 }
 
 impl Lists {
-    fn new(ctx: &Context, (clusters, capacity): (u32, u32)) -> Self {
+    fn new(ctx: &Context, (clusters, tiles, capacity): (u32, u32, u32)) -> Self {
+        let (c, t, n) = (clusters as u64, tiles as u64, capacity as u64);
         Self {
-            shape: (clusters, capacity),
-            counts: ctx.create_buffer("light_list_counts", clusters as u64 * 4, STORAGE_READBACK),
-            lists: ctx.create_buffer("light_lists", clusters as u64 * capacity as u64 * 4, STORAGE_READBACK),
-            counts_readback: Readback::new_buffer(ctx, "light_list_counts readback", clusters as u64 * 4),
+            shape: (clusters, tiles, capacity),
+            counts: ctx.create_buffer("light_list_counts", c * 4, STORAGE_READBACK),
+            lists: ctx.create_buffer("light_lists", c * n * 4, STORAGE_READBACK),
+            counts_readback: Readback::new_buffer(ctx, "light_list_counts readback", c * 4),
+            halo_counts: ctx.create_buffer("halo_list_counts", t * 4, STORAGE_READBACK),
+            halo_lists: ctx.create_buffer("halo_lists", t * n * 4, STORAGE_READBACK),
+            halo_counts_readback: Readback::new_buffer(ctx, "halo_list_counts readback", t * 4),
         }
     }
+}
+
+/// The halos' image (near_halos), of the frame's size.
+struct Halos {
+    size: (u32, u32),
+    view: wgpu::TextureView,
+}
+
+impl Halos {
+    fn new(ctx: &Context, (width, height): (u32, u32)) -> Self {
+        let texture = ctx.create_texture(&wgpu::TextureDescriptor {
+            label: Some("near_halos"),
+            size: wgpu::Extent3d { width, height, depth_or_array_layers: 1 },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba32Float,
+            usage: wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&Default::default());
+        Self { size: (width, height), view }
+    }
+}
+
+/// What the composite reads of the near level.
+pub struct NearBindings<'a> {
+    pub uniform: &'a wgpu::Buffer,
+    pub inscatter: &'a wgpu::TextureView,
+    pub transmittance: &'a wgpu::TextureView,
+    pub halos: &'a wgpu::TextureView,
 }
 
 pub struct Near {
     uniform: wgpu::Buffer,
     volumes: Volumes,
     lists: Lists,
+    halos: Halos,
     fog_shadow: ComputePass,
     fog_density: ComputePass,
     light_lists: ComputePass,
     lighting: ComputePass,
     integrate: ComputePass,
+    halo_pass: ComputePass,
     debug: ComputePass,
 }
 
@@ -206,19 +277,27 @@ impl Near {
         Self {
             uniform: ctx.uniform_buffer("near", &<GpuNear as bytemuck::Zeroable>::zeroed()),
             volumes: Volumes::new(ctx, UVec3::ONE),
-            lists: Lists::new(ctx, (1, 1)),
+            lists: Lists::new(ctx, (1, 1, 1)),
+            halos: Halos::new(ctx, (1, 1)),
             fog_shadow: ComputePass::new(ctx, "fog_shadow"),
             fog_density: ComputePass::new(ctx, "fog_density"),
             light_lists: ComputePass::new(ctx, "light_lists"),
             lighting: ComputePass::new(ctx, "froxel_lighting"),
             integrate: ComputePass::new(ctx, "froxel_integrate"),
+            halo_pass: ComputePass::new(ctx, "near_halos"),
             debug: ComputePass::new(ctx, "debug_froxels"),
         }
     }
 
-    /// The near uniform and the integrated volumes, for the composite.
-    pub fn composite_bindings(&self) -> (&wgpu::Buffer, &wgpu::TextureView, &wgpu::TextureView) {
-        (&self.uniform, &self.volumes.inscatter, &self.volumes.transmittance)
+    /// The near uniform, the integrated volumes and the halos, for the
+    /// composite.
+    pub fn composite_bindings(&self) -> NearBindings<'_> {
+        NearBindings {
+            uniform: &self.uniform,
+            inscatter: &self.volumes.inscatter,
+            transmittance: &self.volumes.transmittance,
+            halos: &self.halos.view,
+        }
     }
 
     /// With a near level, where the scene has clusters or volumes, records
@@ -254,14 +333,16 @@ impl Near {
     }
 
     /// Writes the frame's uniform (every frame) and, with a near level,
-    /// records its passes: the
-    /// light lists, the lighting, the integration.
+    /// records its passes: the light lists, the lighting, the integration
+    /// and the halos (which read the scene's distances).
     pub fn encode(
         &mut self,
         ctx: &Context,
         encoder: &mut wgpu::CommandEncoder,
         frame_bindings: &FrameBindings<'_>,
         setup: &NearSetup,
+        scene_distance: &wgpu::TextureView,
+        size: (u32, u32),
         timer: &mut Timer,
     ) {
         ctx.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&GpuNear::from(setup)));
@@ -271,12 +352,21 @@ impl Near {
         if self.volumes.froxels != setup.froxels {
             self.volumes = Volumes::new(ctx, setup.froxels);
         }
-        let shape = (setup.cluster_count(), setup.light_capacity);
+        let shape = (setup.cluster_count(), setup.tile_count(), setup.light_capacity);
         if self.lists.shape != shape {
             self.lists = Lists::new(ctx, shape);
         }
+        if self.halos.size != size {
+            self.halos = Halos::new(ctx, size);
+        }
         let (v, l) = (&self.volumes, &self.lists);
-        let group = LightListsGroup { near: &self.uniform, light_list_counts: &l.counts, light_lists: &l.lists };
+        let group = LightListsGroup {
+            near: &self.uniform,
+            light_list_counts: &l.counts,
+            light_lists: &l.lists,
+            halo_list_counts: &l.halo_counts,
+            halo_lists: &l.halo_lists,
+        };
         let dispatch = Dispatch::Direct(setup.cluster_count().div_ceil(LIGHT_LIST_WORKGROUP_SIZE), 1);
         self.light_lists.encode(ctx, encoder, frame_bindings, &group, dispatch, timer.compute("light_lists"));
         let group = FroxelLightingGroup {
@@ -304,7 +394,25 @@ impl Near {
             Dispatch::Direct(x, y),
             timer.compute("froxel_integrate"),
         );
+        let group = NearHalosGroup {
+            near: &self.uniform,
+            halo_list_counts: &l.halo_counts,
+            halo_lists: &l.halo_lists,
+            scene_distance,
+            near_transmittance: &v.transmittance,
+            near_halos: &self.halos.view,
+        };
+        let (x, y) = workgroups(size.0, size.1);
+        self.halo_pass.encode(
+            ctx,
+            encoder,
+            frame_bindings,
+            &group,
+            Dispatch::Direct(x, y),
+            timer.compute("near_halos"),
+        );
         self.lists.counts_readback.copy_buffer(encoder, &self.lists.counts);
+        self.lists.halo_counts_readback.copy_buffer(encoder, &self.lists.halo_counts);
     }
 
     /// Paints --debug froxels over the display image (after the tone map),
@@ -336,10 +444,29 @@ impl Near {
     /// the indices of the lights that reach it. For tests: it makes two
     /// staging buffers.
     pub fn read_light_lists(&self, ctx: &Context) -> crate::Result<Vec<Vec<u32>>> {
-        let (clusters, capacity) = self.lists.shape;
+        let (clusters, _, capacity) = self.lists.shape;
         let counts = read(ctx, &self.lists.counts)?;
         let lists = read(ctx, &self.lists.lists)?;
         Ok((0..clusters as usize).map(|c| lists[c * capacity as usize..][..counts[c] as usize].to_vec()).collect())
+    }
+
+    /// The last frame's halo lists (after its submission): per screen
+    /// tile, the indices of the lights whose halo reaches its column. For
+    /// tests: it makes two staging buffers.
+    pub fn read_halo_lists(&self, ctx: &Context) -> crate::Result<Vec<Vec<u32>>> {
+        let (_, tiles, capacity) = self.lists.shape;
+        let counts = read(ctx, &self.lists.halo_counts)?;
+        let lists = read(ctx, &self.lists.halo_lists)?;
+        Ok((0..tiles as usize).map(|c| lists[c * capacity as usize..][..counts[c] as usize].to_vec()).collect())
+    }
+
+    /// (mean, max) halos per screen tile of the last frame (after its
+    /// submission; creates nothing).
+    pub fn read_halos_per_tile(&self, ctx: &Context) -> crate::Result<(f64, u32)> {
+        let bytes = ctx.read_buffer(&self.lists.halo_counts_readback.buffer)?;
+        let counts: &[u32] = bytemuck::cast_slice(&bytes);
+        let max = counts.iter().copied().max().unwrap_or(0);
+        Ok((counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, max))
     }
 
     /// (mean, max) lights per light cluster of the last frame (after its
@@ -371,6 +498,7 @@ mod tests {
         crate::gpu::pass::check_group::<super::LightListsGroup>();
         crate::gpu::pass::check_group::<super::FroxelLightingGroup>();
         crate::gpu::pass::check_group::<super::FroxelIntegrateGroup>();
+        crate::gpu::pass::check_group::<super::NearHalosGroup>();
         crate::gpu::pass::check_group::<super::DebugFroxelsGroup>();
     }
 }

@@ -10,7 +10,8 @@ pub struct GpuNear {
     pub froxels: [u32; 3],
     pub light_capacity: u32,
     pub clusters: [u32; 3],
-    pub _pad0: u32,
+    /// A froxel's width at the screen's centre. units: rad
+    pub froxel_angle: f32,
     pub cluster_froxels: [u32; 3],
     pub jitter: f32,
     /// units: m
@@ -21,6 +22,11 @@ pub struct GpuNear {
     pub blend_start: f32,
     /// The depth slice that --debug froxels shows.
     pub debug_slice: u32,
+    /// quality.halo_froxels, 0 = no halos. units: froxels
+    pub halo_froxels: f32,
+    pub _pad0: f32,
+    pub _pad1: f32,
+    pub _pad2: f32,
 }
 
 impl From<&NearSetup> for GpuNear {
@@ -29,13 +35,17 @@ impl From<&NearSetup> for GpuNear {
             froxels: n.froxels.to_array(),
             light_capacity: n.light_capacity,
             clusters: n.clusters.to_array(),
-            _pad0: 0,
+            froxel_angle: n.froxel_angle as f32,
             cluster_froxels: n.cluster_froxels.to_array(),
             jitter: n.jitter as f32,
             split: n.split as f32,
             depth_scale: n.depth_scale as f32,
             blend_start: n.blend_start as f32,
             debug_slice: n.debug_slice.unwrap_or(0),
+            halo_froxels: n.halo_froxels as f32,
+            _pad0: 0.0,
+            _pad1: 0.0,
+            _pad2: 0.0,
         }
     }
 }
@@ -48,8 +58,8 @@ mod tests {
 
     #[test]
     fn gpu_near_matches_wgsl() {
-        let rust = fields!(GpuNear; froxels, light_capacity, clusters, _pad0, cluster_froxels, jitter, split,
-            depth_scale, blend_start, debug_slice);
+        let rust = fields!(GpuNear; froxels, light_capacity, clusters, froxel_angle, cluster_froxels, jitter, split,
+            depth_scale, blend_start, debug_slice, halo_froxels, _pad0, _pad1, _pad2);
         assert_layout("froxel_lighting", "NearParams", rust, size_of::<GpuNear>());
     }
 }

@@ -239,6 +239,12 @@ pub struct Quality {
     /// smoothly from 1 to 0 and the far level's rises from 0 to 1, so that
     /// the change of level leaves no seam (0: a hard split). units: 1
     pub split_blend: f64,
+    /// Local lights' halos: within this many froxels of each light (the
+    /// larger of a depth slice and a froxel's width there) the peak of its
+    /// inverse square is integrated per pixel (near_halos), and the
+    /// froxels hold the smooth rest; 0 leaves the whole inverse square to
+    /// the froxels, whose lights then glow in froxel-sized blocks. units: froxels
+    pub halo_froxels: f64,
     /// Texels along each side of a shadowed spot's shadow map (its tile of
     /// the spot shadow atlas).
     pub spot_shadow_map_size: u32,
@@ -269,6 +275,7 @@ impl Default for Quality {
             media_shadow_steps: 16,
             split_m: 1500.0,
             split_blend: 0.2,
+            halo_froxels: crate::constants::HALO_FROXELS,
             spot_shadow_map_size: 512,
             froxels: [0, 0, 64],
             light_cluster_froxels: [8, 8, 4],
@@ -610,6 +617,7 @@ impl Scene {
         check_range_u32("quality.media_shadow_steps", q.media_shadow_steps, 1, 256)?;
         check_range("quality.split_m", q.split_m, 10.0, 1.0e5)?;
         check_range("quality.split_blend", q.split_blend, 0.0, 0.9)?;
+        check_range("quality.halo_froxels", q.halo_froxels, 0.0, 8.0)?;
         check_range_u32("quality.spot_shadow_map_size", q.spot_shadow_map_size, 64, 2048)?;
         for (axis, v, hi) in [("x", q.froxels[0], 1024), ("y", q.froxels[1], 1024)] {
             if v != 0 {

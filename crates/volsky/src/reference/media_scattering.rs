@@ -41,7 +41,25 @@ pub fn local_light_arrival(light: &LocalLight, p: DVec3) -> LightArrival {
     arrival
 }
 
-/// Twin of WGSL local_light_in_scattering.
+/// Twin of WGSL light_falloff_smooth: the inverse square's smooth part at
+/// squared distance d2 for halo radius r. units: m^-2
+pub fn light_falloff_smooth(d2: f64, r: f64) -> f64 {
+    let r2 = r * r;
+    if d2 >= r2 {
+        return 1.0 / d2.max(LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M);
+    }
+    (2.0 - d2 / r2) / r2
+}
+
+/// Twin of WGSL light_falloff_halo: the rest, 0 from r on. units: m^-2
+pub fn light_falloff_halo(d2: f64, r: f64) -> f64 {
+    if d2 >= r * r {
+        return 0.0;
+    }
+    (1.0 / d2.max(LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M) - light_falloff_smooth(d2, r)).max(0.0)
+}
+
+/// Twin of WGSL local_light_in_scattering (for halo radius 0).
 #[allow(clippy::too_many_arguments)]
 pub fn local_light_in_scattering(
     atm: &Atmosphere,
@@ -222,4 +240,38 @@ pub fn integrate_media_scattering_steps(
         result.transmittance *= DVec3::new(e.x.exp(), e.y.exp(), e.z.exp());
     }
     result
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The halo split: the two parts sum to the whole inverse square, both
+    /// are non-negative, the smooth part meets 1/d^2 at the radius with its
+    /// value and slope, and the halo is 0 from the radius on.
+    #[test]
+    fn the_inverse_square_splits_into_a_smooth_part_and_a_halo() {
+        let m2 = LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M;
+        for r in [crate::constants::HALO_MIN_RADIUS_M, 7.0, 250.0] {
+            for k in 0..=400 {
+                let d = 2.0 * r * k as f64 / 400.0;
+                let d2 = d * d;
+                let (s, h) = (light_falloff_smooth(d2, r), light_falloff_halo(d2, r));
+                assert!(s >= 0.0 && h >= 0.0, "r {r} d {d}: {s} {h}");
+                assert!((s + h - 1.0 / d2.max(m2)).abs() <= 1e-12 / d2.max(m2), "r {r} d {d}");
+                assert!(s <= 2.0 / (r * r) * (1.0 + 1e-12));
+                if d >= r {
+                    assert_eq!(h, 0.0);
+                }
+            }
+            let e = 1e-6 * r;
+            let slope = |f: &dyn Fn(f64) -> f64, d: f64| (f(d + e) - f(d - e)) / (2.0 * e);
+            let smooth = |d: f64| light_falloff_smooth(d * d, r);
+            assert!((smooth(r - e) - smooth(r + e)).abs() < 1e-5 / (r * r));
+            assert!((slope(&smooth, r - 2.0 * e) - slope(&smooth, r + 2.0 * e)).abs() < 1e-3 * 2.0 / (r * r * r));
+        }
+        // Radius 0 (brute force): everything is the smooth part.
+        assert_eq!(light_falloff_smooth(4.0, 0.0), 0.25);
+        assert_eq!(light_falloff_halo(4.0, 0.0), 0.0);
+    }
 }

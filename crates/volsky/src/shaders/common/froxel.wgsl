@@ -66,6 +66,51 @@ fn sphere_touches_box(center: vec3<f32>, radius: f32, box: Aabb) -> bool {
     return dot(d, d) <= radius * radius;
 }
 
+// The radius around a local light at camera-relative c inside which its
+// inverse square's peak is the pixels' to integrate (near_halos;
+// common::media_scattering::light_falloff_halo) and beyond which the
+// froxels hold it: halo_froxels froxels of the grid there, the larger of
+// a depth slice's thickness and a froxel's width, at least
+// HALO_MIN_RADIUS_M; 0 without halos (halo_froxels 0: the froxels hold
+// it all). Twin: near::froxel::light_halo_radius. m
+fn light_halo_radius(near: NearParams, c: vec3<f32>) -> f32 {
+    if near.halo_froxels <= 0.0 {
+        return 0.0;
+    }
+    let d = length(c);
+    let slice = (d + near.depth_scale) * log(1.0 + near.split / near.depth_scale) / f32(near.froxels.z);
+    return max(near.halo_froxels * max(slice, d * near.froxel_angle), HALO_MIN_RADIUS_M);
+}
+
+// True when the sphere (centre, radius) reaches the column of froxels
+// under screen tile t (cluster_froxels.xy froxels a side) between the
+// camera and the split: inside or across each of the four planes through
+// the camera and the tile's edges, and within [0, split] along its
+// centre ray (conservative at the column's edges and corners).
+fn sphere_touches_column(near: NearParams, frame: FrameParams, t: vec2<u32>, center: vec3<f32>, radius: f32) -> bool {
+    let f0 = t * near.cluster_froxels.xy;
+    let f1 = min(f0 + near.cluster_froxels.xy, near.froxels.xy);
+    let mid = camera_ray_direction(frame, froxel_pixel(near, frame, 0.5 * vec2<f32>(f0 + f1)));
+    let along = dot(center, mid);
+    if along < -radius || along > near.split + radius {
+        return false;
+    }
+    let c00 = camera_ray_direction(frame, froxel_pixel(near, frame, vec2<f32>(f0)));
+    let c10 = camera_ray_direction(frame, froxel_pixel(near, frame, vec2<f32>(f32(f1.x), f32(f0.y))));
+    let c11 = camera_ray_direction(frame, froxel_pixel(near, frame, vec2<f32>(f1)));
+    let c01 = camera_ray_direction(frame, froxel_pixel(near, frame, vec2<f32>(f32(f0.x), f32(f1.y))));
+    let corners = array<vec3<f32>, 4>(c00, c10, c11, c01);
+    for (var k = 0u; k < 4u; k += 1u) {
+        var n = normalize(cross(corners[k], corners[(k + 1u) % 4u]));
+        // Orient each plane's normal towards the column's centre ray.
+        n = select(n, -n, dot(n, mid) < 0.0);
+        if dot(n, center) < -radius {
+            return false;
+        }
+    }
+    return true;
+}
+
 // A hash of a pixel in [0, 1) (the lookup's dither).
 fn pixel_hash(pixel: vec2<u32>) -> f32 {
     var h = pixel.x * 1973u + pixel.y * 9277u + 26699u;
@@ -75,13 +120,42 @@ fn pixel_hash(pixel: vec2<u32>) -> f32 {
     return f32(h >> 8u) / 16777216.0;
 }
 
+// Where a pixel reads the froxel volumes across the screen: the four
+// froxel columns around it and its bilinear weights between them. Column
+// centres sit at half-froxel positions.
+struct FroxelFootprint {
+    x0: u32,
+    x1: u32,
+    y0: u32,
+    y1: u32,
+    w: vec2<f32>,
+}
+
+fn froxel_footprint(near: NearParams, frame: FrameParams, pixel: vec2<u32>) -> FroxelFootprint {
+    let n = near.froxels;
+    let xy = clamp((vec2<f32>(pixel) + 0.5) / frame.viewport_size * vec2<f32>(n.xy) - 0.5, vec2<f32>(0.0),
+        vec2<f32>(n.xy - 1u));
+    let x0 = u32(floor(xy.x));
+    let y0 = u32(floor(xy.y));
+    return FroxelFootprint(x0, min(x0 + 1u, n.x - 1u), y0, min(y0 + 1u, n.y - 1u), xy - floor(xy));
+}
+
+// A volume's depth texel z at a footprint, bilinear across the screen.
+fn froxel_bilinear(volume: texture_3d<f32>, f: FroxelFootprint, z: u32) -> vec3<f32> {
+    let v00 = textureLoad(volume, vec3<u32>(f.x0, f.y0, z), 0).rgb;
+    let v10 = textureLoad(volume, vec3<u32>(f.x1, f.y0, z), 0).rgb;
+    let v01 = textureLoad(volume, vec3<u32>(f.x0, f.y1, z), 0).rgb;
+    let v11 = textureLoad(volume, vec3<u32>(f.x1, f.y1, z), 0).rgb;
+    return mix(mix(v00, v10, f.w.x), mix(v01, v11, f.w.x), f.w.y);
+}
+
 // The near level at a pixel: L and T from the camera to distance d
 // (at most the split) read from the integrated volumes trilinearly by
-// hand (no filtering sampler needed). Froxel column centres sit at
-// half-froxel positions across the screen; depth texel k holds the result
-// at the far boundary of slice k, so depth coordinate u (in slices) falls
-// between texels u - 1 and u, and below 1 between the camera's (L 0, T 1)
-// and texel 0. The depth coordinate is dithered by the pixel's hash,
+// hand (no filtering sampler needed): bilinear across the screen
+// (froxel_footprint); depth texel k holds the result at the far boundary
+// of slice k, so depth coordinate u (in slices) falls between texels
+// u - 1 and u, and below 1 between the camera's (L 0, T 1) and texel 0.
+// The depth coordinate is dithered by the pixel's hash,
 // NEAR_LOOKUP_DITHER slices wide, against banding.
 fn near_lookup(
     near: NearParams,
@@ -92,16 +166,10 @@ fn near_lookup(
     d: f32,
 ) -> Scattering {
     let n = near.froxels;
-    let xy = clamp((vec2<f32>(pixel) + 0.5) / frame.viewport_size * vec2<f32>(n.xy) - 0.5, vec2<f32>(0.0),
-        vec2<f32>(n.xy - 1u));
+    let f = froxel_footprint(near, frame, pixel);
     let u = froxel_depth_coordinate(near, min(d, near.split)) * f32(n.z)
         + (pixel_hash(pixel) - 0.5) * NEAR_LOOKUP_DITHER;
     let z = clamp(u - 1.0, -1.0, f32(n.z - 1u));
-    let x0 = u32(floor(xy.x));
-    let y0 = u32(floor(xy.y));
-    let x1 = min(x0 + 1u, n.x - 1u);
-    let y1 = min(y0 + 1u, n.y - 1u);
-    let w = xy - floor(xy);
     let z0 = floor(z);
     let wz = z - z0;
     var result = Scattering(vec3<f32>(0.0), vec3<f32>(0.0));
@@ -112,19 +180,31 @@ fn near_lookup(
         var t = vec3<f32>(1.0);
         if zi >= 0 {
             let zz = min(u32(zi), n.z - 1u);
-            let l00 = textureLoad(inscatter, vec3<u32>(x0, y0, zz), 0).rgb;
-            let l10 = textureLoad(inscatter, vec3<u32>(x1, y0, zz), 0).rgb;
-            let l01 = textureLoad(inscatter, vec3<u32>(x0, y1, zz), 0).rgb;
-            let l11 = textureLoad(inscatter, vec3<u32>(x1, y1, zz), 0).rgb;
-            let t00 = textureLoad(transmittance, vec3<u32>(x0, y0, zz), 0).rgb;
-            let t10 = textureLoad(transmittance, vec3<u32>(x1, y0, zz), 0).rgb;
-            let t01 = textureLoad(transmittance, vec3<u32>(x0, y1, zz), 0).rgb;
-            let t11 = textureLoad(transmittance, vec3<u32>(x1, y1, zz), 0).rgb;
-            l = mix(mix(l00, l10, w.x), mix(l01, l11, w.x), w.y);
-            t = mix(mix(t00, t10, w.x), mix(t01, t11, w.x), w.y);
+            l = froxel_bilinear(inscatter, f, zz);
+            t = froxel_bilinear(transmittance, f, zz);
         }
         result.inscatter += weight_z * l;
         result.transmittance += weight_z * t;
+    }
+    return result;
+}
+
+// The near level's transmittance from the camera to distance d (at most
+// the split) at a pixel's footprint, as near_lookup reads it but without
+// the dither.
+fn near_transmittance_at(near: NearParams, transmittance: texture_3d<f32>, f: FroxelFootprint, d: f32) -> vec3<f32> {
+    let n = near.froxels;
+    let z = clamp(froxel_depth_coordinate(near, min(d, near.split)) * f32(n.z) - 1.0, -1.0, f32(n.z - 1u));
+    let z0 = floor(z);
+    let wz = z - z0;
+    var result = vec3<f32>(0.0);
+    for (var k = 0u; k < 2u; k += 1u) {
+        let zi = i32(z0) + i32(k);
+        var t = vec3<f32>(1.0);
+        if zi >= 0 {
+            t = froxel_bilinear(transmittance, f, min(u32(zi), n.z - 1u));
+        }
+        result += select(1.0 - wz, wz, k == 1u) * t;
     }
     return result;
 }

@@ -167,13 +167,15 @@ fn get_local_fog(p: vec3<f32>) -> FogSample {
 
 // All the fog at p: height fog at its altitude h plus get_local_fog.
 fn get_fog(p: vec3<f32>, h: f32) -> FogSample {
-    var fog = get_local_fog(p);
+    return with_height_fog(get_local_fog(p), h);
+}
+
+// `fog` plus the height fog at altitude h.
+fn with_height_fog(fog: FogSample, h: f32) -> FogSample {
     let hf = media.height_fog;
     let sigma_t = height_fog_density(hf, h);
-    fog.sigma_t += sigma_t;
-    fog.sigma_s += hf.albedo * sigma_t;
-    fog.sigma_s_g += hf.albedo * sigma_t * hf.phase_g;
-    return fog;
+    return FogSample(fog.sigma_t + sigma_t, fog.sigma_s + hf.albedo * sigma_t,
+        fog.sigma_s_g + hf.albedo * sigma_t * hf.phase_g);
 }
 
 // The stretch [t0, t1] of the ray p + t dir (unit dir) for t in [0, t_max]

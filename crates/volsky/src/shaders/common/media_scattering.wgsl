@@ -15,19 +15,46 @@
 #import common::media
 
 // What a local light delivers at a point before anything absorbs it on
-// the way: irradiance I spot window / d^2 (d clamped to
-// LIGHT_MIN_DISTANCE_M: a light is not a mathematical point), the unit
-// direction towards the light and the distance to it.
+// the way: irradiance I spot window falloff, the unit direction towards
+// the light and the distance to it. The falloff is the inverse square
+// 1 / max(d, LIGHT_MIN_DISTANCE_M)^2 (a light is not a mathematical point)
+// split at halo_radius R into a smooth part and the halo
+// (light_falloff_smooth, light_falloff_halo): `halo` false gives the
+// smooth part, which is all of it for R = 0 (brute force, the probe).
 struct LightArrival {
     irradiance: vec3<f32>,            // W m^-2 nm^-1
     to_light: vec3<f32>,
     distance: f32,                    // m
 }
 
+// The inverse square's smooth part at squared distance d2 for halo radius
+// r: 1 / max(d2, m^2) from r on, and (2 - d2 / r^2) / r^2 inside, which
+// meets it at r with the same slope and is at most 2 / r^2 (the froxels
+// resolve it where r spans a few froxels: common::froxel::light_halo_radius).
+// Twin: reference::media_scattering::light_falloff_smooth. m^-2
+fn light_falloff_smooth(d2: f32, r: f32) -> f32 {
+    let r2 = r * r;
+    if d2 >= r2 {
+        return 1.0 / max(d2, LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M);
+    }
+    return (2.0 - d2 / r2) / r2;
+}
+
+// The rest of the inverse square: 0 from r on, peaked at the light (the
+// halo, which near_halos integrates per pixel). r is at least
+// 2 LIGHT_MIN_DISTANCE_M, so it is never negative; max() guards rounding.
+// m^-2
+fn light_falloff_halo(d2: f32, r: f32) -> f32 {
+    if d2 >= r * r {
+        return 0.0;
+    }
+    return max(1.0 / max(d2, LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M) - light_falloff_smooth(d2, r), 0.0);
+}
+
 // Inverse-square falloff times a window (1 - (d / range)^4)^2 that takes
 // it smoothly to 0 at the range, times the spot's cone: a smoothstep of
 // the cosine from the axis between cos_outer and cos_inner.
-fn local_light_arrival(light: LightParams, p: vec3<f32>) -> LightArrival {
+fn local_light_arrival(light: LightParams, p: vec3<f32>, halo_radius: f32, halo: bool) -> LightArrival {
     let v = light.position - p;
     let d2 = dot(v, v);
     var arrival = LightArrival(vec3<f32>(0.0), vec3<f32>(0.0, 0.0, 1.0), 0.0);
@@ -43,7 +70,8 @@ fn local_light_arrival(light: LightParams, p: vec3<f32>) -> LightArrival {
     if light.cos_outer > -1.0 {
         spot = smoothstep(light.cos_outer, light.cos_inner, dot(-arrival.to_light, light.direction));
     }
-    arrival.irradiance = light.radiant_intensity * (spot * window / max(d2, LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M));
+    let falloff = select(light_falloff_smooth(d2, halo_radius), light_falloff_halo(d2, halo_radius), halo);
+    arrival.irradiance = light.radiant_intensity * (spot * window * falloff);
     return arrival;
 }
 
@@ -93,7 +121,8 @@ fn spot_shadow_lit(light: LightParams, t: vec2<i32>, z: f32) -> f32 {
 }
 
 // One local light's light scattered towards -dir per metre at p (air
-// layer densities and fog given): the arrival, times the transmittance of
+// layer densities and fog given): the arrival (its smooth part for halo
+// radius `halo_radius`, all of it for 0), times the transmittance of
 // the air (p's extinction over the distance: lights reach at most 100 km)
 // and of the fog between p and the light (fog_optical_depth, `steps`
 // steps), times the scattering and phase functions at nu = dir .
@@ -110,8 +139,9 @@ fn local_light_in_scattering(
     air: bool,
     steps: u32,
     light: LightParams,
+    halo_radius: f32,
 ) -> vec3<f32> {
-    let a = local_light_arrival(light, p);
+    let a = local_light_arrival(light, p, halo_radius, false);
     if all(a.irradiance == vec3<f32>(0.0)) {
         return vec3<f32>(0.0);
     }
@@ -119,15 +149,32 @@ fn local_light_in_scattering(
     if visibility <= 0.0 {
         return vec3<f32>(0.0);
     }
+    let fog_depth = fog_optical_depth(planet_center, p, a.to_light, a.distance, steps);
+    return local_light_scattered(atm, dir, densities, fog, air, a, fog_depth) * visibility;
+}
+
+// An arrival `a` at p scattered towards -dir per metre: times the
+// transmittance of the air (p's extinction over the distance) and of
+// the fog (optical depth fog_depth) between p and the light, times the
+// scattering and phase functions at nu = dir . to_light.
+// W m^-2 sr^-1 nm^-1 per m
+fn local_light_scattered(
+    atm: AtmosphereParams,
+    dir: vec3<f32>,
+    densities: vec3<f32>,
+    fog: FogSample,
+    air: bool,
+    a: LightArrival,
+    fog_depth: f32,
+) -> vec3<f32> {
     let sigma_air = select(vec3<f32>(0.0), get_extinction(atm, densities), air);
     let sigma_r = select(vec3<f32>(0.0), atm.rayleigh_scattering * densities.x, air);
     let sigma_m = select(vec3<f32>(0.0), atm.mie_scattering * densities.y, air);
-    let fog_depth = fog_optical_depth(planet_center, p, a.to_light, a.distance, steps);
     let transmittance = exp(-(sigma_air * a.distance + fog_depth));
     let nu = dot(dir, a.to_light);
     let scattering = sigma_r * rayleigh_phase_function(nu) + sigma_m * mie_phase_function(atm.mie_g, nu)
         + vec3<f32>(fog.sigma_s * fog_phase(fog, nu));
-    return a.irradiance * transmittance * scattering * visibility;
+    return a.irradiance * transmittance * scattering;
 }
 
 // What the medium does at one point of a ray along dir: its extinction
@@ -237,7 +284,7 @@ fn integrate_media_scattering(
         var j = m.j;
         for (var k = 0u; k < media.light_count; k += 1u) {
             j += local_light_in_scattering(atm, planet_center, p, dir, m.densities, m.fog, air, media.shadow_steps,
-                lights[k]);
+                lights[k], 0.0);
         }
         result.inscatter += result.transmittance * j * segment_integral(m.sigma_t, dt);
         result.transmittance *= exp(-m.sigma_t * dt);

@@ -207,11 +207,15 @@ struct NearParams {
     froxels: vec3<u32>,               // froxels along x, y and depth
     light_capacity: u32,              // list slots per light cluster
     clusters: vec3<u32>,              // light clusters along x, y and depth
-    _pad0: u32,
+    froxel_angle: f32,                // rad, a froxel's width at the screen's centre
     cluster_froxels: vec3<u32>,       // froxels per light cluster
     jitter: f32,                      // where in its depth slice each froxel is lit this frame, 0 .. 1
     split: f32,                       // m, where the near level ends and the far level starts
     depth_scale: f32,                 // m, the depth slices' d0 (constants::FROXEL_DEPTH_SCALE_M)
     blend_start: f32,                 // m, where the blend zone before the split starts (split_blend)
     debug_slice: u32,                 // the depth slice --debug froxels shows
+    halo_froxels: f32,                // quality.halo_froxels, 0 = no halos (light_halo_radius)
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
 }
