@@ -180,7 +180,9 @@ fn run_near(args: BenchArgs) -> Result<(), Error> {
         "Presets (Algorithm 1, the paper's Table 3): FLIP at {}x{} against brute force with {} steps, at the exposure the scene's settings give it",
         r.flip_width, r.flip_height, r.reference_steps
     );
-    println!("froxel passes by wall clock: the frame's wall ms less that of the same frame with a 4x4x4 froxel grid");
+    println!(
+        "froxel passes by wall clock: the frame's wall ms less that of the same frame with a 4x4x4 froxel grid and no halos"
+    );
     println!(
         "| scene | preset | T1 / T2 | frame ms | near ms | near share | wall ms | froxel wall ms | froxel share | FLIP mean | FLIP p99 |"
     );

@@ -14,7 +14,8 @@
 //! 2287 ms with 256, and the min-max tree's unchanged pass 0.1 and 95 ms),
 //! so the wall clock of the whole render call is reported beside them, the
 //! light ratios are taken from both, and the froxel passes are also timed
-//! as the difference from the same frame with a 4 x 4 x 4 grid.
+//! as the difference from the same frame with a 4 x 4 x 4 grid and no
+//! halos (the froxel passes and the halo pass together).
 
 use super::{comparison_scene, flip_of, time_interleaved, Timing};
 use crate::error::{Error, Result};
@@ -76,8 +77,9 @@ pub struct PresetRow {
     pub near_ms: Option<f64>,
     /// near_ms over the frame's GPU ms.
     pub near_share: Option<f64>,
-    /// The same frame with a 4 x 4 x 4 froxel grid (the froxel passes next
-    /// to free; the fog volumes and far level unchanged), timed beside it.
+    /// The same frame with a 4 x 4 x 4 froxel grid and no halos (the froxel
+    /// and halo passes next to free; the fog volumes and far level
+    /// unchanged), timed beside it.
     pub minimal_grid: Timing,
     /// The froxel passes by the wall clock: the difference of the two, and
     /// its share of the frame's wall clock.
@@ -220,8 +222,13 @@ pub fn run(renderer: &mut Renderer, config: &NearBenchConfig, mut log: impl FnMu
             flips.push(flip);
             let mut full = comparison_scene(scene, w, h)?;
             full.quality.apply_preset(preset)?;
+            // The halos are left to the froxels there: on a 4 x 4 x 4 grid
+            // the halo radius (2 froxels) would span the screen and hand
+            // every pixel every light. So the difference is the cost of the
+            // froxel passes and the halo pass together.
             let mut minimal = full.clone();
             minimal.quality.froxels = [4, 4, 4];
+            minimal.quality.halo_froxels = 0.0;
             for s in [&full, &minimal] {
                 renderer.render(s, Method::Volsky, &RenderOptions::default())?;
             }
