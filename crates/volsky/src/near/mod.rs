@@ -445,9 +445,7 @@ impl Near {
     /// staging buffers.
     pub fn read_light_lists(&self, ctx: &Context) -> crate::Result<Vec<Vec<u32>>> {
         let (clusters, _, capacity) = self.lists.shape;
-        let counts = read(ctx, &self.lists.counts)?;
-        let lists = read(ctx, &self.lists.lists)?;
-        Ok((0..clusters as usize).map(|c| lists[c * capacity as usize..][..counts[c] as usize].to_vec()).collect())
+        read_lists(ctx, &self.lists.counts, &self.lists.lists, clusters, capacity)
     }
 
     /// The last frame's halo lists (after its submission): per screen
@@ -455,28 +453,41 @@ impl Near {
     /// tests: it makes two staging buffers.
     pub fn read_halo_lists(&self, ctx: &Context) -> crate::Result<Vec<Vec<u32>>> {
         let (_, tiles, capacity) = self.lists.shape;
-        let counts = read(ctx, &self.lists.halo_counts)?;
-        let lists = read(ctx, &self.lists.halo_lists)?;
-        Ok((0..tiles as usize).map(|c| lists[c * capacity as usize..][..counts[c] as usize].to_vec()).collect())
+        read_lists(ctx, &self.lists.halo_counts, &self.lists.halo_lists, tiles, capacity)
     }
 
     /// (mean, max) halos per screen tile of the last frame (after its
     /// submission; creates nothing).
     pub fn read_halos_per_tile(&self, ctx: &Context) -> crate::Result<(f64, u32)> {
-        let bytes = ctx.read_buffer(&self.lists.halo_counts_readback.buffer)?;
-        let counts: &[u32] = bytemuck::cast_slice(&bytes);
-        let max = counts.iter().copied().max().unwrap_or(0);
-        Ok((counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, max))
+        mean_and_max(ctx, &self.lists.halo_counts_readback)
     }
 
     /// (mean, max) lights per light cluster of the last frame (after its
     /// submission; creates nothing).
     pub fn read_lights_per_cluster(&self, ctx: &Context) -> crate::Result<(f64, u32)> {
-        let bytes = ctx.read_buffer(&self.lists.counts_readback.buffer)?;
-        let counts: &[u32] = bytemuck::cast_slice(&bytes);
-        let max = counts.iter().copied().max().unwrap_or(0);
-        Ok((counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, max))
+        mean_and_max(ctx, &self.lists.counts_readback)
     }
+}
+
+/// `n` lists of `capacity` slots each, of which `counts` says how many
+/// hold a light, read back.
+fn read_lists(
+    ctx: &Context,
+    counts: &wgpu::Buffer,
+    lists: &wgpu::Buffer,
+    n: u32,
+    capacity: u32,
+) -> crate::Result<Vec<Vec<u32>>> {
+    let (counts, lists) = (read(ctx, counts)?, read(ctx, lists)?);
+    Ok((0..n as usize).map(|c| lists[c * capacity as usize..][..counts[c] as usize].to_vec()).collect())
+}
+
+/// (mean, max) of the list counts in a readback.
+fn mean_and_max(ctx: &Context, readback: &Readback) -> crate::Result<(f64, u32)> {
+    let bytes = ctx.read_buffer(&readback.buffer)?;
+    let counts: &[u32] = bytemuck::cast_slice(&bytes);
+    let max = counts.iter().copied().max().unwrap_or(0);
+    Ok((counts.iter().map(|&c| c as f64).sum::<f64>() / counts.len().max(1) as f64, max))
 }
 
 /// A storage buffer's u32s, copied to a staging buffer and read.
