@@ -266,11 +266,11 @@ pub const FROXEL_WORKGROUP_SIZE: (u32, u32, u32) = (4, 4, 4);
 pub const NEAR_LOOKUP_DITHER: f64 = 0.5;
 
 /// quality.halo_froxels' default: a local light's halo (the peak of its
-/// inverse square, which a froxel grid cannot hold) is integrated per
-/// pixel within this many froxels of the light (the larger of a depth
-/// slice and a froxel's width there: near::froxel::light_halo_radius), and
-/// the froxels hold the smooth rest
-/// (common::media_scattering::light_falloff_smooth). units: froxels
+/// inverse square, which a froxel grid cannot hold across the screen) is
+/// integrated per pixel within this many froxels' widths of the light
+/// (near::froxel::light_halo_radius), and the froxels hold the smooth
+/// rest (common::media_scattering::light_falloff_smooth), averaged along
+/// each slice's segment (froxel_lighting.wgsl). units: froxels
 pub const HALO_FROXELS: f64 = 2.0;
 /// The halo's radius is at least this: twice LIGHT_MIN_DISTANCE_M keeps
 /// the smooth part under the inverse square everywhere. units: m
@@ -278,6 +278,23 @@ pub const HALO_MIN_RADIUS_M: f64 = 1.0;
 /// Samples of near_halos' quadrature along a pixel's chord through each
 /// halo, equiangular about the light (the inverse square cancels). units: 1
 pub const HALO_SAMPLES: u32 = 6;
+
+/// froxel_lighting's quadrature of a local light over a froxel's segment
+/// samples equiangular about the light as if the segment passed it at
+/// least this many halo radii away, where the smooth part
+/// (light_falloff_smooth, flat at 2 / r^2 within r) stops growing: the
+/// integrand, the smooth part times (h_s^2 + u^2), then stays within
+/// [1, 1.5]. units: halo radii
+pub const FROXEL_LIGHT_SAMPLING_RADIUS: f64 = std::f64::consts::FRAC_1_SQRT_2;
+/// Its strata are at most this wide in angle about the light: the angle
+/// over which the phase function and the spot's cone change little for
+/// the fog's forward lobes (Henyey-Greenstein g up to about 0.8 is some
+/// 0.2 rad wide). units: rad
+pub const FROXEL_LIGHT_STRATUM_RAD: f64 = 0.25;
+/// And at most this many strata (a segment through the light spans pi):
+/// only the froxels that a light's segment passes within a slice's
+/// length of it take more than one. units: 1
+pub const FROXEL_LIGHT_STRATA: u32 = 12;
 
 /// Texels of the fog's light-space shadow volume along u, v (across the
 /// sun's rays) and w (along them): the clusters' and volumes' optical

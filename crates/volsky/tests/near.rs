@@ -682,8 +682,8 @@ fn lamps_in_fog_glow_per_pixel_as_brute_force_draws_them() {
         stats.halos_per_tile_mean,
         stats.halos_per_tile_max
     );
-    // Measured on lavapipe: 0.0736 over the lamps' rows with halos, 0.1005
-    // without (whole image 0.0754 / 0.0869). Much of what is left is the
+    // Measured on lavapipe: 0.0738 over the lamps' rows with halos, 0.1005
+    // without (whole image 0.0754 / 0.0868). Much of what is left is the
     // sky seen through the fog, common to both.
     assert!(stats.halos_per_tile_max > 0, "no halo was listed");
     assert!(on < 0.85 * off, "halos {on} against froxel-only lights {off}");
@@ -760,7 +760,7 @@ fn a_point_light_in_homogeneous_fog_renders_as_sun_2005_per_pixel() {
     }
     // Measured on lavapipe at 160 x 90: with halos a mean relative error
     // of 0.021 over the glow's 3 586 pixels (worst 0.099), with the
-    // froxels alone 0.51 (worst 6.2: the glow smeared over 12-pixel
+    // froxels alone 0.46 (worst 5.6: the glow smeared over 12-pixel
     // froxels). What is left: the froxels' trilinear smooth part, the 6
     // halo samples, the air (not in the closed form, 1/300 of the fog's
     // extinction) and f32. The bounds are about 2.5 times the measurements.

@@ -22,9 +22,7 @@ pub fn light_halo_radius(near: &NearSetup, c: DVec3) -> f64 {
     if near.halo_froxels <= 0.0 {
         return 0.0;
     }
-    let d = c.length();
-    let slice = (d + near.depth_scale) * (1.0 + near.split / near.depth_scale).ln() / near.froxels.z as f64;
-    (near.halo_froxels * slice.max(d * near.froxel_angle)).max(crate::constants::HALO_MIN_RADIUS_M)
+    (near.halo_froxels * c.length() * near.froxel_angle).max(crate::constants::HALO_MIN_RADIUS_M)
 }
 
 /// Twin of WGSL sphere_touches_column.

@@ -7,8 +7,10 @@
 //! back integration of Fig. 7 into volumes of in-scattered light and
 //! transmittance that the composite reads at min(depth, split), in front
 //! of the far level (L = L_near + T_near L_far, T = T_near T_far). The
-//! froxels hold each local light's inverse square in its smooth part; a
-//! fourth pass integrates the peak near each light (its halo) per pixel,
+//! froxels hold each local light's inverse square in its smooth part,
+//! averaged along each froxel's depth slice by a quadrature equiangular
+//! about the light; a fourth pass integrates the peak within a couple of
+//! froxels' widths of each light (its halo) per pixel,
 //! for the lights of the screen tile's halo list, and the composite adds
 //! it to L_near.
 

@@ -239,11 +239,11 @@ pub struct Quality {
     /// smoothly from 1 to 0 and the far level's rises from 0 to 1, so that
     /// the change of level leaves no seam (0: a hard split). units: 1
     pub split_blend: f64,
-    /// Local lights' halos: within this many froxels of each light (the
-    /// larger of a depth slice and a froxel's width there) the peak of its
-    /// inverse square is integrated per pixel (near_halos), and the
-    /// froxels hold the smooth rest; 0 leaves the whole inverse square to
-    /// the froxels, whose lights then glow in froxel-sized blocks. units: froxels
+    /// Local lights' halos: within this many froxels' widths of each light
+    /// the peak of its inverse square is integrated per pixel
+    /// (near_halos), and the froxels hold the smooth rest, averaged along
+    /// their depth slices; 0 leaves the whole inverse square to the
+    /// froxels, whose lights then glow in froxel-wide blocks. units: froxels
     pub halo_froxels: f64,
     /// Texels along each side of a shadowed spot's shadow map (its tile of
     /// the spot shadow atlas).

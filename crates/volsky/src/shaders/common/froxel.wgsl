@@ -69,17 +69,16 @@ fn sphere_touches_box(center: vec3<f32>, radius: f32, box: Aabb) -> bool {
 // The radius around a local light at camera-relative c inside which its
 // inverse square's peak is the pixels' to integrate (near_halos;
 // common::media_scattering::light_falloff_halo) and beyond which the
-// froxels hold it: halo_froxels froxels of the grid there, the larger of
-// a depth slice's thickness and a froxel's width, at least
+// froxels hold it: halo_froxels froxels' widths there (the froxels
+// average each light along their depth slices, froxel_lighting, so only
+// their width across the screen limits them), at least
 // HALO_MIN_RADIUS_M; 0 without halos (halo_froxels 0: the froxels hold
 // it all). Twin: near::froxel::light_halo_radius. m
 fn light_halo_radius(near: NearParams, c: vec3<f32>) -> f32 {
     if near.halo_froxels <= 0.0 {
         return 0.0;
     }
-    let d = length(c);
-    let slice = (d + near.depth_scale) * log(1.0 + near.split / near.depth_scale) / f32(near.froxels.z);
-    return max(near.halo_froxels * max(slice, d * near.froxel_angle), HALO_MIN_RADIUS_M);
+    return max(near.halo_froxels * length(c) * near.froxel_angle, HALO_MIN_RADIUS_M);
 }
 
 // True when the sphere (centre, radius) reaches the column of froxels
