@@ -292,9 +292,14 @@ pub const FROXEL_LIGHT_SAMPLING_RADIUS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// 0.2 rad wide). units: rad
 pub const FROXEL_LIGHT_STRATUM_RAD: f64 = 0.25;
 /// And at most this many strata (a segment through the light spans pi):
-/// only the froxels that a light's segment passes within a slice's
-/// length of it take more than one. units: 1
+/// only the light clusters within a depth slice's length or so of a light
+/// take more than one for it. units: 1
 pub const FROXEL_LIGHT_STRATA: u32 = 12;
+/// A light list's entry holds the light's index in its low bits (lights
+/// are at most MAX_LIGHTS, 1024) and its quadrature's strata for the
+/// cluster from this bit up (near::froxel::cluster_light_strata).
+pub const LIGHT_LIST_STRATA_SHIFT: u32 = 16;
+pub const LIGHT_LIST_INDEX_MASK: u32 = (1 << LIGHT_LIST_STRATA_SHIFT) - 1;
 
 /// Texels of the fog's light-space shadow volume along u, v (across the
 /// sun's rays) and w (along them): the clusters' and volumes' optical

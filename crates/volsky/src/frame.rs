@@ -257,7 +257,7 @@ impl Renderer {
 
     /// The last frame's near level and its light lists (per light cluster,
     /// the indices of the lights that reach it), if it had a near level.
-    pub fn read_near_light_lists(&self) -> Result<Option<(NearSetup, Vec<Vec<u32>>)>> {
+    pub fn read_near_light_lists(&self) -> Result<Option<(NearSetup, Vec<crate::near::LightList>)>> {
         match self.last_near {
             Some(n) => Ok(Some((n, self.near.read_light_lists(&self.ctx)?))),
             None => Ok(None),

@@ -159,6 +159,8 @@ fn prelude() -> String {
         ("PROBE_MEDIA_OUTPUTS", constants::PROBE_MEDIA_OUTPUTS),
         ("HALO_SAMPLES", constants::HALO_SAMPLES),
         ("FROXEL_LIGHT_STRATA", constants::FROXEL_LIGHT_STRATA),
+        ("LIGHT_LIST_STRATA_SHIFT", constants::LIGHT_LIST_STRATA_SHIFT),
+        ("LIGHT_LIST_INDEX_MASK", constants::LIGHT_LIST_INDEX_MASK),
         ("MAX_SAMPLES_PER_SLICE", crate::params::MAX_SAMPLES_PER_SLICE),
         ("REFINE_WORKGROUP_SIZE", constants::REFINE_WORKGROUP_SIZE),
         ("MINMAX_WORKGROUP_SIZE", constants::MINMAX_WORKGROUP_SIZE),

@@ -6,7 +6,9 @@
 
 use glam::{DVec3, UVec2, UVec3};
 use volsky::composite::metrics::{flip_map, flip_stats, COMPARISON_EXPOSURE};
-use volsky::near::froxel::{get_cluster_bounds, light_halo_radius, sphere_box_gap, sphere_touches_column};
+use volsky::near::froxel::{
+    cluster_light_strata, get_cluster_bounds, light_halo_radius, sphere_box_gap, sphere_touches_column,
+};
 use volsky::params::media::{Fog, FogCluster, FogVolume, Light, LightKind, VolumeShape};
 use volsky::reference::media::LocalLight;
 use volsky::rng::SplitMix64;
@@ -240,7 +242,7 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
             LocalLight { position: l.position - frame.setup.camera_position, ..l }
         })
         .collect();
-    let (mut listed, mut borderline) = (0usize, 0usize);
+    let (mut listed, mut borderline, mut strata_off, mut multi) = (0usize, 0usize, 0usize, 0usize);
     for (index, list) in lists.iter().enumerate() {
         let n = near.clusters;
         let i = index as u32;
@@ -248,7 +250,16 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
         let b = get_cluster_bounds(&near, &frame.setup, c);
         for (k, l) in lights.iter().enumerate() {
             let gap = sphere_box_gap(l.position, l.range, &b);
-            let on_gpu = list.contains(&(k as u32));
+            let entry = list.iter().find(|e| e.0 == k as u32);
+            let on_gpu = entry.is_some();
+            // Each entry's strata as the CPU twin counts them (f32 against
+            // f64 may move a ceil by one).
+            if let Some(&(_, strata)) = entry {
+                let cpu = cluster_light_strata(&near, c, &b, l.position, light_halo_radius(&near, l.position));
+                assert!(strata.abs_diff(cpu) <= 1, "cluster {c}, light {k}: {strata} strata, CPU {cpu}");
+                strata_off += (strata != cpu) as usize;
+                multi += (strata > 1) as usize;
+            }
             // f32 on the GPU against f64 here: a light within a centimetre
             // (and 1e-5 of its range) of the box's surface may go either way.
             if gap.abs() < 0.01 + 1e-5 * l.range {
@@ -259,7 +270,11 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
             listed += on_gpu as usize;
         }
     }
-    eprintln!("{listed} (cluster, light) pairs listed, {borderline} on a box's surface");
+    eprintln!(
+        "{listed} (cluster, light) pairs listed, {borderline} on a box's surface; {multi} with more than one \
+         stratum, {strata_off} a stratum off the CPU's"
+    );
+    assert!(multi > 0 && strata_off * 100 <= listed, "{multi} with strata, {strata_off} off");
     assert!(listed > 256, "the lights reach few clusters: {listed}");
     // The halo lists: per screen tile, the lights whose halo (the sphere of
     // light_halo_radius, within the range) reaches its column of froxels.
