@@ -272,6 +272,14 @@ pub const NEAR_LOOKUP_DITHER: f64 = 0.5;
 /// rest (common::media_scattering::light_falloff_smooth), averaged along
 /// each slice's segment (froxel_lighting.wgsl). units: froxels
 pub const HALO_FROXELS: f64 = 2.0;
+/// A lamp seen directly (composite.wgsl's lamp_radiance) is hidden by
+/// terrain nearer than its distance less this: lamps stand on the ground.
+/// units: m
+pub const LAMP_DEPTH_MARGIN_M: f64 = 1.0;
+/// Pixels along each side of a lamp list's screen tile (composite::lamps).
+pub const LAMP_TILE_PIXELS: u32 = 16;
+/// Threads per workgroup of lamp_lists.wgsl (one screen tile each).
+pub const LAMP_LIST_WORKGROUP_SIZE: u32 = 64;
 /// The halo's radius is at least this: twice LIGHT_MIN_DISTANCE_M keeps
 /// the smooth part under the inverse square everywhere. units: m
 pub const HALO_MIN_RADIUS_M: f64 = 1.0;
@@ -292,14 +300,9 @@ pub const FROXEL_LIGHT_SAMPLING_RADIUS: f64 = std::f64::consts::FRAC_1_SQRT_2;
 /// 0.2 rad wide). units: rad
 pub const FROXEL_LIGHT_STRATUM_RAD: f64 = 0.25;
 /// And at most this many strata (a segment through the light spans pi):
-/// only the light clusters within a depth slice's length or so of a light
-/// take more than one for it. units: 1
+/// only the froxels that a light's segment passes within a slice's
+/// length of it take more than one. units: 1
 pub const FROXEL_LIGHT_STRATA: u32 = 12;
-/// A light list's entry holds the light's index in its low bits (lights
-/// are at most MAX_LIGHTS, 1024) and its quadrature's strata for the
-/// cluster from this bit up (near::froxel::cluster_light_strata).
-pub const LIGHT_LIST_STRATA_SHIFT: u32 = 16;
-pub const LIGHT_LIST_INDEX_MASK: u32 = (1 << LIGHT_LIST_STRATA_SHIFT) - 1;
 
 /// Texels of the fog's light-space shadow volume along u, v (across the
 /// sun's rays) and w (along them): the clusters' and volumes' optical

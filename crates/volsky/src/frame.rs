@@ -257,7 +257,7 @@ impl Renderer {
 
     /// The last frame's near level and its light lists (per light cluster,
     /// the indices of the lights that reach it), if it had a near level.
-    pub fn read_near_light_lists(&self) -> Result<Option<(NearSetup, Vec<crate::near::LightList>)>> {
+    pub fn read_near_light_lists(&self) -> Result<Option<(NearSetup, Vec<Vec<u32>>)>> {
         match self.last_near {
             Some(n) => Ok(Some((n, self.near.read_light_lists(&self.ctx)?))),
             None => Ok(None),
@@ -545,7 +545,9 @@ impl Renderer {
         self.near.encode(&ctx, enc, &bindings, near_setup, distance, size, &mut self.timer);
         let near = self.near.composite_bindings();
         let with_near = near_setup.enabled;
-        self.composite.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, near, with_near, &mut self.timer);
+        let lights = scene.lights.len() as u32;
+        let (c, timer) = (&mut self.composite, &mut self.timer);
+        c.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, near, with_near, lights, timer);
         if let Some(f) = far_setup {
             self.far.encode_debug(&ctx, enc, &bindings, f, &t.volume, &t.output);
         }

@@ -6,9 +6,7 @@
 
 use glam::{DVec3, UVec2, UVec3};
 use volsky::composite::metrics::{flip_map, flip_stats, COMPARISON_EXPOSURE};
-use volsky::near::froxel::{
-    cluster_light_strata, get_cluster_bounds, light_halo_radius, sphere_box_gap, sphere_touches_column,
-};
+use volsky::near::froxel::{get_cluster_bounds, light_halo_radius, sphere_box_gap, sphere_touches_column};
 use volsky::params::media::{Fog, FogCluster, FogVolume, Light, LightKind, VolumeShape};
 use volsky::reference::media::LocalLight;
 use volsky::rng::SplitMix64;
@@ -242,7 +240,7 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
             LocalLight { position: l.position - frame.setup.camera_position, ..l }
         })
         .collect();
-    let (mut listed, mut borderline, mut strata_off, mut multi) = (0usize, 0usize, 0usize, 0usize);
+    let (mut listed, mut borderline) = (0usize, 0usize);
     for (index, list) in lists.iter().enumerate() {
         let n = near.clusters;
         let i = index as u32;
@@ -250,16 +248,7 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
         let b = get_cluster_bounds(&near, &frame.setup, c);
         for (k, l) in lights.iter().enumerate() {
             let gap = sphere_box_gap(l.position, l.range, &b);
-            let entry = list.iter().find(|e| e.0 == k as u32);
-            let on_gpu = entry.is_some();
-            // Each entry's strata as the CPU twin counts them (f32 against
-            // f64 may move a ceil by one).
-            if let Some(&(_, strata)) = entry {
-                let cpu = cluster_light_strata(&near, c, &b, l.position, light_halo_radius(&near, l.position));
-                assert!(strata.abs_diff(cpu) <= 1, "cluster {c}, light {k}: {strata} strata, CPU {cpu}");
-                strata_off += (strata != cpu) as usize;
-                multi += (strata > 1) as usize;
-            }
+            let on_gpu = list.contains(&(k as u32));
             // f32 on the GPU against f64 here: a light within a centimetre
             // (and 1e-5 of its range) of the box's surface may go either way.
             if gap.abs() < 0.01 + 1e-5 * l.range {
@@ -270,11 +259,7 @@ fn light_lists_hold_exactly_the_lights_that_reach_each_cluster() {
             listed += on_gpu as usize;
         }
     }
-    eprintln!(
-        "{listed} (cluster, light) pairs listed, {borderline} on a box's surface; {multi} with more than one \
-         stratum, {strata_off} a stratum off the CPU's"
-    );
-    assert!(multi > 0 && strata_off * 100 <= listed, "{multi} with strata, {strata_off} off");
+    eprintln!("{listed} (cluster, light) pairs listed, {borderline} on a box's surface");
     assert!(listed > 256, "the lights reach few clusters: {listed}");
     // The halo lists: per screen tile, the lights whose halo (the sphere of
     // light_halo_radius, within the range) reaches its column of froxels.
@@ -756,9 +741,16 @@ fn a_point_light_in_homogeneous_fog_renders_as_sun_2005_per_pixel() {
                 v
             })
             .collect();
+        // The lamp itself, drawn over the pixels within 1 of its image, is
+        // not the airlight.
+        let clip = frame.setup.clip_from_camera * s.extend(1.0);
+        let image =
+            glam::DVec2::new((clip.x / clip.w * 0.5 + 0.5) * w as f64, (0.5 - clip.y / clip.w * 0.5) * h as f64);
         for (i, &c) in closed.iter().enumerate() {
             // Where the glow is: within 1/100 of its peak.
-            if c < 0.01 * peak {
+            let centre = glam::DVec2::new((i % w) as f64 + 0.5, (i / w) as f64 + 0.5);
+            let on_lamp = (centre - image).abs().max_element() < 1.0;
+            if c < 0.01 * peak || on_lamp {
                 continue;
             }
             let g = frame.hdr[4 * i + 1] as f64;
@@ -774,7 +766,7 @@ fn a_point_light_in_homogeneous_fog_renders_as_sun_2005_per_pixel() {
         errors.push((mean, worst));
     }
     // Measured on lavapipe at 160 x 90: with halos a mean relative error
-    // of 0.021 over the glow's 3 586 pixels (worst 0.099), with the
+    // of 0.021 over the glow's 3 582 pixels (worst 0.099), with the
     // froxels alone 0.46 (worst 5.6: the glow smeared over 12-pixel
     // froxels). What is left: the froxels' trilinear smooth part, the 6
     // halo samples, the air (not in the closed form, 1/300 of the fog's
@@ -782,4 +774,123 @@ fn a_point_light_in_homogeneous_fog_renders_as_sun_2005_per_pixel() {
     let ((with, with_worst), (without, _)) = (errors[0], errors[1]);
     assert!(with < 0.5 * without, "halos {with} against froxels alone {without}");
     assert!(with < 0.05 && with_worst < 0.25, "mean {with}, worst {with_worst}");
+}
+
+/// The sum over the pixels around the brightest one (7 x 7) of the green
+/// radiance that `a` has over `b`, times each pixel's solid angle: the
+/// irradiance at the camera of what `a` adds there. W m^-2 nm^-1
+fn excess_irradiance(a: &Frame, b: &Frame) -> f64 {
+    let (w, h) = (a.width as i64, a.height as i64);
+    let excess =
+        |x: i64, y: i64| (a.hdr[(4 * (y * w + x) + 1) as usize] - b.hdr[(4 * (y * w + x) + 1) as usize]) as f64;
+    let brightest = (0..w * h).max_by(|&i, &j| excess(i % w, i / w).total_cmp(&excess(j % w, j / w))).unwrap();
+    let (cx, cy) = (brightest % w, brightest / w);
+    let ray = |x: f64, y: f64| a.setup.camera_ray_direction(glam::DVec2::new(x, y));
+    let mut sum = 0.0;
+    for y in (cy - 3).max(0)..(cy + 4).min(h) {
+        for x in (cx - 3).max(0)..(cx + 4).min(w) {
+            let (px, py) = (x as f64, y as f64);
+            let o = ray(px, py);
+            let solid_angle = (ray(px + 1.0, py) - o).cross(ray(px, py + 1.0) - o).length();
+            sum += excess(x, y) * solid_angle;
+        }
+    }
+    sum
+}
+
+/// excess_irradiance over the whole image.
+fn excess_over_image(a: &Frame, b: &Frame) -> f64 {
+    let w = a.width as usize;
+    let ray = |x: f64, y: f64| a.setup.camera_ray_direction(glam::DVec2::new(x, y));
+    (0..w * a.height as usize)
+        .map(|i| {
+            let (x, y) = ((i % w) as f64, (i / w) as f64);
+            let o = ray(x, y);
+            let solid_angle = (ray(x + 1.0, y) - o).cross(ray(x, y + 1.0) - o).length();
+            (a.hdr[4 * i + 1] - b.hdr[4 * i + 1]) as f64 * solid_angle
+        })
+        .sum()
+}
+
+/// A lamp seen directly through clear air is a point: the pixels around its
+/// image hold its irradiance at the camera, I T / d^2, with T the air's
+/// transmittance between them (integrated here on the CPU); a spot
+/// turned away and a lamp under the ground add none, and a row of lamps
+/// across the view delivers them all. Alike in both methods.
+#[test]
+fn a_lamp_seen_directly_delivers_its_irradiance_at_the_camera() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut scene = base(30.0, 0.0);
+    let intensity = 50.0;
+    let lamp = |position: DVec3, intensity: f64, kind: LightKind| Light {
+        kind,
+        position_m: position.to_array(),
+        direction: [0.0, 1.0, 0.0],
+        radiant_intensity: Some([intensity; 3]),
+        range_m: 2000.0,
+        inner_cone_deg: 10.0,
+        outer_cone_deg: 20.0,
+        ..Default::default()
+    };
+    let probe = render(&mut r, &scene, Method::Volsky);
+    let camera = probe.setup.camera_position;
+    let ahead = camera + DVec3::new(0.0, 400.0, 10.0);
+    // 30 m under the ground 400 m ahead: a lamp under the ground.
+    let (ground, _) = r.heightfield().unwrap().surface_at(ahead.x, ahead.y).expect("the terrain reaches 400 m ahead");
+    let buried = DVec3::new(ahead.x, ahead.y, ground - 30.0);
+    // A lamp's irradiance at the camera through the air, whose
+    // transmittance is a fine midpoint sum here.
+    let atm = scene.atmosphere.clone();
+    let irradiance = |lamp: DVec3| {
+        use volsky::reference::atmosphere::{get_extinction, get_layer_densities};
+        let planet = DVec3::new(0.0, 0.0, -atm.bottom_radius_m);
+        let steps = 4000;
+        let dt = (lamp - camera).length() / steps as f64;
+        let depth: f64 = (0..steps)
+            .map(|i| {
+                let p = camera + (lamp - camera).normalize() * ((i as f64 + 0.5) * dt);
+                let h = (p - planet).length() - atm.bottom_radius_m;
+                get_extinction(&atm, get_layer_densities(&atm, h)).y * dt
+            })
+            .sum();
+        intensity * (-depth).exp() / (lamp - camera).length_squared()
+    };
+    let expected = irradiance(ahead);
+    // A row of 31 lamps across the view, 10 m apart: their images fall on
+    // either side of the lamp lists' tile edges.
+    let row: Vec<DVec3> = (0..31).map(|k| ahead + DVec3::new(10.0 * (k as f64 - 15.0), 0.0, 0.0)).collect();
+    let row_expected: f64 = row.iter().map(|&p| irradiance(p)).sum();
+    for method in [Method::Volsky, Method::Brute] {
+        let mut excess = |position: DVec3, kind: LightKind| {
+            scene.lights = vec![lamp(position, intensity, kind)];
+            let lit = render(&mut r, &scene, method);
+            scene.lights = vec![lamp(position, intensity * 1.0e-6, kind)];
+            let dark = render(&mut r, &scene, method);
+            excess_irradiance(&lit, &dark)
+        };
+        let seen = excess(ahead, LightKind::Point);
+        let away = excess(ahead, LightKind::Spot);
+        let under = excess(buried, LightKind::Point);
+        scene.lights = row.iter().map(|&p| lamp(p, intensity, LightKind::Point)).collect();
+        let lit = render(&mut r, &scene, method);
+        scene.lights = row.iter().map(|&p| lamp(p, intensity * 1.0e-6, LightKind::Point)).collect();
+        let dark = render(&mut r, &scene, method);
+        let whole = excess_over_image(&lit, &dark);
+        eprintln!(
+            "{}: lamp irradiance {seen:.5e} against {expected:.5e} (ratio {:.5}); spot turned away {away:.2e}, \
+             under the ground {under:.2e}; a row of 31 {whole:.5e} against {row_expected:.5e} (ratio {:.5})",
+            method.name(),
+            seen / expected,
+            whole / row_expected
+        );
+        assert!((whole / row_expected - 1.0).abs() < 0.01, "{}: row {whole} against {row_expected}", method.name());
+        // The table's air transmittance (a difference of two columns to the
+        // top of the atmosphere) and f32: measured within 0.1 % on lavapipe
+        // (1.00061 in both methods). The rest is the air's glow around the
+        // lamp, some 1e-4 of it; the row's sum over the whole image holds
+        // all 31 glows too (1.0049 volsky, 1.0036 brute force).
+        assert!((seen / expected - 1.0).abs() < 0.01, "{}: {seen} against {expected}", method.name());
+        assert!(away < 1.0e-3 * expected && under < 1.0e-3 * expected, "{}: {away}, {under}", method.name());
+    }
 }

@@ -2,7 +2,7 @@
 // the near level in front where the frame has one: L = L_near + T_near
 // L_far and T = T_near T_far, the near level read at min(depth, split)
 // (common::froxel::near_lookup), its lights' halos (near_halos) added to
-// L_near. Writes
+// L_near, and the lamps themselves (lamp_radiance). Writes
 // linear radiance (hdr) and, per workgroup, the sum of ln luminance over its
 // pixels for the exposure pass. Rust: composite::Composite.
 
@@ -11,6 +11,7 @@
 #import common::ray
 #import common::tonemap
 #import common::froxel
+#import common::media
 
 @group(1) @binding(0) var scene_color: texture_2d<f32>;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -22,10 +23,60 @@
 @group(1) @binding(7) var near_inscatter: texture_3d<f32>;
 @group(1) @binding(8) var near_transmittance: texture_3d<f32>;
 @group(1) @binding(9) var near_halos: texture_2d<f32>;
+@group(1) @binding(10) var<storage, read> lamp_counts: array<u32>;
+@group(1) @binding(11) var<storage, read> lamp_lists: array<u32>;
 
 // true in the pipeline of frames with a near level (composite::Composite):
 // frames without one run a shader without its lookup.
 override NEAR_LEVEL: bool = false;
+
+// The lamps seen directly: each local light is a point, whose irradiance
+// at the camera, I spot T / d^2, is spread over the four pixels around its
+// image by a tent filter (weights that sum to 1), as radiance: irradiance
+// over the pixel's solid angle. T is the air's transmittance from the
+// table times the fog's (fog_optical_depth) between the camera and the
+// light, spot the cone towards the camera; the range's window is left
+// out (it bounds what the light reaches in the medium, not where it is
+// seen from). Terrain nearer than the light less LAMP_DEPTH_MARGIN_M hides
+// it. A pixel walks the lights of its tile's lamp list (lamp_lists.wgsl).
+// Brute force and volsky draw the lamps alike. W m^-2 sr^-1 nm^-1
+fn lamp_radiance(pixel: vec2<u32>, distance: f32) -> vec3<f32> {
+    var l = vec3<f32>(0.0);
+    if media.light_count == 0u {
+        return l;
+    }
+    let centre = vec2<f32>(pixel) + 0.5;
+    let tiles = lamp_tiles(frame);
+    let tile = pixel / LAMP_TILE_PIXELS;
+    let index = tile.y * tiles.x + tile.x;
+    let capacity = arrayLength(&lamp_lists) / (tiles.x * tiles.y);
+    let count = lamp_counts[index];
+    for (var k = 0u; k < count; k += 1u) {
+        let light = lights[lamp_lists[index * capacity + k]];
+        let q = camera_pixel(frame, light.position);
+        let w = max(vec2<f32>(1.0) - abs(q.xy - centre), vec2<f32>(0.0));
+        let d = length(light.position);
+        if w.x * w.y <= 0.0 || (distance > 0.0 && d > distance + LAMP_DEPTH_MARGIN_M) {
+            continue;
+        }
+        let dir = light.position / d;
+        var spot = 1.0;
+        if light.cos_outer > -1.0 {
+            spot = smoothstep(light.cos_outer, light.cos_inner, dot(-dir, light.direction));
+        }
+        let r = length(frame.planet_center);
+        let mu = dot(dir, -frame.planet_center / r);
+        let air = get_transmittance_along_ray(atmosphere, optical_depth_lut, r, mu, d,
+            ray_intersects_ground(atmosphere, r, mu));
+        let fog = exp(-fog_optical_depth(frame.planet_center, vec3<f32>(0.0), dir, d, media.shadow_steps));
+        let a = camera_ray_direction(frame, vec2<f32>(pixel));
+        let solid_angle = length(cross(camera_ray_direction(frame, vec2<f32>(pixel) + vec2<f32>(1.0, 0.0)) - a,
+            camera_ray_direction(frame, vec2<f32>(pixel) + vec2<f32>(0.0, 1.0)) - a));
+        let irradiance = light.radiant_intensity * air * (spot * fog / max(d * d, LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M));
+        l += irradiance * (w.x * w.y / solid_angle);
+    }
+    return l;
+}
 
 const WORKGROUP_PIXELS: u32 = WORKGROUP_SIZE_X * WORKGROUP_SIZE_Y;
 var<workgroup> partial_sums: array<f32, WORKGROUP_PIXELS>;
@@ -54,7 +105,7 @@ fn main(
             l = n.inscatter + textureLoad(near_halos, id.xy, 0).rgb + n.transmittance * l;
             t = n.transmittance * t;
         }
-        let radiance = scene * t + l;
+        let radiance = scene * t + l + lamp_radiance(id.xy, distance);
         textureStore(hdr, id.xy, vec4<f32>(radiance, 1.0));
         log_luminance = log(max(photometric_luminance(radiance), LUMINANCE_FLOOR));
     }

@@ -4,6 +4,7 @@
 //! image files (PNG, EXR) and image metrics (FLIP, PSNR).
 
 pub mod image_io;
+pub mod lamps;
 pub mod metrics;
 
 pub use crate::constants::EXPOSURE_WORKGROUP_SIZE;
@@ -27,6 +28,8 @@ pass_group!(
         7 near_inscatter: view,
         8 near_transmittance: view,
         9 near_halos: view,
+        10 lamp_counts: buffer,
+        11 lamp_lists: buffer,
     }
 );
 
@@ -53,6 +56,7 @@ pub struct Composite {
     composite: SwitchedPass,
     exposure: ComputePass,
     tonemap: ComputePass,
+    lamps: lamps::LampLists,
 }
 
 impl Composite {
@@ -61,10 +65,12 @@ impl Composite {
             composite: SwitchedPass::new(ctx, "composite", "NEAR_LEVEL"),
             exposure: ComputePass::new(ctx, "exposure"),
             tonemap: ComputePass::new(ctx, "tonemap"),
+            lamps: lamps::LampLists::new(ctx),
         }
     }
 
-    /// Encodes the three passes; `timer` opens each one's timestamps.
+    /// Encodes the lamp lists (frames with `lights` lights) and the three
+    /// passes; `timer` opens each one's timestamps.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -76,8 +82,13 @@ impl Composite {
         output: &OutputTargets,
         near: crate::near::NearBindings<'_>,
         near_enabled: bool,
+        lights: u32,
         timer: &mut Timer,
     ) {
+        if lights > 0 {
+            let size = (volume.width, volume.height);
+            self.lamps.encode(ctx, encoder, frame_bindings, size, lights, timer.compute("lamp_lists"));
+        }
         let (x, y) = workgroups(volume.width, volume.height);
         let composite = CompositeGroup {
             scene_color: &scene.color_view,
@@ -90,6 +101,8 @@ impl Composite {
             near_inscatter: near.inscatter,
             near_transmittance: near.transmittance,
             near_halos: near.halos,
+            lamp_counts: &self.lamps.counts,
+            lamp_lists: &self.lamps.lists,
         };
         let timer_writes = timer.compute("composite");
         let pass = self.composite.get(ctx, near_enabled);

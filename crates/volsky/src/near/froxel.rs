@@ -83,19 +83,6 @@ pub fn sphere_box_gap(center: DVec3, radius: f64, b: &Aabb) -> f64 {
     (center.clamp(b.lo, b.hi) - center).length() - radius
 }
 
-/// Twin of WGSL cluster_light_strata: the strata of a light's quadrature
-/// over cluster c's froxels (box: get_cluster_bounds, r: the halo radius).
-pub fn cluster_light_strata(near: &NearSetup, c: UVec3, b: &Aabb, light_position: DVec3, r: f64) -> u32 {
-    use crate::constants::{FROXEL_LIGHT_SAMPLING_RADIUS, FROXEL_LIGHT_STRATA, FROXEL_LIGHT_STRATUM_RAD};
-    let z1 = ((c.z + 1) * near.cluster_froxels.z).min(near.froxels.z);
-    let slices = near.froxels.z as f64;
-    let thickest = froxel_depth(near, z1 as f64 / slices) - froxel_depth(near, (z1 - 1) as f64 / slices);
-    let gap = (light_position.clamp(b.lo, b.hi) - light_position).length();
-    let h = gap.max(r * FROXEL_LIGHT_SAMPLING_RADIUS).max(crate::constants::LIGHT_MIN_DISTANCE_M);
-    let angle = 2.0 * (thickest / (2.0 * h)).atan();
-    ((angle / FROXEL_LIGHT_STRATUM_RAD).ceil() as u32).clamp(1, FROXEL_LIGHT_STRATA)
-}
-
 pub fn sphere_touches_box(center: DVec3, radius: f64, b: &Aabb) -> bool {
     let d = center.clamp(b.lo, b.hi) - center;
     d.length_squared() <= radius * radius
@@ -146,57 +133,5 @@ mod tests {
                 assert!(inside, "cluster {c}: {p} outside {b:?}");
             }
         }
-    }
-
-    /// Every froxel segment of a cluster subtends at most the cluster's
-    /// strata times FROXEL_LIGHT_STRATUM_RAD at a light, as the quadrature
-    /// of froxel_lighting sees it (h_s clamped up), for lights inside,
-    /// beside and far from the cluster.
-    #[test]
-    fn a_clusters_strata_cover_the_angle_of_each_of_its_froxels() {
-        use crate::constants::{FROXEL_LIGHT_SAMPLING_RADIUS, FROXEL_LIGHT_STRATA, FROXEL_LIGHT_STRATUM_RAD};
-        let (near, frame) = setup();
-        let n = near.froxels;
-        let mut rng = crate::rng::SplitMix64(5);
-        let mut several = 0;
-        for c in [UVec3::new(0, 0, 0), UVec3::new(1, 1, 3), UVec3::new(2, 1, 10), near.clusters - UVec3::ONE] {
-            let b = get_cluster_bounds(&near, &frame, c);
-            let f0 = c * near.cluster_froxels;
-            let f1 = (f0 + near.cluster_froxels).min(n);
-            for _ in 0..200 {
-                let mid = 0.5 * (b.lo + b.hi);
-                let light = mid
-                    + (b.hi - b.lo)
-                        * DVec3::new(rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5), rng.uniform(-1.5, 1.5));
-                let r = light_halo_radius(&near, light);
-                let strata = cluster_light_strata(&near, c, &b, light, r);
-                several += (strata > 1) as u32;
-                for x in f0.x..f1.x {
-                    for y in f0.y..f1.y {
-                        let dir = frame.camera_ray_direction(froxel_pixel(
-                            &near,
-                            &frame,
-                            DVec2::new(x as f64 + 0.5, y as f64 + 0.5),
-                        ));
-                        for z in f0.z..f1.z {
-                            let d0 = froxel_depth(&near, z as f64 / n.z as f64);
-                            let d1 = froxel_depth(&near, (z + 1) as f64 / n.z as f64);
-                            let t0 = light.dot(dir);
-                            let h = (light.length_squared() - t0 * t0).max(0.0).sqrt();
-                            let hs =
-                                h.max(r * FROXEL_LIGHT_SAMPLING_RADIUS).max(crate::constants::LIGHT_MIN_DISTANCE_M);
-                            let angle = ((d1 - t0) / hs).atan() - ((d0 - t0) / hs).atan();
-                            if strata < FROXEL_LIGHT_STRATA {
-                                assert!(
-                                    angle <= strata as f64 * FROXEL_LIGHT_STRATUM_RAD + 1e-9,
-                                    "cluster {c}, froxel ({x}, {y}, {z}): {angle} rad over {strata} strata"
-                                );
-                            }
-                        }
-                    }
-                }
-            }
-        }
-        assert!(several > 0, "no light needed more than one stratum");
     }
 }

@@ -36,20 +36,18 @@ fn light_visibility(p: vec3<f32>) -> f32 {
 // One local light's light scattered towards -dir per metre, averaged
 // over the segment [d0, d1] of the ray along dir from the camera, the
 // segment's medium that of the froxel (as froxel_integrate holds each
-// slice homogeneous), is a quadrature in n strata of equal angle about
-// the light: u = t - t0 = h_s tan(theta) (t0 the ray's closest approach,
-// h_s its distance to the light but at least FROXEL_LIGHT_SAMPLING_RADIUS
+// slice homogeneous), is a quadrature in strata of equal angle about the
+// light: u = t - t0 = h_s tan(theta) (t0 the ray's closest approach, h_s
+// its distance to the light but at least FROXEL_LIGHT_SAMPLING_RADIUS
 // times the halo radius r, under which the smooth part stays flat), so
 // that dt = (h_s^2 + u^2) / h_s dtheta cancels the inverse square: a
 // segment that passes the light takes its peak whole, and one far from it
-// has a single stratum at the froxel's jittered depth. n comes with the
-// light list (cluster_light_strata: the cluster's froxels take one count,
-// at least the angle their segments subtend over FROXEL_LIGHT_STRATUM_RAD).
-// Each stratum is lit as local_light_in_scattering lights a point, except
-// the fog between it and the light: marched once, from the middle
-// stratum, and scaled by distance for the others (the strata lie within
-// one depth slice); not marched where the light's range misses the
-// segment, whose strata then give 0.
+// has a single stratum at the froxel's jittered depth. The strata are at
+// most FROXEL_LIGHT_STRATUM_RAD wide, at most FROXEL_LIGHT_STRATA of them
+// (n; 0 where the light's range misses the segment). Each is lit as
+// local_light_in_scattering lights a point, except the fog between it and
+// the light: marched once, from the middle stratum, and scaled by
+// distance for the others (the strata lie within one depth slice).
 struct LightStrata {
     t0: f32,
     hs: f32,
@@ -64,18 +62,23 @@ struct LightStrata {
     weight: f32,
 }
 
-fn froxel_light_strata(dir: vec3<f32>, d0: f32, d1: f32, light: LightParams, r: f32, n: u32) -> LightStrata {
+fn froxel_light_strata(dir: vec3<f32>, d0: f32, d1: f32, light: LightParams, r: f32) -> LightStrata {
     let t0 = dot(light.position, dir);
     let h = sqrt(max(dot(light.position, light.position) - t0 * t0, 0.0));
     let hs = max(h, max(r * FROXEL_LIGHT_SAMPLING_RADIUS, LIGHT_MIN_DISTANCE_M));
     let theta_a = atan((d0 - t0) / hs);
-    let dtheta = (atan((d1 - t0) / hs) - theta_a) / f32(n);
+    let theta_b = atan((d1 - t0) / hs);
     let nearest = clamp(t0, d0, d1) - t0;
+    var n = clamp(u32(ceil((theta_b - theta_a) / FROXEL_LIGHT_STRATUM_RAD)), 1u, FROXEL_LIGHT_STRATA);
+    if h * h + nearest * nearest >= light.range * light.range {
+        n = 0u;
+    }
+    let dtheta = (theta_b - theta_a) / f32(max(n, 1u));
+    let p_mid = dir * (t0 + hs * tan(theta_a + (f32(n / 2u) + near.jitter) * dtheta));
+    let v_mid = light.position - p_mid;
+    let d_mid = max(length(v_mid), 1.0e-6);
     var fog_per_m = 0.0;
-    if h * h + nearest * nearest < light.range * light.range {
-        let p_mid = dir * (t0 + hs * tan(theta_a + (f32(n / 2u) + near.jitter) * dtheta));
-        let v_mid = light.position - p_mid;
-        let d_mid = max(length(v_mid), 1.0e-6);
+    if n > 0u {
         fog_per_m = fog_optical_depth(frame.planet_center, p_mid, v_mid / d_mid, d_mid, media.shadow_steps) / d_mid;
     }
     return LightStrata(t0, hs, theta_a, dtheta, n, fog_per_m, r, dtheta / (d1 - d0));
@@ -113,9 +116,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let cluster = (c.z * near.clusters.y + c.y) * near.clusters.x + c.x;
     let count = light_list_counts[cluster];
     // One loop over every listed light's strata: a loop of strata inside
-    // the loop of lights, its trip count read per froxel, crashed lavapipe
-    // 22.3 (its queue thread, at dispatch). The cluster's froxels share
-    // each light's count, so their loops stay in step.
+    // the loop of lights, its trip count different between neighbouring
+    // froxels, crashed lavapipe 22.3 (its queue thread, at dispatch).
     var k = 0u;
     var i = 0u;
     var light: LightParams;
@@ -126,10 +128,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             if k >= count {
                 break;
             }
-            let entry = light_lists[cluster * near.light_capacity + k];
-            light = lights[entry & LIGHT_LIST_INDEX_MASK];
-            strata = froxel_light_strata(dir, d0, d1, light, light_halo_radius(near, light.position),
-                entry >> LIGHT_LIST_STRATA_SHIFT);
+            light = lights[light_lists[cluster * near.light_capacity + k]];
+            strata = froxel_light_strata(dir, d0, d1, light, light_halo_radius(near, light.position));
             k += 1u;
             i = 0u;
             continue;

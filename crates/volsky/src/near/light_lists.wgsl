@@ -1,9 +1,7 @@
 // Compute pass: the light lists of the near level's light clusters and of
 // its halo tiles. One thread per cluster tests every light's range sphere
 // against the cluster's box (common::froxel) and lists the lights that
-// reach it, so that each froxel lights only those, each entry the light's
-// index with its quadrature's strata for the cluster above
-// LIGHT_LIST_STRATA_SHIFT (cluster_light_strata); one thread per screen
+// reach it, so that each froxel lights only those; one thread per screen
 // tile (the clusters' x, y) lists the lights whose halo (the sphere of
 // light_halo_radius, within the range) reaches the tile's column of
 // froxels, for near_halos (none without halos, halo_froxels 0). Rust: near::Near (twins of the tests:
@@ -28,10 +26,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let box = get_cluster_bounds(near, frame, c);
         var count = 0u;
         for (var i = 0u; i < media.light_count; i += 1u) {
-            let light = lights[i];
-            if count < near.light_capacity && sphere_touches_box(light.position, light.range, box) {
-                let strata = cluster_light_strata(near, c, box, light.position, light_halo_radius(near, light.position));
-                light_lists[index * near.light_capacity + count] = i | (strata << LIGHT_LIST_STRATA_SHIFT);
+            if count < near.light_capacity && sphere_touches_box(lights[i].position, lights[i].range, box) {
+                light_lists[index * near.light_capacity + count] = i;
                 count += 1u;
             }
         }

@@ -57,13 +57,6 @@ pub struct NearSetup {
     pub debug_slice: Option<u32>,
 }
 
-// A light list's entry keeps the light's index below LIGHT_LIST_STRATA_SHIFT.
-const _: () = assert!(crate::params::media::MAX_LIGHTS as u32 <= crate::constants::LIGHT_LIST_INDEX_MASK + 1);
-
-/// A light cluster's list as read back: (light index, strata of its
-/// quadrature there).
-pub type LightList = Vec<(u32, u32)>;
-
 /// The depth-slice jitter of frame `index`: the golden ratio's sequence
 /// from the slices' centres, so that successive frames light every part
 /// of each slice (frame 0, a single render, lights the centres).
@@ -450,17 +443,11 @@ impl Near {
     }
 
     /// The last frame's light lists (after its submission): per cluster,
-    /// the lights that reach it, each as (index, strata of its quadrature
-    /// there: froxel::cluster_light_strata). For tests: it makes two
+    /// the indices of the lights that reach it. For tests: it makes two
     /// staging buffers.
-    pub fn read_light_lists(&self, ctx: &Context) -> crate::Result<Vec<LightList>> {
-        use crate::constants::{LIGHT_LIST_INDEX_MASK, LIGHT_LIST_STRATA_SHIFT};
+    pub fn read_light_lists(&self, ctx: &Context) -> crate::Result<Vec<Vec<u32>>> {
         let (clusters, _, capacity) = self.lists.shape;
-        let lists = read_lists(ctx, &self.lists.counts, &self.lists.lists, clusters, capacity)?;
-        Ok(lists
-            .into_iter()
-            .map(|l| l.into_iter().map(|e| (e & LIGHT_LIST_INDEX_MASK, e >> LIGHT_LIST_STRATA_SHIFT)).collect())
-            .collect())
+        read_lists(ctx, &self.lists.counts, &self.lists.lists, clusters, capacity)
     }
 
     /// The last frame's halo lists (after its submission): per screen

@@ -81,25 +81,6 @@ fn light_halo_radius(near: NearParams, c: vec3<f32>) -> f32 {
     return max(near.halo_froxels * length(c) * near.froxel_angle, HALO_MIN_RADIUS_M);
 }
 
-// The strata of a light's quadrature over the froxels of light cluster c
-// (box: get_cluster_bounds; froxel_lighting): enough for the widest angle
-// that any of their segments subtends at the light as the quadrature
-// sees it, 2 atan(slice / (2 h)), with slice the cluster's thickest depth
-// slice and h the light's distance from the box, but at least
-// FROXEL_LIGHT_SAMPLING_RADIUS halo radii (r) and LIGHT_MIN_DISTANCE_M,
-// as the quadrature's h_s is; 1 to FROXEL_LIGHT_STRATA. One count for the
-// cluster keeps its froxels' loops in step. Twin:
-// near::froxel::cluster_light_strata.
-fn cluster_light_strata(near: NearParams, c: vec3<u32>, box: Aabb, light_position: vec3<f32>, r: f32) -> u32 {
-    let z1 = min((c.z + 1u) * near.cluster_froxels.z, near.froxels.z);
-    let slices = f32(near.froxels.z);
-    let thickest = froxel_depth(near, f32(z1) / slices) - froxel_depth(near, f32(z1 - 1u) / slices);
-    let gap = length(clamp(light_position, box.lo, box.hi) - light_position);
-    let h = max(gap, max(r * FROXEL_LIGHT_SAMPLING_RADIUS, LIGHT_MIN_DISTANCE_M));
-    let angle = 2.0 * atan(thickest / (2.0 * h));
-    return clamp(u32(ceil(angle / FROXEL_LIGHT_STRATUM_RAD)), 1u, FROXEL_LIGHT_STRATA);
-}
-
 // True when the sphere (centre, radius) reaches the column of froxels
 // under screen tile t (cluster_froxels.xy froxels a side) between the
 // camera and the split: inside or across each of the four planes through

@@ -14,6 +14,19 @@ fn camera_ray_direction(frame: FrameParams, pixel: vec2<f32>) -> vec3<f32> {
     return normalize(p.xyz / p.w);
 }
 
+// Pixel coordinates of camera-relative p, and its clip w (positive in
+// front of the camera).
+fn camera_pixel(frame: FrameParams, p: vec3<f32>) -> vec3<f32> {
+    let clip = frame.clip_from_camera * vec4<f32>(p, 1.0);
+    let ndc = clip.xy / clip.w;
+    return vec3<f32>(vec2<f32>(ndc.x * 0.5 + 0.5, 0.5 - ndc.y * 0.5) * frame.viewport_size, clip.w);
+}
+
+// The lamp lists' screen tiles along x and y (composite::lamps::lamp_tiles).
+fn lamp_tiles(frame: FrameParams) -> vec2<u32> {
+    return (vec2<u32>(frame.viewport_size) + LAMP_TILE_PIXELS - 1u) / LAMP_TILE_PIXELS;
+}
+
 struct RaySegment {
     t_start: f32,     // m, where the ray enters the atmosphere (0 inside it)
     t_end: f32,       // m, where it hits the ground or leaves the atmosphere
