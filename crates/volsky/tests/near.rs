@@ -785,30 +785,28 @@ fn excess_irradiance(a: &Frame, b: &Frame) -> f64 {
         |x: i64, y: i64| (a.hdr[(4 * (y * w + x) + 1) as usize] - b.hdr[(4 * (y * w + x) + 1) as usize]) as f64;
     let brightest = (0..w * h).max_by(|&i, &j| excess(i % w, i / w).total_cmp(&excess(j % w, j / w))).unwrap();
     let (cx, cy) = (brightest % w, brightest / w);
-    let ray = |x: f64, y: f64| a.setup.camera_ray_direction(glam::DVec2::new(x, y));
     let mut sum = 0.0;
     for y in (cy - 3).max(0)..(cy + 4).min(h) {
         for x in (cx - 3).max(0)..(cx + 4).min(w) {
-            let (px, py) = (x as f64, y as f64);
-            let o = ray(px, py);
-            let solid_angle = (ray(px + 1.0, py) - o).cross(ray(px, py + 1.0) - o).length();
-            sum += excess(x, y) * solid_angle;
+            sum += excess(x, y) * pixel_solid_angle(a, x as f64, y as f64);
         }
     }
     sum
 }
 
+/// The solid angle of the pixel whose corner is (x, y), as the spread of
+/// its corner rays. units: sr
+fn pixel_solid_angle(f: &Frame, x: f64, y: f64) -> f64 {
+    let ray = |x: f64, y: f64| f.setup.camera_ray_direction(glam::DVec2::new(x, y));
+    let o = ray(x, y);
+    (ray(x + 1.0, y) - o).cross(ray(x, y + 1.0) - o).length()
+}
+
 /// excess_irradiance over the whole image.
 fn excess_over_image(a: &Frame, b: &Frame) -> f64 {
     let w = a.width as usize;
-    let ray = |x: f64, y: f64| a.setup.camera_ray_direction(glam::DVec2::new(x, y));
     (0..w * a.height as usize)
-        .map(|i| {
-            let (x, y) = ((i % w) as f64, (i / w) as f64);
-            let o = ray(x, y);
-            let solid_angle = (ray(x + 1.0, y) - o).cross(ray(x, y + 1.0) - o).length();
-            (a.hdr[4 * i + 1] - b.hdr[4 * i + 1]) as f64 * solid_angle
-        })
+        .map(|i| (a.hdr[4 * i + 1] - b.hdr[4 * i + 1]) as f64 * pixel_solid_angle(a, (i % w) as f64, (i / w) as f64))
         .sum()
 }
 

@@ -60,10 +60,7 @@ fn lamp_radiance(pixel: vec2<u32>, distance: f32) -> vec3<f32> {
             continue;
         }
         let dir = light.position / d;
-        var spot = 1.0;
-        if light.cos_outer > -1.0 {
-            spot = smoothstep(light.cos_outer, light.cos_inner, dot(-dir, light.direction));
-        }
+        let spot = spot_cone(light, -dir);
         let r = length(frame.planet_center);
         let mu = dot(dir, -frame.planet_center / r);
         let air = get_transmittance_along_ray(atmosphere, optical_depth_lut, r, mu, d,

@@ -42,7 +42,7 @@ impl LampLists {
     }
 
     /// Lists the lamps of a frame of `width` x `height` with `lights`
-    /// lights (nothing without lights).
+    /// lights (at least 1: the composite skips the pass without lights).
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -53,9 +53,6 @@ impl LampLists {
         lights: u32,
         timestamp_writes: Option<wgpu::ComputePassTimestampWrites<'_>>,
     ) {
-        if lights == 0 {
-            return;
-        }
         let (x, y) = lamp_tiles(width, height);
         let shape = (x * y, lights);
         if shape != self.shape {

@@ -4,8 +4,8 @@
 // reach it, so that each froxel lights only those; one thread per screen
 // tile (the clusters' x, y) lists the lights whose halo (the sphere of
 // light_halo_radius, within the range) reaches the tile's column of
-// froxels, for near_halos (none without halos, halo_froxels 0). Rust: near::Near (twins of the tests:
-// near::froxel).
+// froxels, for near_halos (none without halos, halo_froxels 0).
+// Rust: near::Near (twins of the tests: near::froxel).
 
 #import common::types
 #import common::bindings

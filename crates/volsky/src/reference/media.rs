@@ -541,6 +541,15 @@ pub fn fog_optical_depth(media: &MediaFrame, planet_center: DVec3, p: DVec3, dir
     depth
 }
 
+/// Twin of WGSL spot_cone: a light's cone towards unit direction `out`
+/// from it (1 for a point light).
+pub fn spot_cone(light: &LocalLight, out: DVec3) -> f64 {
+    if light.cos_outer <= -1.0 {
+        return 1.0;
+    }
+    super::math::smoothstep(light.cos_outer, light.cos_inner, out.dot(light.direction))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -31,11 +31,7 @@ pub fn local_light_arrival(light: &LocalLight, p: DVec3) -> LightArrival {
     arrival.to_light = if d > 0.0 { v / d } else { DVec3::Z };
     let x = d2 / (light.range * light.range);
     let window = (1.0 - x * x) * (1.0 - x * x);
-    let spot = if light.cos_outer > -1.0 {
-        super::math::smoothstep(light.cos_outer, light.cos_inner, (-arrival.to_light).dot(light.direction))
-    } else {
-        1.0
-    };
+    let spot = spot_cone(light, -arrival.to_light);
     arrival.irradiance =
         light.radiant_intensity * (spot * window / d2.max(LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M));
     arrival

@@ -262,3 +262,13 @@ fn fog_density_sample(grid: FogGrid, volume: texture_3d<f32>, p: vec3<f32>) -> F
     let v = fog_grid_sample(grid, volume, q);
     return FogSample(v.x, v.y, v.z);
 }
+
+// A light's cone towards unit direction `out` from it: a smoothstep of
+// the cosine from a spot's axis between cos_outer and cos_inner; 1 for a
+// point light (cos_outer -1). Twin: reference::media::spot_cone.
+fn spot_cone(light: LightParams, out: vec3<f32>) -> f32 {
+    if light.cos_outer <= -1.0 {
+        return 1.0;
+    }
+    return smoothstep(light.cos_outer, light.cos_inner, dot(out, light.direction));
+}

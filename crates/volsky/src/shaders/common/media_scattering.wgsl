@@ -66,10 +66,7 @@ fn local_light_arrival(light: LightParams, p: vec3<f32>, halo_radius: f32, halo:
     arrival.to_light = select(vec3<f32>(0.0, 0.0, 1.0), v / d, d > 0.0);
     let x = d2 / (light.range * light.range);
     let window = (1.0 - x * x) * (1.0 - x * x);
-    var spot = 1.0;
-    if light.cos_outer > -1.0 {
-        spot = smoothstep(light.cos_outer, light.cos_inner, dot(-arrival.to_light, light.direction));
-    }
+    let spot = spot_cone(light, -arrival.to_light);
     let falloff = select(light_falloff_smooth(d2, halo_radius), light_falloff_halo(d2, halo_radius), halo);
     arrival.irradiance = light.radiant_intensity * (spot * window * falloff);
     return arrival;
