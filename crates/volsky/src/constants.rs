@@ -264,6 +264,27 @@ pub const FROXEL_WORKGROUP_SIZE: (u32, u32, u32) = (4, 4, 4);
 /// dithered (a hash of the pixel, centred on 0): it trades the slices'
 /// banding for noise finer than a froxel. units: slices
 pub const NEAR_LOOKUP_DITHER: f64 = 0.5;
+/// A pixel's own height-fog optical depth to the near level's end
+/// (composite.wgsl's pixel_height_fog_depth) is a sum of this many chords
+/// before the split's blend zone and as many in it: each exact for an
+/// altitude linear along it, and the sphere bends a chord of length l by
+/// l^2 / 8R at most (0.05 m for 1.6 km chords, against scale heights of
+/// tens of metres). units: 1
+pub const NEAR_HEIGHT_FOG_CHORDS: u32 = 4;
+/// Below this opacity (1 - T, per channel) of the froxels' medium at a
+/// pixel, the froxels' in-scattered light stands as it is rather than
+/// being rescaled to the pixel's own opacity (common::froxel::near_lookup):
+/// its ratio to the opacity, the medium's mean source, is then rounding.
+/// units: 1
+pub const NEAR_OPACITY_FLOOR: f64 = 1.0e-4;
+/// The height fog's optical depth at which the froxels' T e^tau stops
+/// growing (T has underflowed towards 0 in f32 by e^-87). units: 1
+pub const NEAR_HEIGHT_FOG_DEPTH_MAX: f64 = 60.0;
+/// How much the whole ray's mean source weighs against the source of the
+/// slice that a pixel's ray ends in, where the pixel's own height fog
+/// changes the near level's opacity (common::froxel::near_lookup): the
+/// ray's opacity enters times this, the slice's whole. units: 1
+pub const NEAR_SOURCE_MEAN_WEIGHT: f64 = 0.01;
 
 /// quality.halo_froxels' default: a local light's halo (the peak of its
 /// inverse square, which a froxel grid cannot hold across the screen) is

@@ -119,9 +119,9 @@ fn two_levels_match_converged_brute_force_on_fog_and_lights() {
     let Some(ctx) = gpu() else { return };
     let mut r = Renderer::new(&ctx);
     // (name, scene, reference steps, bound on volsky's mean FLIP). Measured
-    // on lavapipe: ground fog 0.0362 (brute force at 64 steps 0.227: its
+    // on lavapipe: ground fog 0.0354 (brute force at 64 steps 0.227: its
     // equal steps over tens of kilometres skip the fog near the camera);
-    // clusters below 0.0337 (brute force at 64 steps 0.0014: its rays are
+    // clusters below 0.0336 (brute force at 64 steps 0.0014: its rays are
     // short there). The near level's froxels are 12 pixels wide at 160x90
     // (13 x 8 of them) and its depth slices tens of metres at the split, so
     // the fog's edges, the spot's cone and the ground's fogged shading
@@ -179,15 +179,17 @@ fn moving_the_split_leaves_no_seam() {
     }
     let (mean, p99) = flip(&frames[0], &frames[1]);
     eprintln!("split 300 m against 1500 m: mean FLIP {mean:.4}, p99 {p99:.3}");
-    // Measured 0.0253 on lavapipe: the two levels sample the fog
+    // Measured 0.0227 on lavapipe (0.0253 before the pixels took the height
+    // fog's optical depth along their own rays): the two levels sample the fog
     // differently (froxels 12 pixels wide against the far level's samples
     // and growing steps), so moving the split moves which one renders the
-    // fog from 300 m to 1.5 km; against 1024-step brute force at 320x180
-    // the split at 1.5 km scores 0.022 and at 300 m 0.015. (Before the far
+    // fog from 300 m to 1.5 km (against 1024-step brute force at 320x180,
+    // before that change, the split at 1.5 km scored 0.022 and at 300 m
+    // 0.015). (Before the far
     // level's samples took the fog's transmittance into their carry, this
     // was 0.0995.) Bound 1.5 times the measurement; the seam itself is the
     // profile check below.
-    assert!(mean <= 0.038, "split 300 m against 1500 m: mean FLIP {mean}");
+    assert!(mean <= 0.034, "split 300 m against 1500 m: mean FLIP {mean}");
     // The ground's rows, below the horizon (row 27 of 90 at this pitch);
     // the splits fall near rows 66 (300 m) and 35 (1.5 km).
     for (split, f) in [(300, &frames[0]), (1500, &frames[1])] {
@@ -357,12 +359,14 @@ fn two_levels_stay_close_to_brute_force_over_random_fog_views() {
     means.sort_by(f64::total_cmp);
     let median = means[means.len() / 2];
     eprintln!("median {median:.4}, worst {worst:.4}");
-    // Measured on lavapipe (seed 3): median 0.0227, worst 0.0344 (view 1).
-    // The froxels are 12 pixels wide at 160x90 and the depth slices grow
-    // to tens of metres, so fog edges and the ground's fogged shading blur:
-    // bounds 1.5 times the measurements.
-    assert!(median <= 0.034, "median mean FLIP {median}");
-    assert!(worst <= 0.052, "worst mean FLIP {worst}");
+    // Measured on lavapipe (seed 3): median 0.0202, worst 0.0284 (view 6);
+    // 0.0227 and 0.0344 before the pixels took the height fog's optical
+    // depth along their own rays (common::froxel::near_lookup). The froxels
+    // are 12 pixels wide at 160x90 and the depth slices grow to tens of
+    // metres, so the volumes' edges, the sun's shafts and the lights' smooth
+    // glow blur: bounds 1.5 times the measurements.
+    assert!(median <= 0.030, "median mean FLIP {median}");
+    assert!(worst <= 0.043, "worst mean FLIP {worst}");
 }
 
 #[test]
@@ -390,6 +394,24 @@ fn the_embedded_fog_scenes_render_with_both_levels() {
 /// buffer, texture or bind group: the media's buffers and volumes, the
 /// froxel volumes, the light lists and brute force's chunk targets are
 /// kept while their sizes hold.
+/// Volsky's mean and p99 FLIP against brute force with `steps` (at the
+/// exposure that auto exposure gives brute force), and brute force's at 64
+/// steps, printed under `name`.
+fn score_at_reference_exposure(r: &mut Renderer, name: &str, scene: &Scene, steps: u32) -> (f64, f64, f64) {
+    let mut reference = scene.clone();
+    reference.quality.steps = steps;
+    let truth = render(r, &reference, Method::Brute);
+    let mut scene = scene.clone();
+    scene.output.set_fixed_exposure(truth.exposure.exposure);
+    let volsky = render(r, &scene, Method::Volsky);
+    assert!(volsky.stats.near.is_some(), "{name}: the fog makes a near level");
+    let (mean, p99) = flip(&truth, &volsky);
+    scene.quality.steps = 64;
+    let (brute_mean, _) = flip(&truth, &render(r, &scene, Method::Brute));
+    eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
+    (mean, p99, brute_mean)
+}
+
 #[test]
 fn the_embedded_fog_scenes_against_brute_force() {
     let Some(ctx) = gpu() else { return };
@@ -397,31 +419,48 @@ fn the_embedded_fog_scenes_against_brute_force() {
     // Each at the exposure that auto exposure gives the reference (the
     // fixed comparison exposure shows airport-dusk nearly black, where any
     // error passes), 160 x 90 to keep CI short.
-    // Measured on lavapipe: fog-valley 0.0496 (brute force at 64 steps
-    // 0.0345), airport-dusk 0.0534 (brute force at 64 steps 0.0055). At
+    // Measured on lavapipe: fog-valley 0.0509 (brute force at 64 steps
+    // 0.0345), airport-dusk 0.0167 (brute force at 64 steps 0.0055). At
     // 160 x 90 the froxels are 13 x 8, each 6.7 degrees tall: fog-valley's
-    // valley fog and near shafts are smeared over them, and airport-dusk's
-    // ground fog, tens of metres thick, is unresolved along the horizon
-    // (its lights' halos are drawn per pixel: near_halos). The bounds are
-    // 1.5 times the measurements. (airport-dusk measured 0.21 here before
+    // valley clusters and near shafts are smeared over them. airport-dusk's
+    // ground fog, tens of metres thick and seen edge-on along the horizon,
+    // scored 0.0534 while the froxels' centre rays held its optical depth;
+    // each pixel now takes the height fog's along its own ray
+    // (common::froxel::near_lookup; fog-valley moved from 0.0496), and what
+    // is left is mostly the runway lights' glow. The bounds are 1.5 times
+    // the measurements. (airport-dusk measured 0.21 here before
     // brute force's march through its 279 lights was fixed: lavapipe's loop
     // limiter cut that march short, so the reference itself was wrong;
     // tests/media.rs brute_force_through_many_lights_marches_every_step.)
-    for (name, bound) in [("fog-valley", 0.075), ("airport-dusk", 0.08)] {
+    for (name, bound) in [("fog-valley", 0.077), ("airport-dusk", 0.025)] {
         let mut scene = Scene::named_or_file(name).unwrap();
         scene.output.width = 160;
         scene.output.height = 90;
-        let mut reference = scene.clone();
-        reference.quality.steps = 256;
-        let truth = render(&mut r, &reference, Method::Brute);
-        scene.output.set_fixed_exposure(truth.exposure.exposure);
-        let (mean, p99) = flip(&truth, &render(&mut r, &scene, Method::Volsky));
-        let mut coarse = scene.clone();
-        coarse.quality.steps = 64;
-        let (brute_mean, _) = flip(&truth, &render(&mut r, &coarse, Method::Brute));
-        eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
+        let (mean, _, _) = score_at_reference_exposure(&mut r, name, &scene, 256);
         assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against 256-step brute force (bound {bound})");
     }
+}
+
+/// airport-dusk's ground fog without its lights, at 320 x 180: a layer
+/// tens of metres thick seen edge-on from 175 m, whose optical depth
+/// changes from one pixel row to the next along the horizon, where a
+/// froxel is 3.3 degrees tall.
+#[test]
+fn a_thin_fog_layer_seen_edge_on_takes_each_pixels_own_optical_depth() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut scene = Scene::named_or_file("airport-dusk").unwrap();
+    scene.lights.clear();
+    scene.output.width = 320;
+    scene.output.height = 180;
+    let (mean, p99, _) = score_at_reference_exposure(&mut r, "thin fog layer", &scene, 1024);
+    // Measured on lavapipe: 0.0067 (p99 0.052; brute force at 64 steps
+    // 0.0051). With the froxels' own height-fog optical depth, along their
+    // centre rays, the same view scored 0.0302 (p99 0.204, by `volsky
+    // compare` of the CLI's renders): a bright band along the horizon.
+    // Bounds 1.5 times the measurements, well under that.
+    assert!(mean <= 0.010, "thin fog layer: volsky mean FLIP {mean} against 1024-step brute force");
+    assert!(p99 <= 0.078, "thin fog layer: p99 FLIP {p99}");
 }
 
 #[test]
@@ -682,12 +721,14 @@ fn lamps_in_fog_glow_per_pixel_as_brute_force_draws_them() {
         stats.halos_per_tile_mean,
         stats.halos_per_tile_max
     );
-    // Measured on lavapipe: 0.0738 over the lamps' rows with halos, 0.1005
-    // without (whole image 0.0754 / 0.0868). Much of what is left is the
-    // sky seen through the fog, common to both.
+    // Measured on lavapipe: 0.0635 over the lamps' rows with halos, 0.0876
+    // without (whole image 0.0694 / 0.0798; 0.0738 and 0.1005 over the
+    // rows before the pixels took the height fog's optical depth along
+    // their own rays). Much of what is left is the sky seen through the
+    // fog, common to both.
     assert!(stats.halos_per_tile_max > 0, "no halo was listed");
     assert!(on < 0.85 * off, "halos {on} against froxel-only lights {off}");
-    assert!(on < 0.11, "halos {on}");
+    assert!(on < 0.095, "halos {on}");
 }
 
 /// The two-level pipeline's image of one point light in a box of

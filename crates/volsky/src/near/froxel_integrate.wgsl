@@ -4,7 +4,11 @@
 // each slice homogeneous with its froxel's source and extinction (the
 // fog's from froxel_lighting, the air's at the froxel's altitude), in the
 // split's blend zone weighted by the near level's share of the medium. The
-// composite reads the result at min(depth, split). Rust: near::Near.
+// transmittance's alpha holds the height fog's part of the optical depth
+// (as the slices sampled it), which the composite replaces by each
+// pixel's own (common::froxel::near_lookup): height fog tens of metres
+// thick, seen edge-on, changes within one froxel's width. The composite
+// reads the result at min(depth, split). Rust: near::Near.
 
 #import common::types
 #import common::bindings
@@ -12,6 +16,7 @@
 #import common::atmosphere
 #import common::scattering
 #import common::froxel
+#import common::media
 
 @group(1) @binding(0) var<uniform> near: NearParams;
 @group(1) @binding(1) var froxel_source: texture_3d<f32>;
@@ -27,6 +32,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let slices = f32(near.froxels.z);
     var l = vec3<f32>(0.0);
     var t = vec3<f32>(1.0);
+    var height_fog_depth = 0.0;
+    let hf = media.height_fog;
     var d0 = 0.0;
     for (var z = 0u; z < near.froxels.z; z += 1u) {
         let d1 = froxel_depth(near, f32(z + 1u) / slices);
@@ -39,8 +46,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let sigma_t = share * (get_extinction(atmosphere, get_layer_densities(atmosphere, h)) + vec3<f32>(source.a));
         l += t * share * source.rgb * segment_integral(sigma_t, d1 - d0);
         t *= exp(-sigma_t * (d1 - d0));
+        height_fog_depth += share * height_fog_density(hf, get_fog_altitude(hf, frame.planet_center, p)) * (d1 - d0);
         textureStore(near_inscatter, vec3<u32>(id.xy, z), vec4<f32>(l, 1.0));
-        textureStore(near_transmittance, vec3<u32>(id.xy, z), vec4<f32>(t, 1.0));
+        textureStore(near_transmittance, vec3<u32>(id.xy, z), vec4<f32>(t, height_fog_depth));
         d0 = d1;
     }
 }

@@ -148,6 +148,33 @@ fn froxel_bilinear(volume: texture_3d<f32>, f: FroxelFootprint, z: u32) -> vec3<
     return mix(mix(v00, v10, f.w.x), mix(v01, v11, f.w.x), f.w.y);
 }
 
+// A transmittance volume's depth texel z at a footprint, bilinear across
+// the screen: T (t) and T without the height fog (rest: T e^tau, tau the
+// height fog's optical depth in the texel's alpha, froxel_integrate).
+struct FroxelTransmittance {
+    t: vec3<f32>,
+    rest: vec3<f32>,
+}
+
+fn froxel_bilinear_transmittance(volume: texture_3d<f32>, f: FroxelFootprint, z: u32) -> FroxelTransmittance {
+    let v00 = textureLoad(volume, vec3<u32>(f.x0, f.y0, z), 0);
+    let v10 = textureLoad(volume, vec3<u32>(f.x1, f.y0, z), 0);
+    let v01 = textureLoad(volume, vec3<u32>(f.x0, f.y1, z), 0);
+    let v11 = textureLoad(volume, vec3<u32>(f.x1, f.y1, z), 0);
+    let t = mix(mix(v00.rgb, v10.rgb, f.w.x), mix(v01.rgb, v11.rgb, f.w.x), f.w.y);
+    let r00 = without_height_fog(v00);
+    let r10 = without_height_fog(v10);
+    let r01 = without_height_fog(v01);
+    let r11 = without_height_fog(v11);
+    return FroxelTransmittance(t, mix(mix(r00, r10, f.w.x), mix(r01, r11, f.w.x), f.w.y));
+}
+
+// T e^tau of a transmittance texel (T rgb, tau a): at most 1, as the
+// height fog is part of T's medium; tau is capped where T has underflowed.
+fn without_height_fog(v: vec4<f32>) -> vec3<f32> {
+    return min(v.rgb * exp(min(v.a, NEAR_HEIGHT_FOG_DEPTH_MAX)), vec3<f32>(1.0));
+}
+
 // The near level at a pixel: L and T from the camera to distance d
 // (at most the split) read from the integrated volumes trilinearly by
 // hand (no filtering sampler needed): bilinear across the screen
@@ -156,6 +183,17 @@ fn froxel_bilinear(volume: texture_3d<f32>, f: FroxelFootprint, z: u32) -> vec3<
 // u - 1 and u, and below 1 between the camera's (L 0, T 1) and texel 0.
 // The depth coordinate is dithered by the pixel's hash,
 // NEAR_LOOKUP_DITHER slices wide, against banding.
+//
+// The height fog's optical depth is the pixel's own, height_fog_depth
+// along its ray (pixel_height_fog_depth), in place of the froxels':
+// T = T_rest e^-height_fog_depth, T_rest the froxels' transmittance
+// without their height fog. A thin fog layer seen edge-on changes within
+// one froxel's width (at 1080p a froxel is 12 pixels, about 0.3 degrees
+// at a 50-degree field of view), which the froxels' centre rays cannot
+// resolve. The in-scattered light follows the medium's opacity: L (1 -
+// T) / (1 - T_froxels), the froxels' mean source (L over its opacity, an
+// opacity-weighted mean over the footprint) over the pixel's own opacity;
+// below NEAR_OPACITY_FLOOR the froxels' L stands.
 fn near_lookup(
     near: NearParams,
     frame: FrameParams,
@@ -163,6 +201,7 @@ fn near_lookup(
     transmittance: texture_3d<f32>,
     pixel: vec2<u32>,
     d: f32,
+    height_fog_depth: f32,
 ) -> Scattering {
     let n = near.froxels;
     let f = froxel_footprint(near, frame, pixel);
@@ -171,21 +210,31 @@ fn near_lookup(
     let z = clamp(u - 1.0, -1.0, f32(n.z - 1u));
     let z0 = floor(z);
     let wz = z - z0;
-    var result = Scattering(vec3<f32>(0.0), vec3<f32>(0.0));
+    // The two depth texels' L and T (k = 0 the nearer: the camera's L 0,
+    // T 1 below texel 0).
+    var texel_l = array<vec3<f32>, 2>(vec3<f32>(0.0), vec3<f32>(0.0));
+    var texel_t = array<vec3<f32>, 2>(vec3<f32>(1.0), vec3<f32>(1.0));
+    var rest = vec3<f32>(0.0);
     for (var k = 0u; k < 2u; k += 1u) {
         let zi = i32(z0) + i32(k);
-        let weight_z = select(1.0 - wz, wz, k == 1u);
-        var l = vec3<f32>(0.0);
-        var t = vec3<f32>(1.0);
+        var texel = FroxelTransmittance(vec3<f32>(1.0), vec3<f32>(1.0));
         if zi >= 0 {
             let zz = min(u32(zi), n.z - 1u);
-            l = froxel_bilinear(inscatter, f, zz);
-            t = froxel_bilinear(transmittance, f, zz);
+            texel_l[k] = froxel_bilinear(inscatter, f, zz);
+            texel = froxel_bilinear_transmittance(transmittance, f, zz);
         }
-        result.inscatter += weight_z * l;
-        result.transmittance += weight_z * t;
+        texel_t[k] = texel.t;
+        rest += select(1.0 - wz, wz, k == 1u) * texel.rest;
     }
-    return result;
+    let l = mix(texel_l[0], texel_l[1], wz);
+    let t = mix(texel_t[0], texel_t[1], wz);
+    let t_pixel = rest * exp(-height_fog_depth);
+    // The source of the slice that the pixel's ray ends in (its L over its
+    // opacity), leaning on the whole ray's mean source (L / (1 - T)) where
+    // that slice holds little of the ray's opacity.
+    let source = (texel_l[1] - texel_l[0] + NEAR_SOURCE_MEAN_WEIGHT * l)
+        / max(texel_t[0] - texel_t[1] + NEAR_SOURCE_MEAN_WEIGHT * (1.0 - t), vec3<f32>(NEAR_OPACITY_FLOOR));
+    return Scattering(max(l + source * (t - t_pixel), vec3<f32>(0.0)), t_pixel);
 }
 
 // The near level's transmittance from the camera to distance d (at most
