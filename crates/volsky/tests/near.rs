@@ -114,6 +114,107 @@ fn render(r: &mut Renderer, scene: &Scene, method: Method) -> Frame {
     r.render(scene, method, &RenderOptions::default()).unwrap()
 }
 
+/// Set to write the stored references (stored_reference) instead of
+/// reading them: `VOLSKY_WRITE_REFERENCES=1 scripts/test --test near`.
+const WRITE_REFERENCES: &str = "VOLSKY_WRITE_REFERENCES";
+
+/// The mean over an image (RGB sRGB bytes) of each channel, linear.
+fn mean_linear_rgb(rgb: &[u8]) -> [f64; 3] {
+    let mut sum = [0.0; 3];
+    for p in rgb.chunks_exact(3) {
+        for c in 0..3 {
+            sum[c] += volsky::composite::image_io::srgb_to_linear(p[c] as f32 / 255.0) as f64;
+        }
+    }
+    sum.map(|v| v * 3.0 / rgb.len() as f64)
+}
+
+/// Volsky's mean and p99 FLIP at 320 x 180 against the stored reference
+/// at `path` (stored_reference) for `scene` at 160 x 90, whose brute force
+/// with `steps` there is `truth`.
+fn score_at_320x180(
+    r: &mut Renderer,
+    path: &str,
+    scene: &Scene,
+    steps: u32,
+    truth: &Frame,
+    staleness: f64,
+) -> (f64, f64) {
+    let mut scene = scene.clone();
+    scene.output.width = 320;
+    scene.output.height = 180;
+    let stored = stored_reference(r, path, &scene, steps, truth, staleness);
+    let volsky = render(r, &scene, Method::Volsky);
+    assert!(volsky.hdr.iter().all(|v| v.is_finite()), "{path}: NaN or Inf");
+    flip_stats(&flip_map(320, 180, &stored, &rgb(&volsky.ldr)))
+}
+
+/// How far a stored reference's mean of each channel (mean_linear_rgb)
+/// may stray from a fresh brute-force render's at half its size. units: 1
+const STALE_MEAN_DRIFT: f64 = 0.02;
+
+/// sRGB bytes, RGB, of an image w x h averaged over 2 x 2 blocks.
+fn downsample_2x(rgb: &[u8], w: usize, h: usize) -> Vec<u8> {
+    let mut out = Vec::with_capacity(rgb.len() / 4);
+    for y in 0..h / 2 {
+        for x in 0..w / 2 {
+            for c in 0..3 {
+                let at = |dx: usize, dy: usize| rgb[((2 * y + dy) * w + 2 * x + dx) * 3 + c] as u32;
+                out.push(((at(0, 0) + at(1, 0) + at(0, 1) + at(1, 1) + 2) / 4) as u8);
+            }
+        }
+    }
+    out
+}
+
+/// Converged brute force of `scene` (a fixed exposure, an even size) with
+/// `steps`, stored as a PNG at `path` (relative to the workspace), as RGB
+/// sRGB bytes: brute force at 320 x 180 takes minutes on lavapipe where
+/// the lights are many, so CI reads it. Kept honest by `fresh`, a brute
+/// force render of the same scene at half the size (the caller's
+/// reference at 160 x 90), which the stored image, averaged over 2 x 2
+/// pixels, must match within mean FLIP `staleness` (the measured gap
+/// between the two sizes, less than any change of the media or lights
+/// would make). With WRITE_REFERENCES set it renders and writes the PNG.
+fn stored_reference(r: &mut Renderer, path: &str, scene: &Scene, steps: u32, fresh: &Frame, staleness: f64) -> Vec<u8> {
+    let (w, h) = (scene.output.width as usize, scene.output.height as usize);
+    assert!(scene.output.exposure.is_some() || scene.output.exposure_ev100.is_some(), "{path}: a fixed exposure");
+    let file = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(path);
+    if std::env::var_os(WRITE_REFERENCES).is_some() {
+        let mut reference = scene.clone();
+        reference.quality.steps = steps;
+        let frame = render(r, &reference, Method::Brute);
+        volsky::composite::image_io::write_png(&file, frame.width, frame.height, &frame.ldr).unwrap();
+        eprintln!("wrote {}", file.display());
+    }
+    let image = volsky::composite::image_io::load_image(&file)
+        .unwrap_or_else(|e| panic!("{path}: {e} (write it with {WRITE_REFERENCES}=1)"));
+    assert_eq!((image.width as usize, image.height as usize), (w, h), "{path}: size");
+    let stored: Vec<u8> = image.values.iter().flat_map(|p| p.map(|v| (v * 255.0).round() as u8)).collect();
+    assert_eq!((fresh.width as usize * 2, fresh.height as usize * 2), (w, h), "{path}: the fresh render's size");
+    let (gap, _) = flip_stats(&flip_map(fresh.width, fresh.height, &rgb(&fresh.ldr), &downsample_2x(&stored, w, h)));
+    let (a, b) = (mean_linear_rgb(&rgb(&fresh.ldr)), mean_linear_rgb(&stored));
+    let drift = (0..3).map(|c| (b[c] / a[c] - 1.0).abs()).fold(0.0, f64::max);
+    eprintln!(
+        "{path}: stored reference against fresh brute force at half size: mean FLIP {gap:.4}, \
+         mean radiance per channel {:.4} / {:.4} / {:.4} times the fresh one's",
+        b[0] / a[0],
+        b[1] / a[1],
+        b[2] / a[2]
+    );
+    assert!(
+        drift <= STALE_MEAN_DRIFT,
+        "{path}: the stored reference's mean radiance differs from brute force now by {drift} (at most \
+         {STALE_MEAN_DRIFT}); rewrite it with {WRITE_REFERENCES}=1 if brute force changed on purpose"
+    );
+    assert!(
+        gap <= staleness,
+        "{path}: the stored reference differs from brute force now by mean FLIP {gap} (at most {staleness}); \
+         rewrite it with {WRITE_REFERENCES}=1 if brute force changed on purpose"
+    );
+    stored
+}
+
 #[test]
 fn two_levels_match_converged_brute_force_on_fog_and_lights() {
     let Some(ctx) = gpu() else { return };
@@ -126,9 +227,10 @@ fn two_levels_match_converged_brute_force_on_fog_and_lights() {
     // (13 x 8 of them) and its depth slices tens of metres at the split, so
     // the fog's edges, the spot's cone and the ground's fogged shading
     // blur: the near level's resolution. Bounds 1.5 times the measurements.
-    for (name, scene, steps, bound) in
-        [("ground fog", ground_fog(), 1024, 0.054), ("clusters below", clusters_below(), 256, 0.051)]
-    {
+    for (name, scene, steps, bound, bound_320, staleness) in [
+        ("ground fog", ground_fog(), 1024, 0.054, 0.034, 0.02),
+        ("clusters below", clusters_below(), 256, 0.051, 0.027, 0.02),
+    ] {
         let mut reference = scene.clone();
         reference.quality.steps = steps;
         let truth = render(&mut r, &reference, Method::Brute);
@@ -141,6 +243,10 @@ fn two_levels_match_converged_brute_force_on_fog_and_lights() {
         let (brute_mean, _) = flip(&truth, &render(&mut r, &coarse, Method::Brute));
         eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
         assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against {steps}-step brute force (bound {bound})");
+        let path = format!("crates/volsky/tests/references/{}.png", name.replace(' ', "_"));
+        let (mean_320, p99_320) = score_at_320x180(&mut r, &path, &scene, steps, &truth, staleness);
+        eprintln!("{name} 320x180: volsky mean FLIP {mean_320:.4} (p99 {p99_320:.3})");
+        assert!(mean_320 <= bound_320, "{name}: volsky mean FLIP {mean_320} at 320x180 (bound {bound_320})");
         assert!(volsky.hdr.iter().all(|v| v.is_finite()), "{name}: NaN or Inf");
         // The fog is there: the same view without it differs.
         let mut clear = scene.clone();
@@ -313,6 +419,10 @@ fn random_fog_views(n: u32, seed: u64) -> Vec<Scene> {
         .collect()
 }
 
+/// The random fog views' stored references against brute force at 160 x 90
+/// (stored_reference): mean FLIP at most this.
+const RANDOM_VIEW_STALENESS: f64 = 0.02;
+
 #[test]
 fn two_levels_stay_close_to_brute_force_over_random_fog_views() {
     let Some(ctx) = gpu() else { return };
@@ -320,6 +430,7 @@ fn two_levels_stay_close_to_brute_force_over_random_fog_views() {
     let mut rng = SplitMix64(5);
     let mut worst: f64 = 0.0;
     let mut means = Vec::new();
+    let (mut worst_320, mut means_320): (f64, Vec<f64>) = (0.0, Vec::new());
     for (i, mut scene) in random_fog_views(8, 3).into_iter().enumerate() {
         // The fog's base and media near where the camera looks, from its
         // ground position.
@@ -352,13 +463,19 @@ fn two_levels_stay_close_to_brute_force_over_random_fog_views() {
         let truth = render(&mut r, &reference, Method::Brute);
         let volsky = render(&mut r, &scene, Method::Volsky);
         let (mean, p99) = flip(&truth, &volsky);
-        eprintln!("view {i}: volsky mean FLIP {mean:.4}, p99 {p99:.3}");
+        let path = format!("crates/volsky/tests/references/random_fog_view_{i}.png");
+        let (mean_320, p99_320) = score_at_320x180(&mut r, &path, &scene, 384, &truth, RANDOM_VIEW_STALENESS);
+        eprintln!("view {i}: volsky mean FLIP {mean:.4}, p99 {p99:.3}; at 320x180 {mean_320:.4}, p99 {p99_320:.3}");
         worst = worst.max(mean);
         means.push(mean);
+        worst_320 = worst_320.max(mean_320);
+        means_320.push(mean_320);
     }
     means.sort_by(f64::total_cmp);
     let median = means[means.len() / 2];
-    eprintln!("median {median:.4}, worst {worst:.4}");
+    means_320.sort_by(f64::total_cmp);
+    let median_320 = means_320[means_320.len() / 2];
+    eprintln!("median {median:.4}, worst {worst:.4}; at 320x180 median {median_320:.4}, worst {worst_320:.4}");
     // Measured on lavapipe (seed 3): median 0.0202, worst 0.0284 (view 6);
     // 0.0227 and 0.0344 before the pixels took the height fog's optical
     // depth along their own rays (common::froxel::near_lookup). The froxels
@@ -367,6 +484,16 @@ fn two_levels_stay_close_to_brute_force_over_random_fog_views() {
     // glow blur: bounds 1.5 times the measurements.
     assert!(median <= 0.030, "median mean FLIP {median}");
     assert!(worst <= 0.043, "worst mean FLIP {worst}");
+    // At 320 x 180, against the stored references (384 steps at that size,
+    // stored_reference; each within mean FLIP 0.007 to 0.012 of brute force
+    // at 160 x 90 averaged over 2 x 2 pixels, mean radiance within 0.06 %):
+    // median 0.0083, worst 0.0133 (view 6). The froxels scale with the
+    // image (27 x 15 here), 12 pixels wide at both sizes; the error lies
+    // along the fog's edges, the shafts and the lights' glow, a band a
+    // froxel wide whose share of the pixels halves when the pixels double
+    // per side. Bounds 1.5 times the measurements.
+    assert!(median_320 <= 0.0125, "median mean FLIP at 320x180 {median_320}");
+    assert!(worst_320 <= 0.020, "worst mean FLIP at 320x180 {worst_320}");
 }
 
 #[test]
@@ -416,28 +543,56 @@ fn score_at_reference_exposure(r: &mut Renderer, name: &str, scene: &Scene, step
 fn the_embedded_fog_scenes_against_brute_force() {
     let Some(ctx) = gpu() else { return };
     let mut r = Renderer::new(&ctx);
-    // Each at the exposure that auto exposure gives the reference (the
-    // fixed comparison exposure shows airport-dusk nearly black, where any
-    // error passes), 160 x 90 to keep CI short.
-    // Measured on lavapipe: fog-valley 0.0509 (brute force at 64 steps
-    // 0.0345), airport-dusk 0.0167 (brute force at 64 steps 0.0055). At
-    // 160 x 90 the froxels are 13 x 8, each 6.7 degrees tall: fog-valley's
-    // valley clusters and near shafts are smeared over them. airport-dusk's
-    // ground fog, tens of metres thick and seen edge-on along the horizon,
-    // scored 0.0534 while the froxels' centre rays held its optical depth;
-    // each pixel now takes the height fog's along its own ray
-    // (common::froxel::near_lookup; fog-valley moved from 0.0496), and what
-    // is left is mostly the runway lights' glow. The bounds are 1.5 times
-    // the measurements. (airport-dusk measured 0.21 here before
-    // brute force's march through its 279 lights was fixed: lavapipe's loop
-    // limiter cut that march short, so the reference itself was wrong;
-    // tests/media.rs brute_force_through_many_lights_marches_every_step.)
-    for (name, bound) in [("fog-valley", 0.077), ("airport-dusk", 0.025)] {
+    // Each at the README pictures' exposure (scripts/doc-images: half an
+    // EV over what auto exposure gives brute force; the fixed comparison
+    // exposure shows airport-dusk nearly black, where any error passes).
+    // At 160 x 90 against brute force with 256 steps rendered here, and
+    // at 320 x 180 against the README's brute-force picture with 512
+    // steps (docs/images/*_brute.png, stored_reference: minutes to render
+    // airport-dusk's 280 lights on lavapipe).
+    //
+    // Measured on lavapipe at 160 x 90: fog-valley 0.0544 (brute force at
+    // 64 steps 0.0332), airport-dusk 0.0186 (brute force at 64 steps
+    // 0.0056); at 320 x 180: fog-valley 0.0305, airport-dusk 0.0093 (the
+    // README's figures). The stored references against brute force at
+    // 160 x 90: mean FLIP 0.0265 and 0.0192 (edges, the sun and the lamps
+    // sampled at other points), mean radiance within 0.6 % per channel. At 160 x 90 the froxels are 13 x 8, each 6.7
+    // degrees tall, at 320 x 180 27 x 15: fog-valley's valley clusters and
+    // near shafts are smeared over them. airport-dusk's ground fog, tens of
+    // metres thick and seen edge-on along the horizon, scored 0.0534 at
+    // 160 x 90 and 0.034 at 320 x 180 while the froxels' centre rays held
+    // its optical depth; each pixel now takes the height fog's along its
+    // own ray (common::froxel::near_lookup; fog-valley moved from 0.0496 at
+    // 160 x 90, at auto exposure), and what is left is mostly the runway
+    // lights' glow. The
+    // bounds are 1.5 times the measurements. (airport-dusk measured 0.21
+    // here before brute force's march through its 279 lights was fixed:
+    // lavapipe's loop limiter cut that march short, so the reference itself
+    // was wrong; tests/media.rs brute_force_through_many_lights_marches_every_step.)
+    // (name, EV100, bound at 160 x 90, bound at 320 x 180, the stored
+    // reference's staleness bound)
+    for (name, ev, bound, bound_320, staleness) in
+        [("fog-valley", 12.5, 0.082, 0.046, 0.040), ("airport-dusk", 5.5, 0.028, 0.014, 0.029)]
+    {
         let mut scene = Scene::named_or_file(name).unwrap();
+        scene.output.exposure = None;
+        scene.output.exposure_ev100 = Some(ev);
         scene.output.width = 160;
         scene.output.height = 90;
-        let (mean, _, _) = score_at_reference_exposure(&mut r, name, &scene, 256);
+        let mut reference = scene.clone();
+        reference.quality.steps = 256;
+        let truth = render(&mut r, &reference, Method::Brute);
+        let (mean, p99) = flip(&truth, &render(&mut r, &scene, Method::Volsky));
+        let mut coarse = scene.clone();
+        coarse.quality.steps = 64;
+        let (brute_mean, _) = flip(&truth, &render(&mut r, &coarse, Method::Brute));
+        eprintln!("{name} 160x90: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
         assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against 256-step brute force (bound {bound})");
+
+        let file = format!("docs/images/{}_brute.png", name.replace('-', "_"));
+        let (mean, p99) = score_at_320x180(&mut r, &file, &scene, 512, &truth, staleness);
+        eprintln!("{name} 320x180: volsky mean FLIP {mean:.4} (p99 {p99:.3})");
+        assert!(mean <= bound_320, "{name}: volsky mean FLIP {mean} against 512-step brute force (bound {bound_320})");
     }
 }
 

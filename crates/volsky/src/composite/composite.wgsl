@@ -2,7 +2,7 @@
 // the near level in front where the frame has one: L = L_near + T_near
 // L_far and T = T_near T_far, the near level read at min(depth, split)
 // (common::froxel::near_lookup, with the height fog's optical depth along
-// the pixel's own ray: pixel_height_fog_depth), its lights' halos (near_halos) added to
+// the pixel's own ray: common::froxel::pixel_height_fog_depth), its lights' halos (near_halos) added to
 // L_near, and the lamps themselves (lamp_radiance). Writes
 // linear radiance (hdr) and, per workgroup, the sum of ln luminance over its
 // pixels for the exposure pass. Rust: composite::Composite.
@@ -76,39 +76,6 @@ fn lamp_radiance(pixel: vec2<u32>, distance: f32) -> vec3<f32> {
     return l;
 }
 
-// The height fog's optical depth along the pixel's ray (unit dir) from
-// the camera to distance d (at most the split), weighted in the split's
-// blend zone by the near level's share as froxel_integrate weights its
-// slices: NEAR_HEIGHT_FOG_CHORDS chords before the blend zone and as many
-// in it, each between exact altitudes (get_fog_altitude) in closed form
-// (height_fog_optical_depth, exact for an altitude linear along the
-// chord), each in the blend zone at its middle's share. m^-1 m
-fn pixel_height_fog_depth(dir: vec3<f32>, d: f32) -> f32 {
-    let hf = media.height_fog;
-    if hf.density <= 0.0 {
-        return 0.0;
-    }
-    let end = min(d, near.split);
-    let n = NEAR_HEIGHT_FOG_CHORDS;
-    var depth = 0.0;
-    for (var k = 0u; k < 2u * n; k += 1u) {
-        let in_blend = k >= n;
-        let lo = select(0.0, near.blend_start, in_blend);
-        let hi = select(near.blend_start, near.split, in_blend);
-        let j = f32(k % n);
-        let a = min(lo + (hi - lo) * j / f32(n), end);
-        let b = min(lo + (hi - lo) * (j + 1.0) / f32(n), end);
-        if b <= a {
-            continue;
-        }
-        let ha = get_fog_altitude(hf, frame.planet_center, dir * a);
-        let hb = get_fog_altitude(hf, frame.planet_center, dir * b);
-        let share = 1.0 - split_blend(near.blend_start, near.split, 0.5 * (a + b));
-        depth += share * height_fog_optical_depth(hf, ha, (hb - ha) / (b - a), b - a);
-    }
-    return depth;
-}
-
 const WORKGROUP_PIXELS: u32 = WORKGROUP_SIZE_X * WORKGROUP_SIZE_Y;
 var<workgroup> partial_sums: array<f32, WORKGROUP_PIXELS>;
 
@@ -134,7 +101,7 @@ fn main(
             let d = select(near.split, distance, distance > 0.0);
             let dir = camera_ray_direction(frame, vec2<f32>(id.xy) + 0.5);
             let n = near_lookup(near, frame, near_inscatter, near_transmittance, id.xy, d,
-                pixel_height_fog_depth(dir, d));
+                pixel_height_fog_depth(near, frame, dir, d));
             l = n.inscatter + textureLoad(near_halos, id.xy, 0).rgb + n.transmittance * l;
             t = n.transmittance * t;
         }

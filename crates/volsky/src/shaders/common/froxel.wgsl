@@ -6,6 +6,7 @@
 #import common::types
 #import common::ray
 #import common::scattering
+#import common::media
 
 // Distance along the ray of depth coordinate u in [0, 1]:
 // d0 ((1 + split / d0)^u - 1). m
@@ -148,6 +149,39 @@ fn froxel_bilinear(volume: texture_3d<f32>, f: FroxelFootprint, z: u32) -> vec3<
     return mix(mix(v00, v10, f.w.x), mix(v01, v11, f.w.x), f.w.y);
 }
 
+// The height fog's optical depth along the pixel's ray (unit dir) from
+// the camera to distance d (at most the split), weighted in the split's
+// blend zone by the near level's share as froxel_integrate weights its
+// slices: NEAR_HEIGHT_FOG_CHORDS chords before the blend zone and as many
+// in it, each between exact altitudes (get_fog_altitude) in closed form
+// (height_fog_optical_depth, exact for an altitude linear along the
+// chord), each in the blend zone at its middle's share. m^-1 m
+fn pixel_height_fog_depth(near: NearParams, frame: FrameParams, dir: vec3<f32>, d: f32) -> f32 {
+    let hf = media.height_fog;
+    if hf.density <= 0.0 {
+        return 0.0;
+    }
+    let end = min(d, near.split);
+    let n = NEAR_HEIGHT_FOG_CHORDS;
+    var depth = 0.0;
+    for (var k = 0u; k < 2u * n; k += 1u) {
+        let in_blend = k >= n;
+        let lo = select(0.0, near.blend_start, in_blend);
+        let hi = select(near.blend_start, near.split, in_blend);
+        let j = f32(k % n);
+        let a = min(lo + (hi - lo) * j / f32(n), end);
+        let b = min(lo + (hi - lo) * (j + 1.0) / f32(n), end);
+        if b <= a {
+            continue;
+        }
+        let ha = get_fog_altitude(hf, frame.planet_center, dir * a);
+        let hb = get_fog_altitude(hf, frame.planet_center, dir * b);
+        let share = 1.0 - split_blend(near.blend_start, near.split, 0.5 * (a + b));
+        depth += share * height_fog_optical_depth(hf, ha, (hb - ha) / (b - a), b - a);
+    }
+    return depth;
+}
+
 // A transmittance volume's depth texel z at a footprint, bilinear across
 // the screen: T (t) and T without the height fog (rest: T e^tau, tau the
 // height fog's optical depth in the texel's alpha, froxel_integrate).
@@ -239,7 +273,10 @@ fn near_lookup(
 
 // The near level's transmittance from the camera to distance d (at most
 // the split) at a pixel's footprint, as near_lookup reads it but without
-// the dither.
+// the dither, and with the froxels' own height fog (the halos' samples:
+// taking the pixel's own there, as near_lookup does, took lamps in fog's
+// mean FLIP over the lamps from 0.0635 to 0.0639, for 8 chords per light
+// and pixel).
 fn near_transmittance_at(near: NearParams, transmittance: texture_3d<f32>, f: FroxelFootprint, d: f32) -> vec3<f32> {
     let n = near.froxels;
     let z = clamp(froxel_depth_coordinate(near, min(d, near.split)) * f32(n.z) - 1.0, -1.0, f32(n.z - 1u));
