@@ -593,7 +593,37 @@ fn the_embedded_fog_scenes_against_brute_force() {
         let (mean, p99) = score_at_320x180(&mut r, &file, &scene, 512, &truth, staleness);
         eprintln!("{name} 320x180: volsky mean FLIP {mean:.4} (p99 {p99:.3})");
         assert!(mean <= bound_320, "{name}: volsky mean FLIP {mean} against 512-step brute force (bound {bound_320})");
+        if name == "airport-dusk" {
+            scene.output.width = 320;
+            scene.output.height = 180;
+            let stored = stored_reference(&mut r, &file, &scene, 512, &truth, staleness);
+            lights_past_the_split_glow(&mut r, &scene, &stored);
+        }
     }
+}
+
+/// airport-dusk with the split at 1.5 km instead of its 8 km: the runway
+/// lights 3 to 5 km away are past the near level, where only the halos
+/// (near_halos) give them a glow, against brute force (`truth`, 320 x 180).
+fn lights_past_the_split_glow(r: &mut Renderer, scene: &Scene, truth: &[u8]) {
+    let mut scene = scene.clone();
+    scene.quality.split_m = 1500.0;
+    let volsky = render(r, &scene, Method::Volsky);
+    let map = flip_map(320, 180, truth, &rgb(&volsky.ldr));
+    let mean = map.iter().map(|&v| v as f64).sum::<f64>() / map.len() as f64;
+    // The runway's glow: rows 75 to 100, columns 120 to 200.
+    let glow: Vec<f64> =
+        (75..100).flat_map(|y| (120..200).map(move |x| (y, x))).map(|(y, x)| map[y * 320 + x] as f64).collect();
+    let glow_mean = glow.iter().sum::<f64>() / glow.len() as f64;
+    eprintln!("airport-dusk, split 1.5 km, 320x180: volsky mean FLIP {mean:.4}, over the runway's glow {glow_mean:.4}");
+    // Measured on lavapipe: 0.0066 over the image and 0.0322 over the
+    // glow. Before the halos reached past the split the lights there had
+    // no glow: 0.0075 and 0.0553, the glow's pixels up to 40 sRGB levels
+    // dark. What is left is the glow outside the halos' spheres (two
+    // froxels' widths about each light), which nothing past the split
+    // holds. Bounds 1.5 times the measurements.
+    assert!(mean <= 0.010, "split 1.5 km: mean FLIP {mean}");
+    assert!(glow_mean <= 0.048, "split 1.5 km: mean FLIP over the runway's glow {glow_mean}");
 }
 
 /// airport-dusk's ground fog without its lights, at 320 x 180: a layer

@@ -32,7 +32,7 @@ pub fn sphere_touches_column(near: &NearSetup, frame: &FrameSetup, t: glam::UVec
     let ray = |x: u32, y: u32| frame.camera_ray_direction(froxel_pixel(near, frame, DVec2::new(x as f64, y as f64)));
     let mid = frame.camera_ray_direction(froxel_pixel(near, frame, 0.5 * (f0 + f1).as_dvec2()));
     let along = center.dot(mid);
-    if along < -radius || along > near.split + radius {
+    if along < -radius {
         return false;
     }
     let corners = [ray(f0.x, f0.y), ray(f1.x, f0.y), ray(f1.x, f1.y), ray(f0.x, f1.y)];

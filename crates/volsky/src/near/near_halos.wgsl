@@ -5,15 +5,21 @@
 // (light_falloff_halo), is integrated here along each pixel's ray, for
 // the lights of its screen tile's halo list (light_lists). The integral
 // runs over the ray's chord through the halo's sphere, from the camera to
-// min(depth, split), with HALO_SAMPLES samples equiangular about the
-// light: with t = t0 + h tan(theta) (t0 the ray's closest approach, h its
+// the depth (the sky: the chord's end), with HALO_SAMPLES samples
+// equiangular about the light: with t = t0 + h tan(theta) (t0 the ray's closest approach, h its
 // distance to the light) dt = (h^2 + (t - t0)^2) / h dtheta, which
 // cancels the inverse square. Each sample is lit as the froxels light a
 // point (arrival, spot shadow, the fog and air between it and the light,
 // scattering and phase), seen through the near level's transmittance to
 // it and weighted by the near level's share in the split's blend zone;
-// the fog there is the height fog's and the density volume's. The
-// composite adds the result to the near level's in-scattering.
+// the fog there is the height fog's and the density volume's. Past the
+// split no froxel holds a light's smooth part and the far level has no
+// local lights, so there the halo takes the light's whole inverse square
+// (inside the halo's sphere; the glow beyond it is left out), in the
+// blend zone the far level's share of it, seen through the near level's
+// transmittance to the split times the air's (the table) and the fog's
+// (far_fog_depth) from the split on. The composite adds the result to the
+// near level's in-scattering.
 // Rust: near::Near.
 
 #import common::types
@@ -54,6 +60,15 @@ fn halo_fog_depth(p: vec3<f32>, h: f32, to_light: vec3<f32>, d: f32) -> f32 {
         + fog_density_sample(media.fog_density, fog_density, mid).sigma_t * d;
 }
 
+// The fog's optical depth along the pixel's ray (unit dir) from the split
+// to distance t: the height fog's closed form from the split's point and
+// the density volume's at the midpoint.
+fn far_fog_depth(dir: vec3<f32>, t: f32) -> f32 {
+    let p = dir * near.split;
+    let h = get_fog_altitude(media.height_fog, frame.planet_center, p);
+    return halo_fog_depth(p, h, dir, t - near.split);
+}
+
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = vec2<u32>(frame.viewport_size);
@@ -61,7 +76,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let distance = textureLoad(scene_distance, id.xy, 0).x;
-    let s = select(near.split, min(distance, near.split), distance > 0.0);
+    let s = select(3.0e38, distance, distance > 0.0);
     let dir = camera_ray_direction(frame, vec2<f32>(id.xy) + 0.5);
     let froxel = vec2<u32>((vec2<f32>(id.xy) + 0.5) / frame.viewport_size * vec2<f32>(near.froxels.xy));
     let tile = min(froxel / near.cluster_froxels.xy, near.clusters.xy - 1u);
@@ -69,6 +84,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let count = halo_list_counts[index];
     let jitter = pixel_hash(id.xy);
     let footprint = froxel_footprint(near, frame, id.xy);
+    // The air's transmittance from the camera to the split (the table), and
+    // the near level's there, for the samples past the split.
+    let r_camera = length(frame.planet_center);
+    let mu = dot(dir, -frame.planet_center / r_camera);
+    let hits_ground = ray_intersects_ground(atmosphere, r_camera, mu);
+    let air_to_split = get_transmittance_along_ray(atmosphere, optical_depth_lut, r_camera, mu, near.split, hits_ground);
+    let seen_split = near_transmittance_at(near, near_transmittance, footprint, near.split);
     var l = vec3<f32>(0.0);
     for (var k = 0u; k < count; k += 1u) {
         let light = lights[halo_lists[index * near.light_capacity + k]];
@@ -92,7 +114,11 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let u = h * tan(theta_a + (f32(i) + jitter) * dtheta);
             let t = t0 + u;
             let p = dir * t;
-            let a = local_light_arrival(light, p, r, true);
+            let share = 1.0 - split_blend(near.blend_start, near.split, t);
+            var a = local_light_arrival(light, p, r, true);
+            if share < 1.0 {
+                a.irradiance += (1.0 - share) * local_light_arrival(light, p, r, false).irradiance;
+            }
             if all(a.irradiance == vec3<f32>(0.0)) {
                 continue;
             }
@@ -102,9 +128,13 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             let fog = halo_fog(p, altitude);
             let fog_depth = halo_fog_depth(p, altitude, a.to_light, a.distance);
             let j = local_light_scattered(atmosphere, dir, densities, fog, true, a, fog_depth) * visibility;
-            let share = 1.0 - split_blend(near.blend_start, near.split, t);
-            let seen = near_transmittance_at(near, near_transmittance, footprint, t);
-            l += j * seen * (share * dtheta * (h * h + u * u) / h);
+            var seen = near_transmittance_at(near, near_transmittance, footprint, t);
+            if t > near.split {
+                let air = get_transmittance_along_ray(atmosphere, optical_depth_lut, r_camera, mu, t, hits_ground)
+                    / max(air_to_split, vec3<f32>(1e-30));
+                seen = seen_split * min(air, vec3<f32>(1.0)) * exp(-far_fog_depth(dir, t));
+            }
+            l += j * seen * (dtheta * (h * h + u * u) / h);
         }
     }
     textureStore(near_halos, id.xy, vec4<f32>(l, 1.0));

@@ -83,16 +83,17 @@ fn light_halo_radius(near: NearParams, c: vec3<f32>) -> f32 {
 }
 
 // True when the sphere (centre, radius) reaches the column of froxels
-// under screen tile t (cluster_froxels.xy froxels a side) between the
-// camera and the split: inside or across each of the four planes through
-// the camera and the tile's edges, and within [0, split] along its
-// centre ray (conservative at the column's edges and corners).
+// under screen tile t (cluster_froxels.xy froxels a side), extended past
+// the split without end (the halos of lights beyond the split: near_halos):
+// inside or across each of the four planes through the camera and the
+// tile's edges, and not behind the camera along its centre ray
+// (conservative at the column's edges and corners).
 fn sphere_touches_column(near: NearParams, frame: FrameParams, t: vec2<u32>, center: vec3<f32>, radius: f32) -> bool {
     let f0 = t * near.cluster_froxels.xy;
     let f1 = min(f0 + near.cluster_froxels.xy, near.froxels.xy);
     let mid = camera_ray_direction(frame, froxel_pixel(near, frame, 0.5 * vec2<f32>(f0 + f1)));
     let along = dot(center, mid);
-    if along < -radius || along > near.split + radius {
+    if along < -radius {
         return false;
     }
     let c00 = camera_ray_direction(frame, froxel_pixel(near, frame, vec2<f32>(f0)));
