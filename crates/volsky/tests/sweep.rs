@@ -17,9 +17,11 @@ mod common;
 use common::gpu;
 
 /// Lavapipe (llvmpipe, LLVM 15.0.6) measured, seed 1, with multiple
-/// scattering: median 0.0021, worst view 0.0044 (view 18, 7.5 km up into a
-/// sun 1.6 degrees high), worst p99 0.027; brute force at 128 steps had a
-/// median of 0.0005. (Single scattering: 0.0023, 0.0048, 0.027.)
+/// scattering (eleventh round): median 0.0024, worst view 0.0047 (view 18,
+/// 7.5 km up into a sun 1.6 degrees high), worst p99 0.055 (view 23, from
+/// orbit; 0.069 before the horizon band reached 2.5 pixels into the sky,
+/// far::HORIZON_BAND_SKY_PIXELS); brute force at 128 steps had a median of
+/// 0.0005. (An earlier round's code measured 0.0021, 0.0044 and 0.027.)
 #[test]
 fn far_level_meets_its_goals_over_random_views() {
     let Some(ctx) = gpu() else { return };

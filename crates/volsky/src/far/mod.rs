@@ -79,8 +79,8 @@ pub struct FarSetup {
     pub inscatter_refinement_threshold: f64,
     pub pixel_refinement_threshold: f64,
     /// (min, max) cosine of the view zenith angle of the band along the
-    /// planet's horizon, HORIZON_BAND_PIXELS pixels either side, whose
-    /// pixels march their own rays.
+    /// planet's horizon, HORIZON_BAND_PIXELS pixels below it and
+    /// HORIZON_BAND_SKY_PIXELS above, whose pixels march their own rays.
     pub horizon_mu: (f64, f64),
     /// Whether the sky-view table serves the rays that do not descend: the
     /// camera is above the terrain's highest point and the sun above the
@@ -131,6 +131,12 @@ pub const SKY_VIEW_MIN_CLEARANCE_M: f64 = 10.0;
 /// rays: the sky's radiance and the ground's meet there in a step that no
 /// blend of neighbouring samples reproduces.
 pub const HORIZON_BAND_PIXELS: f64 = 1.5;
+/// And this many above it, on the sky's side: seen from orbit the limb's
+/// in-scattering still changes by 40 to 100 sRGB levels per pixel (at the
+/// sweep's exposure) in the row above a 1.5-pixel band, where a blend of
+/// samples off the pixels' centres missed by up to 50 (sweep seed 43, view
+/// 8: p99 FLIP 0.0821 with 1.5 pixels, 0.0334 with 2.5). units: pixels
+pub const HORIZON_BAND_SKY_PIXELS: f64 = 2.5;
 
 impl FarSetup {
     /// `terrain_top_z`: the world z of the terrain's highest vertex (m).
@@ -173,13 +179,17 @@ impl FarSetup {
     }
 }
 
-/// The band of view zenith cosines within HORIZON_BAND_PIXELS pixels (at
-/// the screen's centre) of the planet's horizon seen from the camera.
+/// The band of view zenith cosines from HORIZON_BAND_PIXELS pixels below
+/// the planet's horizon seen from the camera to HORIZON_BAND_SKY_PIXELS
+/// above it (pixels at the screen's centre).
 fn horizon_band_mu(scene: &Scene, frame: &FrameSetup) -> (f64, f64) {
-    let band = HORIZON_BAND_PIXELS * scene.camera.fov_y_deg.to_radians() / frame.height as f64;
+    let pixel = scene.camera.fov_y_deg.to_radians() / frame.height as f64;
     let r = frame.planet_center.length();
     let horizon = std::f64::consts::PI - (scene.atmosphere.bottom_radius_m / r).min(1.0).asin();
-    ((horizon + band).min(std::f64::consts::PI).cos(), (horizon - band).cos())
+    (
+        (horizon + HORIZON_BAND_PIXELS * pixel).min(std::f64::consts::PI).cos(),
+        (horizon - HORIZON_BAND_SKY_PIXELS * pixel).cos(),
+    )
 }
 
 /// Leaves per slice's tree: one per shadow-map texel along the line (the
