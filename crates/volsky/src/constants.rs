@@ -271,11 +271,9 @@ pub const NEAR_LOOKUP_DITHER: f64 = 0.5;
 /// l^2 / 8R at most (0.05 m for 1.6 km chords, against scale heights of
 /// tens of metres). units: 1
 pub const NEAR_HEIGHT_FOG_CHORDS: u32 = 4;
-/// Below this opacity (1 - T, per channel) of the froxels' medium at a
-/// pixel, the froxels' in-scattered light stands as it is rather than
-/// being rescaled to the pixel's own opacity (common::froxel::near_lookup):
-/// its ratio to the opacity, the medium's mean source, is then rounding.
-/// units: 1
+/// The least opacity (1 - T, per channel) that the near level's lookup
+/// divides by when it takes a source from the froxels' in-scattered light
+/// (common::froxel::near_lookup): below it the ratio is rounding. units: 1
 pub const NEAR_OPACITY_FLOOR: f64 = 1.0e-4;
 /// The height fog's optical depth at which the froxels' T e^tau stops
 /// growing (T has underflowed towards 0 in f32 by e^-87). units: 1

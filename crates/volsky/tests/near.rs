@@ -522,21 +522,24 @@ fn the_embedded_fog_scenes_render_with_both_levels() {
 /// froxel volumes, the light lists and brute force's chunk targets are
 /// kept while their sizes hold.
 /// Volsky's mean and p99 FLIP against brute force with `steps` (at the
-/// exposure that auto exposure gives brute force), and brute force's at 64
-/// steps, printed under `name`.
-fn score_at_reference_exposure(r: &mut Renderer, name: &str, scene: &Scene, steps: u32) -> (f64, f64, f64) {
+/// scene's fixed exposure, or else the one that auto exposure gives brute
+/// force), and that brute force, printed under `name` beside brute force's
+/// at 64 steps.
+fn score_at_reference_exposure(r: &mut Renderer, name: &str, scene: &Scene, steps: u32) -> (f64, f64, Frame) {
     let mut reference = scene.clone();
     reference.quality.steps = steps;
     let truth = render(r, &reference, Method::Brute);
     let mut scene = scene.clone();
-    scene.output.set_fixed_exposure(truth.exposure.exposure);
+    if scene.output.exposure.is_none() && scene.output.exposure_ev100.is_none() {
+        scene.output.set_fixed_exposure(truth.exposure.exposure);
+    }
     let volsky = render(r, &scene, Method::Volsky);
     assert!(volsky.stats.near.is_some(), "{name}: the fog makes a near level");
     let (mean, p99) = flip(&truth, &volsky);
     scene.quality.steps = 64;
     let (brute_mean, _) = flip(&truth, &render(r, &scene, Method::Brute));
     eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
-    (mean, p99, brute_mean)
+    (mean, p99, truth)
 }
 
 #[test]
@@ -579,14 +582,7 @@ fn the_embedded_fog_scenes_against_brute_force() {
         scene.output.exposure_ev100 = Some(ev);
         scene.output.width = 160;
         scene.output.height = 90;
-        let mut reference = scene.clone();
-        reference.quality.steps = 256;
-        let truth = render(&mut r, &reference, Method::Brute);
-        let (mean, p99) = flip(&truth, &render(&mut r, &scene, Method::Volsky));
-        let mut coarse = scene.clone();
-        coarse.quality.steps = 64;
-        let (brute_mean, _) = flip(&truth, &render(&mut r, &coarse, Method::Brute));
-        eprintln!("{name} 160x90: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
+        let (mean, _, truth) = score_at_reference_exposure(&mut r, &format!("{name} 160x90"), &scene, 256);
         assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against 256-step brute force (bound {bound})");
 
         let file = format!("docs/images/{}_brute.png", name.replace('-', "_"));
@@ -610,14 +606,13 @@ fn lights_past_the_split_glow(r: &mut Renderer, scene: &Scene, truth: &[u8]) {
     scene.quality.split_m = 1500.0;
     let volsky = render(r, &scene, Method::Volsky);
     let map = flip_map(320, 180, truth, &rgb(&volsky.ldr));
-    let mean = map.iter().map(|&v| v as f64).sum::<f64>() / map.len() as f64;
+    let (mean, _) = flip_stats(&map);
     // The runway's glow: rows 75 to 100, columns 120 to 200.
-    let glow: Vec<f64> =
-        (75..100).flat_map(|y| (120..200).map(move |x| (y, x))).map(|(y, x)| map[y * 320 + x] as f64).collect();
-    let glow_mean = glow.iter().sum::<f64>() / glow.len() as f64;
+    let glow_mean = mean_over(&map, 320, 75..100, 120..200);
     eprintln!("airport-dusk, split 1.5 km, 320x180: volsky mean FLIP {mean:.4}, over the runway's glow {glow_mean:.4}");
-    // Measured on lavapipe: 0.0066 over the image and 0.0322 over the
-    // glow. Before the halos reached past the split the lights there had
+    // Measured on lavapipe: 0.0063 over the image and 0.0307 over the
+    // glow (0.0066 and 0.0322 before the far level's horizon band reached
+    // 2.5 pixels into the sky). Before the halos reached past the split the lights there had
     // no glow: 0.0075 and 0.0553, the glow's pixels up to 40 sRGB levels
     // dark. What is left is the glow outside the halos' spheres (two
     // froxels' widths about each light), which nothing past the split
@@ -873,13 +868,19 @@ fn lamps_in_fog() -> Scene {
     s
 }
 
+/// The mean of a FLIP map `width` pixels wide over rows `rows` and columns
+/// `columns`.
+fn mean_over(map: &[f32], width: usize, rows: std::ops::Range<usize>, columns: std::ops::Range<usize>) -> f64 {
+    let n = rows.len() * columns.len();
+    rows.flat_map(|y| columns.clone().map(move |x| map[y * width + x] as f64)).sum::<f64>() / n as f64
+}
+
 /// Mean FLIP over the rows where the lamps glow (the middle 40 % of the
 /// image).
 fn flip_over_lamps(a: &Frame, b: &Frame) -> f64 {
     let map = flip_map(a.width, a.height, &rgb(&a.ldr), &rgb(&b.ldr));
-    let (y0, y1) = (a.height as usize * 3 / 10, a.height as usize * 7 / 10);
-    let rows = &map[y0 * a.width as usize..y1 * a.width as usize];
-    rows.iter().map(|&v| v as f64).sum::<f64>() / rows.len() as f64
+    let (w, h) = (a.width as usize, a.height as usize);
+    mean_over(&map, w, h * 3 / 10..h * 7 / 10, 0..w)
 }
 
 #[test]

@@ -2,8 +2,9 @@
 // the near level in front where the frame has one: L = L_near + T_near
 // L_far and T = T_near T_far, the near level read at min(depth, split)
 // (common::froxel::near_lookup, with the height fog's optical depth along
-// the pixel's own ray: common::froxel::pixel_height_fog_depth), its lights' halos (near_halos) added to
-// L_near, and the lamps themselves (lamp_radiance). Writes
+// the pixel's own ray: common::froxel::pixel_height_fog_depth), its
+// lights' halos (near_halos) added to L_near, and the lamps themselves
+// (lamp_radiance). Writes
 // linear radiance (hdr) and, per workgroup, the sum of ln luminance over its
 // pixels for the exposure pass. Rust: composite::Composite.
 
@@ -52,6 +53,13 @@ fn lamp_radiance(pixel: vec2<u32>, distance: f32) -> vec3<f32> {
     let index = tile.y * tiles.x + tile.x;
     let capacity = arrayLength(&lamp_lists) / (tiles.x * tiles.y);
     let count = lamp_counts[index];
+    if count == 0u {
+        return l;
+    }
+    let a = camera_ray_direction(frame, vec2<f32>(pixel));
+    let solid_angle = length(cross(camera_ray_direction(frame, vec2<f32>(pixel) + vec2<f32>(1.0, 0.0)) - a,
+        camera_ray_direction(frame, vec2<f32>(pixel) + vec2<f32>(0.0, 1.0)) - a));
+    let r = length(frame.planet_center);
     for (var k = 0u; k < count; k += 1u) {
         let light = lights[lamp_lists[index * capacity + k]];
         let q = camera_pixel(frame, light.position);
@@ -62,14 +70,10 @@ fn lamp_radiance(pixel: vec2<u32>, distance: f32) -> vec3<f32> {
         }
         let dir = light.position / d;
         let spot = spot_cone(light, -dir);
-        let r = length(frame.planet_center);
         let mu = dot(dir, -frame.planet_center / r);
         let air = get_transmittance_along_ray(atmosphere, optical_depth_lut, r, mu, d,
             ray_intersects_ground(atmosphere, r, mu));
         let fog = exp(-fog_optical_depth(frame.planet_center, vec3<f32>(0.0), dir, d, media.shadow_steps));
-        let a = camera_ray_direction(frame, vec2<f32>(pixel));
-        let solid_angle = length(cross(camera_ray_direction(frame, vec2<f32>(pixel) + vec2<f32>(1.0, 0.0)) - a,
-            camera_ray_direction(frame, vec2<f32>(pixel) + vec2<f32>(0.0, 1.0)) - a));
         let irradiance = light.radiant_intensity * air * (spot * fog / max(d * d, LIGHT_MIN_DISTANCE_M * LIGHT_MIN_DISTANCE_M));
         l += irradiance * (w.x * w.y / solid_angle);
     }

@@ -18,7 +18,7 @@
 // (inside the halo's sphere; the glow beyond it is left out), in the
 // blend zone the far level's share of it, seen through the near level's
 // transmittance to the split times the air's (the table) and the fog's
-// (far_fog_depth) from the split on. The composite adds the result to the
+// (halo_fog_depth from the split's point) from the split on. The composite adds the result to the
 // near level's in-scattering.
 // Rust: near::Near.
 
@@ -60,15 +60,6 @@ fn halo_fog_depth(p: vec3<f32>, h: f32, to_light: vec3<f32>, d: f32) -> f32 {
         + fog_density_sample(media.fog_density, fog_density, mid).sigma_t * d;
 }
 
-// The fog's optical depth along the pixel's ray (unit dir) from the split
-// to distance t: the height fog's closed form from the split's point and
-// the density volume's at the midpoint.
-fn far_fog_depth(dir: vec3<f32>, t: f32) -> f32 {
-    let p = dir * near.split;
-    let h = get_fog_altitude(media.height_fog, frame.planet_center, p);
-    return halo_fog_depth(p, h, dir, t - near.split);
-}
-
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let size = vec2<u32>(frame.viewport_size);
@@ -82,15 +73,22 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let tile = min(froxel / near.cluster_froxels.xy, near.clusters.xy - 1u);
     let index = tile.y * near.clusters.x + tile.x;
     let count = halo_list_counts[index];
+    if count == 0u {
+        textureStore(near_halos, id.xy, vec4<f32>(0.0, 0.0, 0.0, 1.0));
+        return;
+    }
     let jitter = pixel_hash(id.xy);
     let footprint = froxel_footprint(near, frame, id.xy);
-    // The air's transmittance from the camera to the split (the table), and
-    // the near level's there, for the samples past the split.
+    // The air's transmittance from the camera to the split (the table), the
+    // near level's there, and the split's point and altitude, for the
+    // samples past the split.
     let r_camera = length(frame.planet_center);
     let mu = dot(dir, -frame.planet_center / r_camera);
     let hits_ground = ray_intersects_ground(atmosphere, r_camera, mu);
     let air_to_split = get_transmittance_along_ray(atmosphere, optical_depth_lut, r_camera, mu, near.split, hits_ground);
     let seen_split = near_transmittance_at(near, near_transmittance, footprint, near.split);
+    let p_split = dir * near.split;
+    let altitude_split = get_fog_altitude(media.height_fog, frame.planet_center, p_split);
     var l = vec3<f32>(0.0);
     for (var k = 0u; k < count; k += 1u) {
         let light = lights[halo_lists[index * near.light_capacity + k]];
@@ -132,7 +130,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
             if t > near.split {
                 let air = get_transmittance_along_ray(atmosphere, optical_depth_lut, r_camera, mu, t, hits_ground)
                     / max(air_to_split, vec3<f32>(1e-30));
-                seen = seen_split * min(air, vec3<f32>(1.0)) * exp(-far_fog_depth(dir, t));
+                seen = seen_split * min(air, vec3<f32>(1.0))
+                    * exp(-halo_fog_depth(p_split, altitude_split, dir, t - near.split));
             }
             l += j * seen * (dtheta * (h * h + u * u) / h);
         }

@@ -225,10 +225,11 @@ fn without_height_fog(v: vec4<f32>) -> vec3<f32> {
 // without their height fog. A thin fog layer seen edge-on changes within
 // one froxel's width (at 1080p a froxel is 12 pixels, about 0.3 degrees
 // at a 50-degree field of view), which the froxels' centre rays cannot
-// resolve. The in-scattered light follows the medium's opacity: L (1 -
-// T) / (1 - T_froxels), the froxels' mean source (L over its opacity, an
-// opacity-weighted mean over the footprint) over the pixel's own opacity;
-// below NEAR_OPACITY_FLOOR the froxels' L stands.
+// resolve. The change of transmittance is lit with a source: L + S
+// (T_froxels - T), S the source (L over opacity) of the slice that the
+// ray ends in, leaning on the whole ray's mean source L / (1 - T_froxels)
+// by NEAR_SOURCE_MEAN_WEIGHT where that slice is nearly clear; the
+// opacity under S is at least NEAR_OPACITY_FLOOR.
 fn near_lookup(
     near: NearParams,
     frame: FrameParams,
