@@ -10,9 +10,10 @@ use volsky::{Context, Error, Method, Renderer, Scene};
 
 #[derive(Args)]
 pub struct BenchArgs {
-    /// Methods to time, comma-separated (brute, volsky).
-    #[arg(long, default_value = "brute,volsky")]
-    methods: String,
+    /// Methods to time, comma-separated (brute, volsky, engelhardt2010,
+    /// chen2011, ali2016); with --report all five unless given.
+    #[arg(long)]
+    methods: Option<String>,
     /// Scenes to bench, comma-separated: embedded names (default, side-lit,
     /// sun-behind, horizon, high-altitude, high-sun) or scene files.
     #[arg(long, alias = "scene", default_value = "default,side-lit,sun-behind,horizon,high-altitude,high-sun")]
@@ -30,8 +31,9 @@ pub struct BenchArgs {
     /// Steps of the converged brute-force reference that FLIP is measured against.
     #[arg(long, default_value_t = 512)]
     reference_steps: u32,
-    /// Brute-force step counts to search, cheapest first, for the first one at
-    /// least as good as volsky on each scene (equal quality); empty to skip.
+    /// Step counts to search, cheapest first, for each method with equal
+    /// steps (brute, engelhardt2010): the first one at least as good as
+    /// volsky on each scene (equal quality); empty to skip.
     /// The search stops there: the step count below it is the one that fell
     /// short. Counts from --reference-steps up are skipped. About 12 % apart
     /// from 128 up, so that brute force is not charged much more than it needs.
@@ -40,6 +42,21 @@ pub struct BenchArgs {
     /// Write the results as JSON.
     #[arg(long)]
     json: Option<PathBuf>,
+    /// Reproduce the paper's evaluation instead: Tables 1 to 3 and Figs. 11
+    /// and 12 for --methods (all five by default) over --scenes, written
+    /// with charts to --out/<adapter>/<date>/ (results.json, report.md,
+    /// PNGs). Table 2's sizes are --width x --height, 4/3 and 2 times it
+    /// per axis (1080p, 1440p, 4K).
+    #[arg(long)]
+    report: bool,
+    /// With --report: a reduced set that takes minutes on a CPU adapter:
+    /// two scenes at 320 x 180 (Table 2 up to 640 x 360), 2 frames, a
+    /// 256-step reference and step counts 16 to 128.
+    #[arg(long)]
+    quick: bool,
+    /// With --report: where the report's folder goes.
+    #[arg(long, default_value = "bench-results")]
+    out: PathBuf,
     /// Bench the near level instead (issue 12): frame cost with 1, 16, ...
     /// local lights, then Algorithm 1's presets (Table 3) with time, the
     /// near level's share and FLIP. --scenes, --methods and
@@ -71,8 +88,10 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     if args.near {
         return run_near(args);
     }
-    let methods: Vec<Method> =
-        args.methods.split(',').map(|m| Method::parse_field("--methods", m.trim())).collect::<Result<_, _>>()?;
+    if args.report {
+        return run_report(args);
+    }
+    let methods = parse_methods(args.methods.as_deref().unwrap_or("brute,volsky"))?;
     let mut equal_quality_steps = bench::parse_steps("--equal-quality-steps", &args.equal_quality_steps)?;
     // At the reference's own step count brute force matches it by definition.
     if equal_quality_steps.iter().any(|&n| n >= args.reference_steps) {
@@ -106,6 +125,79 @@ pub fn run(args: BenchArgs) -> Result<(), Error> {
     if let Some(path) = &args.json {
         write_json(path, &serde_json::to_value(&report).expect("the report serialises"))?;
     }
+    Ok(())
+}
+
+fn parse_methods(list: &str) -> Result<Vec<Method>, Error> {
+    let methods: Vec<Method> =
+        list.split(',').map(|m| Method::parse_field("--methods", m.trim())).collect::<Result<_, _>>()?;
+    if methods.is_empty() {
+        return Err(param("--methods", list, "one or more of brute, volsky, engelhardt2010, chen2011, ali2016"));
+    }
+    Ok(methods)
+}
+
+/// `--report`: the paper's tables and figures, written with charts.
+fn run_report(args: BenchArgs) -> Result<(), Error> {
+    let all = Method::ALL.iter().map(|m| m.name()).collect::<Vec<_>>().join(",");
+    let methods = parse_methods(args.methods.as_deref().unwrap_or(&all))?;
+    if !methods.contains(&Method::Volsky) {
+        return Err(param("--methods", methods.len(), "a list that holds volsky (the budget and the quality target)"));
+    }
+    // --quick's defaults, where the flags were left at theirs.
+    let quick_default = |v: u32, full: u32, quick: u32| if args.quick && v == full { quick } else { v };
+    let width = quick_default(args.width, 1920, 320);
+    let height = quick_default(args.height, 1080, 180);
+    let frames = quick_default(args.frames, 5, 2);
+    let reference_steps = quick_default(args.reference_steps, 512, 256);
+    let default_scenes = "default,side-lit,sun-behind,horizon,high-altitude,high-sun";
+    let scene_list =
+        if args.quick && args.scenes == default_scenes { "default,side-lit" } else { args.scenes.as_str() };
+    let default_steps = "8,12,16,24,32,48,64,80,96,112,128,144,160,176,192,224,256,320,384,448";
+    let steps_list = if args.quick && args.equal_quality_steps == default_steps {
+        "16,32,64,128"
+    } else {
+        &args.equal_quality_steps
+    };
+    let step_counts: Vec<u32> =
+        bench::parse_steps("--equal-quality-steps", steps_list)?.into_iter().filter(|&n| n < reference_steps).collect();
+    let mut scenes = Vec::new();
+    for name in scene_list.split(',').map(str::trim).filter(|n| !n.is_empty()) {
+        scenes.push((name.to_string(), load(name, width, height)?));
+    }
+    if scenes.is_empty() {
+        return Err(param("--scenes", scene_list, "one or more embedded scene names or scene files"));
+    }
+    let resolutions = vec![(width, height), (width * 4 / 3, height * 4 / 3), (width * 2, height * 2)];
+    for &(w, h) in &resolutions {
+        check_range("--width", w as f64, 16.0, 8192.0)?;
+        check_range("--height", h as f64, 16.0, 8192.0)?;
+    }
+    let bench_check = bench::BenchConfig {
+        width,
+        height,
+        frames,
+        reference_steps,
+        equal_quality_steps: step_counts.clone(),
+        methods: methods.clone(),
+    };
+    bench::check_config(&scenes, &bench_check)?;
+    let config =
+        bench::paper::PaperConfig { methods, scenes, width, height, resolutions, frames, reference_steps, step_counts };
+    let ctx = Context::new()?;
+    let mut renderer = Renderer::new(&ctx);
+    eprintln!("volsky bench --report: {width}x{height} on {}", ctx.adapter_name());
+    let bar = indicatif::ProgressBar::new(bench::paper::units(&config));
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let report = bench::paper::run(&mut renderer, &config, |line| bar.println(line), || bar.inc(1))?;
+    bar.finish_and_clear();
+    let dir = crate::report::report_dir(&args.out, &report.adapter);
+    crate::report::write(&dir, &report)?;
+    println!("{}", crate::report::markdown(&report));
+    println!("report written to {}", dir.display());
     Ok(())
 }
 
@@ -210,7 +302,8 @@ fn run_near(args: BenchArgs) -> Result<(), Error> {
     Ok(())
 }
 
-/// The bench's tables: per scene and method, then equal quality per scene.
+/// The bench's tables: per scene and method, then equal quality per scene
+/// for each searched method.
 fn print_bench(r: &volsky::bench::BenchReport) {
     let f = |v: Option<f64>, unit: &str| v.map(|s| format!("{s:.2}{unit}")).unwrap_or_else(|| "-".into());
     println!("adapter: {} ({})", r.adapter, r.timing);
@@ -223,8 +316,8 @@ fn print_bench(r: &volsky::bench::BenchReport) {
     );
     println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
     for s in &r.scenes {
-        let eq = s.equal_quality.as_ref().and_then(|e| e.brute.as_ref());
-        for m in s.methods.iter().chain(eq) {
+        let chosen = s.equal_quality.iter().filter_map(|e| e.chosen.as_ref());
+        for m in s.methods.iter().chain(chosen) {
             println!(
                 "| {} | {} | {} | {:.1} | {} | {:.4} | {:.4} | {:.4} | {:.2} |",
                 s.scene,
@@ -239,43 +332,50 @@ fn print_bench(r: &volsky::bench::BenchReport) {
             );
         }
     }
-    if r.scenes.iter().all(|s| s.equal_quality.is_none()) {
-        println!("equal quality: not searched (no volsky, or --equal-quality-steps empty)");
+    if r.equal_quality_means.is_empty() {
+        println!("equal quality: not searched (no volsky, no other method, or --equal-quality-steps empty)");
         return;
     }
-    println!();
-    println!("Equal quality: brute force's step count that reaches volsky's mean FLIP, and volsky's speed-ups over it");
-    println!("| scene | volsky FLIP | brute steps | brute FLIP | volumetric speedup | frame speedup | fewer fetches | frame ceiling |");
-    println!("|---|---:|---:|---:|---:|---:|---:|---:|");
-    for s in &r.scenes {
-        let Some(e) = &s.equal_quality else { continue };
-        let (steps, flip) = match &e.brute {
-            Some(b) => (b.steps.to_string(), format!("{:.4}", b.flip.mean)),
-            None => (
-                format!("> {}", e.tried.last().map(|t| t.0).unwrap_or(0)),
-                e.tried.last().map(|t| format!("{:.4}", t.1)).unwrap_or_default(),
-            ),
-        };
+    for means in &r.equal_quality_means {
+        let method = means.method;
+        println!();
         println!(
-            "| {} | {:.4} | {steps} | {flip} | {} | {} | {} | {} |",
-            s.scene,
-            e.target_flip_mean,
-            f(e.volumetric_speedup, "x"),
-            f(e.frame_speedup, "x"),
-            f(e.fetch_ratio, "x"),
-            f(e.frame_speedup_ceiling, "x")
+            "Equal quality: {method}'s step count that reaches volsky's mean FLIP, and volsky's speed-ups over it"
         );
-    }
-    println!(
-        "geometric mean over the scenes: {} in the volumetric passes, {} per frame, {} fewer shadow-map fetches",
-        f(r.geomean_volumetric_speedup, "x"),
-        f(r.geomean_frame_speedup, "x"),
-        f(r.geomean_fetch_ratio, "x")
-    );
-    if !r.scenes_without_equal_quality.is_empty() {
         println!(
-            "no brute force tried reached volsky's quality on: {} (left out of the means; volsky's advantage there is larger than any ratio shown)",
-            r.scenes_without_equal_quality.join(", ")
+            "| scene | volsky FLIP | {method} steps | {method} FLIP | volumetric speedup | frame speedup | fewer fetches | frame ceiling |"
         );
+        println!("|---|---:|---:|---:|---:|---:|---:|---:|");
+        for s in &r.scenes {
+            let Some(e) = s.equal_quality.iter().find(|e| e.method == method) else { continue };
+            let (steps, flip) = match &e.chosen {
+                Some(b) => (b.steps.to_string(), format!("{:.4}", b.flip.mean)),
+                None => (
+                    format!("> {}", e.tried.last().map(|t| t.0).unwrap_or(0)),
+                    e.tried.last().map(|t| format!("{:.4}", t.1)).unwrap_or_default(),
+                ),
+            };
+            println!(
+                "| {} | {:.4} | {steps} | {flip} | {} | {} | {} | {} |",
+                s.scene,
+                e.target_flip_mean,
+                f(e.volumetric_speedup, "x"),
+                f(e.frame_speedup, "x"),
+                f(e.fetch_ratio, "x"),
+                f(e.frame_speedup_ceiling, "x")
+            );
+        }
+        println!(
+            "geometric mean over the scenes ({method}): {} in the volumetric passes, {} per frame, {} fewer shadow-map fetches",
+            f(means.volumetric_speedup, "x"),
+            f(means.frame_speedup, "x"),
+            f(means.fetch_ratio, "x")
+        );
+        if !means.scenes_without_equal_quality.is_empty() {
+            println!(
+                "no {method} step count tried reached volsky's quality on: {} (left out of the means; volsky's advantage there is larger than any ratio shown)",
+                means.scenes_without_equal_quality.join(", ")
+            );
+        }
     }
 }

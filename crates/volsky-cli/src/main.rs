@@ -6,6 +6,7 @@
 mod bench;
 mod probe;
 mod render;
+mod report;
 mod sweep;
 
 use clap::{Args, Parser, Subcommand};

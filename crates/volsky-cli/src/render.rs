@@ -17,7 +17,12 @@ pub struct RenderArgs {
     #[arg(long)]
     scene: Option<String>,
     /// Volumetric method: volsky (the near level's froxels in front of the
-    /// far level's epipolar sampling with min-max trees) or brute.
+    /// far level's epipolar sampling with min-max trees), brute, or one of
+    /// the paper's baselines, which render the atmosphere and the terrain's
+    /// shadows only: engelhardt2010 (epipolar sampling, equal steps with a
+    /// shadow-map test at each), chen2011 (epipolar sampling, a rectified
+    /// shadow map's min-max trees, equal steps) and ali2016 (a march at
+    /// 1/quality.subsample resolution with soft shadows, upsampled).
     #[arg(long, default_value = "volsky")]
     method: String,
     /// Image width in pixels (output.width).
@@ -69,10 +74,14 @@ pub struct RenderArgs {
     /// Time in seconds (fog.time_s): the fog's noise drifts with the wind.
     #[arg(long, allow_negative_numbers = true)]
     time_s: Option<f64>,
-    /// Brute force's ray-march steps per pixel (quality.steps; --method
-    /// brute only).
+    /// Equal ray-march steps (quality.steps): brute force's per pixel, the
+    /// baselines' per marched ray.
     #[arg(long)]
     steps: Option<u32>,
+    /// ali2016's march resolution divisor per axis (quality.subsample;
+    /// --method ali2016).
+    #[arg(long)]
+    subsample: Option<u32>,
     /// The far level's ray-march steps (quality.far_steps; --method volsky).
     #[arg(long)]
     far_steps: Option<u32>,
@@ -190,10 +199,20 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
         scene.quality.halo_froxels = h;
     }
     if let Some(s) = args.steps {
-        if method != Method::Brute {
-            return Err(param("--steps", s, "only with --method brute (the far level's steps are --far-steps)"));
+        if method == Method::Volsky {
+            return Err(param(
+                "--steps",
+                s,
+                "only with --method brute, engelhardt2010, chen2011 or ali2016 (volsky's steps are --far-steps)",
+            ));
         }
         scene.quality.steps = s;
+    }
+    if let Some(n) = args.subsample {
+        if method != Method::Ali2016 {
+            return Err(param("--subsample", n, "only with --method ali2016"));
+        }
+        scene.quality.subsample = n;
     }
     if let Some(s) = args.far_steps {
         if method != Method::Volsky {

@@ -1,12 +1,12 @@
-//! `volsky sweep`: volsky against converged brute force over seeded random
-//! views (volsky::sweep runs and scores them).
+//! `volsky sweep`: a method (volsky by default) against converged brute
+//! force over seeded random views (volsky::sweep runs and scores them).
 
 use crate::write_json;
 use clap::Args;
 use std::path::PathBuf;
 use volsky::params::check_range;
 use volsky::sweep;
-use volsky::{Context, Error, Renderer, Scene};
+use volsky::{Context, Error, Method, Renderer, Scene};
 
 #[derive(Args)]
 pub struct SweepArgs {
@@ -23,7 +23,10 @@ pub struct SweepArgs {
     /// Steps of the converged brute-force reference.
     #[arg(long, default_value_t = 512)]
     reference_steps: u32,
-    /// Steps of the brute force scored beside volsky.
+    /// The method to score: volsky, or a baseline (engelhardt2010).
+    #[arg(long, default_value = "volsky")]
+    method: String,
+    /// Steps of the brute force scored beside the method.
     #[arg(long, default_value_t = 128)]
     brute_steps: u32,
     /// Scene (embedded name or file) whose terrain, atmosphere and quality
@@ -54,7 +57,9 @@ pub fn run(args: SweepArgs) -> Result<(), Error> {
         height: args.height,
         reference_steps: args.reference_steps,
         comparison_steps: args.brute_steps,
+        method: Method::parse(&args.method)?,
     };
+    let name = config.method.name();
     let views = sweep::views(&base, &config)?;
     let ctx = Context::new()?;
     let mut renderer = Renderer::new(&ctx);
@@ -68,7 +73,7 @@ pub fn run(args: SweepArgs) -> Result<(), Error> {
         args.reference_steps
     );
     println!(
-        "| view | kind | agl m | pitch | sun el | volsky mean | volsky p99 | brute {} mean | brute {} p99 | rays marched |",
+        "| view | kind | agl m | pitch | sun el | {name} mean | {name} p99 | brute {} mean | brute {} p99 | rays marched |",
         args.brute_steps, args.brute_steps
     );
     println!("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|");
@@ -81,26 +86,26 @@ pub fn run(args: SweepArgs) -> Result<(), Error> {
             v.agl_m,
             v.pitch_deg,
             v.sun_elevation_deg,
-            r.volsky.mean,
-            r.volsky.p99,
+            r.tested.mean,
+            r.tested.p99,
             r.brute.mean,
             r.brute.p99,
             r.samples.map(|s| s.ray_marched).unwrap_or(0)
         );
     })?;
     println!(
-        "median mean FLIP: volsky {:.4}, brute force {} steps {:.4}; worst volsky {:.4}",
-        report.median_volsky_flip_mean, args.brute_steps, report.median_brute_flip_mean, report.worst_volsky_flip_mean
+        "median mean FLIP: {name} {:.4}, brute force {} steps {:.4}; worst {name} {:.4}",
+        report.median_flip_mean, args.brute_steps, report.median_brute_flip_mean, report.worst_flip_mean
     );
     let mut by_error: Vec<&sweep::ViewResult> = report.views.iter().collect();
-    by_error.sort_by(|a, b| b.volsky.mean.total_cmp(&a.volsky.mean));
+    by_error.sort_by(|a, b| b.tested.mean.total_cmp(&a.tested.mean));
     println!("worst views:");
     for r in by_error.iter().take(args.worst) {
         println!(
-            "  view {} (mean {:.4}, p99 {:.4}): volsky render {}",
+            "  view {} (mean {:.4}, p99 {:.4}): volsky render --method {name} {}",
             r.view.index,
-            r.volsky.mean,
-            r.volsky.p99,
+            r.tested.mean,
+            r.tested.p99,
             r.view.render_flags(args.width, args.height)
         );
     }

@@ -67,6 +67,12 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--exposure-compensation-ev", "nan"], "output.exposure_compensation_ev");
     assert_bad_input(&["render", "--exposure", "12", "--exposure-ev100", "14"], "--exposure-ev100");
     assert_bad_input(&["render", "--method", "magic"], "--method");
+    assert_bad_input(&["sweep", "--method", "magic"], "--method");
+    // engelhardt2010 renders the atmosphere and the terrain's shadows, not
+    // the near level's fog and lights: refused, not rendered without them.
+    let fog = ["--scene", "airport-dusk", "--width", "64", "--height", "36"];
+    assert_bad_input(&[&["render", "--method", "engelhardt2010"][..], &fog[..]].concat(), "--method");
+    assert_bad_input(&["bench", "--methods", "volsky,engelhardt2010", "--scenes", "fog-valley"], "--methods");
     assert_bad_input(&["render", "--debug", "rays"], "--debug");
     assert_bad_input(&["render", "--width", "64", "--height", "36", "--method", "brute", "--debug", "tree"], "--debug");
     // The froxel view needs a near level, and a slice the grid has.
@@ -473,6 +479,8 @@ fn bench_writes_the_documented_json() {
     let json = tmp("bench.json");
     let o = volsky(&[
         "bench",
+        "--methods",
+        "brute,volsky,engelhardt2010",
         "--scenes",
         "default,side-lit",
         "--width",
@@ -513,32 +521,127 @@ fn bench_writes_the_documented_json() {
         assert_eq!(brute["rays_per_pixel"], 1.0, "{brute}");
         let volsky = methods.iter().find(|m| m["method"] == "volsky").unwrap();
         assert!(volsky["samples"]["ray_marched"].as_u64().unwrap() > 0);
-        // The search tries step counts cheapest first and stops at the first
-        // one whose FLIP is at most volsky's; every one before it fell short.
-        let eq = &s["equal_quality"];
-        let target = eq["target_flip_mean"].as_f64().unwrap();
-        assert_eq!(target, volsky["flip"]["mean"].as_f64().unwrap());
-        let tried = eq["tried"].as_array().unwrap();
-        assert!((1..=2).contains(&tried.len()), "{eq}");
-        assert_eq!(tried[0][0], 8, "{eq}");
-        let (last, before) = tried.split_last().unwrap();
-        assert!(before.iter().all(|t| t[1].as_f64().unwrap() > target), "{eq}");
-        if eq["brute"].is_null() {
-            assert_eq!(tried.len(), 2, "{eq}");
-            assert!(last[1].as_f64().unwrap() > target, "{eq}");
-            assert!(v["scenes_without_equal_quality"].as_array().unwrap().contains(&s["scene"]), "{v}");
-        } else {
-            assert_eq!(eq["brute"]["steps"], last[0], "{eq}");
-            assert!(last[1].as_f64().unwrap() <= target, "{eq}");
-            // Free volumetric passes would make volsky faster than it is.
-            let shared = eq["volsky_shared_ms"].as_f64().unwrap();
-            assert!(shared > 0.0 && shared < volsky["timing"]["total_ms"].as_f64().unwrap(), "{eq}");
-            assert!(eq["frame_speedup_ceiling"].as_f64().unwrap() > eq["frame_speedup"].as_f64().unwrap(), "{eq}");
-            let fetches = eq["brute"]["work"]["shadow_map_fetches"].as_f64().unwrap()
-                / volsky["work"]["shadow_map_fetches"].as_f64().unwrap();
-            assert!((eq["fetch_ratio"].as_f64().unwrap() - fetches).abs() < 1e-9 * fetches, "{eq}");
+        // Each method with equal steps is searched: step counts cheapest
+        // first, stopping at the first whose FLIP is at most volsky's; every
+        // one before it fell short.
+        let searched = s["equal_quality"].as_array().unwrap();
+        let names: Vec<&str> = searched.iter().map(|e| e["method"].as_str().unwrap()).collect();
+        assert_eq!(names, ["brute", "engelhardt2010"], "{s}");
+        for eq in searched {
+            let method = eq["method"].as_str().unwrap();
+            let means = v["equal_quality_means"].as_array().unwrap().iter().find(|m| m["method"] == method).unwrap();
+            let target = eq["target_flip_mean"].as_f64().unwrap();
+            assert_eq!(target, volsky["flip"]["mean"].as_f64().unwrap());
+            let tried = eq["tried"].as_array().unwrap();
+            assert!((1..=2).contains(&tried.len()), "{eq}");
+            assert_eq!(tried[0][0], 8, "{eq}");
+            let (last, before) = tried.split_last().unwrap();
+            assert!(before.iter().all(|t| t[1].as_f64().unwrap() > target), "{eq}");
+            if eq["chosen"].is_null() {
+                assert_eq!(tried.len(), 2, "{eq}");
+                assert!(last[1].as_f64().unwrap() > target, "{eq}");
+                assert!(means["scenes_without_equal_quality"].as_array().unwrap().contains(&s["scene"]), "{v}");
+            } else {
+                assert_eq!(eq["chosen"]["method"], method, "{eq}");
+                assert_eq!(eq["chosen"]["steps"], last[0], "{eq}");
+                assert!(last[1].as_f64().unwrap() <= target, "{eq}");
+                // Free volumetric passes would make volsky faster than it is.
+                let shared = eq["volsky_shared_ms"].as_f64().unwrap();
+                assert!(shared > 0.0 && shared < volsky["timing"]["total_ms"].as_f64().unwrap(), "{eq}");
+                assert!(eq["frame_speedup_ceiling"].as_f64().unwrap() > eq["frame_speedup"].as_f64().unwrap(), "{eq}");
+                let fetches = eq["chosen"]["work"]["shadow_map_fetches"].as_f64().unwrap()
+                    / volsky["work"]["shadow_map_fetches"].as_f64().unwrap();
+                assert!((eq["fetch_ratio"].as_f64().unwrap() - fetches).abs() < 1e-9 * fetches, "{eq}");
+            }
+        }
+        // engelhardt2010 marches epipolar samples with a shadow-map test at
+        // every step: it builds and reads no tree.
+        let engelhardt = methods.iter().find(|m| m["method"] == "engelhardt2010").unwrap();
+        assert_eq!(engelhardt["work"]["tree_nodes_visited"], 0, "{engelhardt}");
+        assert_eq!(engelhardt["samples"]["tree_build_fetches"], 0, "{engelhardt}");
+        assert!(engelhardt["samples"]["ray_marched"].as_u64().unwrap() > 0, "{engelhardt}");
+    }
+}
+
+/// `bench --report --quick` at a tiny size with two methods writes the
+/// paper's tables as JSON and markdown, and the three charts. Every number
+/// it reports is finite, and every time and count positive; timings are
+/// never compared.
+#[test]
+fn bench_report_writes_tables_and_charts() {
+    assert_bad_input(&["bench", "--report", "--methods", "brute,ali2016"], "--methods");
+    if !gpu() {
+        return;
+    }
+    let out = tmp("bench-results");
+    let _ = std::fs::remove_dir_all(&out);
+    let o = volsky(&[
+        "bench",
+        "--report",
+        "--quick",
+        "--methods",
+        "brute,volsky",
+        "--scenes",
+        "default",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "--frames",
+        "1",
+        "--equal-quality-steps",
+        "8,32",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // bench-results/<adapter>/<date>/
+    let adapter = std::fs::read_dir(&out).unwrap().next().unwrap().unwrap().path();
+    let dir = std::fs::read_dir(&adapter).unwrap().next().unwrap().unwrap().path();
+    for chart in ["stages.png", "flip_vs_time.png", "resolution.png"] {
+        let image = image::open(dir.join(chart)).unwrap_or_else(|e| panic!("{chart}: {e}"));
+        assert!(image.width() >= 400 && image.height() >= 300, "{chart}");
+    }
+    let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
+    for title in ["Table 1", "Table 2", "Table 3", "Fig. 11", "Fig. 12"] {
+        assert!(md.contains(title), "report.md lacks {title}");
+    }
+    let v: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("results.json")).unwrap()).unwrap();
+    fn numbers(v: &serde_json::Value, path: &str, out: &mut Vec<(String, f64)>) {
+        match v {
+            serde_json::Value::Number(n) => out.push((path.to_string(), n.as_f64().unwrap())),
+            serde_json::Value::Array(a) => {
+                a.iter().enumerate().for_each(|(i, x)| numbers(x, &format!("{path}[{i}]"), out))
+            }
+            serde_json::Value::Object(o) => o.iter().for_each(|(k, x)| numbers(x, &format!("{path}.{k}"), out)),
+            _ => {}
         }
     }
+    let mut all = Vec::new();
+    numbers(&v, "", &mut all);
+    assert!(all.len() > 50, "{v}");
+    for (path, x) in &all {
+        assert!(x.is_finite() && *x >= 0.0, "{path} = {x}");
+    }
+    let t1 = v["table1"].as_array().unwrap();
+    assert_eq!(t1.len(), 2);
+    for row in t1 {
+        assert!(row["frame_ms"].as_f64().unwrap() > 0.0 && row["total_ms"].as_f64().unwrap() > 0.0, "{row}");
+        assert!(row["work"]["rays_marched"].as_u64().unwrap() > 0, "{row}");
+        let columns: Vec<&str> = row["stages"].as_array().unwrap().iter().map(|c| c[0].as_str().unwrap()).collect();
+        assert_eq!(columns, ["shadow map", "optical depth", "binary tree", "multi-light", "density", "integration"]);
+    }
+    // Three sizes per method, and the cost ratio from the first to the last.
+    assert_eq!(v["table2"].as_array().unwrap().len(), 6, "{}", v["table2"]);
+    let sizes: Vec<u64> = v["table2"].as_array().unwrap().iter().map(|r| r["width"].as_u64().unwrap()).collect();
+    assert_eq!(sizes, [64, 64, 85, 85, 128, 128], "{sizes:?}");
+    assert!(v["table2_cost_ratio"].as_array().unwrap().iter().all(|r| r[1].as_f64().unwrap() > 0.0));
+    let t3 = v["table3"].as_array().unwrap();
+    assert_eq!(t3.len(), 1);
+    assert!(t3[0]["budget_ms"].as_f64().unwrap() > 0.0);
+    assert!(!v["tables_built_once"].as_array().unwrap().is_empty(), "{v}");
+    assert_eq!(v["equal_quality"]["scenes"].as_array().unwrap().len(), 1);
 }
 
 /// The camera is placed by its height above the ground, and refused under
@@ -612,17 +715,18 @@ fn sweep_prints_views_and_worst_command_lines() {
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(out.contains("worst views:") && out.contains("volsky render --camera-pos"), "{out}");
+    assert!(out.contains("worst views:") && out.contains("volsky render --method volsky --camera-pos"), "{out}");
     assert!(out.contains("goals met") || out.contains("goals missed"), "{out}");
     let v: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
     let views = v["views"].as_array().unwrap();
     assert_eq!(views.len(), 2);
     for r in views {
-        assert!(r["volsky"]["mean"].as_f64().unwrap() >= 0.0 && r["brute"]["p99"].as_f64().is_some(), "{r}");
+        assert!(r["tested"]["mean"].as_f64().unwrap() >= 0.0 && r["brute"]["p99"].as_f64().is_some(), "{r}");
         assert!(r["view"]["agl_m"].as_f64().unwrap() >= 20.0, "{r}");
     }
     // The printed command line renders that view again.
-    let line = out.lines().find(|l| l.contains("volsky render --camera-pos")).unwrap();
+    assert_eq!(v["method"], "volsky", "{v}");
+    let line = out.lines().find(|l| l.contains("volsky render --method")).unwrap();
     let flags: Vec<&str> = line.split("volsky render ").nth(1).unwrap().split_whitespace().collect();
     let png = tmp("worst.png");
     let mut args = vec!["render"];

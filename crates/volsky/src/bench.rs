@@ -1,12 +1,13 @@
 //! `volsky bench`: quality and speed of the methods, per bench scene, on one
 //! adapter. For each scene: every method's FLIP against converged brute
-//! force; the equal-quality search (the paper's Fig. 12), brute-force step
-//! counts cheapest first up to the first at least as good as volsky; then
-//! every method and that brute force timed together, interleaved frame by
-//! frame. Speed-ups are ratios measured in one run on one adapter; the work
+//! force; the equal-quality search (the paper's Fig. 12): for every other
+//! method with equal steps (brute, engelhardt2010), step counts cheapest
+//! first up to the first at least as good as volsky; then every method and
+//! those chosen configurations timed together, interleaved frame by frame. Speed-ups are ratios measured in one run on one adapter; the work
 //! counts (rays marched, shadow-map texels, tree nodes) do not depend on it.
 
 pub mod near;
+pub mod paper;
 
 use crate::composite::metrics;
 use crate::error::{Error, Result};
@@ -37,8 +38,8 @@ pub struct BenchConfig {
     pub frames: u32,
     /// Steps of the converged brute-force reference.
     pub reference_steps: u32,
-    /// Brute-force step counts the equal-quality search tries, cheapest
-    /// first; empty skips the search.
+    /// Step counts the equal-quality search tries for each method with
+    /// equal steps, cheapest first; empty skips the search.
     pub equal_quality_steps: Vec<u32>,
     pub methods: Vec<Method>,
 }
@@ -60,7 +61,7 @@ pub struct Timing {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct MethodResult {
     pub method: &'static str,
-    /// Brute force's step count (its quality.steps), or volsky's far_steps.
+    /// The step count its rays march (Method::steps: quality.steps, or volsky's far_steps).
     pub steps: u32,
     pub flip: Flip,
     pub timing: Timing,
@@ -73,24 +74,28 @@ pub struct MethodResult {
     pub samples: Option<crate::far::SampleStats>,
 }
 
-/// The equal-quality comparison on one scene.
+/// The equal-quality comparison of one method with volsky on one scene
+/// (the paper's Fig. 12): the method's cheapest step count whose mean FLIP
+/// is at most volsky's.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct EqualQuality {
-    /// volsky's mean FLIP, which brute force has to reach.
+    /// The method searched (one with equal steps: brute, engelhardt2010).
+    pub method: &'static str,
+    /// volsky's mean FLIP, which the method has to reach.
     pub target_flip_mean: f64,
-    /// (steps, mean FLIP) of every brute force tried.
+    /// (steps, mean FLIP) of every step count tried.
     pub tried: Vec<(u32, f64)>,
     /// The first step count that reached the target, timed beside volsky;
     /// None if none tried did.
-    pub brute: Option<MethodResult>,
-    /// Brute force's frame time over volsky's.
+    pub chosen: Option<MethodResult>,
+    /// The method's frame time over volsky's.
     pub frame_speedup: Option<f64>,
-    /// Brute force's volumetric passes over volsky's.
+    /// The method's volumetric passes over volsky's.
     pub volumetric_speedup: Option<f64>,
     pub wall_speedup: Option<f64>,
-    /// Brute force's shadow-map texels over volsky's.
+    /// The method's shadow-map texels over volsky's.
     pub fetch_ratio: Option<f64>,
-    /// The passes both methods run, in volsky's frame: with free
+    /// The passes every method runs, in volsky's frame: with free
     /// volumetric passes volsky's frame would take this long, which bounds
     /// its frame speedup on this adapter.
     pub volsky_shared_ms: Option<f64>,
@@ -102,7 +107,23 @@ pub struct EqualQuality {
 pub struct SceneBench {
     pub scene: String,
     pub methods: Vec<MethodResult>,
-    pub equal_quality: Option<EqualQuality>,
+    /// One per searched method (every benched method with equal steps,
+    /// when volsky is benched and step counts are given).
+    pub equal_quality: Vec<EqualQuality>,
+}
+
+/// A searched method's speed-ups at equal quality, as geometric means over
+/// the scenes where it reached volsky's quality.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct EqualQualityMeans {
+    pub method: &'static str,
+    /// None if it reached volsky's quality on no scene.
+    pub volumetric_speedup: Option<f64>,
+    pub frame_speedup: Option<f64>,
+    pub fetch_ratio: Option<f64>,
+    /// Scenes where no step count tried reached volsky's quality (their
+    /// speed-ups are lower bounds, and left out of the means).
+    pub scenes_without_equal_quality: Vec<String>,
 }
 
 /// The whole bench.
@@ -117,15 +138,14 @@ pub struct BenchReport {
     pub frames: u32,
     pub reference_steps: u32,
     pub scenes: Vec<SceneBench>,
-    /// Geometric means over the scenes where brute force reached volsky's
-    /// quality (None if none did).
-    pub geomean_volumetric_speedup: Option<f64>,
-    pub geomean_frame_speedup: Option<f64>,
-    pub geomean_fetch_ratio: Option<f64>,
-    /// Scenes where no brute force tried reached volsky's quality (their
-    /// speed-ups are lower bounds, and left out of the means).
-    pub scenes_without_equal_quality: Vec<String>,
+    /// Per searched method, in the order of the bench's methods.
+    pub equal_quality_means: Vec<EqualQualityMeans>,
 }
+
+/// One method's equal-quality search on a scene: the method, the (steps,
+/// mean FLIP) tried, and the first step count that reached volsky's FLIP
+/// with its FLIP and work.
+type Search = (Method, Vec<(u32, f64)>, Option<(u32, Flip, WorkCounts)>);
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -203,6 +223,16 @@ fn comparison_scene(scene: &Scene, width: u32, height: u32) -> Result<Scene> {
 /// Refuses a bench that cannot mean anything, before any rendering: a
 /// reference with no more steps than the brute force it scores.
 pub fn check_config(scenes: &[(String, Scene)], config: &BenchConfig) -> Result<()> {
+    if let Some(m) = config.methods.iter().find(|m| !m.renders_media()) {
+        if let Some((name, _)) = scenes.iter().find(|(_, s)| s.has_media()) {
+            return Err(crate::ParamError {
+                field: "--methods".into(),
+                value: format!("{} with scene {name}, which has fog or local lights", m.name()),
+                allowed: format!("{} on scenes without fog or lights", m.name()),
+            }
+            .into());
+        }
+    }
     for (name, scene) in scenes {
         if config.methods.contains(&Method::Brute) && scene.quality.steps >= config.reference_steps {
             return Err(crate::ParamError {
@@ -247,32 +277,47 @@ pub fn run(
             log(&format!("  {:<8} FLIP {:.4}", method.name(), flip.mean));
             quality.push((flip, frame.stats.work, frame.stats.samples));
         }
-        // The equal-quality search needs volsky and step counts to try.
+        // The equal-quality search needs volsky and step counts to try; it
+        // searches every method with equal steps.
         let volsky_index = config.methods.iter().position(|&m| m == Method::Volsky);
-        let searched = volsky_index.filter(|_| !config.equal_quality_steps.is_empty());
-        let mut tried = Vec::new();
-        let mut chosen: Option<(u32, Flip, WorkCounts)> = None;
-        if let Some(v) = searched {
-            let target = quality[v].0.mean;
+        let searched: Vec<Method> = match volsky_index {
+            Some(_) if !config.equal_quality_steps.is_empty() => {
+                config.methods.iter().copied().filter(|&m| m != Method::Volsky).collect()
+            }
+            _ => Vec::new(),
+        };
+        // Per searched method: the step counts tried, and the first that
+        // reached volsky's FLIP.
+        let mut searches: Vec<Search> = Vec::new();
+        for &method in &searched {
+            let target = quality[volsky_index.expect("searched needs volsky")].0.mean;
+            let mut tried = Vec::new();
+            let mut chosen = None;
             for &steps in config.equal_quality_steps.iter().filter(|&&n| n < config.reference_steps) {
                 let mut s = scene.clone();
                 s.quality.steps = steps;
-                let frame = renderer.render(&s, Method::Brute, &RenderOptions::default())?;
+                let frame = renderer.render(&s, method, &RenderOptions::default())?;
                 let flip = flip_of(width, height, &reference, &frame.ldr);
-                log(&format!("  brute {steps:>4} steps  FLIP {:.4}", flip.mean));
+                log(&format!("  {} {steps:>4} steps  FLIP {:.4}", method.name(), flip.mean));
                 tried.push((steps, flip.mean));
                 if flip.mean <= target {
                     chosen = Some((steps, flip, frame.stats.work));
                     break;
                 }
             }
+            searches.push((method, tried, chosen));
         }
 
         let mut configs: Vec<(Scene, Method)> = config.methods.iter().map(|&m| (scene.clone(), m)).collect();
-        if let Some((steps, _, _)) = &chosen {
-            let mut s = scene.clone();
-            s.quality.steps = *steps;
-            configs.push((s, Method::Brute));
+        // Where each search's chosen configuration is timed (an index into configs).
+        let mut chosen_config = Vec::new();
+        for (method, _, chosen) in &searches {
+            chosen_config.push(chosen.as_ref().map(|(steps, _, _)| {
+                let mut s = scene.clone();
+                s.quality.steps = *steps;
+                configs.push((s, *method));
+                configs.len() - 1
+            }));
         }
         log(&format!("  timing {} configurations x {} frames, interleaved", configs.len(), config.frames));
         let timings = time_interleaved(renderer, &configs, config.frames)?;
@@ -292,43 +337,72 @@ pub fn run(
             .iter()
             .zip(&quality)
             .zip(&timings)
-            .map(|((&m, (flip, work, samples)), t)| {
-                let steps = if m == Method::Brute { scene.quality.steps } else { scene.quality.far_steps };
-                result(m, steps, *flip, *work, *samples, t)
+            .map(|((&m, (flip, work, samples)), t)| result(m, m.steps(&scene.quality), *flip, *work, *samples, t))
+            .collect();
+        let equal_quality = searches
+            .into_iter()
+            .zip(chosen_config)
+            .map(|((method, tried, chosen), at)| {
+                let volsky = &methods[volsky_index.expect("searched needs volsky")];
+                let chosen = chosen.zip(at).map(|((steps, flip, work), i)| {
+                    // Its own quality frame's counts: the timed frames repeat them.
+                    result(method, steps, flip, work, None, &timings[i])
+                });
+                let shared = volsky.timing.volumetric_ms.map(|vol| volsky.timing.total_ms - vol);
+                let ratio = |f: &dyn Fn(&MethodResult) -> Option<f64>| {
+                    chosen.as_ref().and_then(|b| f(b).zip(f(volsky))).map(|(b, v)| b / v)
+                };
+                EqualQuality {
+                    method: method.name(),
+                    target_flip_mean: volsky.flip.mean,
+                    tried,
+                    frame_speedup: ratio(&|m| Some(m.timing.total_ms)),
+                    volumetric_speedup: ratio(&|m| m.timing.volumetric_ms),
+                    wall_speedup: ratio(&|m| Some(m.timing.wall_ms)),
+                    fetch_ratio: ratio(&|m| Some(m.work.shadow_map_fetches as f64)),
+                    volsky_shared_ms: shared,
+                    frame_speedup_ceiling: chosen.as_ref().zip(shared).map(|(b, s)| b.timing.total_ms / s),
+                    chosen,
+                }
             })
             .collect();
-        let equal_quality = searched.map(|v| {
-            let volsky = &methods[v];
-            let brute = chosen
-                .map(|(steps, flip, work)| result(Method::Brute, steps, flip, work, None, &timings[configs.len() - 1]));
-            let shared = volsky.timing.volumetric_ms.map(|vol| volsky.timing.total_ms - vol);
-            let ratio = |f: &dyn Fn(&MethodResult) -> Option<f64>| {
-                brute.as_ref().and_then(|b| f(b).zip(f(volsky))).map(|(b, v)| b / v)
-            };
-            EqualQuality {
-                target_flip_mean: volsky.flip.mean,
-                tried: tried.clone(),
-                frame_speedup: ratio(&|m| Some(m.timing.total_ms)),
-                volumetric_speedup: ratio(&|m| m.timing.volumetric_ms),
-                wall_speedup: ratio(&|m| Some(m.timing.wall_ms)),
-                fetch_ratio: ratio(&|m| Some(m.work.shadow_map_fetches as f64)),
-                volsky_shared_ms: shared,
-                frame_speedup_ceiling: brute.as_ref().zip(shared).map(|(b, s)| b.timing.total_ms / s),
-                brute,
-            }
-        });
         out.push(SceneBench { scene: name.clone(), methods, equal_quality });
     }
-    let reached: Vec<&EqualQuality> =
-        out.iter().filter_map(|s| s.equal_quality.as_ref()).filter(|e| e.brute.is_some()).collect();
-    let collect = |f: &dyn Fn(&EqualQuality) -> Option<f64>| -> Option<f64> {
-        let v: Vec<f64> = reached.iter().filter_map(|e| f(e)).collect();
-        if v.len() == reached.len() {
-            geomean(&v)
-        } else {
-            None
-        }
-    };
+    let searched: Vec<&'static str> =
+        config.methods.iter().filter(|&&m| m != Method::Volsky).map(|m| m.name()).collect();
+    let equal_quality_means = searched
+        .into_iter()
+        .filter_map(|method| {
+            let of_method: Vec<(&SceneBench, &EqualQuality)> = out
+                .iter()
+                .filter_map(|s| s.equal_quality.iter().find(|e| e.method == method).map(|e| (s, e)))
+                .collect();
+            if of_method.is_empty() {
+                return None;
+            }
+            let reached: Vec<&EqualQuality> =
+                of_method.iter().map(|(_, e)| *e).filter(|e| e.chosen.is_some()).collect();
+            let mean = |f: &dyn Fn(&EqualQuality) -> Option<f64>| -> Option<f64> {
+                let v: Vec<f64> = reached.iter().filter_map(|e| f(e)).collect();
+                if v.len() == reached.len() {
+                    geomean(&v)
+                } else {
+                    None
+                }
+            };
+            Some(EqualQualityMeans {
+                method,
+                volumetric_speedup: mean(&|e| e.volumetric_speedup),
+                frame_speedup: mean(&|e| e.frame_speedup),
+                fetch_ratio: mean(&|e| e.fetch_ratio),
+                scenes_without_equal_quality: of_method
+                    .iter()
+                    .filter(|(_, e)| e.chosen.is_none())
+                    .map(|(s, _)| s.scene.clone())
+                    .collect(),
+            })
+        })
+        .collect();
     let timing = if renderer.context().timestamps { "gpu_timestamps" } else { "cpu_wall_clock" };
     Ok(BenchReport {
         version: env!("CARGO_PKG_VERSION"),
@@ -338,15 +412,8 @@ pub fn run(
         height,
         frames: config.frames,
         reference_steps: config.reference_steps,
-        geomean_volumetric_speedup: collect(&|e| e.volumetric_speedup),
-        geomean_frame_speedup: collect(&|e| e.frame_speedup),
-        geomean_fetch_ratio: collect(&|e| e.fetch_ratio),
-        scenes_without_equal_quality: out
-            .iter()
-            .filter(|s| s.equal_quality.as_ref().is_some_and(|e| e.brute.is_none()))
-            .map(|s| s.scene.clone())
-            .collect(),
         scenes: out,
+        equal_quality_means,
     })
 }
 

@@ -348,3 +348,22 @@ pub const FAR_FOG_TRANSMITTANCE_STEPS: u32 = 16;
 /// transmittance (common::far_march::far_transmittance): the zone is a
 /// fraction of the split, where air and fog vary little.
 pub const FAR_BLEND_STEPS: u32 = 8;
+
+// The ali2016 baseline (baselines/ali.rs).
+/// Offset in texels of the four PCF lookups of its soft shadow
+/// (common::soft_shadow): a tent filter 4 texels wide, twice brute force's.
+pub const ALI_SOFT_SHADOW_OFFSET_TEXELS: f64 = 1.0;
+/// Range (depth) weight of its joint bilateral upsampling: a texel whose
+/// ray is e^sigma times longer or shorter than the pixel's weighs e^-1 of
+/// one of equal length. Measured on the default view at 320x180 against
+/// the full-resolution march (tests/baselines.rs, lavapipe), mean FLIP on
+/// depth-edge pixels / whole image: 0.03: 0.0536 / 0.0183, 0.1: 0.0534 /
+/// 0.0135, 0.3: 0.0510 / 0.0120, 0.5: 0.0566 / 0.0125, 1.0: 0.0612 /
+/// 0.0129, plain bilinear (100): 0.1660 / 0.0199.
+pub const ALI_BILATERAL_SIGMA: f64 = 0.3;
+/// Below this total weight (bilinear times range) a pixel takes the texel
+/// of the nearest length alone.
+pub const ALI_MIN_TOTAL_WEIGHT: f64 = 1e-4;
+/// Its default march resolution divisor per axis (quality.subsample): the
+/// paper's quarter resolution.
+pub const ALI_SUBSAMPLE: u32 = 4;

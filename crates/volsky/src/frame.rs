@@ -3,6 +3,7 @@
 //! (pipelines, the optical depth table, terrain, targets).
 
 use crate::atmosphere::{OpticalDepthLut, SkyLuts};
+use crate::baselines::ali::Ali;
 use crate::baselines::brute::Brute;
 use crate::composite::Composite;
 use crate::error::{Error, ParamError, Result};
@@ -27,15 +28,54 @@ pub enum Method {
     Brute,
     /// The far level: epipolar sampling with 1D min-max trees (ES + VFC).
     Volsky,
+    /// Engelhardt and Dachsbacher 2010: volsky's epipolar sampling,
+    /// refinement and interpolation, with every marched ray taking
+    /// quality.steps equal steps and a shadow-map test at each (no tree).
+    Engelhardt2010,
+    /// Ali, Kolivand and Sunar 2016: brute force's equal-step march at one
+    /// ray per quality.subsample^2 pixels with soft shadows, then joint
+    /// bilateral upsampling guided by depth.
+    Ali2016,
+    /// Chen, Baran, Durand and Jarosz 2011: the shadow map rectified into
+    /// epipolar space (resampled along each slice's line), a 1D min-max
+    /// tree per row, and quality.steps equal steps, with volsky's epipolar
+    /// sampling, refinement and interpolation.
+    Chen2011,
 }
 
 impl Method {
-    pub const ALL: &'static [Method] = &[Method::Brute, Method::Volsky];
+    pub const ALL: &'static [Method] =
+        &[Method::Brute, Method::Volsky, Method::Engelhardt2010, Method::Chen2011, Method::Ali2016];
 
     pub fn name(self) -> &'static str {
         match self {
             Method::Brute => "brute",
             Method::Volsky => "volsky",
+            Method::Engelhardt2010 => "engelhardt2010",
+            Method::Ali2016 => "ali2016",
+            Method::Chen2011 => "chen2011",
+        }
+    }
+
+    /// Whether the method renders the near level's media (fog and local
+    /// lights); the baselines render the atmosphere and the terrain's
+    /// shadows.
+    pub fn renders_media(self) -> bool {
+        matches!(self, Method::Brute | Method::Volsky)
+    }
+
+    /// Whether the method samples along epipolar slices (the far level's
+    /// passes), rather than marching every pixel.
+    pub fn is_epipolar(self) -> bool {
+        matches!(self, Method::Volsky | Method::Engelhardt2010 | Method::Chen2011)
+    }
+
+    /// The step count the method marches its rays with: quality.steps for
+    /// equal steps, quality.far_steps for volsky's growing ones.
+    pub fn steps(self, quality: &crate::params::Quality) -> u32 {
+        match self {
+            Method::Volsky => quality.far_steps,
+            Method::Brute | Method::Engelhardt2010 | Method::Chen2011 | Method::Ali2016 => quality.steps,
         }
     }
 
@@ -154,6 +194,7 @@ pub struct Renderer {
     spot_shadow_pass: SpotShadowPass,
     scene_pass: ScenePass,
     brute: Brute,
+    ali: Ali,
     far: Far,
     near: Near,
     composite: Composite,
@@ -165,9 +206,10 @@ pub struct Renderer {
     uniforms: Uniforms,
     /// The frame's fog and lights (group 0's media bindings).
     media: MediaBuffers,
-    /// Whether the last frame used method volsky (so the far resources and
-    /// the uniforms are its), for checks that replay it; None before one.
-    last_volsky: Option<bool>,
+    /// Whether the last frame walked min-max trees (method volsky or
+    /// chen2011: the far resources and the uniforms are its), for checks
+    /// that replay it; None before one.
+    last_tree: Option<bool>,
     /// The last frame's near level, if it had one.
     last_near: Option<NearSetup>,
 }
@@ -221,6 +263,35 @@ fn frame_bindings<'a>(
     }
 }
 
+/// The far level's setup for an epipolar method: the baselines' visibility
+/// (the sky-view table is volsky's), and behind a near level a far level
+/// that starts at the blend zone (the sky-view table has neither the zone
+/// nor the fog).
+fn far_setup(
+    scene: &Scene,
+    method: Method,
+    setup: &FrameSetup,
+    terrain_top_z: f64,
+    debug: DebugView,
+    near_setup: &NearSetup,
+) -> FarSetup {
+    let mut f = FarSetup::new(scene, setup, terrain_top_z, debug);
+    let baseline = match method {
+        Method::Engelhardt2010 => Some(crate::far::FarVisibility::PerStep),
+        Method::Chen2011 => Some(crate::far::FarVisibility::Rectified),
+        _ => None,
+    };
+    if let Some(v) = baseline {
+        f.visibility = v;
+        f.sky_view = false;
+    }
+    if near_setup.enabled {
+        f.start_distance = near_setup.blend_start;
+        f.sky_view = false;
+    }
+    f
+}
+
 impl Renderer {
     pub fn new(ctx: &Context) -> Self {
         Self {
@@ -232,6 +303,7 @@ impl Renderer {
             spot_shadow_pass: SpotShadowPass::new(ctx),
             scene_pass: ScenePass::new(ctx),
             brute: Brute::new(ctx),
+            ali: Ali::new(ctx),
             far: Far::new(ctx),
             near: Near::new(ctx),
             composite: Composite::new(ctx),
@@ -241,7 +313,7 @@ impl Renderer {
             timer: Timer::new(ctx, 32),
             uniforms: Uniforms::new(ctx),
             media: MediaBuffers::new(ctx),
-            last_volsky: None,
+            last_tree: None,
             last_near: None,
         }
     }
@@ -290,12 +362,13 @@ impl Renderer {
         self.far.read_sky_view_lut(&self.ctx)
     }
 
-    /// Compares, at every march step of the last frame (method volsky), the
-    /// min-max tree's visibility with the per-step shadow-map test.
+    /// Compares, at every march step of the last frame (method volsky or
+    /// chen2011), the min-max tree's visibility with the per-step
+    /// shadow-map test (chen2011: against its rectified map).
     pub fn check_far_tree(&self) -> Result<crate::far::TreeCheck> {
-        let volsky = self.last_volsky.ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
-        if !volsky {
-            return Err(Error::Gpu("the last frame did not use method volsky".into()));
+        let tree = self.last_tree.ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
+        if !tree {
+            return Err(Error::Gpu("the last frame did not use method volsky or chen2011".into()));
         }
         let (_, _, terrain) = self.terrain.as_ref().expect("a frame was rendered");
         let shadow_map = self.shadow_map.as_ref().expect("a frame was rendered");
@@ -370,16 +443,9 @@ impl Renderer {
         let mut near_setup = NearSetup::new(scene, &setup, options.frame_index);
         near_setup.debug_slice = options.debug_froxels;
         near_setup.enabled &= method == Method::Volsky;
-        let mut far_setup = (method == Method::Volsky).then(|| {
-            let mut f = FarSetup::new(scene, &setup, terrain.heightfield.z_max, options.debug);
-            if near_setup.enabled {
-                // The far level starts at the blend zone; the sky-view table
-                // has neither the zone nor the fog.
-                f.start_distance = near_setup.blend_start;
-                f.sky_view = false;
-            }
-            f
-        });
+        let mut far_setup = method
+            .is_epipolar()
+            .then(|| far_setup(scene, method, &setup, terrain.heightfield.z_max, options.debug, &near_setup));
         self.uniforms.write(&self.ctx, &GpuAtmosphere::from(&scene.atmosphere), &GpuFrame::from(&setup));
         let media = MediaFrame::new(
             &Media::new(&scene.fog, &scene.lights),
@@ -412,7 +478,7 @@ impl Renderer {
             });
         }
         self.last_near = near_setup.enabled.then_some(near_setup);
-        self.last_volsky = Some(far_setup.is_some());
+        self.last_tree = Some(matches!(method, Method::Volsky | Method::Chen2011));
         Ok(frame)
     }
 
@@ -441,6 +507,15 @@ impl Renderer {
                     allowed: format!("froxels:0 ..= froxels:{} (quality.froxels' depth slices)", slices - 1),
                 }));
             }
+        }
+        if !method.renders_media() && scene.has_media() {
+            return Err(Error::Param(ParamError {
+                field: "--method".into(),
+                value: format!("{} on a scene with fog or local lights", method.name()),
+                allowed: "brute or volsky on scenes with fog or lights (the baselines render the atmosphere \
+                          and the terrain's shadows only)"
+                    .into(),
+            }));
         }
         if options.debug != DebugView::None && method != Method::Volsky {
             return Err(Error::Param(ParamError {
@@ -528,8 +603,10 @@ impl Renderer {
         // (the far level reads them), then the far level or brute force.
         self.near.encode_fog_volumes(&ctx, enc, &bindings, near_setup, &self.media, &mut self.timer);
         match (method, far_setup) {
-            (Method::Volsky, Some(f)) => {
-                self.far.encode(&ctx, enc, &bindings, f, &targets.scene, &targets.volume, &mut self.timer)
+            (_, Some(f)) => self.far.encode(&ctx, enc, &bindings, f, &targets.scene, &targets.volume, &mut self.timer),
+            (Method::Ali2016, _) => {
+                let (distance, subsample) = (&targets.scene.distance_view, scene.quality.subsample);
+                self.ali.encode(&ctx, enc, &bindings, distance, &targets.volume, subsample, &mut self.timer)
             }
             _ => {
                 let timer = self.timer.compute("brute");
@@ -602,7 +679,12 @@ impl Renderer {
                 shadow_map_fetches: self.brute.read_shadow_map_fetches(ctx)?,
                 tree_nodes_visited: 0,
             },
-            (None, Method::Volsky) => WorkCounts::default(),
+            (None, Method::Ali2016) => WorkCounts {
+                rays_marched: self.ali.rays_marched(),
+                shadow_map_fetches: self.ali.read_shadow_map_fetches(ctx)?,
+                tree_nodes_visited: 0,
+            },
+            (None, _) => WorkCounts::default(),
         };
         let (total_ms, timing) = if passes.is_empty() {
             (started.elapsed().as_secs_f64() * 1e3, "cpu_wall_clock")

@@ -1,6 +1,6 @@
 //! Seeded random-view sweeps: the far level against converged brute force
 //! over what a flight simulator sees, not over one view. Each view is
-//! rendered with `volsky`, with brute force at the reference's step count
+//! rendered with the method under test (volsky by default), with brute force at the reference's step count
 //! (the converged image) and with brute force at `comparison_steps` (what a
 //! plain per-pixel march of that many steps achieves), and both are scored
 //! against the reference with FLIP on the display images.
@@ -128,15 +128,15 @@ pub struct Flip {
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ViewResult {
     pub view: View,
-    /// volsky against the reference.
-    pub volsky: Flip,
+    /// The method under test (SweepConfig::method) against the reference.
+    pub tested: Flip,
     /// Brute force at the comparison step count against the reference.
     pub brute: Flip,
     /// Mean display value of the reference image, 0 .. 255 (black views
     /// with the sun up are failures, not perfect matches).
     pub reference_mean_value: f64,
-    pub volsky_mean_value: f64,
-    /// The far level's counts for this view.
+    pub tested_mean_value: f64,
+    /// The far level's counts for this view (epipolar methods).
     pub samples: Option<SampleStats>,
 }
 
@@ -149,13 +149,23 @@ pub struct SweepConfig {
     pub height: u32,
     /// Steps of the converged brute-force reference.
     pub reference_steps: u32,
-    /// Steps of the brute force shown beside volsky.
+    /// Steps of the brute force shown beside the method under test.
     pub comparison_steps: u32,
+    /// The method under test (volsky by default).
+    pub method: Method,
 }
 
 impl Default for SweepConfig {
     fn default() -> Self {
-        Self { views: 24, seed: 1, width: 320, height: 180, reference_steps: 512, comparison_steps: 128 }
+        Self {
+            views: 24,
+            seed: 1,
+            width: 320,
+            height: 180,
+            reference_steps: 512,
+            comparison_steps: 128,
+            method: Method::Volsky,
+        }
     }
 }
 
@@ -190,7 +200,7 @@ pub fn run(
         let mut brute_scene = scene.clone();
         brute_scene.quality.steps = config.comparison_steps;
         let brute = renderer.render(&brute_scene, Method::Brute, &options)?;
-        let volsky = renderer.render(&scene, Method::Volsky, &options)?;
+        let tested = renderer.render(&scene, config.method, &options)?;
         let score = |ldr: &[u8]| {
             let (mean, p99) =
                 metrics::flip_stats(&metrics::flip_map(config.width, config.height, &rgb(&reference), &rgb(ldr)));
@@ -198,11 +208,11 @@ pub fn run(
         };
         let result = ViewResult {
             view: view.clone(),
-            volsky: score(&volsky.ldr),
+            tested: score(&tested.ldr),
             brute: score(&brute.ldr),
             reference_mean_value: mean_value(&reference),
-            volsky_mean_value: mean_value(&volsky.ldr),
-            samples: volsky.stats.samples,
+            tested_mean_value: mean_value(&tested.ldr),
+            samples: tested.stats.samples,
         };
         progress(&result);
         results.push(result);
@@ -230,7 +240,8 @@ impl Default for Goals {
 /// A display image whose mean value is under this (of 255) counts as black.
 pub const BLACK_MEAN_VALUE: f64 = 1.0;
 
-/// The median of the views' mean FLIP for volsky and for brute force.
+/// The median of the views' mean FLIP for the method under test and for
+/// brute force.
 pub fn medians(results: &[ViewResult]) -> (f64, f64) {
     let median = |mut v: Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -243,7 +254,7 @@ pub fn medians(results: &[ViewResult]) -> (f64, f64) {
             0.5 * (v[n / 2 - 1] + v[n / 2])
         }
     };
-    (median(results.iter().map(|r| r.volsky.mean).collect()), median(results.iter().map(|r| r.brute.mean).collect()))
+    (median(results.iter().map(|r| r.tested.mean).collect()), median(results.iter().map(|r| r.brute.mean).collect()))
 }
 
 /// Every way the results miss the goals, one line each (empty: all met).
@@ -253,18 +264,18 @@ pub fn failures(results: &[ViewResult], goals: &Goals) -> Vec<String> {
     let mut out = Vec::new();
     for r in results {
         let v = &r.view;
-        if r.volsky.mean > goals.max_view_mean {
-            out.push(format!("view {}: mean FLIP {:.4} > {}", v.index, r.volsky.mean, goals.max_view_mean));
+        if r.tested.mean > goals.max_view_mean {
+            out.push(format!("view {}: mean FLIP {:.4} > {}", v.index, r.tested.mean, goals.max_view_mean));
         }
-        if r.volsky.p99 > goals.max_view_p99 {
-            out.push(format!("view {}: p99 FLIP {:.4} > {}", v.index, r.volsky.p99, goals.max_view_p99));
+        if r.tested.p99 > goals.max_view_p99 {
+            out.push(format!("view {}: p99 FLIP {:.4} > {}", v.index, r.tested.p99, goals.max_view_p99));
         }
         if v.sun_elevation_deg > 0.0
-            && (r.reference_mean_value < BLACK_MEAN_VALUE || r.volsky_mean_value < BLACK_MEAN_VALUE)
+            && (r.reference_mean_value < BLACK_MEAN_VALUE || r.tested_mean_value < BLACK_MEAN_VALUE)
         {
             out.push(format!(
-                "view {}: black with the sun {:.1} deg up (mean value: reference {:.2}, volsky {:.2})",
-                v.index, v.sun_elevation_deg, r.reference_mean_value, r.volsky_mean_value
+                "view {}: black with the sun {:.1} deg up (mean value: reference {:.2}, tested {:.2})",
+                v.index, v.sun_elevation_deg, r.reference_mean_value, r.tested_mean_value
             ));
         }
     }
@@ -286,9 +297,11 @@ pub struct SweepReport {
     pub height: u32,
     pub reference_steps: u32,
     pub brute_steps: u32,
-    pub median_volsky_flip_mean: f64,
+    /// The method under test (SweepConfig::method).
+    pub method: &'static str,
+    pub median_flip_mean: f64,
     pub median_brute_flip_mean: f64,
-    pub worst_volsky_flip_mean: f64,
+    pub worst_flip_mean: f64,
     /// The goals (`Goals::default`) that views missed; empty when all met.
     pub failures: Vec<String>,
     pub views: Vec<ViewResult>,
@@ -324,9 +337,10 @@ pub fn report(
         height: config.height,
         reference_steps: config.reference_steps,
         brute_steps: config.comparison_steps,
-        median_volsky_flip_mean: median,
+        method: config.method.name(),
+        median_flip_mean: median,
         median_brute_flip_mean: brute_median,
-        worst_volsky_flip_mean: results.iter().map(|r| r.volsky.mean).fold(0.0, f64::max),
+        worst_flip_mean: results.iter().map(|r| r.tested.mean).fold(0.0, f64::max),
         failures: failures(&results, &Goals::default()),
         views: results,
     })
@@ -357,14 +371,14 @@ mod tests {
         }
     }
 
-    fn result(mean: f64, p99: f64, reference: f64, volsky: f64, sun: f64) -> ViewResult {
+    fn result(mean: f64, p99: f64, reference: f64, tested: f64, sun: f64) -> ViewResult {
         let view = random_views(1, 1, 40_960.0, 6.36e6).remove(0);
         ViewResult {
             view: View { sun_elevation_deg: sun, ..view },
-            volsky: Flip { mean, p99 },
+            tested: Flip { mean, p99 },
             brute: Flip { mean: 0.0, p99: 0.0 },
             reference_mean_value: reference,
-            volsky_mean_value: volsky,
+            tested_mean_value: tested,
             samples: None,
         }
     }

@@ -38,8 +38,8 @@ fn far_level_meets_its_goals_over_random_views() {
             r.view.agl_m,
             r.view.pitch_deg,
             r.view.sun_elevation_deg,
-            r.volsky.mean,
-            r.volsky.p99,
+            r.tested.mean,
+            r.tested.p99,
             config.comparison_steps,
             r.brute.mean,
             r.brute.p99

@@ -3,8 +3,9 @@
 //! through the air and the scene's fog and lights (in chunks where those
 //! make a step long: constants::BRUTE_CHUNK_LOOP_BUDGET).
 
+use super::WorkgroupFetches;
 use crate::gpu::pass::pass_group;
-use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Readback};
+use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings};
 use crate::resources::VolumeTargets;
 
 pass_group!(
@@ -29,13 +30,6 @@ pass_group!(
     }
 );
 
-/// The per-workgroup fetch counts of one frame size, and their readback.
-struct Counts {
-    workgroups: (u32, u32),
-    buffer: wgpu::Buffer,
-    readback: Readback,
-}
-
 pub struct Brute {
     pass: ComputePass,
     /// brute_continue from the volume targets to `state`, and back.
@@ -44,7 +38,7 @@ pub struct Brute {
     /// The second pair of targets that chunks of a march through media
     /// alternate with the volume targets; made when a frame needs it.
     state: Option<VolumeTargets>,
-    counts: Option<Counts>,
+    counts: Option<WorkgroupFetches>,
 }
 
 impl Brute {
@@ -75,16 +69,7 @@ impl Brute {
     ) {
         let (x, y) = workgroups(volume.width, volume.height);
         if self.counts.as_ref().map(|c| c.workgroups) != Some((x, y)) {
-            let size = (x * y * 4) as u64;
-            self.counts = Some(Counts {
-                workgroups: (x, y),
-                buffer: ctx.create_buffer(
-                    "brute workgroup_fetches",
-                    size,
-                    wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC,
-                ),
-                readback: Readback::new_buffer(ctx, "brute workgroup_fetches readback", size),
-            });
+            self.counts = Some(WorkgroupFetches::new(ctx, "brute", (x, y)));
         }
         if chunks > 1 && self.state.as_ref().map(|s| (s.width, s.height)) != Some((volume.width, volume.height)) {
             self.state = Some(VolumeTargets::new(ctx, volume.width, volume.height));
@@ -117,15 +102,13 @@ impl Brute {
             next.record(ctx, &mut pass, frame_bindings, &group, Dispatch::Direct(x, y));
         }
         drop(pass);
-        counts.readback.copy_buffer(encoder, &counts.buffer);
+        counts.copy(encoder);
     }
 
     /// Shadow-map texels that the last encoded frame read (after its
     /// submission): 4 per PCF lookup of a step inside the map.
     pub fn read_shadow_map_fetches(&self, ctx: &Context) -> crate::Result<u64> {
-        let counts = self.counts.as_ref().expect("a frame was encoded");
-        let bytes = ctx.read_buffer(&counts.readback.buffer)?;
-        Ok(bytemuck::cast_slice::<u8, u32>(&bytes).iter().map(|&c| c as u64).sum())
+        self.counts.as_ref().expect("a frame was encoded").read(ctx)
     }
 }
 

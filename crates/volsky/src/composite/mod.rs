@@ -62,7 +62,7 @@ pub struct Composite {
 impl Composite {
     pub fn new(ctx: &Context) -> Self {
         Self {
-            composite: SwitchedPass::new(ctx, "composite", "NEAR_LEVEL"),
+            composite: SwitchedPass::new(ctx, "composite", &["NEAR_LEVEL"]),
             exposure: ComputePass::new(ctx, "exposure"),
             tonemap: ComputePass::new(ctx, "tonemap"),
             lamps: lamps::LampLists::new(ctx),
@@ -105,7 +105,7 @@ impl Composite {
             lamp_lists: &self.lamps.lists,
         };
         let timer_writes = timer.compute("composite");
-        let pass = self.composite.get(ctx, near_enabled);
+        let pass = self.composite.get(ctx, &[near_enabled]);
         pass.encode(ctx, encoder, frame_bindings, &composite, Dispatch::Direct(x, y), timer_writes);
         let exposure =
             ExposureGroup { log_luminance_sums: &output.log_luminance_sums, exposure_result: &output.exposure };

@@ -8,7 +8,8 @@
 // 0.34 million texels where the PCF at each step's middle read 4.0
 // million, and the mean FLIP went from 0.00285 to 0.00282. A pass of its
 // own so that the unwarp, run for every pixel, carries none of the march's
-// code. Rust: far::Far.
+// code. In the engelhardt2010 baseline's pipeline (FAR_PER_STEP, as in
+// march.wgsl) the pixel marches brute force's ray instead. Rust: far::Far.
 
 #import common::types
 #import common::bindings
@@ -17,6 +18,10 @@
 #import common::minmax
 #import common::tree_walk
 #import common::far_march
+#import common::brute_shadow
+#import common::single_scattering
+
+override FAR_PER_STEP: bool = false;
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -53,8 +58,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
     if slice_records[nearest].valid == 0u {
         nearest = select(i1, i0, s - s0 > 0.5);
     }
-    let r = integrate_far(dir, extent.x, extent.y, slice_tree(far, shadow_lines[nearest], nearest), minmax_tree,
-        far.far_steps, far.fog, &counts);
+    var r: Scattering;
+    if FAR_PER_STEP {
+        r = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut, frame.planet_center,
+            frame.sun_direction, vec3<f32>(0.0), dir, extent.x, extent.y, frame.steps);
+        counts.shadow_map_fetches = fetches;
+    } else {
+        r = integrate_far(dir, extent.x, extent.y, slice_tree(far, shadow_lines[nearest], nearest), minmax_tree,
+            far_march_steps(far), far.fog, &counts);
+    }
     // Alphas for the debug views: no tree level, and 2 for a fallback pixel.
     textureStore(inscatter, at, vec4<f32>(r.inscatter, -1.0));
     textureStore(transmittance, at, vec4<f32>(r.transmittance, 2.0));

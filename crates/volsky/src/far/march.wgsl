@@ -2,7 +2,9 @@
 // samples that refinement (or refinement on in-scattering) marked,
 // with growing steps and min-max tree visibility. The inscatter alpha keeps
 // the mean deciding tree level (mean_decision_level) for --debug tree.
-// Rust: far::Far.
+// In the engelhardt2010 baseline's pipeline (FAR_PER_STEP) each sample
+// marches brute force's ray instead: frame.steps equal steps, each with its
+// own PCF test of the shadow map, and no tree. Rust: far::Far.
 
 #import common::types
 #import common::bindings
@@ -12,6 +14,15 @@
 #import common::far_march
 #import common::marked_sample
 #import common::sky_view
+#import common::brute_shadow
+#import common::single_scattering
+
+// true in the engelhardt2010 baseline's pipelines (far::FarVisibility::
+// PerStep): Engelhardt and Dachsbacher 2010 march every sample with equal
+// steps and a shadow-map test at each, with no tree; brute force's
+// integrator (common::single_scattering, common::brute_shadow's PCF), so
+// that the two differ only in which rays they march.
+override FAR_PER_STEP: bool = false;
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
@@ -32,7 +43,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let m = marked_sample(far, epipolar_coordinates, march_list[index]);
     var counts = tree_counters();
-    if sky_view_serves(far.sky_view, m.dir) {
+    if FAR_PER_STEP {
+        let s = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut,
+            frame.planet_center, frame.sun_direction, vec3<f32>(0.0), m.dir, m.t_start, m.t_end, frame.steps);
+        textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, -1.0));
+        counts.shadow_map_fetches = fetches;
+    } else if sky_view_serves(far.sky_view, m.dir) {
         // No shadow can reach the ray: the table's sky (tree level -1: none).
         let f = sky_view_frame(far);
         textureStore(marched_inscatter, vec2<u32>(m.k, m.slice),
@@ -40,7 +56,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         atomicAdd(&counters[COUNTER_SKY_VIEW_SAMPLES], 1u);
     } else {
         let s = integrate_far(m.dir, m.t_start, m.t_end, slice_tree(far, shadow_lines[m.slice], m.slice), minmax_tree,
-            far.far_steps, far.fog, &counts);
+            far_march_steps(far), far.fog, &counts);
         textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, mean_decision_level(counts, far.tree_levels)));
     }
     // The table's transmittance (behind a near level with the fog's and the

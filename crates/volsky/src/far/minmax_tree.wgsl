@@ -6,7 +6,11 @@
 // stretch of line can touch, so traversal stays exact; levels above reduce
 // pairs, first in each thread over its run of leaves, then across the
 // workgroup in workgroup memory. Only this pass and the finest level of the
-// traversal read the shadow map. Twin: far::minmax. Rust: far::Far.
+// traversal read the shadow map. In the chen2011 baseline's pipeline
+// (FAR_RECTIFIED, common::tree_walk) the line is rectified instead, as Chen
+// et al. 2011 resample the shadow map into epipolar space: leaf k is the
+// map's depth filtered bilinearly at the middle of its stretch (4 texels),
+// and its min and max are that one depth. Twin: far::minmax. Rust: far::Far.
 
 #import common::types
 #import common::bindings
@@ -14,6 +18,7 @@
 #import common::shadow
 #import common::epipolar
 #import common::minmax
+#import common::tree_walk
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var<storage, read_write> shadow_lines: array<ShadowLine>;
@@ -51,6 +56,21 @@ fn slice_shadow_line(camera: vec2<f32>, far_point: vec2<f32>, size: u32, leaves:
     return line;
 }
 
+// The shadow map's depth at texel coordinates x (uv times the map size),
+// filtered bilinearly over the 2x2 texels around it (clamped to the map):
+// the rectified map's sample.
+fn rectified_depth(x: vec2<f32>, hi: i32) -> f32 {
+    let y = x - 0.5;
+    let f = y - floor(y);
+    let i0 = clamp(vec2<i32>(floor(y)), vec2<i32>(0), vec2<i32>(hi));
+    let i1 = clamp(vec2<i32>(floor(y)) + 1, vec2<i32>(0), vec2<i32>(hi));
+    let d00 = textureLoad(shadow_map, vec2<i32>(i0.x, i0.y), 0);
+    let d10 = textureLoad(shadow_map, vec2<i32>(i1.x, i0.y), 0);
+    let d01 = textureLoad(shadow_map, vec2<i32>(i0.x, i1.y), 0);
+    let d11 = textureLoad(shadow_map, vec2<i32>(i1.x, i1.y), 0);
+    return mix(mix(d00, d10, f.x), mix(d01, d11, f.x), f.y);
+}
+
 @compute @workgroup_size(MINMAX_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let slice = wid.x;
@@ -77,7 +97,24 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     let busy = leaves / run;
     let run_levels = countTrailingZeros(run);
     var fetches = 0u;
-    if lid.x < busy {
+    if lid.x < busy && FAR_RECTIFIED {
+        var nodes: array<vec2<f32>, MAX_TREE_LEAVES_PER_THREAD>;
+        for (var i = 0u; i < run; i += 1u) {
+            let k = lid.x * run + i;
+            let d = rectified_depth(line.origin + line.step * (f32(k) + 0.5), hi);
+            fetches += 4u;
+            nodes[i] = vec2<f32>(d, d);
+            store_node(slice, 0u, k, nodes[i]);
+        }
+        for (var l = 1u; l <= run_levels; l += 1u) {
+            let count = run >> l;
+            for (var j = 0u; j < count; j += 1u) {
+                nodes[j] = combine(nodes[2u * j], nodes[2u * j + 1u]);
+                store_node(slice, l, lid.x * count + j, nodes[j]);
+            }
+        }
+        partial[lid.x] = nodes[0];
+    } else if lid.x < busy {
         var nodes: array<vec2<f32>, MAX_TREE_LEAVES_PER_THREAD>;
         // The previous leaf's texels: consecutive leaves' footprints
         // overlap by about half, and each texel is fetched once per run.

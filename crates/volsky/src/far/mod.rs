@@ -63,6 +63,32 @@ impl DebugView {
     }
 }
 
+/// How the far level finds the sun's visibility along the rays it marches.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum FarVisibility {
+    /// volsky: growing steps (Algorithm 1), each weighted by its lit
+    /// fraction from the slice's 1D min-max tree.
+    #[default]
+    Tree,
+    /// The engelhardt2010 baseline: quality.steps equal steps, a PCF test of
+    /// the shadow map at each, and no tree (brute force's integrator at the
+    /// epipolar samples and the fallback pixels).
+    PerStep,
+    /// The chen2011 baseline: quality.steps equal steps, each weighted by
+    /// its lit fraction from a min-max tree over the slice's line of the
+    /// rectified shadow map (one bilinear sample per leaf, Chen et al.
+    /// 2011's resampling into epipolar space), decided at the leaves
+    /// against those depths without fetching the map.
+    Rectified,
+}
+
+impl FarVisibility {
+    /// The pipeline switches (FAR_PER_STEP, FAR_RECTIFIED).
+    fn switches(self) -> (bool, bool) {
+        (self == FarVisibility::PerStep, self == FarVisibility::Rectified)
+    }
+}
+
 /// The far level's per-frame setup (f64), from which `GpuFar` is built.
 #[derive(Debug, Clone, Copy)]
 pub struct FarSetup {
@@ -91,6 +117,7 @@ pub struct FarSetup {
     pub sky_view_frame: sky_view::SkyViewFrame,
     /// The scene's fog as the far level marches it.
     pub fog: FarFog,
+    pub visibility: FarVisibility,
 }
 
 /// The fog for the far level: height fog in closed form, the clusters and
@@ -175,6 +202,7 @@ impl FarSetup {
                 shadow: None,
                 density: None,
             },
+            visibility: FarVisibility::Tree,
         }
     }
 }
@@ -316,9 +344,11 @@ pub struct Far {
     refine: ComputePass,
     refine_inscatter: ComputePass,
     march_args: ComputePass,
-    minmax_tree: ComputePass,
+    minmax_tree: SwitchedPass,
     // With and without the near level's code (FAR_BEHIND_NEAR,
-    // common::far_march).
+    // common::far_march); march and fallback also with the baselines'
+    // visibility: engelhardt2010's per-step tests (FAR_PER_STEP) and
+    // chen2011's rectified trees (FAR_RECTIFIED, common::tree_walk).
     march: SwitchedPass,
     interpolate: SwitchedPass,
     unwarp: SwitchedPass,
@@ -329,6 +359,8 @@ pub struct Far {
     pub sky_view_lut: wgpu::Texture,
     sky_view_lut_view: wgpu::TextureView,
     resources: Option<Resources>,
+    /// The visibility of the last encoded frame (for check_tree).
+    visibility: FarVisibility,
 }
 
 impl Far {
@@ -349,16 +381,17 @@ impl Far {
             refine: p("refine"),
             refine_inscatter: p("refine_inscatter"),
             march_args: p("march_args"),
-            minmax_tree: p("minmax_tree"),
-            march: SwitchedPass::new(ctx, "march", "FAR_BEHIND_NEAR"),
-            interpolate: SwitchedPass::new(ctx, "interpolate", "FAR_BEHIND_NEAR"),
-            unwarp: SwitchedPass::new(ctx, "unwarp", "FAR_BEHIND_NEAR"),
+            minmax_tree: SwitchedPass::new(ctx, "minmax_tree", &["FAR_RECTIFIED"]),
+            march: SwitchedPass::new(ctx, "march", &["FAR_BEHIND_NEAR", "FAR_PER_STEP", "FAR_RECTIFIED"]),
+            interpolate: SwitchedPass::new(ctx, "interpolate", &["FAR_BEHIND_NEAR"]),
+            unwarp: SwitchedPass::new(ctx, "unwarp", &["FAR_BEHIND_NEAR"]),
             fallback_args: p("fallback_args"),
-            fallback: SwitchedPass::new(ctx, "fallback", "FAR_BEHIND_NEAR"),
+            fallback: SwitchedPass::new(ctx, "fallback", &["FAR_BEHIND_NEAR", "FAR_PER_STEP", "FAR_RECTIFIED"]),
             sky_view_pipeline: p("sky_view_lut"),
             sky_view_lut_view: sky_view_lut.create_view(&Default::default()),
             sky_view_lut,
             resources: None,
+            visibility: FarVisibility::Tree,
         }
     }
 
@@ -430,20 +463,25 @@ impl Far {
             Dispatch::Direct(s, 1),
             timer.compute("refine"),
         );
-        self.minmax_tree.encode(
-            ctx,
-            encoder,
-            frame_bindings,
-            &groups::MinmaxTreeGroup {
-                far,
-                shadow_lines: &r.shadow_lines,
-                minmax_tree: &r.minmax_tree,
-                counters: &r.counters,
-                slice_records: &r.slice_records,
-            },
-            Dispatch::Direct(s, 1),
-            timer.compute("minmax_tree"),
-        );
+        let (per_step, rectified) = setup.visibility.switches();
+        self.visibility = setup.visibility;
+        // The trees, which the per-step march does without.
+        if !per_step {
+            self.minmax_tree.get(ctx, &[rectified]).encode(
+                ctx,
+                encoder,
+                frame_bindings,
+                &groups::MinmaxTreeGroup {
+                    far,
+                    shadow_lines: &r.shadow_lines,
+                    minmax_tree: &r.minmax_tree,
+                    counters: &r.counters,
+                    slice_records: &r.slice_records,
+                },
+                Dispatch::Direct(s, 1),
+                timer.compute("minmax_tree"),
+            );
+        }
         // Two batches of the march list: refinement's samples, then those of
         // refinement on in-scattering (none at threshold 0), which compares
         // the first batch's results between marched neighbours.
@@ -473,7 +511,7 @@ impl Far {
                 Dispatch::Direct(1, 1),
                 None,
             );
-            self.march.get(ctx, setup.fog.present).encode(
+            self.march.get(ctx, &[setup.fog.present, per_step, rectified]).encode(
                 ctx,
                 encoder,
                 frame_bindings,
@@ -492,7 +530,7 @@ impl Far {
                 timer.compute(batch),
             );
         }
-        self.interpolate.get(ctx, setup.fog.present).encode(
+        self.interpolate.get(ctx, &[setup.fog.present]).encode(
             ctx,
             encoder,
             frame_bindings,
@@ -510,7 +548,7 @@ impl Far {
             timer.compute("interpolate"),
         );
         let (px, py) = workgroups(volume.width, volume.height);
-        self.unwarp.get(ctx, setup.fog.present).encode(
+        self.unwarp.get(ctx, &[setup.fog.present]).encode(
             ctx,
             encoder,
             frame_bindings,
@@ -538,7 +576,7 @@ impl Far {
             Dispatch::Direct(1, 1),
             None,
         );
-        self.fallback.get(ctx, setup.fog.present).encode(
+        self.fallback.get(ctx, &[setup.fog.present, per_step, rectified]).encode(
             ctx,
             encoder,
             frame_bindings,
@@ -622,12 +660,18 @@ impl Far {
 
     /// Replays the march steps of the last frame's marked samples and
     /// compares, at each, the tree's lit fraction with the PCF fetched at
-    /// every leaf the step crosses.
-    /// Call after `Renderer::render` with method volsky, with that frame's
-    /// bindings.
+    /// every leaf the step crosses (chen2011: with the rectified map's test
+    /// at every leaf).
+    /// Call after `Renderer::render` with method volsky or chen2011, with
+    /// that frame's bindings.
     pub fn check_tree(&self, ctx: &Context, frame_bindings: &FrameBindings<'_>) -> crate::Result<TreeCheck> {
         let r = self.resources.as_ref().expect("a frame was encoded");
-        let mut pipeline = ComputePass::new(ctx, "tree_check");
+        let (per_step, rectified) = self.visibility.switches();
+        if per_step {
+            return Err(crate::Error::Gpu("check_tree: the last frame walked no trees (engelhardt2010)".into()));
+        }
+        let constants: &[(&str, f64)] = if rectified { &[("FAR_RECTIFIED", 1.0)] } else { &[] };
+        let mut pipeline = ComputePass::with_constants(ctx, "tree_check", constants);
         let far = &r.far_uniform;
         let usage = wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_SRC | wgpu::BufferUsages::COPY_DST;
         let check = ctx.create_buffer("tree_check counters", 16, usage);

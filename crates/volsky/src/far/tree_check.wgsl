@@ -2,7 +2,10 @@
 // the march for every marked sample and compares, at every step that crosses
 // the tree's line, the tree's lit fraction (tree_lit_fraction) with the PCF
 // fetched at every leaf the step crosses (per_leaf_lit_fraction). Counts
-// checked steps, mismatches and steps decided without a fetch.
+// checked steps, mismatches and steps decided without a fetch. In the
+// chen2011 baseline's pipeline (FAR_RECTIFIED) the reference at each leaf is
+// the direct test against the rectified map (the leaf's depth, as
+// rectified_lit_fraction), and the steps are the march's equal ones.
 // Rust: far::Far::check_tree.
 
 #import common::types
@@ -35,8 +38,14 @@ fn per_leaf_lit_fraction(slice: u32, a: vec3<f32>, b: vec3<f32>) -> f32 {
     for (var iterations = 0u; c < sec.hi && iterations <= far.tree_leaves; iterations += 1u) {
         let e = min(floor(c) + 1.0, sec.hi);
         let m = 0.5 * (c + e);
-        lit += shadow_map_pcf(shadow_map, frame.shadow_map_size, line.origin + line.step * m, section_depth(sec, m))
-            * (e - c);
+        if FAR_RECTIFIED {
+            let leaf = min(u32(c), far.tree_leaves - 1u);
+            let d = textureLoad(minmax_tree, vec2<u32>(leaf, slice), 0).x;
+            lit += rectified_lit_fraction(section_depth(sec, c), section_depth(sec, e), d) * (e - c);
+        } else {
+            lit += shadow_map_pcf(shadow_map, frame.shadow_map_size, line.origin + line.step * m,
+                section_depth(sec, m)) * (e - c);
+        }
         c = e;
     }
     return lit / sec.ds;
@@ -56,8 +65,9 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     var mismatched = 0u;
     var decided = 0u;
     var c0 = shadow_map_coords(frame, m.dir * m.t_start);
-    for (var i = 0u; i < far.far_steps && span > 0.0; i += 1u) {
-        let t1 = m.t_start + far_step_boundary(i + 1u, far.far_steps, span);
+    let steps = far_march_steps(far);
+    for (var i = 0u; i < steps && span > 0.0; i += 1u) {
+        let t1 = m.t_start + far_step_boundary(i + 1u, steps, span);
         let c1 = shadow_map_coords(frame, m.dir * t1);
         let fetches = counts.shadow_map_fetches;
         let v_tree = tree_lit_fraction(slice_tree(far, shadow_lines[m.slice], m.slice), minmax_tree, c0.xyz, c1.xyz,

@@ -157,32 +157,39 @@ pub fn check_group<G: PassGroup>() {
     assert_eq!(rust, group1_globals(G::ENTRY), "{}'s group 1", G::ENTRY);
 }
 
-/// A pass whose shader keeps code behind a boolean `override` constant: a
-/// pipeline with it false, and one with it true made on first use. A
-/// constant rather than a uniform for code that frames either always or
-/// never run (the near level's, in the far level and the composite), so
-/// that frames without it run a shader without its branches: lavapipe
-/// steps through branches that no lane takes (with the fog's branch inside
-/// the far march's loop, scenes without fog ran it 1.7 times slower).
+/// A pass whose shader keeps code behind boolean `override` constants: a
+/// pipeline with all of them false, and one per combination of them made on
+/// first use. Constants rather than uniforms for code that frames either
+/// always or never run (the near level's, in the far level and the
+/// composite; a baseline's visibility in the far level), so that frames
+/// without it run a shader without its branches: lavapipe steps through
+/// branches that no lane takes (with the fog's branch inside the far
+/// march's loop, scenes without fog ran it 1.7 times slower).
 pub struct SwitchedPass {
     label: &'static str,
-    constant: &'static str,
-    off: ComputePass,
-    on: Option<ComputePass>,
+    constants: &'static [&'static str],
+    /// Indexed by the switches as bits (constant i is bit i); 0 is built
+    /// at once.
+    variants: Vec<Option<ComputePass>>,
 }
 
 impl SwitchedPass {
-    pub fn new(ctx: &Context, label: &'static str, constant: &'static str) -> Self {
-        Self { label, constant, off: ComputePass::new(ctx, label), on: None }
+    pub fn new(ctx: &Context, label: &'static str, constants: &'static [&'static str]) -> Self {
+        let mut variants: Vec<Option<ComputePass>> = (0..1usize << constants.len()).map(|_| None).collect();
+        variants[0] = Some(ComputePass::new(ctx, label));
+        Self { label, constants, variants }
     }
 
-    /// The pass with the constant `on`.
-    pub fn get(&mut self, ctx: &Context, on: bool) -> &mut ComputePass {
-        if !on {
-            return &mut self.off;
-        }
-        let (label, constant) = (self.label, self.constant);
-        self.on.get_or_insert_with(|| ComputePass::with_constants(ctx, label, &[(constant, 1.0)]))
+    /// The pass with constant i set to `on[i]` (as many as the pass has).
+    pub fn get(&mut self, ctx: &Context, on: &[bool]) -> &mut ComputePass {
+        assert_eq!(on.len(), self.constants.len(), "{}: one switch per constant", self.label);
+        let index = on.iter().enumerate().fold(0usize, |acc, (i, &b)| acc | (usize::from(b) << i));
+        let (label, constants) = (self.label, self.constants);
+        self.variants[index].get_or_insert_with(|| {
+            let values: Vec<(&str, f64)> =
+                constants.iter().zip(on).filter(|(_, &b)| b).map(|(&c, _)| (c, 1.0)).collect();
+            ComputePass::with_constants(ctx, label, &values)
+        })
     }
 }
 

@@ -256,6 +256,10 @@ pub struct Quality {
     /// the list of lights whose range reaches it, and its froxels light
     /// only those.
     pub light_cluster_froxels: [u32; 3],
+    /// The ali2016 baseline's march resolution: one ray per subsample x
+    /// subsample block of pixels, joint-bilaterally upsampled (Ali et al.
+    /// 2016 march at a quarter of the resolution per axis). units: pixels
+    pub subsample: u32,
 }
 
 impl Default for Quality {
@@ -279,6 +283,7 @@ impl Default for Quality {
             spot_shadow_map_size: 512,
             froxels: [0, 0, 64],
             light_cluster_froxels: [8, 8, 4],
+            subsample: crate::constants::ALI_SUBSAMPLE,
         }
     }
 }
@@ -612,6 +617,7 @@ impl Scene {
         check_range_u32("quality.initial_sample_step", q.initial_sample_step, 1, 256)?;
         check_range("quality.refinement_threshold", q.refinement_threshold, 1e-3, 10.0)?;
         check_range_u32("quality.far_steps", q.far_steps, 1, 1024)?;
+        check_range_u32("quality.subsample", q.subsample, 1, 16)?;
         check_range("quality.inscatter_refinement_threshold", q.inscatter_refinement_threshold, 0.0, 10.0)?;
         check_range("quality.pixel_refinement_threshold", q.pixel_refinement_threshold, 0.0, 10.0)?;
         check_range_u32("quality.media_shadow_steps", q.media_shadow_steps, 1, 256)?;
@@ -780,6 +786,7 @@ mod tests {
             ("quality.initial_sample_step", Box::new(|s| s.quality.initial_sample_step = 0)),
             ("quality.refinement_threshold", Box::new(|s| s.quality.refinement_threshold = -1.0)),
             ("quality.far_steps", Box::new(|s| s.quality.far_steps = 0)),
+            ("quality.subsample", Box::new(|s| s.quality.subsample = 17)),
             ("quality.inscatter_refinement_threshold", Box::new(|s| s.quality.inscatter_refinement_threshold = -0.1)),
             ("output.width", Box::new(|s| s.output.width = 1)),
             ("output.height", Box::new(|s| s.output.height = 9000)),

@@ -134,8 +134,20 @@ fn far_transmittance(fog: FarFog, dir: vec3<f32>, t_start: f32, t_end: f32) -> v
     return t;
 }
 
+// Boundary i of `steps` steps over span (0 at i = 0, span at i = steps):
+// growing steps, or in the chen2011 baseline's pipelines (FAR_RECTIFIED)
+// equal ones.
 fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
+    if FAR_RECTIFIED {
+        return span * f32(i) / f32(steps);
+    }
     return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));
+}
+
+// The steps of the far level's marches: far.far_steps growing ones, or
+// the chen2011 baseline's frame.steps equal ones.
+fn far_march_steps(far: FarParams) -> u32 {
+    return select(far.far_steps, frame.steps, FAR_RECTIFIED);
 }
 
 fn integrate_far(

@@ -10,6 +10,28 @@
 #import common::shadow
 #import common::minmax
 
+// true in the chen2011 baseline's pipelines (far::FarVisibility::
+// Rectified): the trees' leaves hold the rectified shadow map's depth (one
+// bilinear sample each, far/minmax_tree.wgsl), and a leaf that the
+// section's depths straddle is lit where the section passes above that
+// depth, with no fetch of the map: Chen et al. 2011's verdicts against
+// their rectified map.
+override FAR_RECTIFIED: bool = false;
+
+// The fraction of the stretch from depth z0 to z1 (linear along it) that
+// lies at or above depth d, i.e. lit against a rectified leaf of depth d.
+fn rectified_lit_fraction(z0: f32, z1: f32, d: f32) -> f32 {
+    if max(z0, z1) <= d {
+        return 1.0;
+    }
+    if min(z0, z1) > d {
+        return 0.0;
+    }
+    // The crossing, as a fraction of the stretch from the z0 end.
+    let x = clamp((d - z0) / (z1 - z0), 0.0, 1.0);
+    return select(1.0 - x, x, z1 > z0);
+}
+
 // The last decisive node, reused while samples stay inside it.
 struct NodeCache {
     level: u32,
@@ -174,6 +196,8 @@ fn tree_lit_fraction(
             v = 1.0;
         } else if min(zc, ze) > node.y {
             v = 0.0;
+        } else if level == 0u && FAR_RECTIFIED {
+            v = rectified_lit_fraction(zc, ze, node.x);
         } else if level == 0u {
             let m = 0.5 * (c + e);
             (*counters).shadow_map_fetches += 4u;
