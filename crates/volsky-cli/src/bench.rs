@@ -192,7 +192,9 @@ fn run_report(args: BenchArgs) -> Result<(), Error> {
         indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} {elapsed} {msg}")
             .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
-    let report = bench::paper::run(&mut renderer, &config, |line| bar.println(line), || bar.inc(1))?;
+    // Without a terminal the bar is hidden, and so would be its lines.
+    let log = |line: &str| if bar.is_hidden() { eprintln!("{line}") } else { bar.println(line) };
+    let report = bench::paper::run(&mut renderer, &config, log, || bar.inc(1))?;
     bar.finish_and_clear();
     let dir = crate::report::report_dir(&args.out, &report.adapter);
     crate::report::write(&dir, &report)?;

@@ -81,17 +81,23 @@ pub fn markdown(r: &PaperReport) -> String {
         r.adapter, r.timing, r.version, r.width, r.height, r.frames, r.reference_steps
     );
     let _ = writeln!(s, "## Table 1: time per stage (ms), first scene\n");
-    let _ = writeln!(s, "| method | {} | total | frame | rays/pixel | fetches/pixel |", PAPER_COLUMNS.join(" | "));
+    let _ = writeln!(
+        s,
+        "| method | {} | total | frame (fastest - slowest) | rays/pixel | fetches/pixel |",
+        PAPER_COLUMNS.join(" | ")
+    );
     let _ = writeln!(s, "|---|{}---:|---:|---:|---:|", "---:|".repeat(PAPER_COLUMNS.len()));
     for row in &r.table1 {
         let stages: Vec<String> = row.stages.iter().map(|(_, ms)| format!("{ms:.2}")).collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2} | {:.2} | {:.4} | {:.2} |",
+            "| {} | {} | {:.2} | {:.2} ({:.2} - {:.2}) | {:.4} | {:.2} |",
             row.method,
             stages.join(" | "),
             row.total_ms,
             row.frame_ms,
+            row.frame_ms_range.0,
+            row.frame_ms_range.1,
             row.rays_per_pixel,
             row.fetches_per_pixel
         );
@@ -121,18 +127,32 @@ pub fn markdown(r: &PaperReport) -> String {
         let _ = writeln!(s, "| {method} | {} | {ratio:.2} |", cells.join(" | "));
     }
     let _ = writeln!(s, "\n## Table 3 and Fig. 11: equal time (the most steps within volsky's frame time)\n");
-    let _ = writeln!(s, "| scene | budget ms | method | steps | frame ms | FLIP mean | FLIP p99 |");
-    let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "Each step count is timed interleaved with volsky at its defaults and fits where its frame is no slower than \
+         volsky's in that run; \"N+\" where the largest count tried still fit.\n"
+    );
+    let _ = writeln!(
+        s,
+        "| scene | volsky ms (alone) | method | steps | frame ms | volsky ms (same run) | FLIP mean | FLIP p99 |"
+    );
+    let _ = writeln!(s, "|---|---:|---|---:|---:|---:|---:|---:|");
     for scene in &r.table3 {
         for m in &scene.methods {
+            let steps = match m.steps {
+                Some(n) if m.limit_found => n.to_string(),
+                Some(n) => format!("{n}+"),
+                None => "none fits".into(),
+            };
+            let same_run = m.tried.iter().find(|t| Some(t.0) == m.steps).map(|t| t.2);
             let _ = writeln!(
                 s,
-                "| {} | {:.2} | {} | {} | {} | {} | {} |",
+                "| {} | {:.2} | {} | {steps} | {} | {} | {} | {} |",
                 scene.scene,
                 scene.budget_ms,
                 m.method,
-                m.steps.map(|n| n.to_string()).unwrap_or_else(|| "none fits".into()),
                 opt(m.frame_ms, 2),
+                opt(same_run, 2),
                 opt(m.flip.map(|f| f.mean), 4),
                 opt(m.flip.map(|f| f.p99), 4)
             );
@@ -263,7 +283,7 @@ fn flip_time_chart(path: &Path, r: &PaperReport) -> Draw {
     let Some(scene) = r.table3.first() else { return Ok(()) };
     let mut points: Vec<(&str, Vec<(f64, f64)>)> = Vec::new();
     for m in &scene.methods {
-        let mut v: Vec<(f64, f64)> = m.tried.iter().map(|&(_, ms, flip)| (ms, flip)).collect();
+        let mut v: Vec<(f64, f64)> = m.tried.iter().map(|&(_, ms, _, flip)| (ms, flip)).collect();
         if v.is_empty() {
             if let (Some(ms), Some(f)) = (m.frame_ms, m.flip) {
                 v.push((ms, f.mean));

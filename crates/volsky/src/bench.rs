@@ -49,6 +49,8 @@ pub struct BenchConfig {
 pub struct Timing {
     /// GPU ms per frame (timestamps), or wall clock without them.
     pub total_ms: f64,
+    /// The fastest and the slowest of the timed frames' total_ms: the spread.
+    pub total_ms_range: (f64, f64),
     /// The volumetric passes' GPU ms (all but SHARED_PASSES); None without timestamps.
     pub volumetric_ms: Option<f64>,
     /// GPU ms per pass.
@@ -204,7 +206,14 @@ fn time_interleaved(renderer: &mut Renderer, configs: &[(Scene, Method)], frames
         .zip(walls)
         .map(|((t, p), w)| {
             let passes: Vec<(String, f64)> = p.into_iter().map(|(n, v)| (n, median(v))).collect();
-            Timing { total_ms: median(t), volumetric_ms: volumetric_ms(&passes), passes, wall_ms: median(w) }
+            let range = (t.iter().copied().fold(f64::INFINITY, f64::min), t.iter().copied().fold(0.0, f64::max));
+            Timing {
+                total_ms: median(t),
+                total_ms_range: range,
+                volumetric_ms: volumetric_ms(&passes),
+                passes,
+                wall_ms: median(w),
+            }
         })
         .collect())
 }

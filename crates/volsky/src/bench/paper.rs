@@ -71,6 +71,8 @@ pub struct StageRow {
     pub total_ms: f64,
     /// The whole frame's GPU ms.
     pub frame_ms: f64,
+    /// The fastest and slowest timed frame.
+    pub frame_ms_range: (f64, f64),
     pub work: WorkCounts,
     pub rays_per_pixel: f64,
     pub fetches_per_pixel: f64,
@@ -83,6 +85,8 @@ pub struct ResolutionRow {
     pub width: u32,
     pub height: u32,
     pub frame_ms: f64,
+    /// The fastest and slowest timed frame.
+    pub frame_ms_range: (f64, f64),
     pub fps: f64,
     pub work: WorkCounts,
 }
@@ -97,8 +101,12 @@ pub struct BudgetRow {
     pub frame_ms: Option<f64>,
     /// FLIP at that step count against converged brute force.
     pub flip: Option<Flip>,
-    /// (steps, frame ms, mean FLIP) of every count tried.
-    pub tried: Vec<(u32, f64, f64)>,
+    /// (steps, frame ms, volsky's frame ms in the same interleaved run,
+    /// mean FLIP) of every count tried.
+    pub tried: Vec<(u32, f64, f64, f64)>,
+    /// Whether a count tried went over the budget; false when the largest
+    /// count tried still fit (the method affords at least `steps`).
+    pub limit_found: bool,
 }
 
 #[derive(Debug, Clone, serde::Serialize)]
@@ -144,6 +152,7 @@ fn stage_row(method: Method, timing: &Timing, work: WorkCounts, pixels: f64) -> 
         total_ms: stages.iter().map(|(_, ms)| ms).sum(),
         stages,
         frame_ms: timing.total_ms,
+        frame_ms_range: timing.total_ms_range,
         work,
         rays_per_pixel: work.rays_marched as f64 / pixels,
         fetches_per_pixel: work.shadow_map_fetches as f64 / pixels,
@@ -200,6 +209,7 @@ pub fn run(
                 width: w,
                 height: h,
                 frame_ms: t.total_ms,
+                frame_ms_range: t.total_ms_range,
                 fps: 1e3 / t.total_ms,
                 work,
             });
@@ -234,10 +244,18 @@ pub fn run(
                     frame_ms: Some(budget),
                     flip: Some(flip_of(width, height, &reference, &volsky.ldr)),
                     tried: Vec::new(),
+                    limit_found: true,
                 });
                 continue;
             }
-            let mut row = BudgetRow { method: m.name(), steps: None, frame_ms: None, flip: None, tried: Vec::new() };
+            let mut row = BudgetRow {
+                method: m.name(),
+                steps: None,
+                frame_ms: None,
+                flip: None,
+                tried: Vec::new(),
+                limit_found: false,
+            };
             for &steps in config.step_counts.iter().filter(|&&n| n < config.reference_steps) {
                 let mut t = scene.clone();
                 t.quality.steps = steps;
@@ -252,8 +270,9 @@ pub fn run(
                     m.name(),
                     flip.mean
                 ));
-                row.tried.push((steps, ms, flip.mean));
+                row.tried.push((steps, ms, volsky_ms, flip.mean));
                 if ms > volsky_ms {
+                    row.limit_found = true;
                     break;
                 }
                 row.steps = Some(steps);
