@@ -18,11 +18,12 @@ pub struct RenderArgs {
     scene: Option<String>,
     /// Volumetric method: volsky (the near level's froxels in front of the
     /// far level's epipolar sampling with min-max trees), brute, or one of
-    /// the paper's baselines, which render the atmosphere and the terrain's
-    /// shadows only: engelhardt2010 (epipolar sampling, equal steps with a
-    /// shadow-map test at each), chen2011 (epipolar sampling, a rectified
-    /// shadow map's min-max trees, equal steps) and ali2016 (a march at
-    /// 1/quality.subsample resolution with soft shadows, upsampled).
+    /// the paper's baselines: engelhardt2010 (epipolar sampling, equal
+    /// steps with a shadow-map test at each) and chen2011 (epipolar
+    /// sampling, a rectified shadow map's min-max trees, equal steps),
+    /// which render the atmosphere and the terrain's shadows only, and
+    /// ali2016 (brute force's march at 1/quality.subsample resolution with
+    /// soft shadows, upsampled; fog and lights too).
     #[arg(long, default_value = "volsky")]
     method: String,
     /// Image width in pixels (output.width).

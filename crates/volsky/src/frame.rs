@@ -58,10 +58,11 @@ impl Method {
     }
 
     /// Whether the method renders the near level's media (fog and local
-    /// lights); the baselines render the atmosphere and the terrain's
-    /// shadows.
+    /// lights): brute force, volsky and ali2016 (brute force's march at low
+    /// resolution); the epipolar baselines render the atmosphere and the
+    /// terrain's shadows.
     pub fn renders_media(self) -> bool {
-        matches!(self, Method::Brute | Method::Volsky)
+        matches!(self, Method::Brute | Method::Volsky | Method::Ali2016)
     }
 
     /// Whether the method samples along epipolar slices (the far level's
@@ -512,8 +513,8 @@ impl Renderer {
             return Err(Error::Param(ParamError {
                 field: "--method".into(),
                 value: format!("{} on a scene with fog or local lights", method.name()),
-                allowed: "brute or volsky on scenes with fog or lights (the baselines render the atmosphere \
-                          and the terrain's shadows only)"
+                allowed: "brute, volsky or ali2016 on scenes with fog or lights (engelhardt2010 and chen2011 \
+                          render the atmosphere and the terrain's shadows only)"
                     .into(),
             }));
         }
@@ -606,7 +607,9 @@ impl Renderer {
             (_, Some(f)) => self.far.encode(&ctx, enc, &bindings, f, &targets.scene, &targets.volume, &mut self.timer),
             (Method::Ali2016, _) => {
                 let (distance, subsample) = (&targets.scene.distance_view, scene.quality.subsample);
-                self.ali.encode(&ctx, enc, &bindings, distance, &targets.volume, subsample, &mut self.timer)
+                let chunks = setup.steps.div_ceil(setup.brute_chunk_steps);
+                let (volume, timer) = (&targets.volume, &mut self.timer);
+                self.ali.encode(&ctx, enc, &bindings, distance, volume, subsample, chunks, timer)
             }
             _ => {
                 let timer = self.timer.compute("brute");

@@ -46,6 +46,7 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::brute_shadow", include_str!("shaders/common/brute_shadow.wgsl")),
     ("common::soft_shadow", include_str!("shaders/common/soft_shadow.wgsl")),
     ("common::ali", include_str!("shaders/common/ali.wgsl")),
+    ("common::march_chunk", include_str!("shaders/common/march_chunk.wgsl")),
     ("common::froxel", include_str!("shaders/common/froxel.wgsl")),
 ];
 
@@ -60,6 +61,7 @@ pub const ENTRIES: &[(&str, &str)] = &[
     ("brute", include_str!("baselines/brute.wgsl")),
     ("brute_continue", include_str!("baselines/brute_continue.wgsl")),
     ("ali_march", include_str!("baselines/ali_march.wgsl")),
+    ("ali_continue", include_str!("baselines/ali_continue.wgsl")),
     ("ali_upsample", include_str!("baselines/ali_upsample.wgsl")),
     ("light_lists", include_str!("near/light_lists.wgsl")),
     ("froxel_lighting", include_str!("near/froxel_lighting.wgsl")),
@@ -311,8 +313,11 @@ mod tests {
         // single_scattering calls the visibility function that its entry
         // file defines (brute force's shadow map, the CPU reference's
         // choice): a hook, not a global.
-        const NEEDS_THE_ENTRY: &[(&str, &str)] =
-            &[("single_scattering", "fn light_visibility"), ("media_scattering", "fn light_visibility")];
+        const NEEDS_THE_ENTRY: &[(&str, &str)] = &[
+            ("single_scattering", "fn light_visibility"),
+            ("media_scattering", "fn light_visibility"),
+            ("march_chunk", "fn light_visibility"),
+        ];
         for (name, _) in LIBRARIES {
             let mut src = prelude();
             expand(&format!("#import {name}"), &mut src, &mut Vec::new());

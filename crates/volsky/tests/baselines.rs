@@ -214,3 +214,28 @@ fn ali2016_upsampling_holds_depth_edges() {
     // blocks of 4 x 4 pixels still miss ridges thinner than a block.
     assert!(edge_mean < 0.08, "edge FLIP mean {edge_mean}");
 }
+
+/// ali2016 renders a scene's fog and lights as brute force does, at low
+/// resolution (brute force's media march per 4 x 4 block, in chunks, its
+/// transmittance upsampled with the in-scattering). On fog-valley at
+/// 160x90 with 64 steps, against brute force with the same steps, lavapipe
+/// (llvmpipe, LLVM 15.0.6) measured mean FLIP 0.0501: at this size a block
+/// is 1/40 of the image across, and the valleys' fog edges and the shafts
+/// are thinner than that. The bound is 1.5 times that.
+#[test]
+fn ali2016_renders_the_fog() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scene = Scene::named_or_file("fog-valley").unwrap();
+    scene.output.width = 160;
+    scene.output.height = 90;
+    scene.quality.steps = 64;
+    scene.output.set_fixed_exposure(COMPARISON_EXPOSURE);
+    let options = RenderOptions::default();
+    let brute = renderer.render(&scene, Method::Brute, &options).unwrap();
+    let ali = renderer.render(&scene, Method::Ali2016, &options).unwrap();
+    assert_eq!(ali.stats.work.rays_marched, 40 * 23);
+    let (mean, p99) = flip_stats(&flip_map(160, 90, &rgb(&brute.ldr), &rgb(&ali.ldr)));
+    eprintln!("fog-valley: ali2016 against brute force, FLIP mean {mean:.4} p99 {p99:.4}");
+    assert!(mean < 0.075, "mean FLIP {mean}");
+}

@@ -3,11 +3,13 @@
 //! equal-step march, at one ray per quality.subsample x quality.subsample
 //! block of pixels (a quarter of the resolution per axis by default) and
 //! with soft (filtered) shadows, then joint bilateral upsampling guided by
-//! depth to full resolution. Two passes: ali_march, ali_upsample.
+//! depth to full resolution. Passes: ali_march, through media
+//! ali_continue for each further chunk of the march (as brute force's),
+//! then ali_upsample.
 
 use super::WorkgroupFetches;
 use crate::gpu::pass::pass_group;
-use crate::gpu::{texture_2d, workgroups, ComputePass, Context, Dispatch, FrameBindings, Timer};
+use crate::gpu::{workgroups, ComputePass, Context, Dispatch, FrameBindings, Timer};
 use crate::resources::VolumeTargets;
 use bytemuck::{Pod, Zeroable};
 
@@ -17,7 +19,21 @@ pass_group!(
         0 ali: buffer,
         1 scene_distance: view,
         2 low_inscatter: view,
-        3 workgroup_fetches: buffer,
+        3 low_transmittance: view,
+        4 workgroup_fetches: buffer,
+    }
+);
+
+pass_group!(
+    /// Group 1 of ali_continue.wgsl.
+    AliContinueGroup for "ali_continue" {
+        0 ali: buffer,
+        1 scene_distance: view,
+        2 inscatter_in: view,
+        3 transmittance_in: view,
+        4 low_inscatter: view,
+        5 low_transmittance: view,
+        6 workgroup_fetches: buffer,
     }
 );
 
@@ -27,8 +43,9 @@ pass_group!(
         0 ali: buffer,
         1 scene_distance: view,
         2 low_inscatter: view,
-        3 inscatter: view,
-        4 transmittance: view,
+        3 low_transmittance: view,
+        4 inscatter: view,
+        5 transmittance: view,
     }
 );
 
@@ -49,16 +66,19 @@ pub fn low_resolution(width: u32, height: u32, subsample: u32) -> (u32, u32) {
     (width.div_ceil(subsample), height.div_ceil(subsample))
 }
 
-/// What one frame size needs: the low-resolution in-scattering and the
-/// per-workgroup fetch counts of its march.
+/// What one frame size needs: two pairs of low-resolution targets
+/// (in-scattering and transmittance), which chunks of a march through media
+/// alternate between, and the per-workgroup fetch counts of its march.
 struct Sized {
     key: (u32, u32, u32),
-    low_inscatter: wgpu::TextureView,
+    pairs: [VolumeTargets; 2],
     fetches: WorkgroupFetches,
 }
 
 pub struct Ali {
     march: ComputePass,
+    /// ali_continue from pair 0 to pair 1, and from 1 to 0.
+    continue_to: [ComputePass; 2],
     upsample: ComputePass,
     uniform: wgpu::Buffer,
     sized: Option<Sized>,
@@ -68,14 +88,16 @@ impl Ali {
     pub fn new(ctx: &Context) -> Self {
         Self {
             march: ComputePass::new(ctx, "ali_march"),
+            continue_to: [ComputePass::new(ctx, "ali_continue"), ComputePass::new(ctx, "ali_continue")],
             upsample: ComputePass::new(ctx, "ali_upsample"),
             uniform: ctx.uniform_buffer("ali", &GpuAli::zeroed()),
             sized: None,
         }
     }
 
-    /// Records the low-resolution march and the upsampling into `volume`,
-    /// each under its own timer.
+    /// Records the low-resolution march (in `chunks` dispatches through
+    /// media: world::media::Media::brute_chunk_steps) and the upsampling
+    /// into `volume`, each under its own timer.
     #[allow(clippy::too_many_arguments)]
     pub fn encode(
         &mut self,
@@ -85,16 +107,15 @@ impl Ali {
         scene_distance: &wgpu::TextureView,
         volume: &VolumeTargets,
         subsample: u32,
+        chunks: u32,
         timer: &mut Timer,
     ) {
         let (lw, lh) = low_resolution(volume.width, volume.height, subsample);
         let key = (lw, lh, subsample);
         if self.sized.as_ref().map(|s| s.key) != Some(key) {
-            let usage = wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING;
             self.sized = Some(Sized {
                 key,
-                low_inscatter: texture_2d(ctx, "low_inscatter", (lw, lh), wgpu::TextureFormat::Rgba32Float, usage)
-                    .create_view(&Default::default()),
+                pairs: [VolumeTargets::new(ctx, lw, lh), VolumeTargets::new(ctx, lw, lh)],
                 fetches: WorkgroupFetches::new(ctx, "ali", workgroups(lw, lh)),
             });
         }
@@ -102,19 +123,36 @@ impl Ali {
         let params = GpuAli { size: [lw, lh], subsample, _pad0: 0 };
         ctx.queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&params));
         let (x, y) = s.fetches.workgroups;
-        self.march.encode(
-            ctx,
-            encoder,
-            frame_bindings,
-            &AliMarchGroup {
+        // Chunk j writes pair j % 2; the upsampling reads the last chunk's.
+        let timestamps = timer.compute("ali_march");
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some("ali_march"),
+            timestamp_writes: timestamps,
+        });
+        let first = &s.pairs[0];
+        let group = AliMarchGroup {
+            ali: &self.uniform,
+            scene_distance,
+            low_inscatter: &first.inscatter_view,
+            low_transmittance: &first.transmittance_view,
+            workgroup_fetches: &s.fetches.buffer,
+        };
+        self.march.record(ctx, &mut pass, frame_bindings, &group, Dispatch::Direct(x, y));
+        for j in 1..chunks.max(1) {
+            let (from, to) = (&s.pairs[(j as usize - 1) % 2], &s.pairs[j as usize % 2]);
+            let group = AliContinueGroup {
                 ali: &self.uniform,
                 scene_distance,
-                low_inscatter: &s.low_inscatter,
+                inscatter_in: &from.inscatter_view,
+                transmittance_in: &from.transmittance_view,
+                low_inscatter: &to.inscatter_view,
+                low_transmittance: &to.transmittance_view,
                 workgroup_fetches: &s.fetches.buffer,
-            },
-            Dispatch::Direct(x, y),
-            timer.compute("ali_march"),
-        );
+            };
+            self.continue_to[j as usize % 2].record(ctx, &mut pass, frame_bindings, &group, Dispatch::Direct(x, y));
+        }
+        drop(pass);
+        let last = &s.pairs[(chunks.max(1) as usize - 1) % 2];
         let (px, py) = workgroups(volume.width, volume.height);
         self.upsample.encode(
             ctx,
@@ -123,7 +161,8 @@ impl Ali {
             &AliUpsampleGroup {
                 ali: &self.uniform,
                 scene_distance,
-                low_inscatter: &s.low_inscatter,
+                low_inscatter: &last.inscatter_view,
+                low_transmittance: &last.transmittance_view,
                 inscatter: &volume.inscatter_view,
                 transmittance: &volume.transmittance_view,
             },
@@ -153,6 +192,7 @@ mod tests {
     #[test]
     fn the_groups_name_their_shaders_globals() {
         crate::gpu::pass::check_group::<AliMarchGroup>();
+        crate::gpu::pass::check_group::<AliContinueGroup>();
         crate::gpu::pass::check_group::<AliUpsampleGroup>();
     }
 

@@ -5,9 +5,11 @@
 // own, exp(-(ln ratio / ALI_BILATERAL_SIGMA)^2), so that a pixel takes its
 // in-scattering from texels on its own side of a depth edge. Where every
 // range weight is negligible (a thin object no texel marched), the texel
-// whose length is nearest its own stands alone. Transmittance is exact per
-// pixel from the optical depth table (shadows do not change it), as the
-// far level's unwarp takes it. Rust: baselines::ali::Ali.
+// whose length is nearest its own stands alone. Without media the
+// transmittance is exact per pixel from the optical depth table (shadows
+// do not change it), as the far level's unwarp takes it; through fog it is
+// upsampled with the in-scattering, from the march's. Rust:
+// baselines::ali::Ali.
 
 #import common::bindings
 #import common::ray
@@ -16,8 +18,9 @@
 @group(1) @binding(0) var<uniform> ali: AliParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
 @group(1) @binding(2) var low_inscatter: texture_2d<f32>;
-@group(1) @binding(3) var inscatter: texture_storage_2d<rgba32float, write>;
-@group(1) @binding(4) var transmittance: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(3) var low_transmittance: texture_2d<f32>;
+@group(1) @binding(4) var inscatter: texture_storage_2d<rgba32float, write>;
+@group(1) @binding(5) var transmittance: texture_storage_2d<rgba32float, write>;
 
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(@builtin(global_invocation_id) id: vec3<u32>) {
@@ -35,8 +38,10 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let w1 = u - u0;
     let hi = vec2<i32>(ali.size) - 1;
     var l = vec3<f32>(0.0);
+    var t_low = vec3<f32>(0.0);
     var total = 0.0;
     var nearest = vec3<f32>(0.0);
+    var nearest_t = vec3<f32>(1.0);
     var nearest_ratio = 3.0e38;
     for (var j = 0; j < 4; j += 1) {
         let o = vec2<i32>(j & 1, j >> 1u);
@@ -45,16 +50,23 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let s = textureLoad(low_inscatter, texel, 0);
         let ratio = abs(log(max(s.a, 1e-3) / max(length, 1e-3)));
         let w = bilinear * exp(-(ratio * ratio) / (ALI_BILATERAL_SIGMA * ALI_BILATERAL_SIGMA));
+        let st = textureLoad(low_transmittance, texel, 0).rgb;
         l += w * s.rgb;
+        t_low += w * st;
         total += w;
         if ratio < nearest_ratio {
             nearest_ratio = ratio;
             nearest = s.rgb;
+            nearest_t = st;
         }
     }
-    let blended = select(nearest, l / max(total, 1e-30), total > ALI_MIN_TOTAL_WEIGHT);
-    let t = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, ray.dir, ray.t_start,
+    let weighted = total > ALI_MIN_TOTAL_WEIGHT;
+    let blended = select(nearest, l / max(total, 1e-30), weighted);
+    var t = get_far_ray_transmittance(atmosphere, optical_depth_lut, frame.planet_center, ray.dir, ray.t_start,
         ray.t_end);
+    if media.present != 0u {
+        t = select(nearest_t, t_low / max(total, 1e-30), weighted);
+    }
     textureStore(inscatter, id.xy, vec4<f32>(blended, 1.0));
     textureStore(transmittance, id.xy, vec4<f32>(t, 1.0));
 }

@@ -14,6 +14,7 @@
 #import common::brute_shadow
 #import common::single_scattering
 #import common::media_scattering
+#import common::march_chunk
 
 @group(1) @binding(0) var scene_distance: texture_2d<f32>;
 @group(1) @binding(1) var inscatter: texture_storage_2d<rgba32float, write>;
@@ -35,11 +36,9 @@ fn main(
         // picks up; 1 without media (one chunk).
         var marched = 1.0;
         if media.present != 0u {
-            let end = min(frame.brute_chunk_steps, frame.steps);
-            s = integrate_media_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut, sky_irradiance_lut,
-                frame.planet_center, frame.sun_direction, vec3<f32>(0.0), ray.dir, ray.t_start, ray.t_end, frame.steps,
-                0u, end, MEDIA_AIR | MEDIA_AMBIENT, Scattering(vec3<f32>(0.0), vec3<f32>(1.0)));
-            marched = f32(end);
+            let c = march_media_chunk(ray, 0u, Scattering(vec3<f32>(0.0), vec3<f32>(1.0)));
+            s = c.s;
+            marched = f32(c.end);
         } else {
             s = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut,
                 frame.planet_center, frame.sun_direction, vec3<f32>(0.0), ray.dir, ray.t_start, ray.t_end, frame.steps);

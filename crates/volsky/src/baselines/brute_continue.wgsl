@@ -10,6 +10,7 @@
 #import common::ray
 #import common::brute_shadow
 #import common::media_scattering
+#import common::march_chunk
 
 @group(1) @binding(0) var scene_distance: texture_2d<f32>;
 @group(1) @binding(1) var inscatter_in: texture_2d<f32>;
@@ -30,13 +31,9 @@ fn main(
         let ray = get_pixel_ray(atmosphere, frame, id.xy, textureLoad(scene_distance, id.xy, 0).x);
         let l = textureLoad(inscatter_in, id.xy, 0);
         let t = textureLoad(transmittance_in, id.xy, 0);
-        let first = u32(t.a);
-        let end = min(first + frame.brute_chunk_steps, frame.steps);
-        let s = integrate_media_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut, sky_irradiance_lut,
-            frame.planet_center, frame.sun_direction, vec3<f32>(0.0), ray.dir, ray.t_start, ray.t_end, frame.steps,
-            first, end, MEDIA_AIR | MEDIA_AMBIENT, Scattering(l.rgb, t.rgb));
-        textureStore(inscatter, id.xy, vec4<f32>(s.inscatter, 1.0));
-        textureStore(transmittance, id.xy, vec4<f32>(s.transmittance, f32(end)));
+        let c = march_media_chunk(ray, u32(t.a), Scattering(l.rgb, t.rgb));
+        textureStore(inscatter, id.xy, vec4<f32>(c.s.inscatter, 1.0));
+        textureStore(transmittance, id.xy, vec4<f32>(c.s.transmittance, f32(c.end)));
     }
     let n = workgroup_fetch_sum();
     if lid == 0u {
