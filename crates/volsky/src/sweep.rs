@@ -187,7 +187,23 @@ pub fn run(
     views: &[View],
     mut progress: impl FnMut(&ViewResult),
 ) -> Result<Vec<ViewResult>> {
-    let mut results = Vec::with_capacity(views.len());
+    let mut out = run_methods(renderer, base, config, views, &[config.method], |_, r| progress(r))?;
+    Ok(out.pop().expect("one method"))
+}
+
+/// As `run` for each of `methods` in place of config.method, rendering
+/// each view's reference and comparison brute force once for all of them;
+/// one list of results per method, in their order. `progress` sees (method
+/// index, result).
+pub fn run_methods(
+    renderer: &mut Renderer,
+    base: &Scene,
+    config: &SweepConfig,
+    views: &[View],
+    methods: &[Method],
+    mut progress: impl FnMut(usize, &ViewResult),
+) -> Result<Vec<Vec<ViewResult>>> {
+    let mut results: Vec<Vec<ViewResult>> = methods.iter().map(|_| Vec::with_capacity(views.len())).collect();
     for view in views {
         let mut scene = view.apply(base);
         scene.output.width = config.width;
@@ -200,22 +216,25 @@ pub fn run(
         let mut brute_scene = scene.clone();
         brute_scene.quality.steps = config.comparison_steps;
         let brute = renderer.render(&brute_scene, Method::Brute, &options)?;
-        let tested = renderer.render(&scene, config.method, &options)?;
         let score = |ldr: &[u8]| {
             let (mean, p99) =
                 metrics::flip_stats(&metrics::flip_map(config.width, config.height, &rgb(&reference), &rgb(ldr)));
             Flip { mean, p99 }
         };
-        let result = ViewResult {
-            view: view.clone(),
-            tested: score(&tested.ldr),
-            brute: score(&brute.ldr),
-            reference_mean_value: mean_value(&reference),
-            tested_mean_value: mean_value(&tested.ldr),
-            samples: tested.stats.samples,
-        };
-        progress(&result);
-        results.push(result);
+        let brute_flip = score(&brute.ldr);
+        for (i, &method) in methods.iter().enumerate() {
+            let tested = renderer.render(&scene, method, &options)?;
+            let result = ViewResult {
+                view: view.clone(),
+                tested: score(&tested.ldr),
+                brute: brute_flip,
+                reference_mean_value: mean_value(&reference),
+                tested_mean_value: mean_value(&tested.ldr),
+                samples: tested.stats.samples,
+            };
+            progress(i, &result);
+            results[i].push(result);
+        }
     }
     Ok(results)
 }

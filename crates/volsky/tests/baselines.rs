@@ -14,68 +14,47 @@ fn rgb(rgba: &[u8]) -> Vec<u8> {
     rgba.chunks_exact(4).flat_map(|p| [p[0], p[1], p[2]]).collect()
 }
 
-/// The first 12 views of the seed-1 sweep, `method` against 512-step brute
-/// force, checked against the far level's goals (sweep::Goals: every
-/// view's mean FLIP at most 0.008, p99 at most 0.08, median at most 0.004).
-fn assert_far_goals_over_random_views(method: Method) {
-    let Some(ctx) = gpu() else { return };
-    let mut renderer = Renderer::new(&ctx);
-    let base = Scene::default_scene();
-    let config = SweepConfig { views: 12, seed: 1, method, ..SweepConfig::default() };
-    let views = sweep::views(&base, &config).unwrap();
-    let results = sweep::run(&mut renderer, &base, &config, &views, |r| {
-        eprintln!("view {:>2}: {} {:.4} / {:.4}", r.view.index, method.name(), r.tested.mean, r.tested.p99)
-    })
-    .unwrap();
-    assert_eq!(results.len(), 12);
-    let failures = sweep::failures(&results, &Goals::default());
-    assert!(failures.is_empty(), "{failures:#?}");
-}
-
+/// The three baselines over the first 12 views of the seed-1 sweep (320 x
+/// 180, against 512-step brute force, each view's reference rendered once
+/// for all three).
+///
 /// engelhardt2010 is volsky's epipolar sampling, refinement and unwarp with
 /// brute force's equal-step march at each marched sample and fallback
-/// pixel, so over random views it should meet the far level's own goals:
-/// its error is the interpolation's, as volsky's is. Lavapipe (llvmpipe,
-/// LLVM 15.0.6) measured, seed 1, 24 views: median 0.0024, worst view
-/// 0.0048 (view 18), worst p99 0.055 (view 23), against volsky's 0.0024,
-/// 0.0047 and 0.055 on the same views. The test runs the first 12 views to
-/// keep CI short.
-#[test]
-fn engelhardt2010_meets_the_far_levels_goals_over_random_views() {
-    assert_far_goals_over_random_views(Method::Engelhardt2010);
-}
-
-/// chen2011 walks trees over a rectified map with equal steps, and shares
-/// the rest of the far level, so it too should meet its goals. Measured as
-/// above: median 0.0025, worst view 0.0047 (view 8), worst p99 0.055.
-#[test]
-fn chen2011_meets_the_far_levels_goals_over_random_views() {
-    assert_far_goals_over_random_views(Method::Chen2011);
-}
-
+/// pixel, and chen2011 the same with trees over a rectified map, so both
+/// should meet the far level's own goals (sweep::Goals: every view's mean
+/// FLIP at most 0.008, p99 at most 0.08, median at most 0.004): their error
+/// is the interpolation's, as volsky's is. Lavapipe (llvmpipe, LLVM 15.0.6)
+/// measured, seed 1, 24 views: engelhardt2010 median 0.0024, worst view
+/// 0.0048 (view 18), worst p99 0.055 (view 23); chen2011 0.0025, 0.0047
+/// (view 8), 0.055; volsky 0.0024, 0.0047 and 0.055 on the same views.
+///
 /// ali2016 marches one ray per 4 x 4 pixels, so it misses what is thinner
 /// than a block: shaft edges, ridges, and seen from orbit the planet's
-/// limb, where its error is largest. Lavapipe (llvmpipe, LLVM 15.0.6)
-/// measured, seed 1, 24 views: median 0.0100, worst view 0.0341 (view 15,
-/// from orbit), worst p99 0.696 (view 23, from orbit). The test runs the
-/// first 12 views, with no orbit among them: median 0.0096, worst view
-/// 0.0139 (view 8), worst p99 0.231 (view 2). The bounds, 1.5 times those
-/// 12 views' figures, hold the method to what it measured; they are not the
-/// far level's goals, which it misses by design.
+/// limb, where its error is largest. Measured, 24 views: median 0.0100,
+/// worst view 0.0341 (view 15, from orbit), worst p99 0.696 (view 23, from
+/// orbit). The first 12 views, with no orbit among them: median 0.0096,
+/// worst view 0.0139 (view 8), worst p99 0.231 (view 2). Its bounds, 1.5
+/// times those 12 views' figures, hold the method to what it measured;
+/// they are not the far level's goals, which it misses by design.
 #[test]
-fn ali2016_over_random_views() {
+fn the_baselines_over_random_views() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
     let base = Scene::default_scene();
-    let config = SweepConfig { views: 12, seed: 1, method: Method::Ali2016, ..SweepConfig::default() };
+    let config = SweepConfig { views: 12, seed: 1, ..SweepConfig::default() };
     let views = sweep::views(&base, &config).unwrap();
-    let results = sweep::run(&mut renderer, &base, &config, &views, |r| {
-        eprintln!("view {:>2}: ali2016 {:.4} / {:.4}", r.view.index, r.tested.mean, r.tested.p99)
+    let methods = [Method::Engelhardt2010, Method::Chen2011, Method::Ali2016];
+    let results = sweep::run_methods(&mut renderer, &base, &config, &views, &methods, |i, r| {
+        eprintln!("view {:>2}: {} {:.4} / {:.4}", r.view.index, methods[i].name(), r.tested.mean, r.tested.p99)
     })
     .unwrap();
-    let goals = Goals { max_view_mean: 0.021, max_view_p99: 0.35, max_median: 0.0144 };
-    let failures = sweep::failures(&results, &goals);
-    assert!(failures.is_empty(), "{failures:#?}");
+    let ali_goals = Goals { max_view_mean: 0.021, max_view_p99: 0.35, max_median: 0.0144 };
+    for (method, r) in methods.iter().zip(&results) {
+        assert_eq!(r.len(), 12);
+        let goals = if *method == Method::Ali2016 { ali_goals } else { Goals::default() };
+        let failures = sweep::failures(r, &goals);
+        assert!(failures.is_empty(), "{}: {failures:#?}", method.name());
+    }
 }
 
 /// The two epipolar methods mark the same samples (refinement on depth is
