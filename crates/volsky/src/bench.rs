@@ -264,6 +264,19 @@ pub fn run(
     renderer: &mut Renderer,
     scenes: &[(String, Scene)],
     config: &BenchConfig,
+    log: impl FnMut(&str),
+) -> Result<BenchReport> {
+    run_with(renderer, scenes, config, None, log)
+}
+
+/// As `run`, with each scene's converged reference (its display image at
+/// config's size, reference steps and the comparison exposure) given where
+/// the caller already rendered it.
+pub fn run_with(
+    renderer: &mut Renderer,
+    scenes: &[(String, Scene)],
+    config: &BenchConfig,
+    references: Option<&[Vec<u8>]>,
     mut log: impl FnMut(&str),
 ) -> Result<BenchReport> {
     let (width, height) = (config.width, config.height);
@@ -271,12 +284,17 @@ pub fn run(
     check_config(scenes, config)?;
     let adapter = renderer.context().adapter_name();
     let mut out = Vec::new();
-    for (name, base) in scenes {
+    for (i, (name, base)) in scenes.iter().enumerate() {
         let scene = comparison_scene(base, width, height)?;
         log(&format!("scene {name}"));
-        let mut reference_scene = scene.clone();
-        reference_scene.quality.steps = config.reference_steps;
-        let reference = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr;
+        let reference = match references {
+            Some(r) => r[i].clone(),
+            None => {
+                let mut reference_scene = scene.clone();
+                reference_scene.quality.steps = config.reference_steps;
+                renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr
+            }
+        };
 
         // Quality first, one frame each (the warm-up of the timing).
         let mut quality = Vec::new();

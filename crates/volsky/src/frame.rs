@@ -65,10 +65,16 @@ impl Method {
         matches!(self, Method::Brute | Method::Volsky | Method::Ali2016)
     }
 
-    /// Whether the method samples along epipolar slices (the far level's
-    /// passes), rather than marching every pixel.
-    pub fn is_epipolar(self) -> bool {
-        matches!(self, Method::Volsky | Method::Engelhardt2010 | Method::Chen2011)
+    /// The far level's visibility of an epipolar method (None for brute
+    /// force and ali2016).
+    pub fn far_visibility(self) -> Option<crate::far::FarVisibility> {
+        use crate::far::FarVisibility;
+        match self {
+            Method::Volsky => Some(FarVisibility::Tree),
+            Method::Engelhardt2010 => Some(FarVisibility::PerStep),
+            Method::Chen2011 => Some(FarVisibility::Rectified),
+            Method::Brute | Method::Ali2016 => None,
+        }
     }
 
     /// The step count the method marches its rays with: quality.steps for
@@ -207,10 +213,10 @@ pub struct Renderer {
     uniforms: Uniforms,
     /// The frame's fog and lights (group 0's media bindings).
     media: MediaBuffers,
-    /// Whether the last frame walked min-max trees (method volsky or
-    /// chen2011: the far resources and the uniforms are its), for checks
-    /// that replay it; None before one.
-    last_tree: Option<bool>,
+    /// The last frame's method (the far resources and the uniforms are
+    /// those of the last epipolar one), for checks that replay it; None
+    /// before one.
+    last_method: Option<Method>,
     /// The last frame's near level, if it had one.
     last_near: Option<NearSetup>,
 }
@@ -264,26 +270,21 @@ fn frame_bindings<'a>(
     }
 }
 
-/// The far level's setup for an epipolar method: the baselines' visibility
-/// (the sky-view table is volsky's), and behind a near level a far level
+/// The far level's setup for an epipolar method's visibility (the
+/// sky-view table is volsky's alone), and behind a near level a far level
 /// that starts at the blend zone (the sky-view table has neither the zone
 /// nor the fog).
 fn far_setup(
     scene: &Scene,
-    method: Method,
+    visibility: crate::far::FarVisibility,
     setup: &FrameSetup,
     terrain_top_z: f64,
     debug: DebugView,
     near_setup: &NearSetup,
 ) -> FarSetup {
     let mut f = FarSetup::new(scene, setup, terrain_top_z, debug);
-    let baseline = match method {
-        Method::Engelhardt2010 => Some(crate::far::FarVisibility::PerStep),
-        Method::Chen2011 => Some(crate::far::FarVisibility::Rectified),
-        _ => None,
-    };
-    if let Some(v) = baseline {
-        f.visibility = v;
+    f.visibility = visibility;
+    if visibility != crate::far::FarVisibility::Tree {
         f.sky_view = false;
     }
     if near_setup.enabled {
@@ -314,7 +315,7 @@ impl Renderer {
             timer: Timer::new(ctx, 32),
             uniforms: Uniforms::new(ctx),
             media: MediaBuffers::new(ctx),
-            last_tree: None,
+            last_method: None,
             last_near: None,
         }
     }
@@ -367,14 +368,15 @@ impl Renderer {
     /// chen2011), the min-max tree's visibility with the per-step
     /// shadow-map test (chen2011: against its rectified map).
     pub fn check_far_tree(&self) -> Result<crate::far::TreeCheck> {
-        let tree = self.last_tree.ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
-        if !tree {
-            return Err(Error::Gpu("the last frame did not use method volsky or chen2011".into()));
-        }
+        let method = self.last_method.ok_or_else(|| Error::Gpu("check_far_tree needs a rendered frame".into()))?;
+        let visibility = method
+            .far_visibility()
+            .filter(|&v| v != crate::far::FarVisibility::PerStep)
+            .ok_or_else(|| Error::Gpu("the last frame did not use method volsky or chen2011".into()))?;
         let (_, _, terrain) = self.terrain.as_ref().expect("a frame was rendered");
         let shadow_map = self.shadow_map.as_ref().expect("a frame was rendered");
         let bindings = frame_bindings(&self.uniforms, &self.lut, shadow_map, terrain, &self.sky_luts, &self.media);
-        self.far.check_tree(&self.ctx, &bindings)
+        self.far.check_tree(&self.ctx, &bindings, visibility)
     }
 
     fn check_limits(&self, scene: &Scene) -> Result<()> {
@@ -445,8 +447,8 @@ impl Renderer {
         near_setup.debug_slice = options.debug_froxels;
         near_setup.enabled &= method == Method::Volsky;
         let mut far_setup = method
-            .is_epipolar()
-            .then(|| far_setup(scene, method, &setup, terrain.heightfield.z_max, options.debug, &near_setup));
+            .far_visibility()
+            .map(|v| far_setup(scene, v, &setup, terrain.heightfield.z_max, options.debug, &near_setup));
         self.uniforms.write(&self.ctx, &GpuAtmosphere::from(&scene.atmosphere), &GpuFrame::from(&setup));
         let media = MediaFrame::new(
             &Media::new(&scene.fog, &scene.lights),
@@ -479,7 +481,7 @@ impl Renderer {
             });
         }
         self.last_near = near_setup.enabled.then_some(near_setup);
-        self.last_tree = Some(matches!(method, Method::Volsky | Method::Chen2011));
+        self.last_method = Some(method);
         Ok(frame)
     }
 

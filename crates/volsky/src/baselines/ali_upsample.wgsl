@@ -29,7 +29,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         return;
     }
     let ray = get_pixel_ray(atmosphere, frame, id.xy, textureLoad(scene_distance, id.xy, 0).x);
-    let length = max(ray.t_end - ray.t_start, 0.0);
+    let ray_length = max(ray.t_end - ray.t_start, 0.0);
     // The pixel's position in the low-resolution grid, whose texel i holds
     // the ray of pixel i * subsample + subsample / 2 (ali_block_centre).
     let f = f32(ali.subsample);
@@ -48,7 +48,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         let texel = vec2<u32>(clamp(vec2<i32>(u0) + o, vec2<i32>(0), hi));
         let bilinear = select(1.0 - w1.x, w1.x, o.x == 1) * select(1.0 - w1.y, w1.y, o.y == 1);
         let s = textureLoad(low_inscatter, texel, 0);
-        let ratio = abs(log(max(s.a, 1e-3) / max(length, 1e-3)));
+        let ratio = abs(log(max(s.a, 1e-3) / max(ray_length, 1e-3)));
         let w = bilinear * exp(-(ratio * ratio) / (ALI_BILATERAL_SIGMA * ALI_BILATERAL_SIGMA));
         let st = textureLoad(low_transmittance, texel, 0).rgb;
         l += w * s.rgb;

@@ -179,23 +179,17 @@ pub fn run(
     };
     step();
 
-    // Table 1.
-    log(&format!("table 1: {first_name} at {width}x{height}"));
-    let mut works = Vec::new();
-    for &m in &config.methods {
-        works.push(renderer.render(&base, m, &RenderOptions::default())?.stats.work);
+    // Tables 1 and 2: every method on the first scene, at the base size
+    // (Table 1) and at each of Table 2's, each size measured once (the base
+    // size is Table 2's first in the CLI's sizes).
+    let mut sizes = config.resolutions.clone();
+    if !sizes.contains(&(width, height)) {
+        sizes.insert(0, (width, height));
     }
-    let configs: Vec<(Scene, Method)> = config.methods.iter().map(|&m| (base.clone(), m)).collect();
-    let timings = time_interleaved(renderer, &configs, config.frames)?;
-    let pixels = width as f64 * height as f64;
-    let table1: Vec<StageRow> =
-        config.methods.iter().zip(&timings).zip(&works).map(|((&m, t), &w)| stage_row(m, t, w, pixels)).collect();
-    step();
-
-    // Table 2.
+    let mut table1 = Vec::new();
     let mut table2 = Vec::new();
-    for &(w, h) in &config.resolutions {
-        log(&format!("table 2: {w}x{h}"));
+    for &(w, h) in &sizes {
+        log(&format!("tables 1 and 2: {first_name} at {w}x{h}"));
         let scene = comparison_scene(first, w, h)?;
         let mut works = Vec::new();
         for &m in &config.methods {
@@ -203,6 +197,20 @@ pub fn run(
         }
         let configs: Vec<(Scene, Method)> = config.methods.iter().map(|&m| (scene.clone(), m)).collect();
         let timings = time_interleaved(renderer, &configs, config.frames)?;
+        if (w, h) == (width, height) {
+            let pixels = w as f64 * h as f64;
+            table1 = config
+                .methods
+                .iter()
+                .zip(&timings)
+                .zip(&works)
+                .map(|((&m, t), &wk)| stage_row(m, t, wk, pixels))
+                .collect();
+        }
+        if !config.resolutions.contains(&(w, h)) {
+            step();
+            continue;
+        }
         for ((&m, t), work) in config.methods.iter().zip(&timings).zip(works) {
             table2.push(ResolutionRow {
                 method: m.name(),
@@ -225,14 +233,17 @@ pub fn run(
         })
         .collect();
 
-    // Table 3 and Fig. 11, per scene.
+    // Table 3 and Fig. 11, per scene; Fig. 12 scores against the same
+    // references.
     let mut table3 = Vec::new();
+    let mut references = Vec::new();
     for (name, s) in &config.scenes {
         log(&format!("table 3: {name}"));
         let scene = comparison_scene(s, width, height)?;
         let mut reference_scene = scene.clone();
         reference_scene.quality.steps = config.reference_steps;
         let reference = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr;
+        references.push(reference.clone());
         let volsky = renderer.render(&scene, Method::Volsky, &RenderOptions::default())?;
         let budget = time_interleaved(renderer, &[(scene.clone(), Method::Volsky)], config.frames)?[0].total_ms;
         let mut methods = Vec::new();
@@ -295,7 +306,7 @@ pub fn run(
         equal_quality_steps: config.step_counts.clone(),
         methods: config.methods.clone(),
     };
-    let equal_quality = super::run(renderer, &config.scenes, &bench_config, |line| log(line))?;
+    let equal_quality = super::run_with(renderer, &config.scenes, &bench_config, Some(&references), |line| log(line))?;
     step();
     let timing = if renderer.context().timestamps { "gpu_timestamps" } else { "cpu_wall_clock" };
     Ok(PaperReport {
@@ -317,7 +328,8 @@ pub fn run(
 
 /// The units of work `run` reports through `step`, for a progress bar.
 pub fn units(config: &PaperConfig) -> u64 {
-    2 + config.resolutions.len() as u64 + config.scenes.len() as u64 + 1
+    let base_apart = !config.resolutions.contains(&(config.width, config.height));
+    1 + config.resolutions.len() as u64 + u64::from(base_apart) + config.scenes.len() as u64 + 1
 }
 
 #[cfg(test)]

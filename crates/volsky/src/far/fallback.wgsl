@@ -21,8 +21,6 @@
 #import common::brute_shadow
 #import common::single_scattering
 
-override FAR_PER_STEP: bool = false;
-
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
 @group(1) @binding(2) var<storage, read> fallback_list: array<u32>;

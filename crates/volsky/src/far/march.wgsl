@@ -17,13 +17,6 @@
 #import common::brute_shadow
 #import common::single_scattering
 
-// true in the engelhardt2010 baseline's pipelines (far::FarVisibility::
-// PerStep): Engelhardt and Dachsbacher 2010 march every sample with equal
-// steps and a shadow-map test at each, with no tree; brute force's
-// integrator (common::single_scattering, common::brute_shadow's PCF), so
-// that the two differ only in which rays they march.
-override FAR_PER_STEP: bool = false;
-
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
 @group(1) @binding(2) var<storage, read> march_list: array<u32>;

@@ -56,21 +56,6 @@ fn slice_shadow_line(camera: vec2<f32>, far_point: vec2<f32>, size: u32, leaves:
     return line;
 }
 
-// The shadow map's depth at texel coordinates x (uv times the map size),
-// filtered bilinearly over the 2x2 texels around it (clamped to the map):
-// the rectified map's sample.
-fn rectified_depth(x: vec2<f32>, hi: i32) -> f32 {
-    let y = x - 0.5;
-    let f = y - floor(y);
-    let i0 = clamp(vec2<i32>(floor(y)), vec2<i32>(0), vec2<i32>(hi));
-    let i1 = clamp(vec2<i32>(floor(y)) + 1, vec2<i32>(0), vec2<i32>(hi));
-    let d00 = textureLoad(shadow_map, vec2<i32>(i0.x, i0.y), 0);
-    let d10 = textureLoad(shadow_map, vec2<i32>(i1.x, i0.y), 0);
-    let d01 = textureLoad(shadow_map, vec2<i32>(i0.x, i1.y), 0);
-    let d11 = textureLoad(shadow_map, vec2<i32>(i1.x, i1.y), 0);
-    return mix(mix(d00, d10, f.x), mix(d01, d11, f.x), f.y);
-}
-
 @compute @workgroup_size(MINMAX_WORKGROUP_SIZE, 1, 1)
 fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid: vec3<u32>) {
     let slice = wid.x;
@@ -97,64 +82,58 @@ fn main(@builtin(workgroup_id) wid: vec3<u32>, @builtin(local_invocation_id) lid
     let busy = leaves / run;
     let run_levels = countTrailingZeros(run);
     var fetches = 0u;
-    if lid.x < busy && FAR_RECTIFIED {
+    if lid.x < busy {
         var nodes: array<vec2<f32>, MAX_TREE_LEAVES_PER_THREAD>;
-        for (var i = 0u; i < run; i += 1u) {
-            let k = lid.x * run + i;
-            let d = rectified_depth(line.origin + line.step * (f32(k) + 0.5), hi);
-            fetches += 4u;
-            nodes[i] = vec2<f32>(d, d);
-            store_node(slice, 0u, k, nodes[i]);
-        }
-        for (var l = 1u; l <= run_levels; l += 1u) {
-            let count = run >> l;
-            for (var j = 0u; j < count; j += 1u) {
-                nodes[j] = combine(nodes[2u * j], nodes[2u * j + 1u]);
-                store_node(slice, l, lid.x * count + j, nodes[j]);
+        if FAR_RECTIFIED {
+            for (var i = 0u; i < run; i += 1u) {
+                let k = lid.x * run + i;
+                let d = shadow_map_bilinear_depth(shadow_map, frame.shadow_map_size,
+                    line.origin + line.step * (f32(k) + 0.5));
+                fetches += 4u;
+                nodes[i] = vec2<f32>(d, d);
+                store_node(slice, 0u, k, nodes[i]);
             }
-        }
-        partial[lid.x] = nodes[0];
-    } else if lid.x < busy {
-        var nodes: array<vec2<f32>, MAX_TREE_LEAVES_PER_THREAD>;
-        // The previous leaf's texels: consecutive leaves' footprints
-        // overlap by about half, and each texel is fetched once per run.
-        var previous: array<f32, LEAF_BOX_TEXELS>;
-        var previous_lo = vec2<i32>(1);
-        var previous_hi = vec2<i32>(0);
-        for (var i = 0u; i < run; i += 1u) {
-            let k = lid.x * run + i;
-            let a = line.origin + line.step * f32(k);
-            let b = a + line.step;
-            let lo = vec2<i32>(floor(min(a, b) - 0.5 - LEAF_MARGIN_TEXELS));
-            let up = vec2<i32>(floor(max(a, b) - 0.5 + LEAF_MARGIN_TEXELS)) + 1;
-            let x0 = clamp(lo, vec2<i32>(0), vec2<i32>(hi));
-            let x1 = clamp(up, vec2<i32>(0), vec2<i32>(hi));
-            let width = x1.x - x0.x + 1;
-            // At most LEAF_BOX_TEXELS (tree_leaves keeps leaves short enough).
-            let cached = width * (x1.y - x0.y + 1) <= i32(LEAF_BOX_TEXELS);
-            var current: array<f32, LEAF_BOX_TEXELS>;
-            var node = vec2<f32>(3.0e38, -3.0e38);
-            for (var y = x0.y; y <= x1.y; y += 1) {
-                for (var x = x0.x; x <= x1.x; x += 1) {
-                    let p = vec2<i32>(x, y);
-                    var d: f32;
-                    if all(p >= previous_lo) && all(p <= previous_hi) {
-                        d = previous[(y - previous_lo.y) * (previous_hi.x - previous_lo.x + 1) + x - previous_lo.x];
-                    } else {
-                        d = textureLoad(shadow_map, p, 0);
-                        fetches += 1u;
+        } else {
+            // The previous leaf's texels: consecutive leaves' footprints
+            // overlap by about half, and each texel is fetched once per run.
+            var previous: array<f32, LEAF_BOX_TEXELS>;
+            var previous_lo = vec2<i32>(1);
+            var previous_hi = vec2<i32>(0);
+            for (var i = 0u; i < run; i += 1u) {
+                let k = lid.x * run + i;
+                let a = line.origin + line.step * f32(k);
+                let b = a + line.step;
+                let lo = vec2<i32>(floor(min(a, b) - 0.5 - LEAF_MARGIN_TEXELS));
+                let up = vec2<i32>(floor(max(a, b) - 0.5 + LEAF_MARGIN_TEXELS)) + 1;
+                let x0 = clamp(lo, vec2<i32>(0), vec2<i32>(hi));
+                let x1 = clamp(up, vec2<i32>(0), vec2<i32>(hi));
+                let width = x1.x - x0.x + 1;
+                // At most LEAF_BOX_TEXELS (tree_leaves keeps leaves short enough).
+                let cached = width * (x1.y - x0.y + 1) <= i32(LEAF_BOX_TEXELS);
+                var current: array<f32, LEAF_BOX_TEXELS>;
+                var node = vec2<f32>(3.0e38, -3.0e38);
+                for (var y = x0.y; y <= x1.y; y += 1) {
+                    for (var x = x0.x; x <= x1.x; x += 1) {
+                        let p = vec2<i32>(x, y);
+                        var d: f32;
+                        if all(p >= previous_lo) && all(p <= previous_hi) {
+                            d = previous[(y - previous_lo.y) * (previous_hi.x - previous_lo.x + 1) + x - previous_lo.x];
+                        } else {
+                            d = textureLoad(shadow_map, p, 0);
+                            fetches += 1u;
+                        }
+                        if cached {
+                            current[(y - x0.y) * width + x - x0.x] = d;
+                        }
+                        node = vec2<f32>(min(node.x, d), max(node.y, d));
                     }
-                    if cached {
-                        current[(y - x0.y) * width + x - x0.x] = d;
-                    }
-                    node = vec2<f32>(min(node.x, d), max(node.y, d));
                 }
+                previous = current;
+                previous_lo = select(vec2<i32>(1), x0, cached);
+                previous_hi = select(vec2<i32>(0), x1, cached);
+                nodes[i] = node;
+                store_node(slice, 0u, k, node);
             }
-            previous = current;
-            previous_lo = select(vec2<i32>(1), x0, cached);
-            previous_hi = select(vec2<i32>(0), x1, cached);
-            nodes[i] = node;
-            store_node(slice, 0u, k, node);
         }
         // The levels inside the run.
         for (var l = 1u; l <= run_levels; l += 1u) {

@@ -359,8 +359,6 @@ pub struct Far {
     pub sky_view_lut: wgpu::Texture,
     sky_view_lut_view: wgpu::TextureView,
     resources: Option<Resources>,
-    /// The visibility of the last encoded frame (for check_tree).
-    visibility: FarVisibility,
 }
 
 impl Far {
@@ -391,7 +389,6 @@ impl Far {
             sky_view_lut_view: sky_view_lut.create_view(&Default::default()),
             sky_view_lut,
             resources: None,
-            visibility: FarVisibility::Tree,
         }
     }
 
@@ -464,7 +461,6 @@ impl Far {
             timer.compute("refine"),
         );
         let (per_step, rectified) = setup.visibility.switches();
-        self.visibility = setup.visibility;
         // The trees, which the per-step march does without.
         if !per_step {
             self.minmax_tree.get(ctx, &[rectified]).encode(
@@ -663,10 +659,15 @@ impl Far {
     /// every leaf the step crosses (chen2011: with the rectified map's test
     /// at every leaf).
     /// Call after `Renderer::render` with method volsky or chen2011, with
-    /// that frame's bindings.
-    pub fn check_tree(&self, ctx: &Context, frame_bindings: &FrameBindings<'_>) -> crate::Result<TreeCheck> {
+    /// that frame's bindings and visibility.
+    pub fn check_tree(
+        &self,
+        ctx: &Context,
+        frame_bindings: &FrameBindings<'_>,
+        visibility: FarVisibility,
+    ) -> crate::Result<TreeCheck> {
         let r = self.resources.as_ref().expect("a frame was encoded");
-        let (per_step, rectified) = self.visibility.switches();
+        let (per_step, rectified) = visibility.switches();
         if per_step {
             return Err(crate::Error::Gpu("check_tree: the last frame walked no trees (engelhardt2010)".into()));
         }

@@ -1,5 +1,5 @@
-// The ali2016 baseline's parameters, shared by its two passes
-// (baselines/ali_march.wgsl, ali_upsample.wgsl). Rust: baselines::ali::GpuAli.
+// The ali2016 baseline's parameters, shared by its passes
+// (baselines/ali_march.wgsl, ali_continue.wgsl, ali_upsample.wgsl). Rust: baselines::ali::GpuAli.
 
 struct AliParams {
     // The low-resolution grid.

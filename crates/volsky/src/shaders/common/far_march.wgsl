@@ -32,6 +32,14 @@
 // pipeline constant, so that the far level alone runs none of that code.
 override FAR_BEHIND_NEAR: bool = false;
 
+// true in the engelhardt2010 baseline's pipelines (far::FarVisibility::
+// PerStep): Engelhardt and Dachsbacher 2010 march every sample with equal
+// steps and a shadow-map test at each, with no tree. march.wgsl and
+// fallback.wgsl then run brute force's integrator (common::single_scattering,
+// common::brute_shadow's PCF) in place of integrate_far, so that the two
+// differ only in which rays they march.
+override FAR_PER_STEP: bool = false;
+
 // The fog at a step's midpoint p (air layer densities given), for scenes
 // with fog: its extinction (a), and in rgb the sun's light scattered by
 // the air and the fog, dimmed by the step's lit fraction and by the fog

@@ -23,19 +23,49 @@ fn shadow_map_visibility(shadow_map: texture_depth_2d, frame: FrameParams, p: ve
     return shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
 }
 
+// The 2x2 texels around texel coordinates x (uv times the map size), clamped
+// to an n x n map, and the bilinear weights between them: the footprint of
+// shadow_map_pcf and shadow_map_bilinear_depth.
+struct ShadowTexels {
+    a: vec2<u32>,
+    b: vec2<u32>,
+    f: vec2<f32>,
+}
+
+fn shadow_map_texels(n: u32, texel: vec2<f32>) -> ShadowTexels {
+    let x = texel - 0.5;
+    let i0 = vec2<i32>(floor(x));
+    let hi = i32(n) - 1;
+    return ShadowTexels(vec2<u32>(clamp(i0, vec2<i32>(0), vec2<i32>(hi))),
+        vec2<u32>(clamp(i0 + 1, vec2<i32>(0), vec2<i32>(hi))), x - floor(x));
+}
+
 // 2x2 percentage-closer filter at texel coordinates x (uv times the map size)
 // for a biased light-space depth: bilinear weights over the four lit/shadowed
 // verdicts. Twin: reference::shadow::shadow_map_pcf.
 fn shadow_map_pcf(shadow_map: texture_depth_2d, n: u32, texel: vec2<f32>, depth: f32) -> f32 {
-    let x = texel - 0.5;
-    let f = x - floor(x);
-    let i0 = vec2<i32>(floor(x));
-    let hi = i32(n) - 1;
-    let a = vec2<u32>(clamp(i0, vec2<i32>(0), vec2<i32>(hi)));
-    let b = vec2<u32>(clamp(i0 + 1, vec2<i32>(0), vec2<i32>(hi)));
+    let t = shadow_map_texels(n, texel);
+    let a = t.a;
+    let b = t.b;
+    let f = t.f;
     let l00 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(a.x, a.y), 0));
     let l10 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(b.x, a.y), 0));
     let l01 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(a.x, b.y), 0));
     let l11 = select(0.0, 1.0, depth <= textureLoad(shadow_map, vec2<u32>(b.x, b.y), 0));
     return mix(mix(l00, l10, f.x), mix(l01, l11, f.x), f.y);
+}
+
+// The map's depth at texel coordinates x, filtered bilinearly over the same
+// 2x2 texels: the chen2011 baseline's rectified map samples it
+// (far/minmax_tree.wgsl).
+fn shadow_map_bilinear_depth(shadow_map: texture_depth_2d, n: u32, texel: vec2<f32>) -> f32 {
+    let t = shadow_map_texels(n, texel);
+    let a = t.a;
+    let b = t.b;
+    let f = t.f;
+    let d00 = textureLoad(shadow_map, vec2<u32>(a.x, a.y), 0);
+    let d10 = textureLoad(shadow_map, vec2<u32>(b.x, a.y), 0);
+    let d01 = textureLoad(shadow_map, vec2<u32>(a.x, b.y), 0);
+    let d11 = textureLoad(shadow_map, vec2<u32>(b.x, b.y), 0);
+    return mix(mix(d00, d10, f.x), mix(d01, d11, f.x), f.y);
 }
