@@ -48,6 +48,10 @@ pub struct RenderArgs {
     /// Camera heading (clockwise from north), degrees.
     #[arg(long, allow_negative_numbers = true)]
     camera_yaw_deg: Option<f64>,
+    /// Start from the scene's bookmarked view NAME (the viewer saves them);
+    /// the --camera-* flags then apply over it.
+    #[arg(long)]
+    bookmark: Option<String>,
     /// Single scattering alone (atmosphere.multiple_scattering = false).
     #[arg(long)]
     single_scattering: bool,
@@ -168,6 +172,9 @@ pub fn run(args: RenderArgs) -> Result<(), Error> {
     }
     if let Some(a) = args.sun_azimuth_deg {
         scene.sun.azimuth_deg = a;
+    }
+    if let Some(b) = &args.bookmark {
+        scene.apply_bookmark(b)?;
     }
     if let Some(p) = &args.camera_pos {
         scene.camera.position_m = parse_position("--camera-pos", p)?;

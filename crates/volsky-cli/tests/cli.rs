@@ -776,3 +776,45 @@ fn unknown_adapter_names_the_variable_plainly() {
     assert!(msg.contains("VOLSKY_ADAPTER=NoSuchAdapter matches no adapter"), "{msg}");
     assert!(!msg.contains("Some("), "{msg}");
 }
+
+/// The viewer's bookmarks live in the scene file; `render --bookmark`
+/// renders one, an unknown name lists the scene's, and a bookmark out of
+/// range is refused naming its field.
+#[test]
+fn render_takes_a_bookmarked_view() {
+    let scene = tmp("bookmarks.toml");
+    let good =
+        "[[bookmarks]]\nname = \"tower\"\nposition_m = [1000.0, -15000.0, 2500.0]\nyaw_deg = 45.0\npitch_deg = -5.0\n";
+    std::fs::write(&scene, good).unwrap();
+    let s = scene.to_str().unwrap();
+    assert_bad_input(&["render", "--scene", s, "--bookmark", "runway"], "--bookmark");
+    let o = volsky(&["render", "--scene", s, "--bookmark", "runway"]);
+    assert!(stderr(&o).contains("tower"), "the message lists the scene's bookmarks: {}", stderr(&o));
+    let bad = tmp("bookmarks-bad.toml");
+    std::fs::write(&bad, good.replace("pitch_deg = -5.0", "pitch_deg = -95.0")).unwrap();
+    assert_bad_input(&["render", "--scene", bad.to_str().unwrap()], "bookmarks.0.pitch_deg");
+    if !gpu() {
+        return;
+    }
+    let out = tmp("bookmark.png");
+    let json = tmp("bookmark.json");
+    let o = volsky(&[
+        "render",
+        "--scene",
+        s,
+        "--bookmark",
+        "tower",
+        "--width",
+        "64",
+        "--height",
+        "36",
+        "-o",
+        out.to_str().unwrap(),
+        "--stats-json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let camera: Vec<f64> = stats["camera_position_m"].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect();
+    assert_eq!(camera, [1000.0, -15000.0, 2500.0], "the bookmark's position was not used");
+}

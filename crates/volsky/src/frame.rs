@@ -120,6 +120,15 @@ pub struct RenderOptions {
     /// `--debug froxels`: this depth slice of the near level's froxels
     /// (fog extinction and lights per cluster) over the image.
     pub debug_froxels: Option<u32>,
+    /// Leave the images on the GPU: the frame's `hdr` and `ldr` come back
+    /// empty, and a viewer shows [`Renderer::display_texture`] instead of
+    /// paying for two full-size copies and their reads every frame.
+    pub keep_images_on_gpu: bool,
+    /// Skip the passes whose inputs did not change since the last frame:
+    /// the sun's shadow map when neither the sun nor the camera moved (an
+    /// interactive viewer). Off for benchmarks, whose every frame pays for
+    /// every pass.
+    pub reuse_unchanged: bool,
 }
 
 /// Per-frame measurements for `--stats-json` and benchmarks.
@@ -219,6 +228,18 @@ pub struct Renderer {
     last_method: Option<Method>,
     /// The last frame's near level, if it had one.
     last_near: Option<NearSetup>,
+    /// What the sun's shadow map holds: the view it was drawn for (None
+    /// after the terrain or the map was rebuilt). A frame whose sun and
+    /// camera have not moved keeps it and skips the pass.
+    shadow_map_view: Option<ShadowMapView>,
+}
+
+/// The inputs of the sun's shadow map beyond the terrain: its projection
+/// and the camera position its vertices are relative to.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct ShadowMapView {
+    light_from_camera: glam::DMat4,
+    camera_position: glam::DVec3,
 }
 
 /// The frame's uniform buffers (group 0's first two bindings), made once.
@@ -317,11 +338,20 @@ impl Renderer {
             media: MediaBuffers::new(ctx),
             last_method: None,
             last_near: None,
+            shadow_map_view: None,
         }
     }
 
     pub fn context(&self) -> &Context {
         &self.ctx
+    }
+
+    /// The last frame's display image (sRGB-encoded RGBA8 in an
+    /// `Rgba8Unorm` texture, usable as a texture binding), None before the
+    /// first frame. It is rewritten by the next frame and replaced when
+    /// the output size changes.
+    pub fn display_texture(&self) -> Option<&wgpu::Texture> {
+        self.targets.as_ref().map(|(_, t)| &t.output.ldr)
     }
 
     /// The terrain of the last frame (for the CPU reference).
@@ -465,7 +495,9 @@ impl Renderer {
         }
         let shadow_readback = self.encode(scene, method, options, &setup, far_setup.as_ref(), &near_setup, &spot_views);
         let passes = self.timer.read(&self.ctx)?;
-        let mut frame = self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, passes, started)?;
+        let images = !options.keep_images_on_gpu;
+        let mut frame =
+            self.read_back(scene, method, setup, far_setup.as_ref(), shadow_readback, images, passes, started)?;
         if near_setup.enabled {
             let (mean, max) = self.near.read_lights_per_cluster(&self.ctx)?;
             let (halos_mean, halos_max) = self.near.read_halos_per_tile(&self.ctx)?;
@@ -539,9 +571,11 @@ impl Renderer {
         if !matches!(&self.terrain, Some((t, r, _)) if *t == scene.terrain && *r == bottom) {
             let hf = Heightfield::generate(&scene.terrain, bottom);
             self.terrain = Some((scene.terrain.clone(), bottom, TerrainBuffer::new(ctx, hf)));
+            self.shadow_map_view = None;
         }
         if self.shadow_map.as_ref().map(|s| s.size) != Some(scene.quality.shadow_map_size) {
             self.shadow_map = Some(ShadowMap::new(ctx, scene.quality.shadow_map_size));
+            self.shadow_map_view = None;
         }
         if self.targets.as_ref().map(|(s, _)| *s) != Some((width, height)) {
             let t = SizedTargets {
@@ -589,8 +623,13 @@ impl Renderer {
         // terrain chunks that each view may see are drawn.
         let shadow_ranges = terrain.visible_ranges(&setup.light_from_camera, setup.camera_position);
         let scene_ranges = terrain.visible_ranges(&setup.clip_from_camera, setup.camera_position);
-        let timer = self.timer.render("shadow_map");
-        self.shadow_map_pass.encode(&ctx, enc, shadow_map, &bindings, terrain, &shadow_ranges, timer);
+        let view = ShadowMapView { light_from_camera: setup.light_from_camera, camera_position: setup.camera_position };
+        let shadow_map_unchanged = options.reuse_unchanged && self.shadow_map_view == Some(view);
+        if !shadow_map_unchanged {
+            let timer = self.timer.render("shadow_map");
+            self.shadow_map_pass.encode(&ctx, enc, shadow_map, &bindings, terrain, &shadow_ranges, timer);
+            self.shadow_map_view = Some(view);
+        }
         // The shadowed spots' maps, one tile each.
         if !spot_views.is_empty() {
             let tile_ranges: Vec<_> =
@@ -606,7 +645,10 @@ impl Renderer {
         // (the far level reads them), then the far level or brute force.
         self.near.encode_fog_volumes(&ctx, enc, &bindings, near_setup, &self.media, &mut self.timer);
         match (method, far_setup) {
-            (_, Some(f)) => self.far.encode(&ctx, enc, &bindings, f, &targets.scene, &targets.volume, &mut self.timer),
+            (_, Some(f)) => {
+                let (scene_targets, volume) = (&targets.scene, &targets.volume);
+                self.far.encode(&ctx, enc, &bindings, f, scene_targets, volume, shadow_map_unchanged, &mut self.timer)
+            }
             (Method::Ali2016, _) => {
                 let (distance, subsample) = (&targets.scene.distance_view, scene.quality.subsample);
                 let chunks = setup.steps.div_ceil(setup.brute_chunk_steps);
@@ -635,8 +677,10 @@ impl Renderer {
         }
         self.near.encode_debug(&ctx, enc, &bindings, near_setup, &t.output);
         // 6. Readback.
-        t.hdr_readback.copy_from(enc, &t.output.hdr, wgpu::TextureAspect::All);
-        t.ldr_readback.copy_from(enc, &t.output.ldr, wgpu::TextureAspect::All);
+        if !options.keep_images_on_gpu {
+            t.hdr_readback.copy_from(enc, &t.output.hdr, wgpu::TextureAspect::All);
+            t.ldr_readback.copy_from(enc, &t.output.ldr, wgpu::TextureAspect::All);
+        }
         let shadow_readback = options.read_shadow_map.then(|| {
             let r = Readback::new(&ctx, "shadow_map readback", shadow_map.size, shadow_map.size, 4);
             r.copy_from(enc, &shadow_map.texture, wgpu::TextureAspect::DepthOnly);
@@ -656,14 +700,18 @@ impl Renderer {
         setup: FrameSetup,
         far_setup: Option<&FarSetup>,
         shadow_readback: Option<Readback>,
+        images: bool,
         passes: Vec<(String, f64)>,
         started: std::time::Instant,
     ) -> Result<Frame> {
         let ctx = &self.ctx;
         let (width, height) = (scene.output.width, scene.output.height);
         let (_, targets) = self.targets.as_ref().expect("prepare built the targets");
-        let hdr: Vec<f32> = bytemuck::cast_slice(&targets.hdr_readback.read(ctx)?).to_vec();
-        let ldr = targets.ldr_readback.read(ctx)?;
+        let (hdr, ldr) = if images {
+            (bytemuck::cast_slice(&targets.hdr_readback.read(ctx)?).to_vec(), targets.ldr_readback.read(ctx)?)
+        } else {
+            (Vec::new(), Vec::new())
+        };
         let exposure = targets.output.read_exposure(ctx)?;
         let shadow_map = match shadow_readback {
             Some(r) => Some(bytemuck::cast_slice(&r.read(ctx)?).to_vec()),

@@ -1174,3 +1174,42 @@ fn gpu_refinement_tests_match_their_twin() {
     }
     eprintln!("refinement verdicts true (depth, in-scattering, initial, valid): {trues:?}; differ {differ:?}");
 }
+
+/// An interactive viewer's frames (RenderOptions::reuse_unchanged): a frame
+/// whose camera and sun have not moved skips the sun's shadow map and the
+/// far level's trees and gives the same image; a new sun draws both again.
+/// With keep_images_on_gpu the frame reads no image back, and
+/// Renderer::display_texture holds the display image.
+#[test]
+fn still_frames_reuse_the_shadow_map_and_the_trees() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut scene = small_scene(160, 90);
+    let full = renderer.render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+    let reuse = RenderOptions { reuse_unchanged: true, ..Default::default() };
+    let still = renderer.render(&scene, Method::Volsky, &reuse).unwrap();
+    let built = |f: &Frame| f.stats.samples.unwrap().tree_build_fetches;
+    let ran = |f: &Frame, pass: &str| f.stats.passes.iter().any(|(n, _)| n == pass);
+    assert!(built(&full) > 0);
+    assert_eq!(built(&still), 0, "the trees were built again");
+    assert_eq!(still.ldr, full.ldr, "the still frame differs");
+    assert!(ctx.timestamps, "this test reads the pass list from timestamp queries (lavapipe has them)");
+    assert!(ran(&full, "shadow_map") && ran(&full, "minmax_tree"));
+    assert!(!ran(&still, "shadow_map") && !ran(&still, "minmax_tree"), "{:?}", still.stats.passes);
+
+    let kept = RenderOptions { keep_images_on_gpu: true, ..reuse.clone() };
+    let frame = renderer.render(&scene, Method::Volsky, &kept).unwrap();
+    assert!(frame.hdr.is_empty() && frame.ldr.is_empty());
+    let texture = renderer.display_texture().expect("a frame was rendered");
+    let r = volsky::gpu::Readback::new(&ctx, "display", texture.width(), texture.height(), 4);
+    let mut encoder = ctx.device.create_command_encoder(&Default::default());
+    r.copy_from(&mut encoder, texture, wgpu::TextureAspect::All);
+    ctx.queue.submit([encoder.finish()]);
+    assert_eq!(r.read(&ctx).unwrap(), full.ldr, "the display texture differs from the read-back image");
+
+    scene.sun.elevation_deg += 5.0;
+    let moved = renderer.render(&scene, Method::Volsky, &reuse).unwrap();
+    assert!(built(&moved) > 0 && ran(&moved, "shadow_map"), "a new sun must redraw: {:?}", moved.stats.passes);
+    let fresh = Renderer::new(&ctx).render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
+    assert_eq!(moved.ldr, fresh.ldr, "the redrawn frame differs from a fresh renderer's");
+}

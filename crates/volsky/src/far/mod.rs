@@ -359,6 +359,10 @@ pub struct Far {
     pub sky_view_lut: wgpu::Texture,
     sky_view_lut_view: wgpu::TextureView,
     resources: Option<Resources>,
+    /// What the trees in `resources` were built from: the far uniform's
+    /// bytes and the visibility (None before a build, and after the
+    /// resources were made anew).
+    tree_inputs: Option<(Vec<u8>, FarVisibility)>,
 }
 
 impl Far {
@@ -389,6 +393,7 @@ impl Far {
             sky_view_lut_view: sky_view_lut.create_view(&Default::default()),
             sky_view_lut,
             resources: None,
+            tree_inputs: None,
         }
     }
 
@@ -401,15 +406,22 @@ impl Far {
         setup: &FarSetup,
         scene: &SceneTargets,
         volume: &VolumeTargets,
+        shadow_map_unchanged: bool,
         timer: &mut Timer,
     ) {
         let (s, n) = (setup.epipolar.slices, setup.epipolar.samples_per_slice);
         let key = (s, n, setup.tree_leaves, volume.width * volume.height);
         if self.resources.as_ref().map(|r| r.key) != Some(key) {
             self.resources = Some(Resources::new(ctx, key.0, key.1, key.2, key.3));
+            self.tree_inputs = None;
         }
         let r = self.resources.as_ref().expect("resources were just made");
-        ctx.queue.write_buffer(&r.far_uniform, 0, bytemuck::bytes_of(&GpuFar::from(setup)));
+        let gpu_far = GpuFar::from(setup);
+        ctx.queue.write_buffer(&r.far_uniform, 0, bytemuck::bytes_of(&gpu_far));
+        // The trees depend on the slices (the far uniform) and the shadow
+        // map alone: with both unchanged they are still in their texture.
+        let tree_inputs = (bytemuck::bytes_of(&gpu_far).to_vec(), setup.visibility);
+        let trees_current = shadow_map_unchanged && self.tree_inputs.as_ref() == Some(&tree_inputs);
         let far = &r.far_uniform;
         encoder.clear_buffer(&r.counters, 0, None);
 
@@ -462,7 +474,8 @@ impl Far {
         );
         let (per_step, rectified) = setup.visibility.switches();
         // The trees, which the per-step march does without.
-        if !per_step {
+        if !per_step && !trees_current {
+            self.tree_inputs = Some(tree_inputs);
             self.minmax_tree.get(ctx, &[rectified]).encode(
                 ctx,
                 encoder,

@@ -389,6 +389,26 @@ pub struct Scene {
     /// Local lights (params::media).
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub lights: Vec<Light>,
+    /// Named camera views (the viewer's bookmarks; `volsky render
+    /// --bookmark NAME` renders one).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub bookmarks: Vec<Bookmark>,
+}
+
+/// A named camera view.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Bookmark {
+    pub name: String,
+    /// units: m (world)
+    pub position_m: [f64; 3],
+    /// units: deg
+    pub yaw_deg: f64,
+    /// units: deg
+    pub pitch_deg: f64,
+    /// units: deg
+    #[serde(default)]
+    pub roll_deg: f64,
 }
 
 fn err(field: &str, value: impl std::fmt::Display, allowed: &str) -> ParamError {
@@ -558,6 +578,19 @@ impl Scene {
     }
 
     /// The scene as a complete TOML scene file (every field written).
+    /// Puts the camera at bookmark `name`.
+    pub fn apply_bookmark(&mut self, name: &str) -> std::result::Result<(), ParamError> {
+        let Some(b) = self.bookmarks.iter().find(|b| b.name == name) else {
+            let names: Vec<&str> = self.bookmarks.iter().map(|b| b.name.as_str()).collect();
+            let allowed = if names.is_empty() { "(the scene has no bookmarks)".to_string() } else { names.join(", ") };
+            return Err(err("--bookmark", name, &allowed));
+        };
+        let c = &mut self.camera;
+        (c.position_m, c.yaw_deg, c.pitch_deg, c.roll_deg, c.agl_m) =
+            (b.position_m, b.yaw_deg, b.pitch_deg, b.roll_deg, None);
+        Ok(())
+    }
+
     pub fn to_toml(&self) -> String {
         toml::to_string(self).expect("a scene serialises as TOML")
     }
@@ -596,6 +629,18 @@ impl Scene {
         check_range("camera.pitch_deg", c.pitch_deg, -90.0, 90.0)?;
         check_range("camera.roll_deg", c.roll_deg, -180.0, 180.0)?;
         check_range("camera.fov_y_deg", c.fov_y_deg, 1.0, 170.0)?;
+        for (i, b) in self.bookmarks.iter().enumerate() {
+            let f = |name: &str| format!("bookmarks.{i}.{name}");
+            if b.name.trim().is_empty() {
+                return Err(err(&f("name"), "\"\"", "a name that is not empty"));
+            }
+            for (axis, v) in ["x", "y", "z"].iter().zip(b.position_m) {
+                check_range(&f(&format!("position_m.{axis}")), v, -1.0e7, 1.0e7)?;
+            }
+            check_range(&f("yaw_deg"), b.yaw_deg, -360.0, 360.0)?;
+            check_range(&f("pitch_deg"), b.pitch_deg, -90.0, 90.0)?;
+            check_range(&f("roll_deg"), b.roll_deg, -180.0, 180.0)?;
+        }
         check_range("sun.elevation_deg", self.sun.elevation_deg, -90.0, 90.0)?;
         check_range("sun.azimuth_deg", self.sun.azimuth_deg, -360.0, 360.0)?;
         let t = &self.terrain;
