@@ -1,4 +1,4 @@
-//! `volsky`: render, probe and compare from the command line.
+//! `volsky`: render, view, probe and compare from the command line.
 //!
 //! Exit codes: 0 success, 1 runtime failure (no GPU, I/O), 2 bad input
 //! (flags, scene file, images), each with a message naming what to fix.
@@ -8,6 +8,7 @@ mod probe;
 mod render;
 mod report;
 mod sweep;
+mod view;
 
 use clap::{Args, Parser, Subcommand};
 use std::path::PathBuf;
@@ -36,6 +37,9 @@ enum Command {
     Bench(bench::BenchArgs),
     /// Score volsky against converged brute force over seeded random views.
     Sweep(sweep::SweepArgs),
+    /// The interactive viewer: fly through a scene and change the light, the
+    /// air and the fog live (or, with --frames, a scripted headless run).
+    View(Box<view::ViewArgs>),
     /// Scene files: `--print-default` prints the embedded default scene as
     /// a complete TOML file (docs/SCENE.md describes every field).
     Scene(SceneArgs),
@@ -134,6 +138,7 @@ fn main() -> ExitCode {
         Command::Bench(b) => bench::run(b),
         Command::Sweep(s) => sweep::run(s),
         Command::Scene(s) => scene(s),
+        Command::View(v) => view::run(*v),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

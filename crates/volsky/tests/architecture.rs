@@ -145,3 +145,32 @@ fn the_cli_main_stays_short() {
     let lines = std::fs::read_to_string(&path).unwrap().lines().count();
     assert!(lines <= 350, "volsky-cli/src/main.rs is {lines} lines");
 }
+
+/// The library and the CLI know nothing about windows: only the viewer's
+/// crate depends on winit and egui (the CLI's `view` calls it), and no
+/// source file outside it names their types.
+#[test]
+fn only_the_viewer_depends_on_winit_and_egui() {
+    let crates = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let window_crates = ["winit", "egui", "egui-wgpu", "egui-winit", "egui_wgpu", "egui_winit"];
+    for name in ["volsky", "volsky-cli"] {
+        let manifest = std::fs::read_to_string(crates.join(name).join("Cargo.toml")).unwrap();
+        let table: toml::Table = toml::from_str(&manifest).unwrap();
+        for section in ["dependencies", "dev-dependencies"] {
+            let deps = table.get(section).and_then(|d| d.as_table()).cloned().unwrap_or_default();
+            for dep in deps.keys() {
+                assert!(!window_crates.contains(&dep.as_str()), "{name}'s {section} list {dep}");
+            }
+        }
+        let mut files = Vec::new();
+        rust_files(&crates.join(name).join("src"), &mut files);
+        for f in files {
+            let text = std::fs::read_to_string(&f).unwrap();
+            for needle in ["winit::", "egui::", "egui_wgpu::", "egui_winit::"] {
+                assert!(!text.contains(needle), "{} names {needle}", f.display());
+            }
+        }
+    }
+    let viewer = std::fs::read_to_string(crates.join("volsky-viewer/Cargo.toml")).unwrap();
+    assert!(viewer.contains("winit") && viewer.contains("egui"), "the scan looks at the right files");
+}
