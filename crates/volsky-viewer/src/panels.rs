@@ -185,7 +185,7 @@ fn camera_section(v: &mut Viewer, ui: &mut Ui, f: &mut Fields) {
         let mut pos = p.position.to_array();
         f.vec3(ui, "camera.position_m", "position (east, north, up)", &mut pos, -1.0e7, 1.0e7, "m");
         p.position = glam::DVec3::from_array(pos);
-        f.num(ui, "camera.yaw_deg", "heading", &mut p.yaw_deg, 0.0, 360.0, "deg");
+        f.num(ui, "camera.yaw_deg", "heading", &mut p.yaw_deg, -360.0, 360.0, "deg");
         f.num(ui, "camera.pitch_deg", "pitch", &mut p.pitch_deg, -89.0, 89.0, "deg");
         f.num(ui, "camera.roll_deg", "bank", &mut p.roll_deg, -180.0, 180.0, "deg");
         f.num(ui, "camera.fov_y_deg", "vertical field of view", &mut v.scene.camera.fov_y_deg, 1.0, 170.0, "deg");
