@@ -79,6 +79,9 @@ struct ViewSide {
     renderer: Renderer,
     texture: Option<(egui::TextureId, (u32, u32))>,
     stats: Option<FrameStats>,
+    /// The exposure the side's last frame was displayed at (FLIP compares
+    /// at it). units: sr nm m^2 W^-1
+    exposure: Option<f64>,
 }
 
 /// What the last render was made from; a frame that would render the same
@@ -189,7 +192,7 @@ fn pose_of(scene: &Scene, hf: &Heightfield) -> Pose {
 impl Viewer {
     pub fn new(ctx: Context, output_format: wgpu::TextureFormat, opts: &ViewOptions) -> Result<Viewer, Error> {
         let (mut scene, source) = load_scene(opts.scene.as_deref())?;
-        volsky::world::check_scene(&scene)?;
+        let hf = volsky::world::check_scene(&scene)?;
         if opts.compare == Some(opts.method) {
             return Err(param(
                 "--compare",
@@ -197,7 +200,6 @@ impl Viewer {
                 "a method other than --method's (the split screen compares two)",
             ));
         }
-        let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
         let pose = pose_of(&scene, &hf);
         scene.camera.agl_m = None;
         let egui_renderer = egui_wgpu::Renderer::new(&ctx.device, output_format, egui_wgpu::RendererOptions::default());
@@ -209,7 +211,8 @@ impl Viewer {
             eprintln!("volsky view: {m}");
             *lost.lock().expect("no panic holds it") = Some(m);
         });
-        let side = |ctx: &Context| ViewSide { renderer: Renderer::new(ctx), texture: None, stats: None };
+        let side =
+            |ctx: &Context| ViewSide { renderer: Renderer::new(ctx), texture: None, stats: None, exposure: None };
         let mut sides = vec![side(&ctx)];
         if opts.compare.is_some() {
             sides.push(side(&ctx));
@@ -429,7 +432,12 @@ impl Viewer {
     pub(crate) fn set_compare(&mut self, m: Option<Method>) {
         self.compare = m.filter(|m| *m != self.method);
         if self.compare.is_some() && self.sides.len() < 2 {
-            self.sides.push(ViewSide { renderer: Renderer::new(&self.ctx), texture: None, stats: None });
+            self.sides.push(ViewSide {
+                renderer: Renderer::new(&self.ctx),
+                texture: None,
+                stats: None,
+                exposure: None,
+            });
         }
     }
 
@@ -450,9 +458,8 @@ impl Viewer {
 
     pub(crate) fn reload(&mut self) {
         let name = self.source.path.as_ref().map(|p| p.display().to_string()).unwrap_or(self.source.label.clone());
-        match Scene::named_or_file(&name).and_then(|s| volsky::world::check_scene(&s).map(|_| s)) {
-            Ok(mut scene) => {
-                let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
+        match Scene::named_or_file(&name).and_then(|s| volsky::world::check_scene(&s).map(|hf| (s, hf))) {
+            Ok((mut scene, hf)) => {
                 self.pose = pose_of(&scene, &hf);
                 scene.camera.agl_m = None;
                 if let Some((w, h)) = self.render_size {
@@ -585,6 +592,7 @@ impl Viewer {
                         }
                     }
                     self.sides[i].stats = Some(frame.stats);
+                    self.sides[i].exposure = Some(frame.exposure.exposure);
                     self.register_texture(i);
                     if self.error.as_deref().is_some_and(|e| e.starts_with("render: ")) {
                         self.clear_error();
@@ -606,21 +614,19 @@ impl Viewer {
         let side = &mut self.sides[i];
         let Some(texture) = side.renderer.display_texture() else { return };
         let size = (texture.width(), texture.height());
-        let view = texture.create_view(&Default::default());
-        let device = &self.ctx.device;
-        match side.texture {
-            Some((id, s)) if s == size => {
-                let _ = id;
-            }
-            Some((id, _)) => {
-                self.egui_renderer.update_egui_texture_from_wgpu_texture(device, &view, wgpu::FilterMode::Linear, id);
-                side.texture = Some((id, size));
-            }
-            None => {
-                let id = self.egui_renderer.register_native_texture(device, &view, wgpu::FilterMode::Linear);
-                side.texture = Some((id, size));
-            }
+        if side.texture.is_some_and(|(_, s)| s == size) {
+            return;
         }
+        let view = texture.create_view(&Default::default());
+        let (device, filter) = (&self.ctx.device, wgpu::FilterMode::Linear);
+        let id = match side.texture {
+            Some((id, _)) => {
+                self.egui_renderer.update_egui_texture_from_wgpu_texture(device, &view, filter, id);
+                id
+            }
+            None => self.egui_renderer.register_native_texture(device, &view, filter),
+        };
+        side.texture = Some((id, size));
     }
 
     pub(crate) fn side_texture(&self, i: usize) -> Option<egui::TextureId> {
@@ -706,19 +712,19 @@ impl Viewer {
     }
 
     /// FLIP of the current view against brute force with `flip_steps`
-    /// steps, at the same fixed exposure (the view's own), shown as a heat
-    /// map with its mean.
+    /// steps, at the same fixed exposure (the one the view was displayed
+    /// at, this frame's render), shown as a heat map with its mean.
     fn compute_flip(&mut self) {
         let method = self.method;
         let run = |v: &mut Viewer| -> Result<FlipView, Error> {
+            let exposure = v.sides[0].exposure.ok_or_else(|| Error::Gpu("FLIP: the view has not rendered".into()))?;
             let options = v.options_for(method, false, true);
             let options = RenderOptions { debug: DebugView::None, debug_froxels: None, ..options };
-            let test = v.sides[0].renderer.render(&v.scene, method, &options)?;
             let mut reference_scene = v.scene.clone();
             reference_scene.quality.steps = v.flip_steps;
-            reference_scene.output.set_fixed_exposure(test.exposure.exposure);
+            reference_scene.output.set_fixed_exposure(exposure);
             let mut test_scene = v.scene.clone();
-            test_scene.output.set_fixed_exposure(test.exposure.exposure);
+            test_scene.output.set_fixed_exposure(exposure);
             let test = v.sides[0].renderer.render(&test_scene, method, &options)?;
             let reference = v.sides[0].renderer.render(&reference_scene, Method::Brute, &options)?;
             let map = volsky::composite::metrics::flip_map(test.width, test.height, &reference.ldr, &test.ldr);

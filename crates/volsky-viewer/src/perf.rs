@@ -9,7 +9,7 @@ pub const HISTORY: usize = 240;
 
 #[derive(Default)]
 pub struct PerfHistory {
-    /// Seconds between frames, the last HISTORY of them. units: s
+    /// Wall-clock seconds between frames, the last HISTORY of them. units: s
     pub frame_s: VecDeque<f64>,
     /// Per render: (GPU or wall ms in total, the passes), the last HISTORY.
     pub renders: VecDeque<(f64, Vec<(String, f64)>)>,

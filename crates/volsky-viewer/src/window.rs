@@ -33,29 +33,14 @@ pub fn run(opts: ViewOptions) -> Result<(), Error> {
     app.result
 }
 
-/// An adapter that can present to the surface: the one VOLSKY_ADAPTER
-/// names, else the first discrete GPU, else any.
+/// An adapter that can present to the surface, chosen as Context::new
+/// chooses among all (volsky::gpu::choose_adapter).
 fn adapter_for(instance: &wgpu::Instance, surface: &wgpu::Surface<'_>) -> Result<wgpu::Adapter, Error> {
     let adapters: Vec<wgpu::Adapter> = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()))
         .into_iter()
         .filter(|a| a.is_surface_supported(surface))
         .collect();
-    let wanted = std::env::var(volsky::gpu::ADAPTER_ENV).ok().filter(|s| !s.is_empty()).map(|s| s.to_lowercase());
-    let rank = |a: &wgpu::Adapter| {
-        let i = a.get_info();
-        let named = wanted.as_ref().is_none_or(|w| i.name.to_lowercase().contains(w));
-        (!named, i.device_type != wgpu::DeviceType::DiscreteGpu, i.backend != wgpu::Backend::Vulkan)
-    };
-    let best = adapters.into_iter().min_by_key(rank);
-    match best {
-        Some(a) if rank(&a).0 => Err(Error::Gpu(format!(
-            "{}={} matches no adapter that can present to the window",
-            volsky::gpu::ADAPTER_ENV,
-            wanted.unwrap_or_default()
-        ))),
-        Some(a) => Ok(a),
-        None => Err(Error::Gpu(format!("no adapter can present to the window. {}", volsky::gpu::NO_ADAPTER_HELP))),
-    }
+    volsky::gpu::choose_adapter(adapters, " that can present to the window")
 }
 
 impl App {

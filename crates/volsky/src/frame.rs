@@ -124,9 +124,10 @@ pub struct RenderOptions {
     /// empty, and a viewer shows [`Renderer::display_texture`] instead of
     /// paying for two full-size copies and their reads every frame.
     pub keep_images_on_gpu: bool,
-    /// Skip the passes whose inputs did not change since the last frame:
-    /// the sun's shadow map when neither the sun nor the camera moved (an
-    /// interactive viewer). Off for benchmarks, whose every frame pays for
+    /// Skip the passes whose inputs did not change since the last frame
+    /// (an interactive viewer): the sun's shadow map when neither the sun
+    /// nor the camera moved, and then the far level's trees when its slices
+    /// are the same too. Off for benchmarks, whose every frame pays for
     /// every pass.
     pub reuse_unchanged: bool,
 }

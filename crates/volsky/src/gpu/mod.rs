@@ -57,40 +57,46 @@ fn device_type_rank(t: wgpu::DeviceType) -> u32 {
     }
 }
 
+/// Of `adapters`: the first one named by VOLSKY_ADAPTER, else a discrete
+/// GPU, else the best other kind, Vulkan first among equals. `scope` says
+/// which adapters were offered, for the errors (" that can present to the
+/// window"; empty for all of them).
+pub fn choose_adapter(adapters: Vec<wgpu::Adapter>, scope: &str) -> Result<wgpu::Adapter> {
+    if adapters.is_empty() {
+        return Err(Error::Gpu(format!("no GPU adapter{scope} found. {NO_ADAPTER_HELP}")));
+    }
+    let names: Vec<String> = adapters
+        .iter()
+        .map(|a| {
+            let i = a.get_info();
+            format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
+        })
+        .collect();
+    let wanted = std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty());
+    match &wanted {
+        Some(w) => {
+            let lower = w.to_lowercase();
+            adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&lower)).ok_or_else(|| {
+                Error::Gpu(format!("{ADAPTER_ENV}={w} matches no adapter{scope}; available: {}", names.join("; ")))
+            })
+        }
+        None => Ok(adapters
+            .into_iter()
+            .min_by_key(|a| {
+                let i = a.get_info();
+                // Prefer Vulkan among equals: it is what CI tests.
+                (device_type_rank(i.device_type), (i.backend != wgpu::Backend::Vulkan) as u32)
+            })
+            .expect("non-empty")),
+    }
+}
+
 impl Context {
-    /// Picks an adapter: the one named by VOLSKY_ADAPTER, else a discrete GPU,
-    /// else the best other kind; then checks what volsky needs.
+    /// Picks an adapter (choose_adapter), then checks what volsky needs.
     pub fn new() -> Result<Context> {
         let instance = wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env());
         let adapters = pollster::block_on(instance.enumerate_adapters(wgpu::Backends::all()));
-        if adapters.is_empty() {
-            return Err(Error::Gpu(format!("no GPU adapter found. {NO_ADAPTER_HELP}")));
-        }
-        let names: Vec<String> = adapters
-            .iter()
-            .map(|a| {
-                let i = a.get_info();
-                format!("{} ({:?}, {:?})", i.name, i.device_type, i.backend)
-            })
-            .collect();
-        let wanted = std::env::var(ADAPTER_ENV).ok().filter(|s| !s.is_empty());
-        let adapter = match &wanted {
-            Some(w) => {
-                let lower = w.to_lowercase();
-                adapters.into_iter().find(|a| a.get_info().name.to_lowercase().contains(&lower)).ok_or_else(|| {
-                    Error::Gpu(format!("{ADAPTER_ENV}={w} matches no adapter; available: {}", names.join("; ")))
-                })?
-            }
-            None => adapters
-                .into_iter()
-                .min_by_key(|a| {
-                    let i = a.get_info();
-                    // Prefer Vulkan among equals: it is what CI tests.
-                    (device_type_rank(i.device_type), (i.backend != wgpu::Backend::Vulkan) as u32)
-                })
-                .expect("non-empty"),
-        };
-        Self::from_adapter(adapter)
+        Self::from_adapter(choose_adapter(adapters, "")?)
     }
 
     pub fn from_adapter(adapter: wgpu::Adapter) -> Result<Context> {

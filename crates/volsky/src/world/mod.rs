@@ -94,11 +94,12 @@ pub fn check_camera_above_ground(scene: &Scene, hf: &Heightfield) -> Result<(), 
 }
 
 /// Checks a scene before any GPU work: every field in its range, and the
-/// camera above the terrain.
-pub fn check_scene(scene: &Scene) -> Result<(), crate::error::Error> {
+/// camera above the terrain; returns that terrain.
+pub fn check_scene(scene: &Scene) -> Result<Heightfield, crate::error::Error> {
     scene.validate()?;
     let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
-    Ok(check_camera_above_ground(scene, &hf)?)
+    check_camera_above_ground(scene, &hf)?;
+    Ok(hf)
 }
 
 /// Everything about one frame that the CPU computes in f64: camera and light
