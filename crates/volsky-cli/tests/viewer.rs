@@ -197,6 +197,30 @@ fn the_viewer_runs_offscreen_without_a_display() {
     assert!(exr.is_hdr && exr.values.iter().all(|p| p.iter().all(|c| c.is_finite() && *c >= 0.0)));
 }
 
+/// Frame after frame of a moving camera, the viewer's memory stays flat.
+/// On lavapipe it binds its parameter blocks as storage buffers for this
+/// (volsky::gpu::ParameterBinding): with uniform buffers its driver
+/// compiles 5 shaders anew per volsky frame and keeps them all. Measured
+/// on lavapipe (llvmpipe, LLVM 15.0.6): this run holds 353 MB from the
+/// 4th frame to the 40th; with uniform buffers it grew from 305 to 389 MB.
+#[test]
+fn the_viewers_memory_stays_flat_over_frames() {
+    let replay = tmp("memory-replay.toml");
+    std::fs::write(&replay, "[[event]]\nframe = 0\nkey = \"W\"\n").unwrap();
+    let stats = tmp("memory-stats.json");
+    let r = replay.to_str().unwrap();
+    let args = ["--frames", "40", "--input-replay", r, "--stats-json", stats.to_str().unwrap()];
+    view_offscreen(&[&SIZES[..], &args].concat());
+    let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
+    let renders = stats["renders"].as_u64().unwrap();
+    assert!(renders >= 39, "{renders} renders in 40 frames: the camera should move every frame");
+    let first = stats["resident_mb_after_first_tenth"].as_f64().unwrap();
+    let last = stats["resident_mb_at_end"].as_f64().unwrap();
+    // The leak's 84 MB over these frames fails it; the bound leaves room
+    // for the allocator's own swings (up to 9 MB seen in longer runs).
+    assert!(last - first < 30.0, "resident memory grew from {first:.0} to {last:.0} MB over 36 frames");
+}
+
 fn assert_bad(args: &[&str], field: &str) {
     let o = Command::new(env!("CARGO_BIN_EXE_volsky")).arg("view").args(args).output().unwrap();
     let msg = String::from_utf8_lossy(&o.stderr);

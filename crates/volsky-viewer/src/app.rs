@@ -190,7 +190,11 @@ fn pose_of(scene: &Scene, hf: &Heightfield) -> Pose {
 }
 
 impl Viewer {
-    pub fn new(ctx: Context, output_format: wgpu::TextureFormat, opts: &ViewOptions) -> Result<Viewer, Error> {
+    pub fn new(mut ctx: Context, output_format: wgpu::TextureFormat, opts: &ViewOptions) -> Result<Viewer, Error> {
+        // A viewer renders frame after frame: on lavapipe its renderers
+        // read their parameter blocks from storage buffers, so that memory
+        // stays flat (volsky::gpu::ParameterBinding).
+        ctx.parameter_binding = volsky::gpu::ParameterBinding::for_many_frames(&ctx.info);
         let (mut scene, source) = load_scene(opts.scene.as_deref())?;
         let hf = volsky::world::check_scene(&scene)?;
         if opts.compare == Some(opts.method) {

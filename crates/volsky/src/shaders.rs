@@ -260,11 +260,58 @@ pub fn compose(label: &str) -> String {
     out
 }
 
-/// Compiles the entry file `label` into a shader module of the same label.
-pub fn module(device: &wgpu::Device, label: &str) -> wgpu::ShaderModule {
+/// How shaders read the parameter blocks (the atmosphere's, the frame's,
+/// the media's, the far and near levels' and the baselines'), which hold
+/// the same bytes either way.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum ParameterBinding {
+    /// Uniform buffers, what GPUs read fastest: the default.
+    #[default]
+    Uniform,
+    /// Read-only storage buffers, for processes that render many frames
+    /// on Mesa's lavapipe (llvmpipe). Its Vulkan driver (seen in Mesa
+    /// 22.3.6) folds the uniform values that steer a shader's branches and
+    /// loops into the shader and compiles it anew on every bind, keeping
+    /// every compiled copy until the device is dropped: a frame of volsky
+    /// compiles 5 shaders this way and holds 2 to 4 MB more memory than
+    /// the last, without end. Storage buffers are not folded, so nothing
+    /// is compiled after the first frame. They cost lavapipe 15 to 25 %
+    /// more time per frame, which is why single renders, benchmarks and
+    /// tests keep uniforms; the viewer switches (`for_many_frames`).
+    Storage,
+}
+
+impl ParameterBinding {
+    /// The binding for a process that renders frame after frame on this
+    /// adapter: Storage on llvmpipe, else Uniform.
+    pub fn for_many_frames(info: &wgpu::AdapterInfo) -> ParameterBinding {
+        let llvmpipe = info.name.to_lowercase().contains("llvmpipe") || info.driver.to_lowercase().contains("llvmpipe");
+        if llvmpipe {
+            ParameterBinding::Storage
+        } else {
+            ParameterBinding::Uniform
+        }
+    }
+}
+
+/// The entry file's WGSL with its parameter blocks declared as `binding`
+/// says: as written (`var<uniform>`), or as read-only storage buffers.
+/// The two read the same bytes (WGSL lays a struct out alike in both
+/// address spaces).
+pub fn compose_for(label: &str, binding: ParameterBinding) -> String {
+    let src = compose(label);
+    match binding {
+        ParameterBinding::Uniform => src,
+        ParameterBinding::Storage => src.replace("var<uniform>", "var<storage, read>"),
+    }
+}
+
+/// Compiles the entry file `label` into a shader module of the same label,
+/// its parameter blocks bound as `binding` says.
+pub fn module(device: &wgpu::Device, label: &str, binding: ParameterBinding) -> wgpu::ShaderModule {
     device.create_shader_module(wgpu::ShaderModuleDescriptor {
         label: Some(label),
-        source: wgpu::ShaderSource::Wgsl(compose(label).into()),
+        source: wgpu::ShaderSource::Wgsl(compose_for(label, binding).into()),
     })
 }
 
@@ -301,6 +348,31 @@ mod tests {
             if let Err(e) = validator.validate(&module) {
                 panic!("{label}: {}", e.emit_to_string(&compose(label)));
             }
+        }
+    }
+
+    /// With its parameter blocks as storage buffers (ParameterBinding::
+    /// Storage), every entry file still validates, and each block it
+    /// declares is read-only storage there.
+    #[test]
+    fn every_wgsl_entry_validates_with_storage_parameter_blocks() {
+        for (label, _) in ENTRIES {
+            let src = compose_for(label, ParameterBinding::Storage);
+            let module =
+                naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| panic!("{label}: {}", e.emit_to_string(&src)));
+            let mut validator =
+                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), naga::valid::Capabilities::default());
+            if let Err(e) = validator.validate(&module) {
+                panic!("{label}: {}", e.emit_to_string(&src));
+            }
+            let uniforms = compose(label).matches("var<uniform>").count();
+            let blocks = module
+                .global_variables
+                .iter()
+                .filter(|(_, g)| g.space == naga::AddressSpace::Storage { access: naga::StorageAccess::LOAD })
+                .count();
+            assert!(!src.contains("var<uniform>"), "{label}: a uniform left");
+            assert!(blocks >= uniforms, "{label}: {uniforms} parameter blocks, {blocks} read-only storage buffers");
         }
     }
 

@@ -1213,3 +1213,35 @@ fn still_frames_reuse_the_shadow_map_and_the_trees() {
     let fresh = Renderer::new(&ctx).render(&scene, Method::Volsky, &RenderOptions::default()).unwrap();
     assert_eq!(moved.ldr, fresh.ldr, "the redrawn frame differs from a fresh renderer's");
 }
+
+/// Parameter blocks bound as read-only storage buffers (what the viewer
+/// uses on lavapipe, ParameterBinding) give the image of uniform buffers:
+/// the same bytes read by the same shaders, for brute force and volsky, on
+/// the default view and on airport-dusk's fog, lights and near level.
+#[test]
+fn storage_parameter_blocks_give_the_uniform_image() {
+    use volsky::gpu::ParameterBinding;
+    let Some(ctx) = gpu() else { return };
+    let mut storage_ctx = ctx.clone();
+    storage_ctx.parameter_binding = ParameterBinding::Storage;
+    let mut dusk = Scene::named_or_file("airport-dusk").unwrap();
+    (dusk.output.width, dusk.output.height) = (160, 90);
+    dusk.quality.steps = 64;
+    let small = small_scene(160, 90);
+    let cases = [
+        ("default", &small, Method::Volsky),
+        ("default", &small, Method::Brute),
+        ("airport-dusk", &dusk, Method::Volsky),
+    ];
+    for (name, scene, method) in cases {
+        let uniform = Renderer::new(&ctx).render(scene, method, &RenderOptions::default()).unwrap();
+        let storage = Renderer::new(&storage_ctx).render(scene, method, &RenderOptions::default()).unwrap();
+        assert_eq!(storage.hdr.len(), uniform.hdr.len());
+        assert!(storage.hdr.iter().all(|v| v.is_finite()), "{name} {method:?}: a non-finite value");
+        let worst =
+            storage.hdr.iter().zip(&uniform.hdr).map(|(a, b)| (a - b).abs() / b.abs().max(1e-6)).fold(0.0f32, f32::max);
+        // Measured 0 on lavapipe (bit-identical); the margin is for a GPU
+        // compiler that schedules the two kinds of load differently.
+        assert!(worst <= 1e-5, "{name} {method:?}: storage differs from uniform by up to {worst} (relative)");
+    }
+}

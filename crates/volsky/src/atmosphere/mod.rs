@@ -35,7 +35,7 @@ impl OpticalDepthLut {
             wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
         );
         let view = texture.create_view(&Default::default());
-        Self { pipeline: compute_pipeline(&ctx.device, "optical_depth_lut"), group: Cached::default(), texture, view }
+        Self { pipeline: compute_pipeline(ctx, "optical_depth_lut"), group: Cached::default(), texture, view }
     }
 
     /// Records the pass that fills the table for `atmosphere` (the
@@ -141,8 +141,8 @@ impl SkyLuts {
             usage,
         );
         Self {
-            multiple_scattering_pipeline: compute_pipeline(&ctx.device, "multiple_scattering_lut"),
-            sky_irradiance_pipeline: compute_pipeline(&ctx.device, "sky_irradiance_lut"),
+            multiple_scattering_pipeline: compute_pipeline(ctx, "multiple_scattering_lut"),
+            sky_irradiance_pipeline: compute_pipeline(ctx, "sky_irradiance_lut"),
             groups: Cached::default(),
             multiple_scattering_view: multiple_scattering.create_view(&Default::default()),
             sky_irradiance_view: sky_irradiance.create_view(&Default::default()),

@@ -318,11 +318,7 @@ impl Resources {
             fallback_args: buf("fallback_args", 12, storage | wgpu::BufferUsages::INDIRECT),
             shadow_lines: buf("shadow_lines", slices as u64 * 32, storage),
             slice_records: buf("slice_records", slices as u64 * 32, storage),
-            far_uniform: buf(
-                "far",
-                std::mem::size_of::<GpuFar>() as u64,
-                wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            ),
+            far_uniform: buf("far", std::mem::size_of::<GpuFar>() as u64, crate::gpu::PARAMETER_BLOCK_USAGE),
             minmax_tree: texture_2d(
                 ctx,
                 "minmax_tree",

@@ -7,6 +7,7 @@ use crate::error::{Error, Result};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::sync::Arc;
 
+pub use crate::shaders::ParameterBinding;
 pub use pass::{Cached, ComputePass, Dispatch, FrameBindings, PassGroup};
 
 /// Set to a substring of an adapter's name to pick it (case-insensitive).
@@ -18,6 +19,10 @@ pub const NO_ADAPTER_HELP: &str =
 install Mesa's software Vulkan driver: `sudo apt-get install -y mesa-vulkan-drivers libvulkan1` \
 (scripts/setup does this when run as root).";
 
+/// Parameter-block buffers serve both bindings.
+pub const PARAMETER_BLOCK_USAGE: wgpu::BufferUsages =
+    wgpu::BufferUsages::UNIFORM.union(wgpu::BufferUsages::STORAGE).union(wgpu::BufferUsages::COPY_DST);
+
 #[derive(Clone)]
 pub struct Context {
     pub adapter: wgpu::Adapter,
@@ -26,6 +31,10 @@ pub struct Context {
     pub info: wgpu::AdapterInfo,
     /// Whether per-pass GPU timing through timestamp queries is available.
     pub timestamps: bool,
+    /// How the shaders of renderers made on this context read their
+    /// parameter blocks (ParameterBinding; Uniform unless changed before
+    /// `Renderer::new`).
+    pub parameter_binding: ParameterBinding,
     /// What this context (and its clones) created: every buffer, texture
     /// and bind group of volsky goes through `create_buffer`,
     /// `create_texture` and `create_bind_group` below.
@@ -125,7 +134,8 @@ impl Context {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("cannot open a device on adapter {}: {e}", info.name)))?;
-        Ok(Context { adapter, device, queue, info, timestamps, created: Arc::default() })
+        let parameter_binding = ParameterBinding::Uniform;
+        Ok(Context { adapter, device, queue, info, timestamps, parameter_binding, created: Arc::default() })
     }
 
     /// What the context has created so far (tests hold frames at an
@@ -170,11 +180,7 @@ impl Context {
     }
 
     pub fn uniform_buffer<T: bytemuck::Pod>(&self, label: &str, value: &T) -> wgpu::Buffer {
-        self.create_buffer_init(
-            label,
-            bytemuck::bytes_of(value),
-            wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-        )
+        self.create_buffer_init(label, bytemuck::bytes_of(value), PARAMETER_BLOCK_USAGE)
     }
 
     /// Blocks until `buffer` is mapped and returns a copy of its contents.
@@ -254,25 +260,25 @@ pub struct FramePipeline {
 }
 
 impl FramePipeline {
-    pub fn new(device: &wgpu::Device, label: &str) -> Self {
-        Self::with_constants(device, label, &[])
+    pub fn new(ctx: &Context, label: &str) -> Self {
+        Self::with_constants(ctx, label, &[])
     }
 
     /// With values for the shader's `override` constants.
-    pub fn with_constants(device: &wgpu::Device, label: &str, constants: &[(&str, f64)]) -> Self {
-        Self { pipeline: compute_pipeline_with(device, label, constants), group0: group0_slots(label, &["main"]) }
+    pub fn with_constants(ctx: &Context, label: &str, constants: &[(&str, f64)]) -> Self {
+        Self { pipeline: compute_pipeline_with(ctx, label, constants), group0: group0_slots(label, &["main"]) }
     }
 }
 
 /// A compute pipeline with the layout derived from the shader.
-pub fn compute_pipeline(device: &wgpu::Device, label: &str) -> wgpu::ComputePipeline {
-    compute_pipeline_with(device, label, &[])
+pub fn compute_pipeline(ctx: &Context, label: &str) -> wgpu::ComputePipeline {
+    compute_pipeline_with(ctx, label, &[])
 }
 
 /// A compute pipeline with values for the entry file's `override` constants.
-pub fn compute_pipeline_with(device: &wgpu::Device, label: &str, constants: &[(&str, f64)]) -> wgpu::ComputePipeline {
-    let module = crate::shaders::module(device, label);
-    device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+pub fn compute_pipeline_with(ctx: &Context, label: &str, constants: &[(&str, f64)]) -> wgpu::ComputePipeline {
+    let module = crate::shaders::module(&ctx.device, label, ctx.parameter_binding);
+    ctx.device.create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
         label: Some(label),
         layout: None,
         module: &module,

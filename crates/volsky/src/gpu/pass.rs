@@ -216,11 +216,7 @@ impl ComputePass {
 
     /// With values for the shader's `override` constants.
     pub fn with_constants(ctx: &Context, label: &'static str, constants: &[(&str, f64)]) -> Self {
-        Self {
-            label,
-            pipeline: FramePipeline::with_constants(&ctx.device, label, constants),
-            groups: Cached::default(),
-        }
+        Self { label, pipeline: FramePipeline::with_constants(ctx, label, constants), groups: Cached::default() }
     }
 
     /// Records the pass: group 0 from the frame's bindings (none where the

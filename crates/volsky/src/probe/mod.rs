@@ -115,11 +115,11 @@ impl Probe {
             zero_frame: ctx.uniform_buffer("probe frame", &<GpuFrame as bytemuck::Zeroable>::zeroed()),
             lut,
             sky_luts,
-            functions: FramePipeline::new(&ctx.device, "probe_functions"),
-            sky: FramePipeline::new(&ctx.device, "probe_sky"),
-            unwarp: FramePipeline::new(&ctx.device, "probe_unwarp"),
-            refinement: FramePipeline::new(&ctx.device, "probe_refinement"),
-            media: FramePipeline::new(&ctx.device, "probe_media"),
+            functions: FramePipeline::new(ctx, "probe_functions"),
+            sky: FramePipeline::new(ctx, "probe_sky"),
+            unwarp: FramePipeline::new(ctx, "probe_unwarp"),
+            refinement: FramePipeline::new(ctx, "probe_refinement"),
+            media: FramePipeline::new(ctx, "probe_media"),
         })
     }
 

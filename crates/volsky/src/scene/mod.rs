@@ -166,7 +166,7 @@ pub struct ShadowMapPass {
 
 impl ShadowMapPass {
     pub fn new(ctx: &Context) -> Self {
-        let module = crate::shaders::module(&ctx.device, "shadow_map");
+        let module = crate::shaders::module(&ctx.device, "shadow_map", ctx.parameter_binding);
         let pipeline = render_pipeline(
             &ctx.device,
             &module,
@@ -215,7 +215,7 @@ pub struct SpotShadowPass {
 
 impl SpotShadowPass {
     pub fn new(ctx: &Context) -> Self {
-        let module = crate::shaders::module(&ctx.device, "spot_shadow_map");
+        let module = crate::shaders::module(&ctx.device, "spot_shadow_map", ctx.parameter_binding);
         let pipeline = render_pipeline(
             &ctx.device,
             &module,
@@ -298,7 +298,7 @@ pub struct ScenePass {
 
 impl ScenePass {
     pub fn new(ctx: &Context) -> Self {
-        let module = crate::shaders::module(&ctx.device, "scene_pass");
+        let module = crate::shaders::module(&ctx.device, "scene_pass", ctx.parameter_binding);
         let targets = [Some(SCENE_COLOR_FORMAT.into()), Some(SCENE_DISTANCE_FORMAT.into())];
         // Reverse Z: nearer is greater. The ground triangle sits at depth 0 and
         // passes only where nothing was drawn (depth still at its clear value 0).
