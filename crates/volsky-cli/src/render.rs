@@ -21,9 +21,10 @@ pub struct RenderArgs {
     /// the paper's baselines: engelhardt2010 (epipolar sampling, equal
     /// steps with a shadow-map test at each) and chen2011 (epipolar
     /// sampling, a rectified shadow map's min-max trees, equal steps),
-    /// which render the atmosphere and the terrain's shadows only, and
-    /// ali2016 (brute force's march at 1/quality.subsample resolution with
-    /// soft shadows, upsampled; fog and lights too).
+    /// which draw fog and lights with volsky's near level in front of
+    /// their own far level, and ali2016 (brute force's march at
+    /// 1/quality.subsample resolution with soft shadows, upsampled; fog
+    /// and lights too).
     #[arg(long, default_value = "volsky")]
     method: String,
     /// Image width in pixels (output.width).

@@ -80,6 +80,12 @@ pub fn markdown(r: &PaperReport) -> String {
         "Adapter: **{}** ({}). volsky {}. {}x{}, median of {} interleaved frames; FLIP against brute force with {} steps.\n",
         r.adapter, r.timing, r.version, r.width, r.height, r.frames, r.reference_steps
     );
+    let _ = writeln!(
+        s,
+        "Where a method's paper has no fog or local lights, it takes its nearest faithful extension: \
+         engelhardt2010 and chen2011 draw them with volsky's near level up to the split and their own \
+         far level behind it (with the fog); ali2016 marches brute force's media at its low resolution.\n"
+    );
     let _ = writeln!(s, "## Table 1: time per stage (ms), first scene\n");
     let _ = writeln!(
         s,

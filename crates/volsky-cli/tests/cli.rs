@@ -68,11 +68,6 @@ fn bad_flags_exit_2_naming_the_field() {
     assert_bad_input(&["render", "--exposure", "12", "--exposure-ev100", "14"], "--exposure-ev100");
     assert_bad_input(&["render", "--method", "magic"], "--method");
     assert_bad_input(&["sweep", "--method", "magic"], "--method");
-    // engelhardt2010 renders the atmosphere and the terrain's shadows, not
-    // the near level's fog and lights: refused, not rendered without them.
-    let fog = ["--scene", "airport-dusk", "--width", "64", "--height", "36"];
-    assert_bad_input(&[&["render", "--method", "engelhardt2010"][..], &fog[..]].concat(), "--method");
-    assert_bad_input(&["bench", "--methods", "volsky,engelhardt2010", "--scenes", "fog-valley"], "--methods");
     assert_bad_input(&["render", "--debug", "rays"], "--debug");
     assert_bad_input(&["render", "--width", "64", "--height", "36", "--method", "brute", "--debug", "tree"], "--debug");
     // The froxel view needs a near level, and a slice the grid has.

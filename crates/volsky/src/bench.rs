@@ -232,16 +232,6 @@ fn comparison_scene(scene: &Scene, width: u32, height: u32) -> Result<Scene> {
 /// Refuses a bench that cannot mean anything, before any rendering: a
 /// reference with no more steps than the brute force it scores.
 pub fn check_config(scenes: &[(String, Scene)], config: &BenchConfig) -> Result<()> {
-    if let Some(m) = config.methods.iter().find(|m| !m.renders_media()) {
-        if let Some((name, _)) = scenes.iter().find(|(_, s)| s.has_media()) {
-            return Err(crate::ParamError {
-                field: "--methods".into(),
-                value: format!("{} with scene {name}, which has fog or local lights", m.name()),
-                allowed: format!("{} on scenes without fog or lights", m.name()),
-            }
-            .into());
-        }
-    }
     for (name, scene) in scenes {
         if config.methods.contains(&Method::Brute) && scene.quality.steps >= config.reference_steps {
             return Err(crate::ParamError {

@@ -57,12 +57,14 @@ impl Method {
         }
     }
 
-    /// Whether the method renders the near level's media (fog and local
-    /// lights): brute force, volsky and ali2016 (brute force's march at low
-    /// resolution); the epipolar baselines render the atmosphere and the
-    /// terrain's shadows.
-    pub fn renders_media(self) -> bool {
-        matches!(self, Method::Brute | Method::Volsky | Method::Ali2016)
+    /// Whether the method draws the scene's fog and local lights with
+    /// volsky's near level in front of its own far level: volsky, and the
+    /// epipolar baselines, whose papers have no local lights or varying
+    /// density (their nearest faithful extension: Algorithm 1's froxels up
+    /// to the split, their own epipolar march behind it, with the fog).
+    /// Brute force and ali2016 march the media per pixel.
+    pub fn uses_near_level(self) -> bool {
+        self.far_visibility().is_some()
     }
 
     /// The far level's visibility of an epipolar method (None for brute
@@ -476,7 +478,7 @@ impl Renderer {
         let setup = FrameSetup::new(scene, &terrain.heightfield);
         let mut near_setup = NearSetup::new(scene, &setup, options.frame_index);
         near_setup.debug_slice = options.debug_froxels;
-        near_setup.enabled &= method == Method::Volsky;
+        near_setup.enabled &= method.uses_near_level();
         let mut far_setup = method
             .far_visibility()
             .map(|v| far_setup(scene, v, &setup, terrain.heightfield.z_max, options.debug, &near_setup));
@@ -543,15 +545,6 @@ impl Renderer {
                     allowed: format!("froxels:0 ..= froxels:{} (quality.froxels' depth slices)", slices - 1),
                 }));
             }
-        }
-        if !method.renders_media() && scene.has_media() {
-            return Err(Error::Param(ParamError {
-                field: "--method".into(),
-                value: format!("{} on a scene with fog or local lights", method.name()),
-                allowed: "brute, volsky or ali2016 on scenes with fog or lights (engelhardt2010 and chen2011 \
-                          render the atmosphere and the terrain's shadows only)"
-                    .into(),
-            }));
         }
         if options.debug != DebugView::None && method != Method::Volsky {
             return Err(Error::Param(ParamError {

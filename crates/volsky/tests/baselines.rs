@@ -194,6 +194,17 @@ fn ali2016_upsampling_holds_depth_edges() {
     assert!(edge_mean < 0.08, "edge FLIP mean {edge_mean}");
 }
 
+/// An embedded fog scene at 160x90 with 64 steps and the comparison
+/// exposure, for the baselines' fog tests.
+fn fog_comparison_scene(name: &str) -> Scene {
+    let mut scene = Scene::named_or_file(name).unwrap();
+    scene.output.width = 160;
+    scene.output.height = 90;
+    scene.quality.steps = 64;
+    scene.output.set_fixed_exposure(COMPARISON_EXPOSURE);
+    scene
+}
+
 /// ali2016 renders a scene's fog and lights as brute force does, at low
 /// resolution (brute force's media march per 4 x 4 block, in chunks, its
 /// transmittance upsampled with the in-scattering). On fog-valley at
@@ -205,11 +216,7 @@ fn ali2016_upsampling_holds_depth_edges() {
 fn ali2016_renders_the_fog() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
-    let mut scene = Scene::named_or_file("fog-valley").unwrap();
-    scene.output.width = 160;
-    scene.output.height = 90;
-    scene.quality.steps = 64;
-    scene.output.set_fixed_exposure(COMPARISON_EXPOSURE);
+    let scene = fog_comparison_scene("fog-valley");
     let options = RenderOptions::default();
     let brute = renderer.render(&scene, Method::Brute, &options).unwrap();
     let ali = renderer.render(&scene, Method::Ali2016, &options).unwrap();
@@ -217,4 +224,36 @@ fn ali2016_renders_the_fog() {
     let (mean, p99) = flip_stats(&flip_map(160, 90, &rgb(&brute.ldr), &rgb(&ali.ldr)));
     eprintln!("fog-valley: ali2016 against brute force, FLIP mean {mean:.4} p99 {p99:.4}");
     assert!(mean < 0.075, "mean FLIP {mean}");
+}
+
+/// The epipolar baselines on fog and lights: volsky's near level up to the
+/// split, their own far level behind it (engelhardt2010's test per step,
+/// chen2011's rectified trees, both with equal steps), so that on these
+/// scenes they differ from volsky in the far level alone. Against brute
+/// force with the same steps each stays near volsky's own FLIP: measured
+/// at 160x90 on lavapipe (llvmpipe, LLVM 15.0.6), fog-valley
+/// engelhardt2010 0.0728 and chen2011 0.0745 against volsky's 0.0726
+/// (the valleys' fog edges at this size, shared by all three), airport-dusk
+/// 0.0023 and 0.0023 against 0.0014. The bound, 1.25 times volsky's plus
+/// 0.002, holds both with room for lavapipe's run-to-run change.
+#[test]
+fn the_epipolar_baselines_render_fog_and_lights_with_the_near_level() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    for name in ["fog-valley", "airport-dusk"] {
+        let scene = fog_comparison_scene(name);
+        let options = RenderOptions::default();
+        let brute = renderer.render(&scene, Method::Brute, &options).unwrap();
+        let flip = |m: Method, renderer: &mut Renderer| {
+            let f = renderer.render(&scene, m, &options).unwrap();
+            assert!(f.stats.near.is_some(), "{name} {m:?}: no near level");
+            flip_stats(&flip_map(160, 90, &rgb(&brute.ldr), &rgb(&f.ldr)))
+        };
+        let (volsky, _) = flip(Method::Volsky, &mut renderer);
+        for m in [Method::Engelhardt2010, Method::Chen2011] {
+            let (mean, p99) = flip(m, &mut renderer);
+            eprintln!("{name}: {m:?} FLIP mean {mean:.4} p99 {p99:.4}, volsky {volsky:.4}");
+            assert!(mean <= 1.25 * volsky + 0.002, "{name} {m:?}: mean FLIP {mean} against volsky's {volsky}");
+        }
+    }
 }

@@ -57,7 +57,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) g
         nearest = select(i1, i0, s - s0 > 0.5);
     }
     var r: Scattering;
-    if FAR_PER_STEP {
+    if FAR_PER_STEP && !FAR_BEHIND_NEAR {
         r = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut, frame.planet_center,
             frame.sun_direction, vec3<f32>(0.0), dir, extent.x, extent.y, frame.steps);
         counts.shadow_map_fetches = fetches;

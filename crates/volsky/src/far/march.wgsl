@@ -4,7 +4,8 @@
 // the mean deciding tree level (mean_decision_level) for --debug tree.
 // In the engelhardt2010 baseline's pipeline (FAR_PER_STEP) each sample
 // marches brute force's ray instead: frame.steps equal steps, each with its
-// own PCF test of the shadow map, and no tree. Rust: far::Far.
+// own PCF test of the shadow map, and no tree (behind a near level,
+// integrate_far_fog's march with that test). Rust: far::Far.
 
 #import common::types
 #import common::bindings
@@ -36,12 +37,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     }
     let m = marked_sample(far, epipolar_coordinates, march_list[index]);
     var counts = tree_counters();
-    if FAR_PER_STEP {
+    if FAR_PER_STEP && !FAR_BEHIND_NEAR {
         let s = integrate_single_scattering(atmosphere, optical_depth_lut, multiple_scattering_lut,
             frame.planet_center, frame.sun_direction, vec3<f32>(0.0), m.dir, m.t_start, m.t_end, frame.steps);
         textureStore(marched_inscatter, vec2<u32>(m.k, m.slice), vec4<f32>(s.inscatter, -1.0));
         counts.shadow_map_fetches = fetches;
-    } else if sky_view_serves(far.sky_view, m.dir) {
+    } else if !FAR_PER_STEP && sky_view_serves(far.sky_view, m.dir) {
         // No shadow can reach the ray: the table's sky (tree level -1: none).
         let f = sky_view_frame(far);
         textureStore(marched_inscatter, vec2<u32>(m.k, m.slice),

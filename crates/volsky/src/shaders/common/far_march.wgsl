@@ -143,19 +143,29 @@ fn far_transmittance(fog: FarFog, dir: vec3<f32>, t_start: f32, t_end: f32) -> v
 }
 
 // Boundary i of `steps` steps over span (0 at i = 0, span at i = steps):
-// growing steps, or in the chen2011 baseline's pipelines (FAR_RECTIFIED)
-// equal ones.
+// growing steps, or in the baselines' pipelines (chen2011's FAR_RECTIFIED,
+// engelhardt2010's FAR_PER_STEP) equal ones.
 fn far_step_boundary(i: u32, steps: u32, span: f32) -> f32 {
-    if FAR_RECTIFIED {
+    if FAR_RECTIFIED || FAR_PER_STEP {
         return span * f32(i) / f32(steps);
     }
     return span * (f32(i) * f32(i + 1u)) / (f32(steps) * f32(steps + 1u));
 }
 
 // The steps of the far level's marches: far.far_steps growing ones, or
-// the chen2011 baseline's frame.steps equal ones.
+// the baselines' frame.steps equal ones.
 fn far_march_steps(far: FarParams) -> u32 {
-    return select(far.far_steps, frame.steps, FAR_RECTIFIED);
+    return select(far.far_steps, frame.steps, FAR_RECTIFIED || FAR_PER_STEP);
+}
+
+// engelhardt2010's sun visibility behind a near level (FAR_PER_STEP): the
+// shadow map's 2x2 PCF at the step's midpoint, no tree, its texels counted
+// as brute force's are (common::brute_shadow).
+fn per_step_visibility(p: vec3<f32>, counters: ptr<function, TreeCounters>) -> f32 {
+    if shadow_map_coords(frame, p).w != 0.0 {
+        (*counters).shadow_map_fetches += 4u;
+    }
+    return shadow_map_visibility(shadow_map, frame, p);
 }
 
 fn integrate_far(
@@ -218,7 +228,8 @@ fn integrate_far(
 // integrate_far's march behind a near level: the fog added at every step
 // (far_fog_source in place of sun_in_scattering, and the fog's
 // extinction), and the medium weighted by the far level's share of it in
-// the split's blend zone.
+// the split's blend zone. The baselines march it too: chen2011 with its
+// rectified trees, engelhardt2010 with a shadow-map test per step.
 fn integrate_far_fog(
     dir: vec3<f32>,
     t_start: f32,
@@ -243,7 +254,12 @@ fn integrate_far_fog(
         let to_p = p - frame.planet_center;
         let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
         let c1 = shadow_map_coords(frame, dir * t1);
-        let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
+        var visibility: f32;
+        if FAR_PER_STEP {
+            visibility = per_step_visibility(p, counters);
+        } else {
+            visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
+        }
         c0 = c1;
         let f = far_fog_source(fog, p, densities, nu, visibility);
         // In the split's blend zone the far level takes its share of the
