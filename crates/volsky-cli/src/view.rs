@@ -55,11 +55,12 @@ pub struct ViewArgs {
 }
 
 fn parse_size(flag: &str, s: &str) -> Result<(u32, u32), Error> {
-    let bad = || param(flag, s, "WIDTHxHEIGHT, each 64 ..= 8192, e.g. 1280x720");
+    use volsky_viewer::replay::{WINDOW_MAX, WINDOW_MIN};
+    let bad = || param(flag, s, &format!("WIDTHxHEIGHT, each {WINDOW_MIN} ..= {WINDOW_MAX}, e.g. 1280x720"));
     let (w, h) = s.split_once('x').ok_or_else(bad)?;
     let w: u32 = w.trim().parse().map_err(|_| bad())?;
     let h: u32 = h.trim().parse().map_err(|_| bad())?;
-    if !(64..=8192).contains(&w) || !(64..=8192).contains(&h) {
+    if !(WINDOW_MIN..=WINDOW_MAX).contains(&w) || !(WINDOW_MIN..=WINDOW_MAX).contains(&h) {
         return Err(bad());
     }
     Ok((w, h))

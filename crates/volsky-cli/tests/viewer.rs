@@ -54,8 +54,13 @@ fn pixel(img: &LoadedImage, x: u32, y: u32) -> [f32; 3] {
 /// The screenshot of a 960x540 window: not blank, the panel on the left,
 /// the view on the right with sky above terrain.
 fn check_window(path: &Path) {
+    check_window_of(path, (960, 540));
+}
+
+/// check_window for a window of `size`.
+fn check_window_of(path: &Path, size: (u32, u32)) {
     let img = load_image(path).unwrap();
-    assert_eq!((img.width, img.height), (960, 540), "{}", path.display());
+    assert_eq!((img.width, img.height), size, "{}", path.display());
     // Not blank: the luminance varies over the window.
     let n = img.values.len() as f32;
     let mean = img.values.iter().map(|p| luma(*p)).sum::<f32>() / n;
@@ -185,6 +190,18 @@ value = 0.7
     assert!(flip <= 1e-4, "volsky render of the saved scene differs from the view: FLIP {flip}");
 }
 
+/// A replayed resize reaches the window: the surface is configured at the
+/// new size, and the last frame, panels and view, fills it.
+#[test]
+fn the_window_resizes() {
+    let replay = tmp("resize-replay.toml");
+    std::fs::write(&replay, "[[event]]\nframe = 1\nwindow = [800, 450]\n").unwrap();
+    let shot = tmp("resized.png");
+    let args = ["--frames", "6", "--input-replay", replay.to_str().unwrap(), "--screenshot", shot.to_str().unwrap()];
+    view_in_xvfb(&[&SIZES[..], &args].concat());
+    check_window_of(&shot, (800, 450));
+}
+
 /// Without a display the same frames are painted offscreen.
 #[test]
 fn the_viewer_runs_offscreen_without_a_display() {
@@ -243,6 +260,8 @@ fn bad_viewer_input_exits_2_naming_the_field() {
     let replay = tmp("bad-replay.toml");
     std::fs::write(&replay, "[[event]]\nframe = 0\nkey = \"Banana\"\n").unwrap();
     assert_bad(&["--input-replay", replay.to_str().unwrap(), "--offscreen", "--frames", "1"], "event[0].key");
+    std::fs::write(&replay, "[[event]]\nframe = 0\nwindow = [20, 450]\n").unwrap();
+    assert_bad(&["--input-replay", replay.to_str().unwrap(), "--offscreen", "--frames", "1"], "event[0].window");
     // A replay that sets a field out of range fails the run, naming it.
     std::fs::write(&replay, "[[event]]\nframe = 0\nset = \"sun.elevation_deg\"\nvalue = 120.0\n").unwrap();
     let r = replay.to_str().unwrap();

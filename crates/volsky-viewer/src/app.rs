@@ -136,6 +136,8 @@ pub struct Viewer {
     pub(crate) flip: Option<FlipView>,
     pub(crate) flip_steps: u32,
     pub(crate) flip_requested: bool,
+    /// A window size that a replay asked for, for the host to apply.
+    pub window_request: Option<[u32; 2]>,
     pub(crate) perf: PerfHistory,
     pub(crate) error: Option<String>,
     /// The error shown, and whether the user's input caused it (the exit
@@ -193,8 +195,11 @@ impl Viewer {
     pub fn new(mut ctx: Context, output_format: wgpu::TextureFormat, opts: &ViewOptions) -> Result<Viewer, Error> {
         // A viewer renders frame after frame: on lavapipe its renderers
         // read their parameter blocks from storage buffers, so that memory
-        // stays flat (volsky::gpu::ParameterBinding).
-        ctx.parameter_binding = volsky::gpu::ParameterBinding::for_many_frames(&ctx.info);
+        // stays flat (volsky::gpu::ParameterBinding), unless the
+        // environment chose a binding.
+        if std::env::var_os(volsky::gpu::PARAMETER_BLOCKS_ENV).is_none() {
+            ctx.parameter_binding = volsky::gpu::ParameterBinding::for_many_frames(&ctx.info);
+        }
         let (mut scene, source) = load_scene(opts.scene.as_deref())?;
         let hf = volsky::world::check_scene(&scene)?;
         if opts.compare == Some(opts.method) {
@@ -245,6 +250,7 @@ impl Viewer {
             flip: None,
             flip_steps: 256,
             flip_requested: false,
+            window_request: None,
             perf: PerfHistory::default(),
             error: None,
             last_error: None,
@@ -365,6 +371,7 @@ impl Viewer {
                     let path = p.unwrap_or_else(|| self.save_path.clone());
                     self.save_scene(&path);
                 }
+                EventKind::Window(size) => self.window_request = Some(size),
                 EventKind::Action(Action::ReloadScene) => self.reload(),
                 EventKind::Action(Action::Flip) => self.flip_requested = true,
             }

@@ -8,9 +8,8 @@ pub fn run(opts: &ViewOptions) -> Result<(), Error> {
     let ctx = Context::new()?;
     let format = wgpu::TextureFormat::Rgba8Unorm;
     let mut viewer = Viewer::new(ctx.clone(), format, opts)?;
-    let (w, h) = opts.window_size;
-    let target = crate::app::ui_target(&ctx, "viewer offscreen", (w, h), format);
-    let view = target.create_view(&Default::default());
+    let (mut w, mut h) = opts.window_size;
+    let mut view = crate::app::ui_target(&ctx, "viewer offscreen", (w, h), format).create_view(&Default::default());
     let frames = opts.frames.expect("run checks --frames");
     for i in 0..frames {
         let raw = egui::RawInput {
@@ -24,6 +23,11 @@ pub fn run(opts: &ViewOptions) -> Result<(), Error> {
         }
         let out = viewer.run_frame(raw, crate::FIXED_DT_S);
         viewer.paint(out, &view, format, [w, h])?;
+        if let Some([nw, nh]) = viewer.window_request.take() {
+            // The next frame lays the panels out at the new size.
+            (w, h) = (nw, nh);
+            view = crate::app::ui_target(&ctx, "viewer offscreen", (w, h), format).create_view(&Default::default());
+        }
     }
     crate::finish(&viewer, opts)
 }

@@ -21,6 +21,10 @@
 //! set = "time_of_day_h" # a panel field (Viewer::set) or a scene field
 //! value = 17.5          # ("atmosphere.mie_g", "fog.height_fog.density" ...)
 //! [[event]]
+//! frame = 50
+//! window = [800, 450]  # resize the window (logical pixels) or the
+//!                      # offscreen image
+//! [[event]]
 //! frame = 59
 //! action = "save_scene" # or "screenshot", "reload_scene", "flip" (FLIP
 //!                       # against brute force, also in --stats-json)
@@ -49,10 +53,18 @@ pub enum Action {
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventKind {
-    Key { key: ReplayKey, down: bool },
+    Key {
+        key: ReplayKey,
+        down: bool,
+    },
     Look([f64; 2]),
     Wheel(f64),
-    Set { field: String, value: toml::Value },
+    Set {
+        field: String,
+        value: toml::Value,
+    },
+    /// A new window size, logical pixels.
+    Window([u32; 2]),
     Action(Action),
 }
 
@@ -79,9 +91,14 @@ struct RawEvent {
     wheel: Option<f64>,
     set: Option<String>,
     value: Option<toml::Value>,
+    window: Option<[u32; 2]>,
     action: Option<String>,
     path: Option<PathBuf>,
 }
+
+/// The sizes a replayed window may take, pixels a side.
+pub const WINDOW_MIN: u32 = 64;
+pub const WINDOW_MAX: u32 = 8192;
 
 /// The replay's events, in frame order (a file's order within a frame).
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -106,12 +123,19 @@ impl Replay {
         let mut events = Vec::new();
         for (i, e) in raw.event.into_iter().enumerate() {
             let field = |name: &str| format!("{path}: event[{i}].{name}");
-            let given = [e.key.is_some(), e.look.is_some(), e.wheel.is_some(), e.set.is_some(), e.action.is_some()];
+            let given = [
+                e.key.is_some(),
+                e.look.is_some(),
+                e.wheel.is_some(),
+                e.set.is_some(),
+                e.window.is_some(),
+                e.action.is_some(),
+            ];
             if given.iter().filter(|g| **g).count() != 1 {
                 return Err(bad(
                     format!("{path}: event[{i}]"),
                     format!("frame {}", e.frame),
-                    "exactly one of key, look, wheel, set, action",
+                    "exactly one of key, look, wheel, set, window, action",
                 ));
             }
             let kind = if let Some(k) = e.key {
@@ -136,6 +160,15 @@ impl Replay {
             } else if let Some(s) = e.set {
                 let value = e.value.ok_or_else(|| bad(field("value"), "(missing)", "a value for the field set"))?;
                 EventKind::Set { field: s, value }
+            } else if let Some(w) = e.window {
+                if !w.iter().all(|v| (WINDOW_MIN..=WINDOW_MAX).contains(v)) {
+                    return Err(bad(
+                        field("window"),
+                        format!("{w:?}"),
+                        &format!("{WINDOW_MIN} ..= {WINDOW_MAX} pixels a side"),
+                    ));
+                }
+                EventKind::Window(w)
             } else {
                 let a = e.action.expect("one was given");
                 EventKind::Action(match a.as_str() {
@@ -185,12 +218,16 @@ mod tests {
             frame = 4
             action = "save_scene"
             path = "a.toml"
+            [[event]]
+            frame = 6
+            window = [800, 450]
             "#,
             "r.toml",
         )
         .unwrap();
         let frames: Vec<u32> = r.events.iter().map(|e| e.frame).collect();
-        assert_eq!(frames, [0, 3, 4, 5]);
+        assert_eq!(frames, [0, 3, 4, 5, 6]);
+        assert_eq!(r.events[4].kind, EventKind::Window([800, 450]));
         assert_eq!(r.events[0].kind, EventKind::Key { key: ReplayKey::Key(egui::Key::W), down: true });
         assert_eq!(r.events[1].kind, EventKind::Key { key: ReplayKey::Shift, down: false });
         assert_eq!(r.events[2].kind, EventKind::Action(Action::SaveScene(Some("a.toml".into()))));

@@ -102,6 +102,10 @@ impl App {
         }
         let raw = o.egui_state.take_egui_input(&o.window);
         let mut out = o.viewer.run_frame(raw, dt);
+        if let Some([w, h]) = o.viewer.window_request.take() {
+            // Resized follows from the window system, and reconfigures.
+            let _ = o.window.request_inner_size(winit::dpi::LogicalSize::new(w, h));
+        }
         o.egui_state.handle_platform_output(&o.window, std::mem::take(&mut out.platform_output));
         let texture = match o.surface.get_current_texture() {
             wgpu::CurrentSurfaceTexture::Success(t) | wgpu::CurrentSurfaceTexture::Suboptimal(t) => t,

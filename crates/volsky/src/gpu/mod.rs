@@ -13,6 +13,11 @@ pub use pass::{Cached, ComputePass, Dispatch, FrameBindings, PassGroup};
 /// Set to a substring of an adapter's name to pick it (case-insensitive).
 pub const ADAPTER_ENV: &str = "VOLSKY_ADAPTER";
 
+/// Set to `storage` (or `uniform`) to choose how shaders read their
+/// parameter blocks (ParameterBinding) in every context that
+/// `Context::new` or `from_adapter` opens.
+pub const PARAMETER_BLOCKS_ENV: &str = "VOLSKY_PARAMETER_BLOCKS";
+
 /// The fix printed with every "no adapter" error.
 pub const NO_ADAPTER_HELP: &str =
     "volsky needs a Vulkan (or GL/Metal/DX12) adapter. On Debian or Ubuntu without a GPU, \
@@ -32,8 +37,9 @@ pub struct Context {
     /// Whether per-pass GPU timing through timestamp queries is available.
     pub timestamps: bool,
     /// How the shaders of renderers made on this context read their
-    /// parameter blocks (ParameterBinding; Uniform unless changed before
-    /// `Renderer::new`).
+    /// parameter blocks (ParameterBinding): Uniform unless
+    /// VOLSKY_PARAMETER_BLOCKS says otherwise or it is changed before
+    /// `Renderer::new`.
     pub parameter_binding: ParameterBinding,
     /// What this context (and its clones) created: every buffer, texture
     /// and bind group of volsky goes through `create_buffer`,
@@ -134,7 +140,17 @@ impl Context {
             ..Default::default()
         }))
         .map_err(|e| Error::Gpu(format!("cannot open a device on adapter {}: {e}", info.name)))?;
-        let parameter_binding = ParameterBinding::Uniform;
+        let parameter_binding = match std::env::var(PARAMETER_BLOCKS_ENV).ok().as_deref() {
+            None | Some("") | Some("uniform") => ParameterBinding::Uniform,
+            Some("storage") => ParameterBinding::Storage,
+            Some(other) => {
+                return Err(Error::Param(crate::error::ParamError {
+                    field: PARAMETER_BLOCKS_ENV.into(),
+                    value: other.into(),
+                    allowed: "uniform or storage".into(),
+                }))
+            }
+        };
         Ok(Context { adapter, device, queue, info, timestamps, parameter_binding, created: Arc::default() })
     }
 
