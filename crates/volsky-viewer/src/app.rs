@@ -195,11 +195,8 @@ impl Viewer {
     pub fn new(mut ctx: Context, output_format: wgpu::TextureFormat, opts: &ViewOptions) -> Result<Viewer, Error> {
         // A viewer renders frame after frame: on lavapipe its renderers
         // read their parameter blocks from storage buffers, so that memory
-        // stays flat (volsky::gpu::ParameterBinding), unless the
-        // environment chose a binding.
-        if std::env::var_os(volsky::gpu::PARAMETER_BLOCKS_ENV).is_none() {
-            ctx.parameter_binding = volsky::gpu::ParameterBinding::for_many_frames(&ctx.info);
-        }
+        // stays flat (volsky::gpu::ParameterBinding).
+        ctx.bind_for_many_frames();
         let (mut scene, source) = load_scene(opts.scene.as_deref())?;
         let hf = volsky::world::check_scene(&scene)?;
         if opts.compare == Some(opts.method) {

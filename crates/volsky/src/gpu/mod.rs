@@ -154,6 +154,15 @@ impl Context {
         Ok(Context { adapter, device, queue, info, timestamps, parameter_binding, created: Arc::default() })
     }
 
+    /// For a process that renders frame after frame (the viewer): the
+    /// binding `ParameterBinding::for_many_frames` gives this adapter,
+    /// unless VOLSKY_PARAMETER_BLOCKS chose one.
+    pub fn bind_for_many_frames(&mut self) {
+        if std::env::var_os(PARAMETER_BLOCKS_ENV).is_none() {
+            self.parameter_binding = ParameterBinding::for_many_frames(&self.info);
+        }
+    }
+
     /// What the context has created so far (tests hold frames at an
     /// unchanged size to creating nothing).
     pub fn allocations(&self) -> Allocations {

@@ -9,10 +9,7 @@
 #import common::fetch_count
 
 fn light_visibility(p: vec3<f32>) -> f32 {
-    let c = shadow_map_coords(frame, p);
-    if c.w == 0.0 {
-        return 1.0;
-    }
-    fetches += 4u;
-    return shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
+    let v = shadow_map_visibility_counted(shadow_map, frame, p);
+    fetches += u32(v.y);
+    return v.x;
 }

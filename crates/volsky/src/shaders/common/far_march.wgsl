@@ -162,10 +162,9 @@ fn far_march_steps(far: FarParams) -> u32 {
 // shadow map's 2x2 PCF at the step's midpoint, no tree, its texels counted
 // as brute force's are (common::brute_shadow).
 fn per_step_visibility(p: vec3<f32>, counters: ptr<function, TreeCounters>) -> f32 {
-    if shadow_map_coords(frame, p).w != 0.0 {
-        (*counters).shadow_map_fetches += 4u;
-    }
-    return shadow_map_visibility(shadow_map, frame, p);
+    let v = shadow_map_visibility_counted(shadow_map, frame, p);
+    (*counters).shadow_map_fetches += u32(v.y);
+    return v.x;
 }
 
 fn integrate_far(

@@ -23,6 +23,18 @@ fn shadow_map_visibility(shadow_map: texture_depth_2d, frame: FrameParams, p: ve
     return shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z);
 }
 
+// shadow_map_visibility with the texels it reads: (visibility, texels),
+// 4 texels inside the map and none outside. Brute force's per-step test
+// (common::brute_shadow) and engelhardt2010's behind a near level
+// (common::far_march) count their fetches with it.
+fn shadow_map_visibility_counted(shadow_map: texture_depth_2d, frame: FrameParams, p: vec3<f32>) -> vec2<f32> {
+    let c = shadow_map_coords(frame, p);
+    if c.w == 0.0 {
+        return vec2<f32>(1.0, 0.0);
+    }
+    return vec2<f32>(shadow_map_pcf(shadow_map, frame.shadow_map_size, c.xy, c.z), 4.0);
+}
+
 // The 2x2 texels around texel coordinates x (uv times the map size), clamped
 // to an n x n map, and the bilinear weights between them: the footprint of
 // shadow_map_pcf and shadow_map_bilinear_depth.
