@@ -173,17 +173,10 @@ fn run_report(args: BenchArgs) -> Result<(), Error> {
         check_range("--width", w as f64, 16.0, 8192.0)?;
         check_range("--height", h as f64, 16.0, 8192.0)?;
     }
-    let bench_check = bench::BenchConfig {
-        width,
-        height,
-        frames,
-        reference_steps,
-        equal_quality_steps: step_counts.clone(),
-        methods: methods.clone(),
-    };
-    bench::check_config(&scenes, &bench_check)?;
-    let config =
-        bench::paper::PaperConfig { methods, scenes, width, height, resolutions, frames, reference_steps, step_counts };
+    let bench =
+        bench::BenchConfig { width, height, frames, reference_steps, equal_quality_steps: step_counts, methods };
+    bench::check_config(&scenes, &bench)?;
+    let config = bench::paper::PaperConfig { bench, scenes, resolutions };
     let ctx = Context::new()?;
     let mut renderer = Renderer::new(&ctx);
     eprintln!("volsky bench --report: {width}x{height} on {}", ctx.adapter_name());
@@ -314,14 +307,14 @@ fn print_bench(r: &volsky::bench::BenchReport) {
         r.width, r.height, r.frames, r.reference_steps
     );
     println!(
-        "| scene | method | steps | frame ms | volumetric ms | FLIP mean | FLIP p99 | rays/pixel | fetches/pixel |"
+        "| scene | method | steps | frame ms | volumetric ms | FLIP mean | FLIP p99 | rays/pixel | fetches/pixel | table bytes/pixel |"
     );
-    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|");
+    println!("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     for s in &r.scenes {
         let chosen = s.equal_quality.iter().filter_map(|e| e.chosen.as_ref());
         for m in s.methods.iter().chain(chosen) {
             println!(
-                "| {} | {} | {} | {:.1} | {} | {:.4} | {:.4} | {:.4} | {:.2} |",
+                "| {} | {} | {} | {:.1} | {} | {:.4} | {:.4} | {:.4} | {:.2} | {:.0} |",
                 s.scene,
                 m.method,
                 m.steps,
@@ -330,7 +323,8 @@ fn print_bench(r: &volsky::bench::BenchReport) {
                 m.flip.mean,
                 m.flip.p99,
                 m.rays_per_pixel,
-                m.fetches_per_pixel
+                m.fetches_per_pixel,
+                m.table_bytes_per_pixel
             );
         }
     }

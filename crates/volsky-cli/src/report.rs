@@ -89,15 +89,15 @@ pub fn markdown(r: &PaperReport) -> String {
     let _ = writeln!(s, "## Table 1: time per stage (ms), first scene\n");
     let _ = writeln!(
         s,
-        "| method | {} | total | frame (fastest - slowest) | rays/pixel | fetches/pixel |",
+        "| method | {} | total | frame (fastest - slowest) | rays/pixel | fetches/pixel | table bytes/pixel |",
         PAPER_COLUMNS.join(" | ")
     );
-    let _ = writeln!(s, "|---|{}---:|---:|---:|---:|", "---:|".repeat(PAPER_COLUMNS.len()));
+    let _ = writeln!(s, "|---|{}---:|---:|---:|---:|---:|", "---:|".repeat(PAPER_COLUMNS.len()));
     for row in &r.table1 {
         let stages: Vec<String> = row.stages.iter().map(|(_, ms)| format!("{ms:.2}")).collect();
         let _ = writeln!(
             s,
-            "| {} | {} | {:.2} | {:.2} ({:.2} - {:.2}) | {:.4} | {:.2} |",
+            "| {} | {} | {:.2} | {:.2} ({:.2} - {:.2}) | {:.4} | {:.2} | {:.0} |",
             row.method,
             stages.join(" | "),
             row.total_ms,
@@ -105,7 +105,8 @@ pub fn markdown(r: &PaperReport) -> String {
             row.frame_ms_range.0,
             row.frame_ms_range.1,
             row.rays_per_pixel,
-            row.fetches_per_pixel
+            row.fetches_per_pixel,
+            row.table_bytes_per_pixel
         );
     }
     let tables: Vec<String> = r.tables_built_once.iter().map(|(p, ms)| format!("{p} {ms:.2} ms")).collect();
@@ -208,18 +209,26 @@ pub fn markdown(r: &PaperReport) -> String {
         );
     }
     let _ = writeln!(s, "\n## Work per pixel (adapter-independent), first scene\n");
-    let _ = writeln!(s, "| method | rays marched | shadow-map texels | tree nodes |");
-    let _ = writeln!(s, "|---|---:|---:|---:|");
+    let _ = writeln!(
+        s,
+        "Table bytes: texels of the atmosphere's tables (optical depth, multiple scattering, sky irradiance, \
+         sky view) that the volumetric passes read, {} bytes each; the per-frame sky-view table's build counts, \
+         the scene and the composite (the same for every method) do not.\n",
+        volsky::frame::TABLE_TEXEL_BYTES
+    );
+    let _ = writeln!(s, "| method | rays marched | shadow-map texels | tree nodes | table bytes |");
+    let _ = writeln!(s, "|---|---:|---:|---:|---:|");
     let pixels = (r.width as f64) * (r.height as f64);
     for row in &r.table1 {
         let w = row.work;
         let _ = writeln!(
             s,
-            "| {} | {:.4} | {:.2} | {:.2} |",
+            "| {} | {:.4} | {:.2} | {:.2} | {:.0} |",
             row.method,
             w.rays_marched as f64 / pixels,
             w.shadow_map_fetches as f64 / pixels,
-            w.tree_nodes_visited as f64 / pixels
+            w.tree_nodes_visited as f64 / pixels,
+            w.table_bytes() as f64 / pixels
         );
     }
     let _ = writeln!(s, "\n## Charts\n");

@@ -503,9 +503,21 @@ fn bench_writes_the_documented_json() {
     for s in scenes {
         let methods = s["methods"].as_array().unwrap();
         for m in methods {
-            for key in ["method", "steps", "flip", "timing", "work", "rays_per_pixel", "fetches_per_pixel"] {
+            for key in [
+                "method",
+                "steps",
+                "flip",
+                "timing",
+                "work",
+                "rays_per_pixel",
+                "fetches_per_pixel",
+                "table_bytes_per_pixel",
+            ] {
                 assert!(m.get(key).is_some(), "{} lacks {key}: {m}", s["scene"]);
             }
+            // Every method reads the atmosphere's tables at every step it marches.
+            assert!(m["table_bytes_per_pixel"].as_f64().unwrap() > 0.0, "{m}");
+            assert!(m["work"]["table_texels"].as_u64().unwrap() > 0, "{m}");
             let t = &m["timing"];
             assert!(t["total_ms"].as_f64().unwrap() > 0.0);
             // The wall clock holds the GPU work, so it cannot be shorter.
@@ -598,7 +610,7 @@ fn bench_report_writes_tables_and_charts() {
         assert!(image.width() >= 400 && image.height() >= 300, "{chart}");
     }
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    for title in ["Table 1", "Table 2", "Table 3", "Fig. 11", "Fig. 12"] {
+    for title in ["Table 1", "Table 2", "Table 3", "Fig. 11", "Fig. 12", "table bytes/pixel", "Table bytes: texels"] {
         assert!(md.contains(title), "report.md lacks {title}");
     }
     let v: serde_json::Value =
@@ -624,6 +636,7 @@ fn bench_report_writes_tables_and_charts() {
     for row in t1 {
         assert!(row["frame_ms"].as_f64().unwrap() > 0.0 && row["total_ms"].as_f64().unwrap() > 0.0, "{row}");
         assert!(row["work"]["rays_marched"].as_u64().unwrap() > 0, "{row}");
+        assert!(row["table_bytes_per_pixel"].as_f64().unwrap() > 0.0, "{row}");
         let columns: Vec<&str> = row["stages"].as_array().unwrap().iter().map(|c| c[0].as_str().unwrap()).collect();
         assert_eq!(columns, ["shadow map", "optical depth", "binary tree", "multi-light", "density", "integration"]);
     }

@@ -72,6 +72,8 @@ pub struct MethodResult {
     pub rays_per_pixel: f64,
     /// Shadow-map texels read per pixel.
     pub fetches_per_pixel: f64,
+    /// Bytes of the atmosphere's tables read per pixel (WorkCounts::table_bytes).
+    pub table_bytes_per_pixel: f64,
     /// The far level's sample counts (volsky).
     pub samples: Option<crate::far::SampleStats>,
 }
@@ -347,6 +349,7 @@ pub fn run_with(
                 work,
                 rays_per_pixel: work.rays_marched as f64 / pixels,
                 fetches_per_pixel: work.shadow_map_fetches as f64 / pixels,
+                table_bytes_per_pixel: work.table_bytes() as f64 / pixels,
                 samples,
             };
         let methods: Vec<MethodResult> = config

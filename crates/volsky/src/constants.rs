@@ -164,7 +164,7 @@ pub const SKY_VIEW_HORIZON_MARGIN: f64 = 1.0e-3;
 /// 12..15 transmittance to the sun, 15..18 transmittance to the top,
 /// 18 distance to top, 19 distance to bottom, 20 ray hits ground (0/1),
 /// 21..24 transmittance along the ray over half its length in the atmosphere.
-pub const PROBE_OUTPUTS: usize = 24;
+pub const PROBE_OUTPUTS: usize = 25;
 
 /// Threads per workgroup of the probe shaders (one input row each).
 pub const PROBE_WORKGROUP_SIZE: u32 = 64;

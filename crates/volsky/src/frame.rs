@@ -186,7 +186,27 @@ pub struct WorkCounts {
     pub shadow_map_fetches: u64,
     /// Min-max tree nodes read (volsky).
     pub tree_nodes_visited: u64,
+    /// Texels of the atmosphere's tables (optical depth, multiple
+    /// scattering, sky irradiance, sky view) that the volumetric passes
+    /// read: 4 per bilinear lookup, each TABLE_TEXEL_BYTES (common::table_count).
+    /// The per-frame sky-view table's build counts; the scene, the composite
+    /// and the tables built once per atmosphere do not.
+    pub table_texels: u64,
 }
+
+impl WorkCounts {
+    /// Bytes of table texels read.
+    pub fn table_bytes(&self) -> u64 {
+        self.table_texels * TABLE_TEXEL_BYTES
+    }
+}
+
+/// Bytes per texel of the atmosphere's tables and the sky view's
+/// (gpu::TABLE_FORMAT, RGBA f32; tests/gpu.rs checks the two agree).
+pub const TABLE_TEXEL_BYTES: u64 = 16;
+
+/// The table_reads buffer: two u32 words.
+const TABLE_READS_BYTES: u64 = 8;
 
 /// A rendered frame, read back.
 pub struct Frame {
@@ -245,10 +265,13 @@ struct ShadowMapView {
     camera_position: glam::DVec3,
 }
 
-/// The frame's uniform buffers (group 0's first two bindings), made once.
+/// The frame's uniform buffers (group 0's first two bindings), and its
+/// count of table texel reads (group 0's table_reads), made once.
 struct Uniforms {
     atmosphere: wgpu::Buffer,
     frame: wgpu::Buffer,
+    table_reads: wgpu::Buffer,
+    table_reads_readback: Readback,
 }
 
 impl Uniforms {
@@ -256,7 +279,21 @@ impl Uniforms {
         Self {
             atmosphere: ctx.uniform_buffer("atmosphere", &<GpuAtmosphere as bytemuck::Zeroable>::zeroed()),
             frame: ctx.uniform_buffer("frame", &<GpuFrame as bytemuck::Zeroable>::zeroed()),
+            table_reads: ctx.create_buffer(
+                "table_reads",
+                TABLE_READS_BYTES,
+                wgpu::BufferUsages::STORAGE | wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::COPY_SRC,
+            ),
+            table_reads_readback: Readback::new_buffer(ctx, "table_reads readback", TABLE_READS_BYTES),
         }
+    }
+
+    /// The table texels that the last submitted frame's volumetric passes
+    /// read (common::table_count: a low and a high u32 word).
+    fn read_table_texels(&self, ctx: &Context) -> Result<u64> {
+        let bytes = ctx.read_buffer(&self.table_reads_readback.buffer)?;
+        let words: &[u32] = bytemuck::cast_slice(&bytes);
+        Ok(words[0] as u64 | (words[1] as u64) << 32)
     }
 
     fn write(&self, ctx: &Context, atmosphere: &GpuAtmosphere, frame: &GpuFrame) {
@@ -291,6 +328,7 @@ fn frame_bindings<'a>(
         fog_density: &media.fog_density,
         spot_shadow_matrices: media.spot_shadow_matrices(),
         spot_shadow_atlas: &media.spot_shadow_atlas.view,
+        table_reads: &uniforms.table_reads,
     }
 }
 
@@ -603,6 +641,7 @@ impl Renderer {
         let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let enc = &mut encoder;
         self.timer.begin_frame();
+        enc.clear_buffer(&uniforms.table_reads, 0, None);
         // 1. Tables, when the atmosphere changed.
         if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {
             self.lut.encode(&ctx, enc, &uniforms.atmosphere, self.timer.compute("optical_depth_lut"));
@@ -680,6 +719,7 @@ impl Renderer {
             r.copy_from(enc, &shadow_map.texture, wgpu::TextureAspect::DepthOnly);
             r
         });
+        uniforms.table_reads_readback.copy_buffer(enc, &uniforms.table_reads);
         self.timer.resolve(enc);
         ctx.queue.submit([encoder.finish()]);
         shadow_readback
@@ -715,23 +755,27 @@ impl Renderer {
             Some(f) => Some(self.far.read_stats(ctx, f, scene.quality.steps)?),
             None => None,
         };
+        let table_texels = self.uniforms.read_table_texels(ctx)?;
         let work = match (&samples, method) {
             (Some(s), _) => WorkCounts {
                 rays_marched: s.ray_marched + s.fallback_pixels,
                 shadow_map_fetches: s.shadow_map_fetches,
                 tree_nodes_visited: s.tree_nodes_visited,
+                table_texels,
             },
             (None, Method::Brute) => WorkCounts {
                 rays_marched: width as u64 * height as u64,
                 shadow_map_fetches: self.brute.read_shadow_map_fetches(ctx)?,
                 tree_nodes_visited: 0,
+                table_texels,
             },
             (None, Method::Ali2016) => WorkCounts {
                 rays_marched: self.ali.rays_marched(),
                 shadow_map_fetches: self.ali.read_shadow_map_fetches(ctx)?,
                 tree_nodes_visited: 0,
+                table_texels,
             },
-            (None, _) => WorkCounts::default(),
+            (None, _) => WorkCounts { table_texels, ..WorkCounts::default() },
         };
         let (total_ms, timing) = if passes.is_empty() {
             (started.elapsed().as_secs_f64() * 1e3, "cpu_wall_clock")

@@ -43,6 +43,7 @@ const LIBRARIES: &[(&str, &str)] = &[
     ("common::media", include_str!("shaders/common/media.wgsl")),
     ("common::media_scattering", include_str!("shaders/common/media_scattering.wgsl")),
     ("common::fetch_count", include_str!("shaders/common/fetch_count.wgsl")),
+    ("common::table_count", include_str!("shaders/common/table_count.wgsl")),
     ("common::brute_shadow", include_str!("shaders/common/brute_shadow.wgsl")),
     ("common::soft_shadow", include_str!("shaders/common/soft_shadow.wgsl")),
     ("common::ali", include_str!("shaders/common/ali.wgsl")),
@@ -374,6 +375,97 @@ mod tests {
             assert!(!src.contains("var<uniform>"), "{label}: a uniform left");
             assert!(blocks >= uniforms, "{label}: {uniforms} parameter blocks, {blocks} read-only storage buffers");
         }
+    }
+
+    /// The module's functions that `f` calls, directly or not (naga's calls
+    /// statements, through every nested block).
+    fn reachable(module: &naga::Module, f: &naga::Function) -> std::collections::HashSet<String> {
+        fn calls(block: &naga::Block, out: &mut Vec<naga::Handle<naga::Function>>) {
+            for s in block.iter() {
+                match s {
+                    naga::Statement::Call { function, .. } => out.push(*function),
+                    naga::Statement::Block(b) => calls(b, out),
+                    naga::Statement::If { accept, reject, .. } => {
+                        calls(accept, out);
+                        calls(reject, out);
+                    }
+                    naga::Statement::Switch { cases, .. } => cases.iter().for_each(|c| calls(&c.body, out)),
+                    naga::Statement::Loop { body, continuing, .. } => {
+                        calls(body, out);
+                        calls(continuing, out);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        let mut todo = Vec::new();
+        calls(&f.body, &mut todo);
+        let mut seen = std::collections::HashSet::new();
+        let mut names = std::collections::HashSet::new();
+        while let Some(h) = todo.pop() {
+            if seen.insert(h) {
+                let g = &module.functions[h];
+                names.insert(g.name.clone().unwrap_or_default());
+                calls(&g.body, &mut todo);
+            }
+        }
+        names
+    }
+
+    /// Every pass that reads the atmosphere's tables counts the texels for
+    /// the work counts (common::table_count): an entry point whose calls
+    /// reach lut_bilinear_load calls add_table_reads, except the passes that
+    /// are not counted, named here. A new volumetric pass that forgets it
+    /// fails here rather than reporting too few table bytes.
+    #[test]
+    fn every_pass_that_reads_the_tables_counts_them() {
+        // The tables built once per atmosphere, the scene and the composite
+        // (the same for every method), the debug views and the probes.
+        const UNCOUNTED: &[&str] = &[
+            "multiple_scattering_lut",
+            "sky_irradiance_lut",
+            "scene_pass",
+            "composite",
+            "probe_functions",
+            "probe_sky",
+            "probe_media",
+        ];
+        let mut counted = Vec::new();
+        for (label, _) in ENTRIES {
+            let module = parse(label);
+            // A render pipeline's stages together (the scene pass's
+            // fragment stage reads the tables, its vertex stage does not).
+            let calls: Vec<_> = module.entry_points.iter().map(|e| reachable(&module, &e.function)).collect();
+            let reads = calls.iter().any(|c| c.contains("lut_bilinear_load"));
+            let counts = calls.iter().any(|c| c.contains("add_table_reads"));
+            if UNCOUNTED.contains(label) {
+                assert!(reads, "{label} reads no table: take it off UNCOUNTED");
+                assert!(!counts, "{label} counts its table reads: take it off UNCOUNTED");
+            } else {
+                assert_eq!(reads, counts, "{label}: reads the tables {reads}, counts them {counts}");
+            }
+            if counts {
+                counted.push(*label);
+            }
+        }
+        assert_eq!(
+            counted,
+            [
+                "brute",
+                "brute_continue",
+                "ali_march",
+                "ali_continue",
+                "ali_upsample",
+                "froxel_lighting",
+                "near_halos",
+                "march",
+                "interpolate",
+                "unwarp",
+                "fallback",
+                "sky_view_lut"
+            ],
+            "the counted passes (docs/ARCHITECTURE.md lists them)"
+        );
     }
 
     /// Each WGSL library imports what it uses: alone, with its own imports

@@ -233,6 +233,8 @@ fn shared_wgsl_functions_match_their_rust_twins() {
     for (input, g) in inputs.iter().zip(&out) {
         let [r, mu, mu_s, nu] = input.map(|v| v as f64);
         let ctx_msg = format!("r {r} mu {mu} mu_s {mu_s}: {g:?}");
+        let rectified = volsky::far::minmax::rectified_lit_fraction(mu, mu_s, nu);
+        assert!(close(g.rectified_lit_fraction, rectified, 0.0, 1e-5), "rectified {ctx_msg} vs {rectified}");
         let d = ra::get_layer_densities(&atm, r - atm.bottom_radius_m);
         for k in 0..3 {
             assert!(close(g.densities[k], d[k], 1e-3, 1e-6), "densities {ctx_msg}");
@@ -1243,5 +1245,106 @@ fn storage_parameter_blocks_give_the_uniform_image() {
         // Measured 0 on lavapipe (bit-identical); the margin is for a GPU
         // compiler that schedules the two kinds of load differently.
         assert!(worst <= 1e-5, "{name} {method:?}: storage differs from uniform by up to {worst} (relative)");
+    }
+}
+
+/// The atmosphere's table reads (common::table_count, WorkCounts::table_texels)
+/// are counted per lookup. Each march step reads one bilinear lookup of the
+/// optical depth table (the sun's transmittance, 4 texels) and, with
+/// multiple scattering, three of its table's tiles (12). Brute force reads
+/// them at every step of every pixel; ali2016 at every step of every
+/// low-resolution ray, plus each full-resolution pixel's own transmittance
+/// in the upsampling (two optical-depth lookups, 8 texels); engelhardt2010 at every step of every
+/// marched ray, plus two optical-depth lookups (8 texels) for each marched
+/// sample's transmittance in the march, each sample's with a source in the
+/// interpolation, and each pixel's own in the unwarp: exact counts. volsky
+/// skips the sun's lookup in shadowed steps and stops where the ray is
+/// opaque, so engelhardt2010's count with volsky's far steps bounds it.
+#[test]
+fn table_reads_are_counted_per_lookup() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let options = RenderOptions::default();
+    let mut scene = small_scene(160, 90);
+    scene.quality.steps = 8;
+    let pixels = 160u64 * 90;
+    let brute = renderer.render(&scene, Method::Brute, &options).unwrap().stats.work;
+    assert_eq!(brute.table_texels, pixels * 8 * 16, "{brute:?}");
+    assert_eq!(brute.table_bytes(), brute.table_texels * volsky::frame::TABLE_TEXEL_BYTES);
+    assert_eq!(volsky::gpu::TABLE_FORMAT.block_copy_size(None), Some(volsky::frame::TABLE_TEXEL_BYTES as u32));
+    let mut single = scene.clone();
+    single.atmosphere.multiple_scattering = false;
+    let brute_single = renderer.render(&single, Method::Brute, &options).unwrap().stats.work;
+    assert_eq!(brute_single.table_texels, pixels * 8 * 4, "{brute_single:?}");
+    let ali = renderer.render(&scene, Method::Ali2016, &options).unwrap().stats.work;
+    assert_eq!(ali.table_texels, ali.rays_marched * 8 * 16 + 8 * pixels, "{ali:?}");
+
+    let far_count = |steps: u64, s: &volsky::far::SampleStats| {
+        16 * steps * (s.ray_marched + s.fallback_pixels)
+            + 8 * s.ray_marched
+            + 8 * (s.ray_marched + s.interpolated)
+            + 8 * pixels
+    };
+    scene.quality.steps = 32;
+    let e = renderer.render(&scene, Method::Engelhardt2010, &options).unwrap().stats;
+    let s = e.samples.expect("an epipolar method has sample stats");
+    assert_eq!(e.work.table_texels, far_count(32, &s), "{:?} {s:?}", e.work);
+    let v = renderer.render(&scene, Method::Volsky, &options).unwrap().stats;
+    let s = v.samples.expect("volsky has sample stats");
+    assert_eq!(s.sky_view_texels, 0, "the default view has no sky-view table to build");
+    let upper = far_count(scene.quality.far_steps as u64, &s) + 4 * (s.sky_view_samples + s.sky_view_pixels);
+    let lower = 8 * (s.ray_marched + s.interpolated) + 8 * pixels;
+    assert!((lower..=upper).contains(&v.work.table_texels), "{:?}: not in {lower}..={upper}", v.work);
+}
+
+/// A frame's table reads pass 2^32 texels (brute force at 4096 steps: at
+/// 352 x 198, 4.57e9), so the count carries into its high word. The one
+/// test above the 320 x 180 of the others: 320 x 180 at the 4096-step limit
+/// reads 3.8e9 texels, short of 2^32.
+#[test]
+fn table_reads_count_past_two_to_the_32() {
+    let Some(ctx) = gpu() else { return };
+    let mut scene = small_scene(352, 198);
+    scene.quality.steps = 4096;
+    let work = Renderer::new(&ctx).render(&scene, Method::Brute, &RenderOptions::default()).unwrap().stats.work;
+    assert_eq!(work.table_texels, 352 * 198 * 4096 * 16, "{work:?}");
+    assert!(work.table_texels > u32::MAX as u64);
+}
+
+/// ali2016 on the GPU against its CPU twin (reference::ali): brute force's
+/// march at each 4 x 4 block's centre with the soft shadows
+/// (common::soft_shadow, twin reference::shadow::soft_shadow_visibility),
+/// the joint bilateral upsampling guided by the rays' lengths
+/// (ali_upsample.wgsl) and the composite, with the GPU's shadow map and the
+/// same steps, on the default view and at sunset.
+#[test]
+fn gpu_ali2016_matches_its_cpu_twin() {
+    let Some(ctx) = gpu() else { return };
+    let mut renderer = Renderer::new(&ctx);
+    let mut sunset = small_scene(160, 90);
+    sunset.sun.elevation_deg = 2.0;
+    for (name, scene) in [("default", small_scene(160, 90)), ("sunset", sunset)] {
+        let (_, hf, tables) = render_for_reference(&mut renderer, &scene);
+        let options = RenderOptions { read_shadow_map: true, ..Default::default() };
+        let ali = renderer.render(&scene, Method::Ali2016, &options).unwrap();
+        let reference = volsky::reference::ali::render_ali(
+            &scene,
+            &ali.setup,
+            &hf,
+            &tables,
+            &shadow_map_of(&ali, &scene),
+            scene.quality.steps,
+        );
+        let expected = reference.to_ldr(&ali.setup);
+        let flip = flip_map(160, 90, &rgba_to_rgb(&expected), &rgba_to_rgb(&ali.ldr));
+        let (mean, p99) = flip_stats(&flip);
+        let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}", ctx.adapter_name());
+        let dir = write_report(&format!("ali_vs_cpu_{name}"), 160, 90, &ali.ldr, &expected, &flip, &summary);
+        eprintln!("{name}: {summary} (report in {})", dir.display());
+        // As gpu_brute_matches_cpu_reference_image: the same march, shadow
+        // map and steps, so f32 against f64 and rasterised against ray-cast
+        // silhouettes remain, and here the upsampling's weights where a
+        // length differs between the two by a rounding.
+        assert!(mean <= 0.02, "{name}: {summary}");
     }
 }

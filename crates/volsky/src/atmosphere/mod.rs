@@ -13,7 +13,8 @@ pub use crate::constants::{
 use crate::gpu::{bind_group, compute_pipeline, texture_2d, workgroups, Cached, Context};
 use crate::resources::uniforms::GpuAtmosphere;
 
-pub const OPTICAL_DEPTH_LUT_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+/// The atmosphere's tables' format (gpu::TABLE_FORMAT, as the sky view's).
+pub const OPTICAL_DEPTH_LUT_FORMAT: wgpu::TextureFormat = crate::gpu::TABLE_FORMAT;
 
 /// The table T[h, cos phi]: per texel, the Rayleigh, Mie and ozone column
 /// densities (m) from (r, mu) to the top of the atmosphere. It is rebuilt

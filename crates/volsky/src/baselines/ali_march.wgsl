@@ -16,6 +16,7 @@
 #import common::media_scattering
 #import common::march_chunk
 #import common::ali
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> ali: AliParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -23,6 +24,8 @@
 @group(1) @binding(3) var low_transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(4) var<storage, read_write> workgroup_fetches: array<u32>;
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(
     @builtin(global_invocation_id) id: vec3<u32>,
@@ -30,6 +33,11 @@ fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) groups: vec3<u32>,
 ) {
+    ali_march_pixel(id, lid, wid, groups);
+    add_table_reads(lid);
+}
+
+fn ali_march_pixel(id: vec3<u32>, lid: u32, wid: vec3<u32>, groups: vec3<u32>) {
     if id.x < ali.size.x && id.y < ali.size.y {
         let at = ali_block_centre(ali, id.xy, vec2<u32>(frame.viewport_size));
         let ray = get_pixel_ray(atmosphere, frame, at, textureLoad(scene_distance, at, 0).x);

@@ -14,6 +14,7 @@
 #import common::bindings
 #import common::ray
 #import common::ali
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> ali: AliParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -22,8 +23,18 @@
 @group(1) @binding(4) var inscatter: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var transmittance: texture_storage_2d<rgba32float, write>;
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    ali_upsample_pixel(id);
+    add_table_reads(local_index);
+}
+
+fn ali_upsample_pixel(id: vec3<u32>) {
     let size = vec2<u32>(frame.viewport_size);
     if id.x >= size.x || id.y >= size.y {
         return;

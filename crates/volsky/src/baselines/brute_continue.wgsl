@@ -11,6 +11,7 @@
 #import common::brute_shadow
 #import common::media_scattering
 #import common::march_chunk
+#import common::table_count
 
 @group(1) @binding(0) var scene_distance: texture_2d<f32>;
 @group(1) @binding(1) var inscatter_in: texture_2d<f32>;
@@ -19,6 +20,8 @@
 @group(1) @binding(4) var transmittance: texture_storage_2d<rgba32float, write>;
 @group(1) @binding(5) var<storage, read_write> workgroup_fetches: array<u32>;
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
 fn main(
     @builtin(global_invocation_id) id: vec3<u32>,
@@ -26,6 +29,11 @@ fn main(
     @builtin(workgroup_id) wid: vec3<u32>,
     @builtin(num_workgroups) groups: vec3<u32>,
 ) {
+    brute_continue_pixel(id, lid, wid, groups);
+    add_table_reads(lid);
+}
+
+fn brute_continue_pixel(id: vec3<u32>, lid: u32, wid: vec3<u32>, groups: vec3<u32>) {
     let size = vec2<u32>(frame.viewport_size);
     if id.x < size.x && id.y < size.y {
         let ray = get_pixel_ray(atmosphere, frame, id.xy, textureLoad(scene_distance, id.xy, 0).x);

@@ -46,18 +46,15 @@ pub const TABLE_PASSES: &[&str] = &["optical_depth_lut", "multiple_scattering_lu
 /// The report's settings.
 #[derive(Debug, Clone)]
 pub struct PaperConfig {
-    pub methods: Vec<Method>,
+    /// The size of Tables 1 and 3 and the figures, the frames, the
+    /// reference, the methods, and in `equal_quality_steps` the step counts
+    /// that Table 3's and Fig. 12's searches try, cheapest first (Fig. 12
+    /// is `bench::run_with` with this config).
+    pub bench: BenchConfig,
     /// The scenes of Table 3, Figs. 11 and 12; the first is Tables 1 and 2's.
     pub scenes: Vec<(String, Scene)>,
-    /// Tables 1 and 3 and the figures' size.
-    pub width: u32,
-    pub height: u32,
     /// Table 2's sizes, smallest first.
     pub resolutions: Vec<(u32, u32)>,
-    pub frames: u32,
-    pub reference_steps: u32,
-    /// Step counts that Table 3's and Fig. 12's searches try, cheapest first.
-    pub step_counts: Vec<u32>,
 }
 
 /// One method's row of Table 1: ms per paper column, and the total.
@@ -76,6 +73,8 @@ pub struct StageRow {
     pub work: WorkCounts,
     pub rays_per_pixel: f64,
     pub fetches_per_pixel: f64,
+    /// Bytes of the atmosphere's tables read per pixel (WorkCounts::table_bytes).
+    pub table_bytes_per_pixel: f64,
 }
 
 /// One method at one size (Table 2).
@@ -156,6 +155,7 @@ fn stage_row(method: Method, timing: &Timing, work: WorkCounts, pixels: f64) -> 
         work,
         rays_per_pixel: work.rays_marched as f64 / pixels,
         fetches_per_pixel: work.shadow_map_fetches as f64 / pixels,
+        table_bytes_per_pixel: work.table_bytes() as f64 / pixels,
     }
 }
 
@@ -167,7 +167,7 @@ pub fn run(
     mut log: impl FnMut(&str),
     mut step: impl FnMut(),
 ) -> Result<PaperReport> {
-    let (width, height) = (config.width, config.height);
+    let (width, height) = (config.bench.width, config.bench.height);
     let (first_name, first) = config.scenes.first().expect("at least one scene");
     let base = comparison_scene(first, width, height)?;
 
@@ -192,14 +192,15 @@ pub fn run(
         log(&format!("tables 1 and 2: {first_name} at {w}x{h}"));
         let scene = comparison_scene(first, w, h)?;
         let mut works = Vec::new();
-        for &m in &config.methods {
+        for &m in &config.bench.methods {
             works.push(renderer.render(&scene, m, &RenderOptions::default())?.stats.work);
         }
-        let configs: Vec<(Scene, Method)> = config.methods.iter().map(|&m| (scene.clone(), m)).collect();
-        let timings = time_interleaved(renderer, &configs, config.frames)?;
+        let configs: Vec<(Scene, Method)> = config.bench.methods.iter().map(|&m| (scene.clone(), m)).collect();
+        let timings = time_interleaved(renderer, &configs, config.bench.frames)?;
         if (w, h) == (width, height) {
             let pixels = w as f64 * h as f64;
             table1 = config
+                .bench
                 .methods
                 .iter()
                 .zip(&timings)
@@ -211,7 +212,7 @@ pub fn run(
             step();
             continue;
         }
-        for ((&m, t), work) in config.methods.iter().zip(&timings).zip(works) {
+        for ((&m, t), work) in config.bench.methods.iter().zip(&timings).zip(works) {
             table2.push(ResolutionRow {
                 method: m.name(),
                 width: w,
@@ -225,6 +226,7 @@ pub fn run(
         step();
     }
     let table2_cost_ratio = config
+        .bench
         .methods
         .iter()
         .filter_map(|m| {
@@ -241,13 +243,13 @@ pub fn run(
         log(&format!("table 3: {name}"));
         let scene = comparison_scene(s, width, height)?;
         let mut reference_scene = scene.clone();
-        reference_scene.quality.steps = config.reference_steps;
+        reference_scene.quality.steps = config.bench.reference_steps;
         let reference = renderer.render(&reference_scene, Method::Brute, &RenderOptions::default())?.ldr;
         references.push(reference.clone());
         let volsky = renderer.render(&scene, Method::Volsky, &RenderOptions::default())?;
-        let budget = time_interleaved(renderer, &[(scene.clone(), Method::Volsky)], config.frames)?[0].total_ms;
+        let budget = time_interleaved(renderer, &[(scene.clone(), Method::Volsky)], config.bench.frames)?[0].total_ms;
         let mut methods = Vec::new();
-        for &m in &config.methods {
+        for &m in &config.bench.methods {
             if m == Method::Volsky {
                 methods.push(BudgetRow {
                     method: m.name(),
@@ -267,13 +269,13 @@ pub fn run(
                 tried: Vec::new(),
                 limit_found: false,
             };
-            for &steps in config.step_counts.iter().filter(|&&n| n < config.reference_steps) {
+            for &steps in config.bench.equal_quality_steps.iter().filter(|&&n| n < config.bench.reference_steps) {
                 let mut t = scene.clone();
                 t.quality.steps = steps;
                 let frame = renderer.render(&t, m, &RenderOptions::default())?;
                 // Timed beside volsky, so that the machine's drift during
                 // the search moves both alike.
-                let pair = time_interleaved(renderer, &[(scene.clone(), Method::Volsky), (t, m)], config.frames)?;
+                let pair = time_interleaved(renderer, &[(scene.clone(), Method::Volsky), (t, m)], config.bench.frames)?;
                 let (ms, volsky_ms) = (pair[1].total_ms, pair[0].total_ms);
                 let flip = flip_of(width, height, &reference, &frame.ldr);
                 log(&format!(
@@ -298,15 +300,7 @@ pub fn run(
 
     // Fig. 12: equal quality.
     log("fig. 12: equal quality");
-    let bench_config = BenchConfig {
-        width,
-        height,
-        frames: config.frames,
-        reference_steps: config.reference_steps,
-        equal_quality_steps: config.step_counts.clone(),
-        methods: config.methods.clone(),
-    };
-    let equal_quality = super::run_with(renderer, &config.scenes, &bench_config, Some(&references), |line| log(line))?;
+    let equal_quality = super::run_with(renderer, &config.scenes, &config.bench, Some(&references), |line| log(line))?;
     step();
     let timing = if renderer.context().timestamps { "gpu_timestamps" } else { "cpu_wall_clock" };
     Ok(PaperReport {
@@ -315,8 +309,8 @@ pub fn run(
         timing,
         width,
         height,
-        frames: config.frames,
-        reference_steps: config.reference_steps,
+        frames: config.bench.frames,
+        reference_steps: config.bench.reference_steps,
         tables_built_once,
         table1,
         table2,
@@ -328,7 +322,7 @@ pub fn run(
 
 /// The units of work `run` reports through `step`, for a progress bar.
 pub fn units(config: &PaperConfig) -> u64 {
-    let base_apart = !config.resolutions.contains(&(config.width, config.height));
+    let base_apart = !config.resolutions.contains(&(config.bench.width, config.bench.height));
     1 + config.resolutions.len() as u64 + u64::from(base_apart) + config.scenes.len() as u64 + 1
 }
 

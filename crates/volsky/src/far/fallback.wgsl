@@ -20,6 +20,7 @@
 #import common::far_march
 #import common::brute_shadow
 #import common::single_scattering
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -33,8 +34,19 @@
 @group(1) @binding(7) var minmax_tree: texture_2d<f32>;
 @group(1) @binding(8) var<storage, read> slice_records: array<SliceRecord>;
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(num_workgroups) groups: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(num_workgroups) groups: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    fallback_pixel(id, groups);
+    add_table_reads(local_index);
+}
+
+fn fallback_pixel(id: vec3<u32>, groups: vec3<u32>) {
     let index = id.y * groups.x * MARCH_WORKGROUP_SIZE + id.x;
     if index >= atomicLoad(&counters[COUNTER_FALLBACK_PIXELS]) {
         return;

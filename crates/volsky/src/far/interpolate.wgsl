@@ -12,6 +12,7 @@
 #import common::scattering
 #import common::sample_source
 #import common::far_march
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var interpolation_source: texture_2d<u32>;
@@ -33,8 +34,18 @@ fn neighbour_inscatter(at: vec2<u32>, log_length: f32) -> vec3<f32> {
     return carry_scattering(s, exp(log_length - textureLoad(epipolar_coordinates, at, 0).w)).inscatter;
 }
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    interpolate_sample(id);
+    add_table_reads(local_index);
+}
+
+fn interpolate_sample(id: vec3<u32>) {
     let k = id.x;
     let slice = id.y;
     if k >= far.samples_per_slice || slice >= far.slices {

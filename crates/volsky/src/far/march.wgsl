@@ -17,6 +17,7 @@
 #import common::sky_view
 #import common::brute_shadow
 #import common::single_scattering
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var epipolar_coordinates: texture_2d<f32>;
@@ -28,8 +29,18 @@
 @group(1) @binding(7) var<storage, read_write> counters: array<atomic<u32>, FAR_COUNTERS>;
 @group(1) @binding(8) var sky_view_lut: texture_2d<f32>;
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(MARCH_WORKGROUP_SIZE, 1, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    march_sample(id);
+    add_table_reads(local_index);
+}
+
+fn march_sample(id: vec3<u32>) {
     // This batch of the march list (march_args.wgsl).
     let index = atomicLoad(&counters[COUNTER_MARCH_BASE]) + id.x;
     if index >= atomicLoad(&counters[COUNTER_RAY_MARCHED]) {

@@ -20,7 +20,7 @@
 //! at every leaf the step crosses (`per_leaf_lit_fraction`).
 
 pub use crate::constants::{LEAF_MARGIN_TEXELS, LINE_BACK_TEXELS, SECTION_POINT_LEAVES};
-use crate::reference::shadow::{shadow_map_pcf, ShadowMapData};
+use crate::reference::shadow::{shadow_map_bilinear_depth, shadow_map_pcf, ShadowMapData};
 use glam::{DVec2, DVec3};
 
 /// The line of one slice in shadow-map texel coordinates: leaf k covers
@@ -75,8 +75,13 @@ pub fn build_tree(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32) -> Ve
         }
         tree[k as usize] = node;
     }
-    let levels = leaves.trailing_zeros();
-    for l in 1..=levels {
+    build_upper_levels(&mut tree, leaves);
+    tree
+}
+
+/// Each level above the leaves: the min and max of its two children.
+fn build_upper_levels(tree: &mut [[f32; 2]], leaves: u32) {
+    for l in 1..=leaves.trailing_zeros() {
         let (src, dst) = (level_offset(leaves, l - 1), level_offset(leaves, l));
         for j in 0..(leaves >> l) {
             let a = tree[(src + 2 * j) as usize];
@@ -84,7 +89,40 @@ pub fn build_tree(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32) -> Ve
             tree[(dst + j) as usize] = [a[0].min(b[0]), a[1].max(b[1])];
         }
     }
+}
+
+/// chen2011's trees (FarVisibility::Rectified): the slice's line resampled
+/// once per leaf (the shadow map's bilinear depth at the leaf's middle, Chen
+/// et al. 2011's rectified map), each leaf's min and max that one depth.
+/// Twin: minmax_tree.wgsl with FAR_RECTIFIED.
+pub fn build_rectified_tree(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32) -> Vec<[f32; 2]> {
+    let mut tree = vec![[1.0f32, 1.0f32]; (2 * leaves - 1) as usize];
+    for k in 0..leaves {
+        let d = shadow_map_bilinear_depth(map, line.origin + line.step * (k as f64 + 0.5)) as f32;
+        tree[k as usize] = [d, d];
+    }
+    build_upper_levels(&mut tree, leaves);
     tree
+}
+
+/// chen2011's verdict on a stretch of a rectified leaf whose section depth
+/// runs from z0 to z1 against the leaf's one depth d: lit where the section
+/// lies in front of d, so the lit part of a stretch that crosses d is the
+/// fraction on the near side of the crossing, with no fetch. Twin: WGSL
+/// common::tree_walk::rectified_lit_fraction.
+pub fn rectified_lit_fraction(z0: f64, z1: f64, d: f64) -> f64 {
+    if z0.max(z1) <= d {
+        return 1.0;
+    }
+    if z0.min(z1) > d {
+        return 0.0;
+    }
+    let x = ((d - z0) / (z1 - z0)).clamp(0.0, 1.0);
+    if z1 > z0 {
+        x
+    } else {
+        1.0 - x
+    }
 }
 
 /// Counters of one traversal.
@@ -111,6 +149,9 @@ pub struct SliceTree<'a> {
     pub map: &'a ShadowMapData<'a>,
     pub line: &'a ShadowLine,
     pub nodes: &'a [[f32; 2]],
+    /// chen2011's rectified tree (build_rectified_tree): an undecided leaf
+    /// takes rectified_lit_fraction against its depth, not the PCF.
+    pub rectified: bool,
 }
 
 impl SliceTree<'_> {
@@ -224,6 +265,8 @@ pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut Node
             1.0
         } else if zc.min(ze) > max as f64 {
             0.0
+        } else if level == 0 && t.rectified {
+            rectified_lit_fraction(zc, ze, min as f64)
         } else if level == 0 {
             let m = 0.5 * (c + e);
             stats.shadow_map_fetches += 4;
@@ -242,10 +285,16 @@ pub fn tree_lit_fraction(t: &SliceTree<'_>, a: DVec3, b: DVec3, cache: &mut Node
     (lit / sec.ds).clamp(0.0, 1.0)
 }
 
-/// The same fraction by brute force: the PCF at the middle of the section's
-/// stretch over every leaf it crosses, weighted by the stretch's length.
-/// This is what `tree_lit_fraction` must equal.
-pub fn per_leaf_lit_fraction(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32, a: DVec3, b: DVec3) -> f64 {
+/// The lit fraction of the section from `a` to `b`, leaf by leaf: `stretch`
+/// gives the lit part of the stretch from c to e (line coordinates) inside
+/// one leaf, and the stretches are weighted by their lengths.
+fn per_leaf(
+    line: &ShadowLine,
+    leaves: u32,
+    a: DVec3,
+    b: DVec3,
+    stretch: impl Fn(&LineSection, f64, f64) -> f64,
+) -> f64 {
     let Some(sec) = LineSection::new(line, leaves, a, b) else {
         return 1.0;
     };
@@ -253,11 +302,37 @@ pub fn per_leaf_lit_fraction(map: &ShadowMapData<'_>, line: &ShadowLine, leaves:
     let mut c = sec.lo;
     while c < sec.hi {
         let e = (c.floor() + 1.0).min(sec.hi);
-        let m = 0.5 * (c + e);
-        lit += shadow_map_pcf(map, line.origin + line.step * m, sec.depth_at(m)) * (e - c);
+        lit += stretch(&sec, c, e) * (e - c);
         c = e;
     }
     (lit / sec.ds).clamp(0.0, 1.0)
+}
+
+/// chen2011's fraction by brute force: on every leaf the section crosses,
+/// rectified_lit_fraction of its stretch against the leaf's rectified depth
+/// (the bilinear depth at the leaf's middle). This is what
+/// `tree_lit_fraction` over a rectified tree must equal.
+pub fn per_leaf_rectified_lit_fraction(
+    map: &ShadowMapData<'_>,
+    line: &ShadowLine,
+    leaves: u32,
+    a: DVec3,
+    b: DVec3,
+) -> f64 {
+    per_leaf(line, leaves, a, b, |sec, c, e| {
+        let d = shadow_map_bilinear_depth(map, line.origin + line.step * (c.floor() + 0.5)) as f32;
+        rectified_lit_fraction(sec.depth_at(c), sec.depth_at(e), d as f64)
+    })
+}
+
+/// The same fraction by brute force: the PCF at the middle of the section's
+/// stretch over every leaf it crosses. This is what `tree_lit_fraction`
+/// must equal.
+pub fn per_leaf_lit_fraction(map: &ShadowMapData<'_>, line: &ShadowLine, leaves: u32, a: DVec3, b: DVec3) -> f64 {
+    per_leaf(line, leaves, a, b, |sec, c, e| {
+        let m = 0.5 * (c + e);
+        shadow_map_pcf(map, line.origin + line.step * m, sec.depth_at(m))
+    })
 }
 
 /// A ray section on a slice's line, in leaves: s0 .. s0 + ds with the depth
@@ -391,6 +466,19 @@ mod tests {
         }
     }
 
+    /// chen2011's rule on a stretch against one depth: in front lit,
+    /// behind shadowed, and a crossing lit on its near side only.
+    #[test]
+    fn the_rectified_rule_splits_a_stretch_at_its_crossing() {
+        assert_eq!(rectified_lit_fraction(0.2, 0.4, 0.5), 1.0);
+        assert_eq!(rectified_lit_fraction(0.6, 0.7, 0.5), 0.0);
+        assert_eq!(rectified_lit_fraction(0.5, 0.5, 0.5), 1.0);
+        // Deeper along the stretch: lit up to the crossing, a quarter in.
+        assert!((rectified_lit_fraction(0.4, 0.8, 0.5) - 0.25).abs() < 1e-12);
+        // Shallower along it: lit from the crossing on.
+        assert!((rectified_lit_fraction(0.8, 0.4, 0.5) - 0.25).abs() < 1e-12);
+    }
+
     proptest! {
         #![proptest_config(ProptestConfig::with_cases(300))]
 
@@ -406,7 +494,7 @@ mod tests {
             let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
             let map = ShadowMapData { depth: &depth, size };
             let n = size as f64;
-            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
+            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree, rectified: false };
             let mut cache = NodeCache::default();
             let mut stats = TreeStats::default();
             let steps = 32;
@@ -436,7 +524,7 @@ mod tests {
             let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
             let map = ShadowMapData { depth: &depth, size };
             let (n, leaves) = (size as f64, size);
-            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
+            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree, rectified: false };
             let mut cache = NodeCache::default();
             let mut stats = TreeStats::default();
             let steps = 24;
@@ -459,6 +547,39 @@ mod tests {
             }
             prop_assert!(stats.shadow_map_fetches <= leaf_fetches, "{:?} > {}", stats, leaf_fetches);
         }
+
+        /// chen2011's rule: over the rectified tree of random shadow maps,
+        /// walking the tree gives every section's lit fraction exactly as
+        /// the rule applied leaf by leaf does (rectified_lit_fraction
+        /// against each leaf's rectified depth), with no shadow-map fetch.
+        #[test]
+        fn rectified_tree_lit_fraction_equals_the_per_leaf_rule(
+            ray in random_ray(),
+            backwards in any::<bool>(),
+        ) {
+            let RandomRay { seed, size_log2, camera, angle, z0, dz, reach } = ray;
+            let Case { depth, size, cam, dir, line, .. } = case(seed, size_log2, camera, angle);
+            let map = ShadowMapData { depth: &depth, size };
+            let (n, leaves) = (size as f64, size);
+            let tree = build_rectified_tree(&map, &line, leaves);
+            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree, rectified: true };
+            let mut cache = NodeCache::default();
+            let mut stats = TreeStats::default();
+            let steps = 24;
+            let point = |i: u32| {
+                let t = i as f64 / steps as f64;
+                let t = if backwards { 1.0 - t } else { t };
+                let texel = cam + dir * (t * reach * n * 1.5);
+                texel.extend((z0 + dz * t).clamp(0.0, 1.0) - 0.002)
+            };
+            for i in 0..steps {
+                let (a, b) = (point(i), point(i + 1));
+                let f = tree_lit_fraction(&slice_tree, a, b, &mut cache, &mut stats);
+                let expected = per_leaf_rectified_lit_fraction(&map, &line, leaves, a, b);
+                prop_assert!((f - expected).abs() <= 1e-9, "section {} from {} to {}: {} vs {}", i, a, b, f, expected);
+            }
+            prop_assert_eq!(stats.shadow_map_fetches, 0);
+        }
     }
 
     proptest! {
@@ -477,7 +598,7 @@ mod tests {
             let Case { depth, size, cam, dir, line, tree } = case(seed, size_log2, camera, angle);
             prop_assume!(line.valid);
             let map = ShadowMapData { depth: &depth, size };
-            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
+            let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree, rectified: false };
             // Leaf centres and quarters, away from the leaf boundaries that an
             // SECTION_POINT_LEAVES-long section could straddle.
             let s = ((s * size as f64).floor() + 0.25 + 0.5 * (s * 7.0).fract()).min(size as f64 - 0.5);
@@ -520,7 +641,7 @@ mod tests {
         let dir = DVec2::new(1.0, 0.6).normalize();
         let line = slice_shadow_line(cam, cam + dir * 100.0, size, size);
         let tree = build_tree(&map, &line, size);
-        let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree };
+        let slice_tree = SliceTree { map: &map, line: &line, nodes: &tree, rectified: false };
         let (mut cache, mut stats) = (NodeCache::default(), TreeStats::default());
         for i in 0..256 {
             let texel = cam + dir * (i as f64);

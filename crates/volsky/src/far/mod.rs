@@ -368,7 +368,7 @@ impl Far {
             ctx,
             "sky_view_lut",
             (SKY_VIEW_LUT_WIDTH, SKY_VIEW_LUT_HEIGHT),
-            wgpu::TextureFormat::Rgba32Float,
+            crate::gpu::TABLE_FORMAT,
             wgpu::TextureUsages::STORAGE_BINDING | wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_SRC,
         );
         Self {

@@ -10,6 +10,7 @@
 #import common::ray
 #import common::single_scattering
 #import common::sky_view
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var sky_view_lut: texture_storage_2d<rgba32float, write>;
@@ -19,8 +20,18 @@ fn light_visibility(p: vec3<f32>) -> f32 {
     return 1.0;
 }
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    sky_view_texel(id);
+    add_table_reads(local_index);
+}
+
+fn sky_view_texel(id: vec3<u32>) {
     let size = sky_view_lut_size();
     if id.x >= size.x || id.y >= size.y {
         return;

@@ -22,6 +22,7 @@
 #import common::sky_view
 #import common::unwarp
 #import common::far_march
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> far: FarParams;
 @group(1) @binding(1) var scene_distance: texture_2d<f32>;
@@ -39,8 +40,18 @@
 // global atomic per pixel would serialise whole-sky frames.
 var<workgroup> sky_view_pixels: atomic<u32>;
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>, @builtin(local_invocation_index) local: u32) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local: u32,
+) {
+    unwarp_workgroup(id, local);
+    add_table_reads(local);
+}
+
+fn unwarp_workgroup(id: vec3<u32>, local: u32) {
     if local == 0u {
         atomicStore(&sky_view_pixels, 0u);
     }

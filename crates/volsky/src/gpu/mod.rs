@@ -10,6 +10,12 @@ use std::sync::Arc;
 pub use crate::shaders::ParameterBinding;
 pub use pass::{Cached, ComputePass, Dispatch, FrameBindings, PassGroup};
 
+/// The texel format of the tables that passes read through common::atmosphere's
+/// lut_bilinear (the optical depth, multiple-scattering, sky-irradiance and
+/// sky-view tables): RGBA f32, read by hand so that no filterable-float
+/// feature is needed and the CPU twins are exact.
+pub const TABLE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba32Float;
+
 /// Set to a substring of an adapter's name to pick it (case-insensitive).
 pub const ADAPTER_ENV: &str = "VOLSKY_ADAPTER";
 

@@ -22,6 +22,7 @@ pub struct FrameBindings<'a> {
     pub fog_density: &'a wgpu::TextureView,
     pub spot_shadow_matrices: &'a wgpu::Buffer,
     pub spot_shadow_atlas: &'a wgpu::TextureView,
+    pub table_reads: &'a wgpu::Buffer,
 }
 
 impl FrameBindings<'_> {
@@ -48,6 +49,7 @@ impl FrameBindings<'_> {
                     13 => wgpu::BindingResource::TextureView(self.fog_density),
                     14 => self.spot_shadow_matrices.as_entire_binding(),
                     15 => wgpu::BindingResource::TextureView(self.spot_shadow_atlas),
+                    16 => self.table_reads.as_entire_binding(),
                     _ => panic!("group 0 has no binding {b}"),
                 };
                 (b, resource)

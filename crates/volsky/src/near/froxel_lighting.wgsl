@@ -19,6 +19,7 @@
 #import common::shadow
 #import common::froxel
 #import common::media_scattering
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> near: NearParams;
 @group(1) @binding(1) var<storage, read> light_list_counts: array<u32>;
@@ -98,8 +99,18 @@ fn froxel_light_stratum(dir: vec3<f32>, m: MediaSource, light: LightParams, s: L
     return j * (visibility * s.weight * (s.hs * s.hs + u * u) / s.hs);
 }
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(FROXEL_WORKGROUP_SIZE_X, FROXEL_WORKGROUP_SIZE_Y, FROXEL_WORKGROUP_SIZE_Z)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    light_froxel(id);
+    add_table_reads(local_index);
+}
+
+fn light_froxel(id: vec3<u32>) {
     if any(id >= near.froxels) {
         return;
     }

@@ -30,6 +30,7 @@
 #import common::media
 #import common::media_scattering
 #import common::froxel
+#import common::table_count
 
 @group(1) @binding(0) var<uniform> near: NearParams;
 @group(1) @binding(1) var<storage, read> halo_list_counts: array<u32>;
@@ -60,8 +61,18 @@ fn halo_fog_depth(p: vec3<f32>, h: f32, to_light: vec3<f32>, d: f32) -> f32 {
         + fog_density_sample(media.fog_density, fog_density, mid).sigma_t * d;
 }
 
+// The entry: this invocation's work, then the workgroup's table reads
+// (common::table_count), in uniform control flow.
 @compute @workgroup_size(WORKGROUP_SIZE_X, WORKGROUP_SIZE_Y, 1)
-fn main(@builtin(global_invocation_id) id: vec3<u32>) {
+fn main(
+    @builtin(global_invocation_id) id: vec3<u32>,
+    @builtin(local_invocation_index) local_index: u32,
+) {
+    halo_pixel(id);
+    add_table_reads(local_index);
+}
+
+fn halo_pixel(id: vec3<u32>) {
     let size = vec2<u32>(frame.viewport_size);
     if any(id.xy >= size) {
         return;

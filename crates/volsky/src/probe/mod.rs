@@ -38,6 +38,9 @@ pub struct ProbedFunctions {
     pub hits_ground: bool,
     /// get_transmittance_along_ray over half the ray's length in the atmosphere.
     pub transmittance_half_ray: [f32; 3],
+    /// common::tree_walk's rectified_lit_fraction(mu, mu_s, nu), chen2011's
+    /// rule, with the inputs standing for (z0, z1, d).
+    pub rectified_lit_fraction: f32,
 }
 
 impl ProbedFunctions {
@@ -56,6 +59,7 @@ impl ProbedFunctions {
             distance_to_bottom: g[19],
             hits_ground: g[20] == 1.0,
             transmittance_half_ray: v3(21),
+            rectified_lit_fraction: g[24],
         }
     }
 }

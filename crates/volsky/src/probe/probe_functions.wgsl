@@ -1,10 +1,12 @@
 // Compute pass for tests and `volsky probe`: evaluates shared WGSL functions
 // at a list of inputs so that tests can compare them with their Rust twins.
-// Rust: probe::probe_functions. Each input is (r, mu, mu_s, nu); each output
+// Rust: probe::probe_functions. Each input is (r, mu, mu_s, nu) (and for
+// chen2011's rule, (z0, z1, d) = (mu, mu_s, nu)); each output
 // row holds PROBE_OUTPUTS floats in the order documented there.
 
 #import common::atmosphere
 #import common::bindings
+#import common::tree_walk
 
 @group(1) @binding(0) var<storage, read> inputs: array<vec4<f32>>;
 @group(1) @binding(1) var<storage, read_write> outputs: array<f32>;
@@ -42,6 +44,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         distance_to_bottom_atmosphere_boundary(atmosphere, r, mu),
         select(0.0, 1.0, hits),
         t_half.x, t_half.y, t_half.z,
+        rectified_lit_fraction(mu, mu_s, nu),
     );
     for (var k = 0u; k < PROBE_OUTPUTS; k += 1u) {
         outputs[i * PROBE_OUTPUTS + k] = values[k];

@@ -3,6 +3,7 @@
 //! shadow-map or exact (ray-cast) visibility. This is the ground truth that
 //! tests and benchmarks compare GPU images with.
 
+pub mod ali;
 pub mod atmosphere;
 pub mod math;
 pub mod media;

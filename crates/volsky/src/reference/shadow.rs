@@ -9,15 +9,49 @@ pub struct ShadowMapData<'a> {
     pub size: u32,
 }
 
-pub fn shadow_map_visibility(shadow_map: &ShadowMapData<'_>, frame: &FrameSetup, p: DVec3) -> f64 {
+/// Where camera-relative p falls in the shadow map: texel coordinates (uv
+/// times the map size) and the biased light-space depth, or None outside
+/// the map (lit). Twin: WGSL shadow_map_coords.
+fn shadow_map_texel(shadow_map: &ShadowMapData<'_>, frame: &FrameSetup, p: DVec3) -> Option<(DVec2, f64)> {
     let clip = frame.light_from_camera * p.extend(1.0);
     let (u, v) = (clip.x * 0.5 + 0.5, 0.5 - clip.y * 0.5);
     if !(0.0..=1.0).contains(&u) || !(0.0..=1.0).contains(&v) {
-        return 1.0;
+        return None;
     }
-    let depth = clip.z.clamp(0.0, 1.0) - frame.shadow_bias;
     let n = shadow_map.size as f64;
-    shadow_map_pcf(shadow_map, DVec2::new(u * n, v * n), depth)
+    Some((DVec2::new(u * n, v * n), clip.z.clamp(0.0, 1.0) - frame.shadow_bias))
+}
+
+pub fn shadow_map_visibility(shadow_map: &ShadowMapData<'_>, frame: &FrameSetup, p: DVec3) -> f64 {
+    shadow_map_texel(shadow_map, frame, p).map_or(1.0, |(texel, depth)| shadow_map_pcf(shadow_map, texel, depth))
+}
+
+/// The ali2016 baseline's soft sun visibility: the mean of four 2x2 PCF
+/// lookups at (+-r, +-r) texels around the point, r =
+/// ALI_SOFT_SHADOW_OFFSET_TEXELS. Twin: WGSL common::soft_shadow's
+/// light_visibility.
+pub fn soft_shadow_visibility(shadow_map: &ShadowMapData<'_>, frame: &FrameSetup, p: DVec3) -> f64 {
+    let Some((c, depth)) = shadow_map_texel(shadow_map, frame, p) else {
+        return 1.0;
+    };
+    let r = crate::constants::ALI_SOFT_SHADOW_OFFSET_TEXELS;
+    let offsets = [DVec2::new(-r, -r), DVec2::new(r, -r), DVec2::new(-r, r), DVec2::new(r, r)];
+    0.25 * offsets.iter().map(|&o| shadow_map_pcf(shadow_map, c + o, depth)).sum::<f64>()
+}
+
+/// The shadow map's depth bilinearly interpolated at texel coordinates x,
+/// over the PCF's four texels: chen2011's rectified map samples the map so.
+/// Twin: WGSL shadow_map_bilinear_depth.
+pub fn shadow_map_bilinear_depth(shadow_map: &ShadowMapData<'_>, texel: DVec2) -> f64 {
+    let (x, y) = (texel.x - 0.5, texel.y - 0.5);
+    let (fx, fy) = (x - x.floor(), y - y.floor());
+    let hi = shadow_map.size as i64 - 1;
+    let (ax, ay) = ((x.floor() as i64).clamp(0, hi), (y.floor() as i64).clamp(0, hi));
+    let (bx, by) = ((x.floor() as i64 + 1).clamp(0, hi), (y.floor() as i64 + 1).clamp(0, hi));
+    let d = |i: i64, j: i64| shadow_map.depth[(j * shadow_map.size as i64 + i) as usize] as f64;
+    let top = d(ax, ay) + (d(bx, ay) - d(ax, ay)) * fx;
+    let bottom = d(ax, by) + (d(bx, by) - d(ax, by)) * fx;
+    top + (bottom - top) * fy
 }
 
 /// 2x2 percentage-closer filter at texel coordinates x (uv times the map

@@ -116,8 +116,14 @@ fn lut_bilinear_taps(uv: vec2<f32>, size: vec2<u32>) -> BilinearTaps {
     return BilinearTaps(i0, min(i0 + 1u, size - 1u), x - floor(x));
 }
 
+// The table texels that this invocation has read (4 per lookup), for the
+// work counts that benchmarks report beside times: the passes that count
+// them add them to group 0's table_reads (common::table_count).
+var<private> table_texels: u32;
+
 // The lookup with those taps in the tile that starts x_offset texels along x.
 fn lut_bilinear_load(lut: texture_2d<f32>, t: BilinearTaps, x_offset: u32) -> vec4<f32> {
+    table_texels += 4u;
     let c00 = textureLoad(lut, vec2<u32>(x_offset + t.i0.x, t.i0.y), 0);
     let c10 = textureLoad(lut, vec2<u32>(x_offset + t.i1.x, t.i0.y), 0);
     let c01 = textureLoad(lut, vec2<u32>(x_offset + t.i0.x, t.i1.y), 0);

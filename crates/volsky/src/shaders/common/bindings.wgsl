@@ -20,3 +20,6 @@
 @group(0) @binding(13) var fog_density: texture_3d<f32>;
 @group(0) @binding(14) var<storage, read> spot_shadow_matrices: array<mat4x4<f32>>;
 @group(0) @binding(15) var spot_shadow_atlas: texture_depth_2d;
+// The frame's table texel reads (common::table_count): a 64-bit count, low
+// word first.
+@group(0) @binding(16) var<storage, read_write> table_reads: array<atomic<u32>, 2>;
