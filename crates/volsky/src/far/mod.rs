@@ -165,6 +165,26 @@ pub const HORIZON_BAND_PIXELS: f64 = 1.5;
 /// 8: p99 FLIP 0.0821 with 1.5 pixels, 0.0334 with 2.5). units: pixels
 pub const HORIZON_BAND_SKY_PIXELS: f64 = 2.5;
 
+/// Pixel-centre rays per image side that view_has_upward_pixels tests.
+const UPWARD_TEST_RAYS: u32 = 33;
+
+/// Whether any pixel's ray points up (dir.z >= 0), the rays that the
+/// sky-view table serves (sky_view_serves), tested on a grid of pixel
+/// centres that includes the image's outer rows and columns. Without such
+/// pixels the table would serve only the epipolar samples on the image's
+/// border: looking down from 12 km at 1080p (the high-altitude bench
+/// scene) its build, 192 x 128 texels of SKY_VIEW_STEPS steps (6.3 million
+/// steps, 100.7 million table texels, 48 % of the frame's table reads),
+/// served 290 samples and no pixel. A view whose only upward pixels fall
+/// between the grid's marches them as any other sky, without the table.
+fn view_has_upward_pixels(frame: &FrameSetup) -> bool {
+    let n = UPWARD_TEST_RAYS - 1;
+    let at = |i: u32, size: u32| 0.5 + (size as f64 - 1.0) * i as f64 / n as f64;
+    (0..=n).any(|i| {
+        (0..=n).any(|j| frame.camera_ray_direction(DVec2::new(at(i, frame.width), at(j, frame.height))).z >= 0.0)
+    })
+}
+
 impl FarSetup {
     /// `terrain_top_z`: the world z of the terrain's highest vertex (m).
     pub fn new(scene: &Scene, frame: &FrameSetup, terrain_top_z: f64, debug_view: DebugView) -> Self {
@@ -185,7 +205,8 @@ impl FarSetup {
             horizon_mu: horizon_band_mu(scene, frame),
             sky_view: q.sky_view_table
                 && frame.camera_position.z > terrain_top_z + SKY_VIEW_MIN_CLEARANCE_M
-                && frame.sun_direction.z > 0.0,
+                && frame.sun_direction.z > 0.0
+                && view_has_upward_pixels(frame),
             sky_view_frame: sky_view::sky_view_frame(&scene.atmosphere, frame.planet_center, frame.sun_direction),
             fog: FarFog {
                 present: false,
@@ -745,4 +766,23 @@ pub struct TreeCheck {
     pub mismatched: u64,
     /// Steps that tree nodes decided without fetching the shadow map.
     pub decided_by_tree: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::world::Heightfield;
+
+    /// Looking down from 12 km (the high-altitude bench scene) no pixel's ray
+    /// points up, so the sky-view table is not built; pitched up, it is.
+    #[test]
+    fn the_sky_view_table_is_built_only_for_views_with_upward_pixels() {
+        let mut scene = Scene::named_or_file("high-altitude").unwrap();
+        scene.terrain.resolution = 32;
+        (scene.output.width, scene.output.height) = (160, 90);
+        let hf = Heightfield::generate(&scene.terrain, scene.atmosphere.bottom_radius_m);
+        assert!(!view_has_upward_pixels(&FrameSetup::new(&scene, &hf)));
+        scene.camera.pitch_deg = -20.0;
+        assert!(view_has_upward_pixels(&FrameSetup::new(&scene, &hf)));
+    }
 }
