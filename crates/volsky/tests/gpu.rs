@@ -316,20 +316,33 @@ fn gpu_sky_matches_cpu_twin() {
     }
 }
 
+/// The twin tests' two views at 160x90: the default one, and at sunset.
+fn twin_cases() -> [(&'static str, Scene); 2] {
+    let mut sunset = small_scene(160, 90);
+    sunset.sun.elevation_deg = 2.0;
+    [("default", small_scene(160, 90)), ("sunset", sunset)]
+}
+
+/// A GPU image against its CPU twin's at 160x90: FLIP, the report under
+/// target/test-output/REPORT/, and the twin tests' bound.
+fn assert_matches_twin(ctx: &Context, report: &str, name: &str, gpu_ldr: &[u8], expected: &[u8]) {
+    let flip = flip_map(160, 90, &rgba_to_rgb(expected), &rgba_to_rgb(gpu_ldr));
+    let (mean, p99) = flip_stats(&flip);
+    let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}", ctx.adapter_name());
+    let dir = write_report(report, 160, 90, gpu_ldr, expected, &flip, &summary);
+    eprintln!("{name}: {summary} (report in {})", dir.display());
+    // Same integral, same shadow map, same steps: what remains is f32 vs
+    // f64 and rasterised vs ray-cast silhouettes. 0.02 is the bound;
+    // lavapipe measured well under it.
+    assert!(mean <= 0.02, "{name}: {summary}");
+}
+
 /// GPU brute force against the CPU reference with the same shadow map, 160x90.
 #[test]
 fn gpu_brute_matches_cpu_reference_image() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
-    let cases = [
-        ("default", small_scene(160, 90)),
-        ("sunset", {
-            let mut s = small_scene(160, 90);
-            s.sun.elevation_deg = 2.0;
-            s
-        }),
-    ];
-    for (name, scene) in cases {
+    for (name, scene) in twin_cases() {
         let (frame, hf, table) = render_for_reference(&mut renderer, &scene);
         let reference = reference_render(
             &scene,
@@ -340,15 +353,7 @@ fn gpu_brute_matches_cpu_reference_image() {
             scene.quality.steps,
         );
         let expected = reference.to_ldr(&frame.setup);
-        let flip = flip_map(160, 90, &rgba_to_rgb(&expected), &rgba_to_rgb(&frame.ldr));
-        let (mean, p99) = flip_stats(&flip);
-        let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}", ctx.adapter_name());
-        let dir = write_report(&format!("brute_vs_cpu_{name}"), 160, 90, &frame.ldr, &expected, &flip, &summary);
-        eprintln!("{name}: {summary} (report in {})", dir.display());
-        // Same integral, same shadow map, same steps: what remains is f32 vs
-        // f64 and rasterised vs ray-cast silhouettes. 0.02 is the bound;
-        // lavapipe measured well under it.
-        assert!(mean <= 0.02, "{name}: {summary}");
+        assert_matches_twin(&ctx, &format!("brute_vs_cpu_{name}"), name, &frame.ldr, &expected);
     }
 }
 
@@ -1321,30 +1326,19 @@ fn table_reads_count_past_two_to_the_32() {
 fn gpu_ali2016_matches_its_cpu_twin() {
     let Some(ctx) = gpu() else { return };
     let mut renderer = Renderer::new(&ctx);
-    let mut sunset = small_scene(160, 90);
-    sunset.sun.elevation_deg = 2.0;
-    for (name, scene) in [("default", small_scene(160, 90)), ("sunset", sunset)] {
-        let (_, hf, tables) = render_for_reference(&mut renderer, &scene);
+    for (name, scene) in twin_cases() {
         let options = RenderOptions { read_shadow_map: true, ..Default::default() };
         let ali = renderer.render(&scene, Method::Ali2016, &options).unwrap();
         let reference = volsky::reference::ali::render_ali(
             &scene,
             &ali.setup,
-            &hf,
-            &tables,
+            renderer.heightfield().unwrap(),
+            &AtmosphereTables::build(&scene.atmosphere),
             &shadow_map_of(&ali, &scene),
             scene.quality.steps,
         );
-        let expected = reference.to_ldr(&ali.setup);
-        let flip = flip_map(160, 90, &rgba_to_rgb(&expected), &rgba_to_rgb(&ali.ldr));
-        let (mean, p99) = flip_stats(&flip);
-        let summary = format!("mean FLIP {mean:.4}, p99 {p99:.4} on {}", ctx.adapter_name());
-        let dir = write_report(&format!("ali_vs_cpu_{name}"), 160, 90, &ali.ldr, &expected, &flip, &summary);
-        eprintln!("{name}: {summary} (report in {})", dir.display());
-        // As gpu_brute_matches_cpu_reference_image: the same march, shadow
-        // map and steps, so f32 against f64 and rasterised against ray-cast
-        // silhouettes remain, and here the upsampling's weights where a
-        // length differs between the two by a rounding.
-        assert!(mean <= 0.02, "{name}: {summary}");
+        // Beside what brute force's twin test leaves, the upsampling's
+        // weights where a ray's length differs between the two by a rounding.
+        assert_matches_twin(&ctx, &format!("ali_vs_cpu_{name}"), name, &ali.ldr, &reference.to_ldr(&ali.setup));
     }
 }

@@ -26,7 +26,7 @@ struct LowTexel {
 
 /// The full-resolution pixel whose ray low-resolution texel (x, y) marches:
 /// the centre of its block, clamped to the image. Twin: WGSL ali_block_centre.
-pub fn block_centre(x: u32, y: u32, subsample: u32, width: u32, height: u32) -> (u32, u32) {
+fn block_centre(x: u32, y: u32, subsample: u32, width: u32, height: u32) -> (u32, u32) {
     ((x * subsample + subsample / 2).min(width - 1), (y * subsample + subsample / 2).min(height - 1))
 }
 
@@ -46,7 +46,7 @@ pub fn render_ali(
     let (lw, lh) = (w.div_ceil(sub), h.div_ceil(sub));
     let lut: &dyn SunTransmittance = tables;
     let media = media_frame(scene, frame);
-    let surfaces = Visibility::ShadowMap(ShadowMapData { depth: shadow_map.depth, size: shadow_map.size });
+    let surfaces = Visibility::ShadowMap(*shadow_map);
     let soft = |p: DVec3| soft_shadow_visibility(shadow_map, frame, p);
     let low: Vec<LowTexel> = (0..lw * lh)
         .into_par_iter()

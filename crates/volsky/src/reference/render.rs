@@ -49,7 +49,7 @@ impl ReferenceImage {
 }
 
 /// World-space visibility of the sun from camera-relative point p.
-pub fn sun_visibility(visibility: &Visibility<'_>, frame: &FrameSetup, hf: &Heightfield, p: DVec3) -> f64 {
+fn sun_visibility(visibility: &Visibility<'_>, frame: &FrameSetup, hf: &Heightfield, p: DVec3) -> f64 {
     match visibility {
         Visibility::ShadowMap(map) => shadow_map_visibility(map, frame, p),
         Visibility::Exact => {

@@ -4,6 +4,7 @@ use crate::world::FrameSetup;
 use glam::{DVec2, DVec3};
 
 /// A shadow map on the CPU: depths row-major, `size` x `size`.
+#[derive(Clone, Copy)]
 pub struct ShadowMapData<'a> {
     pub depth: &'a [f32],
     pub size: u32,
@@ -39,37 +40,30 @@ pub fn soft_shadow_visibility(shadow_map: &ShadowMapData<'_>, frame: &FrameSetup
     0.25 * offsets.iter().map(|&o| shadow_map_pcf(shadow_map, c + o, depth)).sum::<f64>()
 }
 
-/// The shadow map's depth bilinearly interpolated at texel coordinates x,
-/// over the PCF's four texels: chen2011's rectified map samples the map so.
-/// Twin: WGSL shadow_map_bilinear_depth.
-pub fn shadow_map_bilinear_depth(shadow_map: &ShadowMapData<'_>, texel: DVec2) -> f64 {
+/// The four texels around texel coordinates x and its bilinear weights:
+/// `value` of each texel's depth, blended. Clamped to the map's edge texels.
+/// Twin: WGSL shadow_map_texels with the blend its callers do.
+fn shadow_map_bilinear(shadow_map: &ShadowMapData<'_>, texel: DVec2, value: impl Fn(f64) -> f64) -> f64 {
     let (x, y) = (texel.x - 0.5, texel.y - 0.5);
     let (fx, fy) = (x - x.floor(), y - y.floor());
     let hi = shadow_map.size as i64 - 1;
     let (ax, ay) = ((x.floor() as i64).clamp(0, hi), (y.floor() as i64).clamp(0, hi));
     let (bx, by) = ((x.floor() as i64 + 1).clamp(0, hi), (y.floor() as i64 + 1).clamp(0, hi));
-    let d = |i: i64, j: i64| shadow_map.depth[(j * shadow_map.size as i64 + i) as usize] as f64;
-    let top = d(ax, ay) + (d(bx, ay) - d(ax, ay)) * fx;
-    let bottom = d(ax, by) + (d(bx, by) - d(ax, by)) * fx;
+    let v = |i: i64, j: i64| value(shadow_map.depth[(j * shadow_map.size as i64 + i) as usize] as f64);
+    let top = v(ax, ay) + (v(bx, ay) - v(ax, ay)) * fx;
+    let bottom = v(ax, by) + (v(bx, by) - v(ax, by)) * fx;
     top + (bottom - top) * fy
+}
+
+/// The shadow map's depth bilinearly interpolated at texel coordinates x,
+/// over the PCF's four texels: chen2011's rectified map samples the map so.
+/// Twin: WGSL shadow_map_bilinear_depth.
+pub fn shadow_map_bilinear_depth(shadow_map: &ShadowMapData<'_>, texel: DVec2) -> f64 {
+    shadow_map_bilinear(shadow_map, texel, |d| d)
 }
 
 /// 2x2 percentage-closer filter at texel coordinates x (uv times the map
 /// size) for a biased light-space depth. Twin: WGSL shadow_map_pcf.
 pub fn shadow_map_pcf(shadow_map: &ShadowMapData<'_>, texel: DVec2, depth: f64) -> f64 {
-    let (x, y) = (texel.x - 0.5, texel.y - 0.5);
-    let (fx, fy) = (x - x.floor(), y - y.floor());
-    let hi = shadow_map.size as i64 - 1;
-    let (ax, ay) = ((x.floor() as i64).clamp(0, hi), (y.floor() as i64).clamp(0, hi));
-    let (bx, by) = ((x.floor() as i64 + 1).clamp(0, hi), (y.floor() as i64 + 1).clamp(0, hi));
-    let lit = |i: i64, j: i64| -> f64 {
-        if depth <= shadow_map.depth[(j * shadow_map.size as i64 + i) as usize] as f64 {
-            1.0
-        } else {
-            0.0
-        }
-    };
-    let top = lit(ax, ay) + (lit(bx, ay) - lit(ax, ay)) * fx;
-    let bottom = lit(ax, by) + (lit(bx, by) - lit(ax, by)) * fx;
-    top + (bottom - top) * fy
+    shadow_map_bilinear(shadow_map, texel, |d| if depth <= d { 1.0 } else { 0.0 })
 }

@@ -3,8 +3,9 @@
 // counts this invocation's texels (table_texels), and an entry point of a
 // volumetric pass ends with add_table_reads, which sums them over the
 // workgroup and adds the sum to group 0's table_reads once. The per-frame
-// tables' builds, the scene and the composite (the same for every method)
-// do not count. Rust: frame::WorkCounts::table_texels.
+// sky-view table's build counts; the tables built once per atmosphere, the
+// scene and the composite (the same for every method) do not. Rust:
+// frame::WorkCounts::table_texels.
 
 #import common::bindings
 #import common::atmosphere
