@@ -217,9 +217,16 @@ fn the_viewer_runs_offscreen_without_a_display() {
 /// Frame after frame of a moving camera, the viewer's memory stays flat.
 /// On lavapipe it binds its parameter blocks as storage buffers for this
 /// (volsky::gpu::ParameterBinding): with uniform buffers its driver
-/// compiles 5 shaders anew per volsky frame and keeps them all. Measured
-/// on lavapipe (llvmpipe, LLVM 15.0.6): this run holds 353 MB from the
-/// 4th frame to the 40th; with uniform buffers it grew from 305 to 389 MB.
+/// compiles 5 shaders anew per volsky frame and keeps them all.
+///
+/// The check reads the anonymous resident pages (heap, driver memory),
+/// not all resident pages: the mapped libraries' pages are dropped and
+/// faulted back under the machine's memory pressure, and a CI run saw
+/// the whole resident set go from 270 MB at the 4th frame to 327 MB at
+/// the 40th, where this machine holds 326 to 352 MB throughout. Measured
+/// on lavapipe (llvmpipe, LLVM 15.0.6), anonymous pages: 254 to 271 MB
+/// over the 40 frames; with uniform buffers, 255 MB at the 4th frame and
+/// 361 MB at the 40th.
 #[test]
 fn the_viewers_memory_stays_flat_over_frames() {
     let replay = tmp("memory-replay.toml");
@@ -231,11 +238,11 @@ fn the_viewers_memory_stays_flat_over_frames() {
     let stats: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&stats).unwrap()).unwrap();
     let renders = stats["renders"].as_u64().unwrap();
     assert!(renders >= 39, "{renders} renders in 40 frames: the camera should move every frame");
-    let first = stats["resident_mb_after_first_tenth"].as_f64().unwrap();
-    let last = stats["resident_mb_at_end"].as_f64().unwrap();
-    // The leak's 84 MB over these frames fails it; the bound leaves room
-    // for the allocator's own swings (up to 9 MB seen in longer runs).
-    assert!(last - first < 30.0, "resident memory grew from {first:.0} to {last:.0} MB over 36 frames");
+    let first = stats["anonymous_mb_after_first_tenth"].as_f64().unwrap();
+    let last = stats["anonymous_mb_at_end"].as_f64().unwrap();
+    // The leak's 106 MB over these frames fails it; the bound leaves room
+    // for the allocator's own swings (17 MB between frames seen here).
+    assert!(last - first < 30.0, "anonymous memory grew from {first:.0} to {last:.0} MB over 36 frames");
 }
 
 fn assert_bad(args: &[&str], field: &str) {

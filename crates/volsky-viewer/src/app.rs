@@ -687,7 +687,7 @@ impl Viewer {
         let now = std::time::Instant::now();
         let wall = self.last_frame_at.map_or(dt, |t| now.duration_since(t).as_secs_f64());
         self.last_frame_at = Some(now);
-        self.perf.push_frame(dt, wall, crate::perf::resident_bytes());
+        self.perf.push_frame(dt, wall, crate::perf::memory());
     }
 
     /// The image (or the two halves of a split screen), fitted to the view.

@@ -522,8 +522,10 @@ pub fn overlay(v: &Viewer, ui: &mut Ui, rect: egui::Rect) {
                 ui.label(RichText::new(format!("passes this frame: {}", names.join(", "))).small());
             }
             graph(v, ui);
-            if let Some(r) = crate::perf::resident_bytes() {
-                ui.label(RichText::new(format!("resident {:.0} MB", r as f64 / 1048576.0)).small());
+            if let Some(m) = crate::perf::memory() {
+                let mb = |b: u64| b as f64 / 1048576.0;
+                let text = format!("resident {:.0} MB ({:.0} MB anonymous)", mb(m.resident), mb(m.anonymous));
+                ui.label(RichText::new(text).small());
             }
         });
     });
