@@ -220,10 +220,10 @@ fn two_levels_match_converged_brute_force_on_fog_and_lights() {
     let Some(ctx) = gpu() else { return };
     let mut r = Renderer::new(&ctx);
     // (name, scene, reference steps, bound on volsky's mean FLIP). Measured
-    // on lavapipe: ground fog 0.0354 (brute force at 64 steps 0.227: its
-    // equal steps over tens of kilometres skip the fog near the camera);
-    // clusters below 0.0336 (brute force at 64 steps 0.0014: its rays are
-    // short there). The near level's froxels are 12 pixels wide at 160x90
+    // on lavapipe: ground fog 0.0354 (brute force at 64 steps, measured
+    // when this test still rendered it, 0.227: its equal steps over tens
+    // of kilometres skip the fog near the camera); clusters below 0.0336
+    // (brute force at 64 steps 0.0014: its rays are short there). The near level's froxels are 12 pixels wide at 160x90
     // (13 x 8 of them) and its depth slices tens of metres at the split, so
     // the fog's edges, the spot's cone and the ground's fogged shading
     // blur: the near level's resolution. Bounds 1.5 times the measurements.
@@ -238,10 +238,7 @@ fn two_levels_match_converged_brute_force_on_fog_and_lights() {
         let near = volsky.stats.near.expect("a scene with fog has a near level");
         assert_eq!(near.froxels, [13, 8, 64], "{name}: froxels at 160x90");
         let (mean, p99) = flip(&truth, &volsky);
-        let mut coarse = scene.clone();
-        coarse.quality.steps = 64;
-        let (brute_mean, _) = flip(&truth, &render(&mut r, &coarse, Method::Brute));
-        eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
+        eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3})");
         assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against {steps}-step brute force (bound {bound})");
         let path = format!("crates/volsky/tests/references/{}.png", name.replace(' ', "_"));
         let (mean_320, p99_320) = score_at_320x180(&mut r, &path, &scene, steps, &truth, staleness);
@@ -523,8 +520,9 @@ fn the_embedded_fog_scenes_render_with_both_levels() {
 /// kept while their sizes hold.
 /// Volsky's mean and p99 FLIP against brute force with `steps` (at the
 /// scene's fixed exposure, or else the one that auto exposure gives brute
-/// force), and that brute force, printed under `name` beside brute force's
-/// at 64 steps.
+/// force), and that brute force, printed under `name`. (Brute force at 64
+/// steps, which the bounds' comments quote beside volsky, is not rendered
+/// here: it only printed, and it cost CI half a minute on airport-dusk.)
 fn score_at_reference_exposure(r: &mut Renderer, name: &str, scene: &Scene, steps: u32) -> (f64, f64, Frame) {
     let mut reference = scene.clone();
     reference.quality.steps = steps;
@@ -536,9 +534,7 @@ fn score_at_reference_exposure(r: &mut Renderer, name: &str, scene: &Scene, step
     let volsky = render(r, &scene, Method::Volsky);
     assert!(volsky.stats.near.is_some(), "{name}: the fog makes a near level");
     let (mean, p99) = flip(&truth, &volsky);
-    scene.quality.steps = 64;
-    let (brute_mean, _) = flip(&truth, &render(r, &scene, Method::Brute));
-    eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3}); brute force at 64 steps {brute_mean:.4}");
+    eprintln!("{name}: volsky mean FLIP {mean:.4} (p99 {p99:.3})");
     (mean, p99, truth)
 }
 
@@ -549,41 +545,47 @@ fn the_embedded_fog_scenes_against_brute_force() {
     // Each at the README pictures' exposure (scripts/doc-images: half an
     // EV over what auto exposure gives brute force; the fixed comparison
     // exposure shows airport-dusk nearly black, where any error passes).
-    // At 160 x 90 against brute force with 256 steps rendered here, and
-    // at 320 x 180 against the README's brute-force picture with 512
-    // steps (docs/images/*_brute.png, stored_reference: minutes to render
+    // At 160 x 90 against brute force rendered here (256 steps, and 128 on
+    // airport-dusk: 128 and 256 differ there by mean FLIP 0.0058, and 256
+    // took over a minute of CI on its 280 lights), and at 320 x 180
+    // against the README's brute-force picture with 512 steps
+    // (docs/images/*_brute.png, stored_reference: minutes to render
     // airport-dusk's 280 lights on lavapipe).
     //
-    // Measured on lavapipe at 160 x 90: fog-valley 0.0544 (brute force at
-    // 64 steps 0.0332), airport-dusk 0.0186 (brute force at 64 steps
-    // 0.0056); at 320 x 180: fog-valley 0.0305, airport-dusk 0.0093 (the
-    // README's figures). The stored references against brute force at
-    // 160 x 90: mean FLIP 0.0265 and 0.0192 (edges, the sun and the lamps
-    // sampled at other points), mean radiance within 0.6 % per channel. At 160 x 90 the froxels are 13 x 8, each 6.7
-    // degrees tall, at 320 x 180 27 x 15: fog-valley's valley clusters and
-    // near shafts are smeared over them. airport-dusk's ground fog, tens of
-    // metres thick and seen edge-on along the horizon, scored 0.0534 at
-    // 160 x 90 and 0.034 at 320 x 180 while the froxels' centre rays held
-    // its optical depth; each pixel now takes the height fog's along its
-    // own ray (common::froxel::near_lookup; fog-valley moved from 0.0496 at
+    // Measured on lavapipe at 160 x 90: fog-valley 0.0542 (brute force at
+    // 64 steps 0.0332), airport-dusk 0.0213 against 128 steps (0.0186
+    // against 256; brute force at 64 steps 0.0056 against 256); at
+    // 320 x 180: fog-valley 0.0305, airport-dusk 0.0093 (the README's
+    // figures). The stored references against brute force at 160 x 90:
+    // mean FLIP 0.0265 and 0.0211 (edges, the sun and the lamps sampled at
+    // other points), mean radiance within 0.6 % per channel. The bounds
+    // below were set at 1.5 times the 256-step measurements; airport-dusk's
+    // at 160 x 90 is 1.3 times its 128-step one.
+    //
+    // At 160 x 90 the froxels are 13 x 8, each 6.7 degrees tall, at
+    // 320 x 180 27 x 15: fog-valley's valley clusters and near shafts are
+    // smeared over them. airport-dusk's ground fog, tens of metres thick
+    // and seen edge-on along the horizon, scored 0.0534 at 160 x 90 and
+    // 0.034 at 320 x 180 while the froxels' centre rays held its optical
+    // depth; each pixel now takes the height fog's along its own ray
+    // (common::froxel::near_lookup; fog-valley moved from 0.0496 at
     // 160 x 90, at auto exposure), and what is left is mostly the runway
-    // lights' glow. The
-    // bounds are 1.5 times the measurements. (airport-dusk measured 0.21
-    // here before brute force's march through its 279 lights was fixed:
-    // lavapipe's loop limiter cut that march short, so the reference itself
-    // was wrong; tests/media.rs brute_force_through_many_lights_marches_every_step.)
-    // (name, EV100, bound at 160 x 90, bound at 320 x 180, the stored
-    // reference's staleness bound)
-    for (name, ev, bound, bound_320, staleness) in
-        [("fog-valley", 12.5, 0.082, 0.046, 0.040), ("airport-dusk", 5.5, 0.028, 0.014, 0.029)]
+    // lights' glow. (airport-dusk measured 0.21 here before brute force's
+    // march through its 279 lights was fixed: lavapipe's loop limiter cut
+    // that march short, so the reference itself was wrong;
+    // tests/media.rs brute_force_through_many_lights_marches_every_step.)
+    // (name, EV100, brute force's steps at 160 x 90, bound there, bound at
+    // 320 x 180, the stored reference's staleness bound)
+    for (name, ev, steps, bound, bound_320, staleness) in
+        [("fog-valley", 12.5, 256, 0.082, 0.046, 0.040), ("airport-dusk", 5.5, 128, 0.028, 0.014, 0.029)]
     {
         let mut scene = Scene::named_or_file(name).unwrap();
         scene.output.exposure = None;
         scene.output.exposure_ev100 = Some(ev);
         scene.output.width = 160;
         scene.output.height = 90;
-        let (mean, _, truth) = score_at_reference_exposure(&mut r, &format!("{name} 160x90"), &scene, 256);
-        assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against 256-step brute force (bound {bound})");
+        let (mean, _, truth) = score_at_reference_exposure(&mut r, &format!("{name} 160x90"), &scene, steps);
+        assert!(mean <= bound, "{name}: volsky mean FLIP {mean} against {steps}-step brute force (bound {bound})");
 
         let file = format!("docs/images/{}_brute.png", name.replace('-', "_"));
         let (mean, p99) = score_at_320x180(&mut r, &file, &scene, 512, &truth, staleness);
@@ -663,6 +665,38 @@ fn fog_frames_after_warm_up_create_nothing() {
             assert_eq!(ctx.allocations(), warm, "{} at yaw {yaw}, sun {sun} created resources", method.name());
         }
     }
+}
+
+/// The near level's table reads, counted exactly: froxel_lighting reads,
+/// per froxel, the sun's transmittance (one bilinear lookup, 4 texels), the
+/// multiple-scattering table (three, 12) and, where the fog scatters, the
+/// sky irradiance (one, 4): 20 texels. froxel_integrate reads no table, and
+/// near_halos none without lights. Halving the depth slices leaves the far
+/// level's work as it was, so the frame's count drops by 20 per froxel
+/// removed, exactly. The fog (a scale height of 2 km) scatters at every
+/// froxel, as the exact count needs.
+#[test]
+fn the_near_levels_table_reads_are_counted_per_froxel() {
+    let Some(ctx) = gpu() else { return };
+    let mut r = Renderer::new(&ctx);
+    let mut scene = base(30.0, 2.0);
+    scene.fog = Fog { density_per_m: 0.001, base_height_m: 300.0, scale_height_m: 2000.0, ..Default::default() };
+    assert!(scene.lights.is_empty());
+    let mut counts = Vec::new();
+    for slices in [64, 32] {
+        scene.quality.froxels = [0, 0, slices];
+        let frame = render(&mut r, &scene, Method::Volsky);
+        let near = frame.stats.near.expect("a scene with fog has a near level");
+        assert_eq!(near.froxels, [13, 8, slices]);
+        counts.push((frame.stats.work.table_texels, frame.stats.samples.expect("volsky has sample stats")));
+    }
+    let ((full, full_samples), (half, half_samples)) = (&counts[0], &counts[1]);
+    assert_eq!(
+        (full_samples.ray_marched, full_samples.interpolated, full_samples.fallback_pixels),
+        (half_samples.ray_marched, half_samples.interpolated, half_samples.fallback_pixels),
+        "the far level's work does not depend on the froxels' depth slices"
+    );
+    assert_eq!(full - half, 13 * 8 * 32 * 20, "table texels with 64 slices {full}, with 32 {half}");
 }
 
 /// Mean radiance (green band) of a frame.
