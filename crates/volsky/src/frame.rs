@@ -232,9 +232,9 @@ pub struct Renderer {
     shadow_map_pass: ShadowMapPass,
     spot_shadow_pass: SpotShadowPass,
     scene_pass: ScenePass,
-    brute: Brute,
-    ali: Ali,
-    far: Far,
+    brute: OnFirstUse<Brute>,
+    ali: OnFirstUse<Ali>,
+    far: OnFirstUse<Far>,
     near: Near,
     composite: Composite,
     terrain: Option<(Terrain, f64, TerrainBuffer)>,
@@ -255,6 +255,25 @@ pub struct Renderer {
     /// after the terrain or the map was rebuilt). A frame whose sun and
     /// camera have not moved keeps it and skips the pass.
     shadow_map_view: Option<ShadowMapView>,
+}
+
+/// A method's passes, made by the first frame that uses them: their
+/// pipelines are most of a renderer's start-up (on lavapipe, 0.4 to 0.5 s
+/// each for brute force, ali2016 and the far level, of 2 s in all), and
+/// most renderers draw one or two of the methods. The passes every frame
+/// runs (shadow map, scene, near level, composite) are made at once.
+struct OnFirstUse<T>(Option<T>);
+
+impl<T> OnFirstUse<T> {
+    fn get(&mut self, ctx: &Context, make: fn(&Context) -> T) -> &mut T {
+        self.0.get_or_insert_with(|| make(ctx))
+    }
+
+    /// The passes, once a frame has made them; else an error naming what
+    /// needed them.
+    fn made(&self, what: &str) -> Result<&T> {
+        self.0.as_ref().ok_or_else(|| Error::Gpu(format!("{what} needs a frame of a method that uses it first")))
+    }
 }
 
 /// The inputs of the sun's shadow map beyond the terrain: its projection
@@ -366,9 +385,9 @@ impl Renderer {
             shadow_map_pass: ShadowMapPass::new(ctx),
             spot_shadow_pass: SpotShadowPass::new(ctx),
             scene_pass: ScenePass::new(ctx),
-            brute: Brute::new(ctx),
-            ali: Ali::new(ctx),
-            far: Far::new(ctx),
+            brute: OnFirstUse(None),
+            ali: OnFirstUse(None),
+            far: OnFirstUse(None),
             near: Near::new(ctx),
             composite: Composite::new(ctx),
             terrain: None,
@@ -432,7 +451,7 @@ impl Renderer {
 
     /// The sky-view table of the last volsky frame that used it.
     pub fn read_sky_view_lut(&self) -> Result<Vec<f32>> {
-        self.far.read_sky_view_lut(&self.ctx)
+        self.far.made("read_sky_view_lut")?.read_sky_view_lut(&self.ctx)
     }
 
     /// Compares, at every march step of the last frame (method volsky or
@@ -447,7 +466,7 @@ impl Renderer {
         let (_, _, terrain) = self.terrain.as_ref().expect("a frame was rendered");
         let shadow_map = self.shadow_map.as_ref().expect("a frame was rendered");
         let bindings = frame_bindings(&self.uniforms, &self.lut, shadow_map, terrain, &self.sky_luts, &self.media);
-        self.far.check_tree(&self.ctx, &bindings, visibility)
+        self.far.made("check_far_tree")?.check_tree(&self.ctx, &bindings, visibility)
     }
 
     fn check_limits(&self, scene: &Scene) -> Result<()> {
@@ -680,19 +699,20 @@ impl Renderer {
         match (method, far_setup) {
             (_, Some(f)) => {
                 let (scene_targets, volume) = (&targets.scene, &targets.volume);
-                self.far.encode(&ctx, enc, &bindings, f, scene_targets, volume, shadow_map_unchanged, &mut self.timer)
+                let far = self.far.get(&ctx, Far::new);
+                far.encode(&ctx, enc, &bindings, f, scene_targets, volume, shadow_map_unchanged, &mut self.timer)
             }
             (Method::Ali2016, _) => {
                 let (distance, subsample) = (&targets.scene.distance_view, scene.quality.subsample);
                 let chunks = setup.steps.div_ceil(setup.brute_chunk_steps);
                 let (volume, timer) = (&targets.volume, &mut self.timer);
-                self.ali.encode(&ctx, enc, &bindings, distance, volume, subsample, chunks, timer)
+                self.ali.get(&ctx, Ali::new).encode(&ctx, enc, &bindings, distance, volume, subsample, chunks, timer)
             }
             _ => {
                 let timer = self.timer.compute("brute");
                 let chunks = setup.steps.div_ceil(setup.brute_chunk_steps);
                 let distance = &targets.scene.distance_view;
-                self.brute.encode(&ctx, enc, &bindings, distance, &targets.volume, chunks, timer)
+                self.brute.get(&ctx, Brute::new).encode(&ctx, enc, &bindings, distance, &targets.volume, chunks, timer)
             }
         }
         let t = targets;
@@ -706,7 +726,7 @@ impl Renderer {
         let (c, timer) = (&mut self.composite, &mut self.timer);
         c.encode(&ctx, enc, &bindings, &t.scene, &t.volume, &t.output, near, with_near, lights, timer);
         if let Some(f) = far_setup {
-            self.far.encode_debug(&ctx, enc, &bindings, f, &t.volume, &t.output);
+            self.far.get(&ctx, Far::new).encode_debug(&ctx, enc, &bindings, f, &t.volume, &t.output);
         }
         self.near.encode_debug(&ctx, enc, &bindings, near_setup, &t.output);
         // 6. Readback.
@@ -752,7 +772,7 @@ impl Renderer {
             None => None,
         };
         let samples = match far_setup {
-            Some(f) => Some(self.far.read_stats(ctx, f, scene.quality.steps)?),
+            Some(f) => Some(self.far.made("sample stats")?.read_stats(ctx, f, scene.quality.steps)?),
             None => None,
         };
         let table_texels = self.uniforms.read_table_texels(ctx)?;
@@ -765,13 +785,13 @@ impl Renderer {
             },
             (None, Method::Brute) => WorkCounts {
                 rays_marched: width as u64 * height as u64,
-                shadow_map_fetches: self.brute.read_shadow_map_fetches(ctx)?,
+                shadow_map_fetches: self.brute.made("brute force's fetch count")?.read_shadow_map_fetches(ctx)?,
                 tree_nodes_visited: 0,
                 table_texels,
             },
             (None, Method::Ali2016) => WorkCounts {
-                rays_marched: self.ali.rays_marched(),
-                shadow_map_fetches: self.ali.read_shadow_map_fetches(ctx)?,
+                rays_marched: self.ali.made("ali2016's rays")?.rays_marched(),
+                shadow_map_fetches: self.ali.made("ali2016's fetch count")?.read_shadow_map_fetches(ctx)?,
                 tree_nodes_visited: 0,
                 table_texels,
             },

@@ -6,6 +6,7 @@
 
 use crate::params::Terrain;
 use glam::{DVec2, DVec3};
+use rayon::prelude::*;
 
 /// Cells per side of a culling chunk of the terrain mesh.
 pub const TERRAIN_CHUNK_CELLS: u32 = 32;
@@ -91,8 +92,9 @@ fn gradient_noise(p: DVec2, seed: u32) -> f64 {
     let fade = |t: f64| t * t * t * (t * (t * 6.0 - 15.0) + 10.0);
     let corner = |dx: i64, dy: i64| gradient(ix + dx, iy + dy, seed).dot(f - DVec2::new(dx as f64, dy as f64));
     let (u, v) = (fade(f.x), fade(f.y));
-    let a = corner(0, 0) + u * (corner(1, 0) - corner(0, 0));
-    let b = corner(0, 1) + u * (corner(1, 1) - corner(0, 1));
+    let (c00, c10, c01, c11) = (corner(0, 0), corner(1, 0), corner(0, 1), corner(1, 1));
+    let a = c00 + u * (c10 - c00);
+    let b = c01 + u * (c11 - c01);
     a + v * (b - a)
 }
 
@@ -125,8 +127,10 @@ impl Heightfield {
         // Features about 12 km across at the base frequency, whatever the tile size.
         let feature_m = 12_000.0;
         let mut raw = vec![0.0f64; n * n];
-        for j in 0..n {
-            for i in 0..n {
+        // Row by row on every core: each texel is its own, so the field is
+        // the same as a serial loop's, bit for bit.
+        raw.par_chunks_mut(n).enumerate().for_each(|(j, row)| {
+            for (i, texel) in row.iter_mut().enumerate() {
                 let x = -half + i as f64 * cell;
                 let y = -half + j as f64 * cell;
                 let p = DVec2::new(x, y) / feature_m;
@@ -137,9 +141,9 @@ impl Heightfield {
                 // Fade to sea level over the outer 25 % of the tile.
                 let edge = (half - x.abs().max(y.abs())) / (0.25 * half);
                 let e = smoothstep(0.0, 1.0, edge);
-                raw[j * n + i] = h.max(0.0) * e;
+                *texel = h.max(0.0) * e;
             }
-        }
+        });
         let lo = raw.iter().cloned().fold(f64::INFINITY, f64::min);
         let hi = raw.iter().cloned().fold(f64::NEG_INFINITY, f64::max);
         let mut z = vec![0.0f32; n * n];
