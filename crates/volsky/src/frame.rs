@@ -659,7 +659,7 @@ impl Renderer {
         let uniforms = &self.uniforms;
         let mut encoder = ctx.device.create_command_encoder(&wgpu::CommandEncoderDescriptor { label: Some("frame") });
         let enc = &mut encoder;
-        self.timer.begin_frame();
+        self.timer.begin_frame(enc);
         enc.clear_buffer(&uniforms.table_reads, 0, None);
         // 1. Tables, when the atmosphere changed.
         if self.lut_atmosphere.as_ref() != Some(&scene.atmosphere) {

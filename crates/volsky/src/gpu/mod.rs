@@ -381,7 +381,21 @@ impl Readback {
     }
 }
 
-/// Per-pass GPU timing: two timestamps around each pass.
+/// Per-pass GPU timing. A frame opens with a marker (an empty compute
+/// pass that writes one timestamp), and each pass writes a timestamp at its
+/// beginning and its end. A pass's time runs from the end of the one
+/// before it (or the marker) to its own end, so the passes' times add up
+/// to the frame's span, the gaps between passes included.
+///
+/// Not from each pass's own two timestamps: lavapipe (Mesa 22.3) records a
+/// timestamp at the flush that the next timestamp write makes, once any
+/// render pass has bound a framebuffer. A compute pass's begin timestamp
+/// then lands at its end, and its work falls between the previous pass's
+/// end and its own begin. Measured: after a render pass, a 1.8 s dispatch
+/// read 0.2 ms between its own timestamps and 1.78 s from the previous
+/// end (`pass_durations`; BENCHMARKS.md, sixteenth round). A GPU that
+/// records each timestamp where it stands gives the pass's time plus the
+/// gap before it.
 pub struct Timer {
     query_set: Option<wgpu::QuerySet>,
     resolve: Option<wgpu::Buffer>,
@@ -395,7 +409,7 @@ impl Timer {
         if !ctx.timestamps {
             return Self { query_set: None, resolve: None, staging: None, names: Vec::new(), capacity };
         }
-        let count = capacity * 2;
+        let count = capacity * 2 + 1;
         let query_set = ctx.device.create_query_set(&wgpu::QuerySetDescriptor {
             label: Some("pass timestamps"),
             ty: wgpu::QueryType::Timestamp,
@@ -412,8 +426,21 @@ impl Timer {
         Self { query_set: Some(query_set), resolve: Some(resolve), staging: Some(staging), names: Vec::new(), capacity }
     }
 
-    pub fn begin_frame(&mut self) {
+    /// Starts a frame's timing: the marker that the first pass's time
+    /// runs from.
+    pub fn begin_frame(&mut self, encoder: &mut wgpu::CommandEncoder) {
         self.names.clear();
+        if let Some(query_set) = &self.query_set {
+            let timestamp_writes = wgpu::ComputePassTimestampWrites {
+                query_set,
+                beginning_of_pass_write_index: None,
+                end_of_pass_write_index: Some(0),
+            };
+            encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+                label: Some("frame start"),
+                timestamp_writes: Some(timestamp_writes),
+            });
+        }
     }
 
     fn next(&mut self, name: &'static str) -> Option<(&wgpu::QuerySet, u32)> {
@@ -421,7 +448,7 @@ impl Timer {
         let i = self.names.len() as u32;
         assert!(i < self.capacity, "Timer capacity {} exceeded", self.capacity);
         self.names.push(name);
-        Some((qs, i * 2))
+        Some((qs, 1 + i * 2))
     }
 
     pub fn compute(&mut self, name: &'static str) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
@@ -442,8 +469,8 @@ impl Timer {
 
     pub fn resolve(&self, encoder: &mut wgpu::CommandEncoder) {
         if let (Some(qs), Some(resolve), Some(staging)) = (&self.query_set, &self.resolve, &self.staging) {
-            let n = self.names.len() as u32 * 2;
-            if n > 0 {
+            let n = self.names.len() as u32 * 2 + 1;
+            if n > 1 {
                 encoder.resolve_query_set(qs, 0..n, resolve, 0);
                 encoder.copy_buffer_to_buffer(resolve, 0, staging, 0, n as u64 * 8);
             }
@@ -461,16 +488,22 @@ impl Timer {
         let data = ctx.read_buffer(staging)?;
         let ticks: &[u64] = bytemuck::cast_slice(&data);
         let period_ns = ctx.queue.get_timestamp_period() as f64;
+        let durations = pass_durations(&ticks[..2 * self.names.len() + 1]);
         Ok(self
             .names
             .iter()
-            .enumerate()
-            .map(|(i, name)| {
-                let dt = ticks[2 * i + 1].saturating_sub(ticks[2 * i]);
-                (name.to_string(), dt as f64 * period_ns * 1e-6)
-            })
+            .zip(durations)
+            .map(|(name, dt)| (name.to_string(), dt as f64 * period_ns * 1e-6))
             .collect())
     }
+}
+
+/// Each pass's time in ticks from a frame's timestamps: the marker, then
+/// each pass's begin and end. From the previous pass's end (the marker for
+/// the first) to the pass's own end (see Timer).
+pub fn pass_durations(ticks: &[u64]) -> Vec<u64> {
+    let ends: Vec<u64> = std::iter::once(ticks[0]).chain(ticks[1..].iter().skip(1).step_by(2).copied()).collect();
+    ends.windows(2).map(|w| w[1].saturating_sub(w[0])).collect()
 }
 
 /// A single-mip 2D texture.
@@ -491,4 +524,23 @@ pub fn texture_2d(
         usage,
         view_formats: &[],
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::pass_durations;
+
+    #[test]
+    fn a_pass_runs_from_the_previous_end_to_its_own() {
+        // Timestamps recorded where they stand: marker, then (begin, end)
+        // of two passes with a gap of 1 between them.
+        assert_eq!(pass_durations(&[0, 1, 11, 12, 15]), vec![11, 4]);
+        // lavapipe after a render pass (the sixteenth round's probe, in
+        // tenths of a millisecond): a clear, then compute passes whose
+        // begin lands at their end. Their own pairs read 2, 0 and 1; their
+        // work lies between the previous end and their begin.
+        let ticks = [0, 0, 60, 17896, 17898, 17910, 17910, 33877, 33878];
+        assert_eq!(pass_durations(&ticks), vec![60, 17838, 12, 15968]);
+        assert_eq!(pass_durations(&[7]), Vec::<u64>::new());
+    }
 }
