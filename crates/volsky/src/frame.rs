@@ -789,12 +789,15 @@ impl Renderer {
                 tree_nodes_visited: 0,
                 table_texels,
             },
-            (None, Method::Ali2016) => WorkCounts {
-                rays_marched: self.ali.made("ali2016's rays")?.rays_marched(),
-                shadow_map_fetches: self.ali.made("ali2016's fetch count")?.read_shadow_map_fetches(ctx)?,
-                tree_nodes_visited: 0,
-                table_texels,
-            },
+            (None, Method::Ali2016) => {
+                let ali = self.ali.made("ali2016's work counts")?;
+                WorkCounts {
+                    rays_marched: ali.rays_marched(),
+                    shadow_map_fetches: ali.read_shadow_map_fetches(ctx)?,
+                    tree_nodes_visited: 0,
+                    table_texels,
+                }
+            }
             (None, _) => WorkCounts { table_texels, ..WorkCounts::default() },
         };
         let (total_ms, timing) = if passes.is_empty() {

@@ -395,7 +395,9 @@ impl Readback {
 /// read 0.2 ms between its own timestamps and 1.78 s from the previous
 /// end (`pass_durations`; BENCHMARKS.md, sixteenth round). A GPU that
 /// records each timestamp where it stands gives the pass's time plus the
-/// gap before it.
+/// gap before it. The begin timestamps are read by no sum, but they stay:
+/// on lavapipe the flush that each one makes is what records the previous
+/// pass's end at that pass's end, not at the end of the next pass.
 pub struct Timer {
     query_set: Option<wgpu::QuerySet>,
     resolve: Option<wgpu::Buffer>,
@@ -502,7 +504,8 @@ impl Timer {
 /// each pass's begin and end. From the previous pass's end (the marker for
 /// the first) to the pass's own end (see Timer).
 pub fn pass_durations(ticks: &[u64]) -> Vec<u64> {
-    let ends: Vec<u64> = std::iter::once(ticks[0]).chain(ticks[1..].iter().skip(1).step_by(2).copied()).collect();
+    // The marker and the passes' ends: the even indices.
+    let ends: Vec<u64> = ticks.iter().step_by(2).copied().collect();
     ends.windows(2).map(|w| w[1].saturating_sub(w[0])).collect()
 }
 
