@@ -163,8 +163,13 @@ pub const SKY_VIEW_HORIZON_MARGIN: f64 = 1.0e-3;
 /// 5..7 table uv, 7..9 (r, mu) back from uv, 9..12 table columns,
 /// 12..15 transmittance to the sun, 15..18 transmittance to the top,
 /// 18 distance to top, 19 distance to bottom, 20 ray hits ground (0/1),
-/// 21..24 transmittance along the ray over half its length in the atmosphere.
-pub const PROBE_OUTPUTS: usize = 25;
+/// 21..24 transmittance along the ray over half its length in the atmosphere,
+/// 24 chen2011's rectified lit fraction, 25..28 the air's source at
+/// (0, 0, r) towards -dir (dir and the sun in the xz plane at mu and mu_s,
+/// the sun's visibility (1 + mu) / 2), 28..31 carry_by_source of that
+/// source from the transmittance to the top to the half ray's over a
+/// stretch of 1 km (taken away for mu_s <= 0.3).
+pub const PROBE_OUTPUTS: usize = 31;
 
 /// Threads per workgroup of the probe shaders (one input row each).
 pub const PROBE_WORKGROUP_SIZE: u32 = 64;

@@ -10,9 +10,10 @@ use volsky::params::{Atmosphere, Scene};
 use volsky::probe::Probe;
 use volsky::reference::atmosphere::{self as ra, OpticalDepthTable};
 use volsky::reference::math::safe_sqrt;
-use volsky::reference::multiple_scattering::AtmosphereTables;
+use volsky::reference::multiple_scattering::{self as rms, AtmosphereTables};
 use volsky::reference::render::{render as reference_render, Visibility};
 use volsky::reference::shadow::ShadowMapData;
+use volsky::reference::single_scattering as rss;
 use volsky::world::Heightfield;
 use volsky::{Context, Frame, Method, RenderOptions, Renderer};
 
@@ -217,6 +218,7 @@ fn shared_wgsl_functions_match_their_rust_twins() {
     let atm = Atmosphere::default();
     let probe = Probe::new(&ctx, &atm).unwrap();
     let table = OpticalDepthTable::from_gpu(&probe.lut().build_and_read(&ctx, &(&atm).into()).unwrap());
+    let tables = gpu_tables(&ctx, &probe, &atm);
     let mut inputs = Vec::new();
     for &h in &[1.0, 150.0, 1_200.0, 8_000.0, 25_000.0, 45_000.0, 59_500.0] {
         let r = atm.bottom_radius_m + h;
@@ -257,6 +259,27 @@ fn shared_wgsl_functions_match_their_rust_twins() {
             assert!(close(g.transmittance_to_sun[k], t_sun[k], 2e-3, 2e-5), "t_sun {ctx_msg} vs {t_sun}");
             assert!(close(g.transmittance_to_top[k], t_top[k], 2e-3, 2e-5), "t_top {ctx_msg} vs {t_top}");
         }
+        // The air's source and the carries of far/interpolate.wgsl, from
+        // the tables the GPU built.
+        let dir = DVec3::new(safe_sqrt(1.0 - mu * mu), 0.0, mu);
+        let sun = DVec3::new(safe_sqrt(1.0 - mu_s * mu_s), 0.0, mu_s);
+        let source = rms::air_source(&atm, &tables, DVec3::new(0.0, 0.0, r), sun, dir, 0.5 * (1.0 + mu));
+        let floor = 1e-5 * source.j.max_element();
+        for k in 0..3 {
+            assert!(close(g.air_source[k], source.j[k], 3e-3, floor), "source {ctx_msg} vs {source:?}");
+        }
+        // Its half ray may flip between ground and sky in f32 at the
+        // horizon, as below.
+        let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
+        if (mu - mu_horizon).abs() > 1e-3 {
+            let t_half = half_ray_transmittance(&atm, &table, r, mu);
+            let dd = if mu_s > 0.3 { 1000.0 } else { -1000.0 };
+            let carried = rss::carry_by_source(source.j, t_top, t_half, source.j, source.sigma_t, dd);
+            let floor = 1e-5 * carried.max_element().max(source.j.max_element());
+            for k in 0..3 {
+                assert!(close(g.carry_by_source[k], carried[k], 5e-3, floor), "carry {ctx_msg} vs {carried}");
+            }
+        }
         let d_top = ra::distance_to_top_atmosphere_boundary(&atm, r, mu);
         assert!(close(g.distance_to_top, d_top, 1e-5, 2.0), "d_top {ctx_msg}");
         let d_bottom = ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu);
@@ -278,6 +301,19 @@ fn shared_wgsl_functions_match_their_rust_twins() {
             }
         }
     }
+}
+
+/// The transmittance over half the ray's length in the atmosphere, as
+/// probe_functions.wgsl computes it for its carry.
+fn half_ray_transmittance(atm: &Atmosphere, table: &OpticalDepthTable, r: f64, mu: f64) -> DVec3 {
+    let hits = ra::ray_intersects_ground(atm, r, mu);
+    let half = 0.5
+        * if hits {
+            ra::distance_to_bottom_atmosphere_boundary(atm, r, mu)
+        } else {
+            ra::distance_to_top_atmosphere_boundary(atm, r, mu)
+        };
+    ra::get_transmittance_along_ray(atm, table, r, mu, half, hits)
 }
 
 /// The GPU sky integral (single and multiple scattering) against its CPU
@@ -1264,7 +1300,9 @@ fn storage_parameter_blocks_give_the_uniform_image() {
 /// sample's transmittance in the march, each sample's with a source in the
 /// interpolation, and each pixel's own in the unwarp: exact counts. volsky
 /// skips the sun's lookup in shadowed steps and stops where the ray is
-/// opaque, so engelhardt2010's count with volsky's far steps bounds it.
+/// opaque, so engelhardt2010's count with volsky's far steps bounds it,
+/// plus the air's source that volsky's interpolation reads at the
+/// interpolated samples on surfaces (far/interpolate.wgsl).
 #[test]
 fn table_reads_are_counted_per_lookup() {
     let Some(ctx) = gpu() else { return };
@@ -1297,7 +1335,11 @@ fn table_reads_are_counted_per_lookup() {
     let v = renderer.render(&scene, Method::Volsky, &options).unwrap().stats;
     let s = v.samples.expect("volsky has sample stats");
     assert_eq!(s.sky_view_texels, 0, "the default view has no sky-view table to build");
-    let upper = far_count(scene.quality.far_steps as u64, &s) + 4 * (s.sky_view_samples + s.sky_view_pixels);
+    // volsky's interpolation also reads the air's source (16 texels) at
+    // each interpolated sample that ends on a surface.
+    let upper = far_count(scene.quality.far_steps as u64, &s)
+        + 16 * s.interpolated
+        + 4 * (s.sky_view_samples + s.sky_view_pixels);
     let lower = 8 * (s.ray_marched + s.interpolated) + 8 * pixels;
     assert!((lower..=upper).contains(&v.work.table_texels), "{:?}: not in {lower}..={upper}", v.work);
 }

@@ -70,6 +70,9 @@ pass_group!(
         5 epipolar_transmittance: view,
         6 epipolar_coordinates: view,
         7 inscatter_marks: view,
+        8 shadow_lines: buffer,
+        9 minmax_tree: view,
+        10 counters: buffer,
     }
 );
 

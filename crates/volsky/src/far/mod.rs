@@ -363,8 +363,8 @@ pub struct Far {
     march_args: ComputePass,
     minmax_tree: SwitchedPass,
     // With and without the near level's code (FAR_BEHIND_NEAR,
-    // common::far_march); march and fallback also with the baselines'
-    // visibility: engelhardt2010's per-step tests (FAR_PER_STEP) and
+    // common::far_march); march, interpolate and fallback also with the
+    // baselines' visibility: engelhardt2010's per-step tests (FAR_PER_STEP) and
     // chen2011's rectified trees (FAR_RECTIFIED, common::tree_walk).
     march: SwitchedPass,
     interpolate: SwitchedPass,
@@ -402,7 +402,7 @@ impl Far {
             march_args: p("march_args"),
             minmax_tree: SwitchedPass::new(ctx, "minmax_tree", &["FAR_RECTIFIED"]),
             march: SwitchedPass::new(ctx, "march", &["FAR_BEHIND_NEAR", "FAR_PER_STEP", "FAR_RECTIFIED"]),
-            interpolate: SwitchedPass::new(ctx, "interpolate", &["FAR_BEHIND_NEAR"]),
+            interpolate: SwitchedPass::new(ctx, "interpolate", &["FAR_BEHIND_NEAR", "FAR_PER_STEP", "FAR_RECTIFIED"]),
             unwarp: SwitchedPass::new(ctx, "unwarp", &["FAR_BEHIND_NEAR"]),
             fallback_args: p("fallback_args"),
             fallback: SwitchedPass::new(ctx, "fallback", &["FAR_BEHIND_NEAR", "FAR_PER_STEP", "FAR_RECTIFIED"]),
@@ -556,7 +556,7 @@ impl Far {
                 timer.compute(batch),
             );
         }
-        self.interpolate.get(ctx, &[setup.fog.present]).encode(
+        self.interpolate.get(ctx, &[setup.fog.present, per_step, rectified]).encode(
             ctx,
             encoder,
             frame_bindings,
@@ -569,6 +569,9 @@ impl Far {
                 epipolar_transmittance: &r.epipolar_transmittance,
                 epipolar_coordinates: &r.epipolar_coordinates,
                 inscatter_marks: &r.inscatter_marks,
+                shadow_lines: &r.shadow_lines,
+                minmax_tree: &r.minmax_tree,
+                counters: &r.counters,
             },
             Dispatch::Direct(sx, sy),
             timer.compute("interpolate"),

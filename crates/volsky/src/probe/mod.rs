@@ -41,6 +41,14 @@ pub struct ProbedFunctions {
     /// common::tree_walk's rectified_lit_fraction(mu, mu_s, nu), chen2011's
     /// rule, with the inputs standing for (z0, z1, d).
     pub rectified_lit_fraction: f32,
+    /// common::multiple_scattering's air_source at (0, 0, r), the
+    /// view and the sun in the xz plane at mu and mu_s, the sun's
+    /// visibility (1 + mu) / 2. units: W m^-2 sr^-1 nm^-1
+    pub air_source: [f32; 3],
+    /// common::scattering's carry_by_source of that source by itself, from
+    /// the transmittance to the top to the half ray's, over a stretch of
+    /// 1 km (taken away for mu_s <= 0.3).
+    pub carry_by_source: [f32; 3],
 }
 
 impl ProbedFunctions {
@@ -60,6 +68,8 @@ impl ProbedFunctions {
             hits_ground: g[20] == 1.0,
             transmittance_half_ray: v3(21),
             rectified_lit_fraction: g[24],
+            air_source: v3(25),
+            carry_by_source: v3(28),
         }
     }
 }

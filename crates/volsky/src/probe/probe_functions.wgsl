@@ -7,6 +7,8 @@
 #import common::atmosphere
 #import common::bindings
 #import common::tree_walk
+#import common::scattering
+#import common::multiple_scattering
 
 @group(1) @binding(0) var<storage, read> inputs: array<vec4<f32>>;
 @group(1) @binding(1) var<storage, read_write> outputs: array<f32>;
@@ -33,6 +35,12 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
     let half = 0.5 * select(distance_to_top_atmosphere_boundary(atmosphere, r, mu),
         distance_to_bottom_atmosphere_boundary(atmosphere, r, mu), hits);
     let t_half = get_transmittance_along_ray(atmosphere, optical_depth_lut, r, mu, half, hits);
+    let dir = vec3<f32>(sqrt(max(1.0 - mu * mu, 0.0)), 0.0, mu);
+    let sun = vec3<f32>(sqrt(max(1.0 - mu_s * mu_s, 0.0)), 0.0, mu_s);
+    let source = air_source(atmosphere, optical_depth_lut, multiple_scattering_lut, vec3<f32>(0.0, 0.0, r),
+        sun, dir, 0.5 * (1.0 + mu));
+    // A stretch of 1 km, added for mu_s > 0.3 and taken away otherwise.
+    let by_source = carry_by_source(source.j, t_top, t_half, source.j, source.sigma_t, select(-1000.0, 1000.0, mu_s > 0.3));
     let values = array<f32, PROBE_OUTPUTS>(
         densities.x, densities.y, densities.z,
         rayleigh_phase_function(nu), mie_phase_function(atmosphere.mie_g, nu),
@@ -45,6 +53,8 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         select(0.0, 1.0, hits),
         t_half.x, t_half.y, t_half.z,
         rectified_lit_fraction(mu, mu_s, nu),
+        source.j.x, source.j.y, source.j.z,
+        by_source.x, by_source.y, by_source.z,
     );
     for (var k = 0u; k < PROBE_OUTPUTS; k += 1u) {
         outputs[i * PROBE_OUTPUTS + k] = values[k];

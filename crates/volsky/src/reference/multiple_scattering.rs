@@ -369,6 +369,44 @@ pub fn multiple_scattering_in_scattering(
     ((sigma_r + sigma_m) * ms.isotropic + sigma_r * aniso).max(DVec3::ZERO)
 }
 
+/// Twin of WGSL AirSource: the air at a point as a source.
+#[derive(Debug, Clone, Copy)]
+pub struct AirSource {
+    /// In-scattered radiance per metre. units: W m^-2 sr^-1 nm^-1 m^-1
+    pub j: DVec3,
+    /// units: 1/m
+    pub sigma_t: DVec3,
+}
+
+/// Twin of WGSL air_source: the radiance the air at a point (offset to_p
+/// from the planet centre) scatters towards -dir per metre, the sun's
+/// single scattering times its visibility plus multiple scattering, and
+/// its extinction.
+pub fn air_source(
+    atm: &Atmosphere,
+    lut: &dyn SunTransmittance,
+    to_p: DVec3,
+    sun_direction: DVec3,
+    dir: DVec3,
+    visibility: f64,
+) -> AirSource {
+    let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
+    let nu = dir.dot(sun_direction);
+    let sun = super::single_scattering::sun_in_scattering(
+        atm,
+        lut,
+        to_p,
+        densities,
+        sun_direction,
+        rayleigh_phase_function(nu),
+        mie_phase_function(atm.mie_g, nu),
+    );
+    AirSource {
+        j: visibility * sun + multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction, dir),
+        sigma_t: get_extinction(atm, densities),
+    }
+}
+
 /// Twin of WGSL view_towards_sun: the view direction's component along the
 /// horizontal towards the sun, from nu = dir . sun, its vertical component
 /// z and mu_s; 0 when the sun is at the zenith or the nadir, where the

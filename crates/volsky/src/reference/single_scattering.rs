@@ -65,6 +65,16 @@ pub fn carry_scattering(s: Scattering, ratio: f64) -> Scattering {
     Scattering { inscatter, transmittance }
 }
 
+/// Twin of WGSL carry_by_source (common::scattering): a neighbour's
+/// in-scattering l carried to a ray dd metres longer (shorter for dd < 0),
+/// the stretch between the two ends a homogeneous segment of source j per
+/// metre and extinction sigma_t seen through the transmittance of its
+/// nearer end (t_from the neighbour's, t_to the ray's own); at least 0.
+pub fn carry_by_source(l: DVec3, t_from: DVec3, t_to: DVec3, j: DVec3, sigma_t: DVec3, dd: f64) -> DVec3 {
+    let t_near = if dd > 0.0 { t_from } else { t_to };
+    (l + dd.signum() * j * t_near * segment_integral(sigma_t, dd.abs())).max(DVec3::ZERO)
+}
+
 /// Twin of WGSL CarrySource: (L / (1 - T), log2 T) of a ray.
 #[derive(Debug, Clone, Copy)]
 pub struct CarrySource {
@@ -251,6 +261,54 @@ mod tests {
         let carried = carry_scattering(exact(3_000.0), 5_000.0 / 3_000.0);
         assert!((carried.inscatter - exact(5_000.0).inscatter).abs().max_element() < 1e-12);
         assert!((carried.transmittance - exact(5_000.0).transmittance).abs().max_element() < 1e-12);
+    }
+
+    /// Along a homogeneous ray of one source the carry by source is exact,
+    /// lengthening or shortening.
+    #[test]
+    fn carry_by_source_is_exact_for_a_homogeneous_ray() {
+        let sigma = DVec3::new(1e-4, 2e-4, 4e-4);
+        let j = DVec3::new(3e-6, 2e-6, 1e-6);
+        let l = |d: f64| j * (DVec3::ONE - (-sigma * d).exp()) / sigma;
+        let t = |d: f64| (-sigma * d).exp();
+        for (from, to) in [(3_000.0, 5_000.0), (5_000.0, 3_000.0), (100.0, 20_000.0)] {
+            let carried = carry_by_source(l(from), t(from), t(to), j, sigma, to - from);
+            assert!(((carried - l(to)) / l(to)).abs().max_element() < 1e-12, "{from} -> {to}: {carried} vs {}", l(to));
+        }
+    }
+
+    /// A ray that descends into denser air whose source changes on the
+    /// way (as towards the ground seen from altitude): carried to a
+    /// neighbour that ends 10 % farther or nearer, the carry by the source
+    /// at that neighbour's end is closer to the exact integral than the
+    /// homogeneous carry by the ratio of lengths.
+    #[test]
+    fn carry_by_source_follows_a_source_that_changes_along_the_ray() {
+        // Extinction rising e-fold every 4 km along the ray, the source per
+        // unit extinction falling by half over 40 km.
+        let sigma = |s: f64| DVec3::new(1e-5, 2e-5, 4e-5) * (s / 4_000.0).exp();
+        let per_extinction = |s: f64| DVec3::new(2.0, 1.0, 0.5) * (1.0 - s / 40_000.0);
+        // (L, T) at distance d, by fine midpoint steps.
+        let exact = |d: f64| {
+            let (mut l, mut depth, n) = (DVec3::ZERO, DVec3::ZERO, 20_000);
+            for i in 0..n {
+                let s = (i as f64 + 0.5) * d / n as f64;
+                let k = sigma(s) * (d / n as f64);
+                l += per_extinction(s) * (-depth).exp() * (DVec3::ONE - (-k).exp());
+                depth += k;
+            }
+            (l, (-depth).exp())
+        };
+        let (l, t) = exact(20_000.0);
+        for d in [18_000.0, 22_000.0] {
+            let (want, t_to) = exact(d);
+            let err = |got: DVec3| ((got - want) / want).abs().max_element();
+            let homogeneous = carry_scattering(Scattering { inscatter: l, transmittance: t }, d / 20_000.0).inscatter;
+            let by_source = carry_by_source(l, t, t_to, per_extinction(d) * sigma(d), sigma(d), d - 20_000.0);
+            // Measured: 0.0015 against 0.0171 at 18 km, 0.00008 against
+            // 0.00059 at 22 km; the bound takes half.
+            assert!(err(by_source) < 0.5 * err(homogeneous), "d {d}: {} vs {}", err(by_source), err(homogeneous));
+        }
     }
 
     /// The prepared carry gives carry_scattering's in-scattering wherever the

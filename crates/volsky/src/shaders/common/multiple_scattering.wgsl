@@ -26,6 +26,7 @@
 #import common::types
 #import common::math
 #import common::atmosphere
+#import common::scattering
 
 // Texture coordinates of (r, mu_s) in a table of `size` texels: mu_s on a
 // square-root scale either side of 0 (texels crowd where the sun crosses
@@ -127,6 +128,36 @@ fn multiple_scattering_in_scattering(
     let sigma_r = atm.rayleigh_scattering * densities.x;
     let sigma_m = atm.mie_scattering * densities.y;
     return max((sigma_r + sigma_m) * ms.isotropic + sigma_r * rayleigh_l2_shape(ms, z, x), vec3<f32>(0.0));
+}
+
+// The air at a point as a source: the radiance it scatters towards -dir
+// per metre, the sun's single scattering (sun_in_scattering) times the
+// sun's visibility there plus multiple scattering (unshadowed, as in the
+// marches), and its extinction. far/interpolate.wgsl carries a marched
+// ray's in-scattering to its neighbours' ends with it (carry_by_source).
+// Twin: reference::multiple_scattering::air_source.
+struct AirSource {
+    // W m^-2 sr^-1 nm^-1 per metre
+    j: vec3<f32>,
+    // 1/m
+    sigma_t: vec3<f32>,
+}
+
+fn air_source(
+    atm: AtmosphereParams,
+    optical_depth: texture_2d<f32>,
+    multiple_scattering: texture_2d<f32>,
+    to_p: vec3<f32>,
+    sun_direction: vec3<f32>,
+    dir: vec3<f32>,
+    visibility: f32,
+) -> AirSource {
+    let densities = get_layer_densities(atm, length(to_p) - atm.bottom_radius);
+    let nu = dot(dir, sun_direction);
+    let j = visibility * sun_in_scattering(atm, optical_depth, to_p, densities, sun_direction,
+        rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu))
+        + multiple_scattering_in_scattering(atm, multiple_scattering, to_p, densities, sun_direction, dir);
+    return AirSource(j, get_extinction(atm, densities));
 }
 
 // The second order's anisotropic part per unit Rayleigh scattering

@@ -52,6 +52,24 @@ fn carried_inscatter(c: CarrySource, ratio: f32) -> vec3<f32> {
     return c.per_opacity * (1.0 - exp2(c.log2_transmittance * ratio));
 }
 
+// A neighbouring ray's in-scattering l carried to a ray that ends
+// elsewhere: the stretch between the two ends, dd metres (the ray's length
+// less the neighbour's), added (or taken away) as a homogeneous segment of
+// source j (in-scattered radiance per metre) and extinction sigma_t, seen
+// through the transmittance of its nearer end (t_from the neighbour's,
+// t_to the ray's own): l +- j t_near (1 - exp(-sigma_t |dd|)) / sigma_t, at
+// least 0. It takes the stretch's optical depth from its length, not from
+// the difference of the two transmittances, which the table's
+// interpolation swamps on short rays (1 - T of a few 1e-3). Where the
+// source changes along the ray, as along one that descends through the air
+// onto the ground, it holds where carry_scattering's homogeneous ray does
+// not (far/interpolate.wgsl). Twin: reference::single_scattering.
+fn carry_by_source(l: vec3<f32>, t_from: vec3<f32>, t_to: vec3<f32>, j: vec3<f32>, sigma_t: vec3<f32>, dd: f32)
+    -> vec3<f32> {
+    let t_near = select(t_to, t_from, dd > 0.0);
+    return max(l + sign(dd) * j * t_near * segment_integral(sigma_t, abs(dd)), vec3<f32>(0.0));
+}
+
 // Sunlight scattered towards the viewer per metre at a point, before the
 // sun's visibility: E_sun T_sun (sigma_s_R P_R + sigma_s_M P_M), with the
 // point given by its offset from the planet centre and its layer densities.
