@@ -6,11 +6,11 @@
 // whether the ray ends on a surface. Rust: far::Far.
 //
 // The carry. A surface sample in volsky's far level alone (no near level
-// in front, not a baseline's pipeline) takes a marched neighbour's
-// in-scattering plus, or less, the stretch between the two rays' ends at
-// the air's source at its own end (carry_by_source, air_source), lit by
-// the sun's visibility there from the slice's tree (end_visibility). The
-// rest keeps the homogeneous carry (carry_scattering, by the ratio of the
+// in front, not a baseline's pipeline), seen from inside the atmosphere,
+// takes a marched neighbour's in-scattering plus, or less, the stretch
+// between the two rays' ends at the air's source at its own end
+// (carry_by_source, air_source), lit by the sun's visibility there from
+// the slice's tree (end_visibility). The rest keeps the homogeneous carry (carry_scattering, by the ratio of the
 // rays' lengths). Terrain seen from above is where this matters: its rays
 // descend into the dense, Mie-rich air near the ground, whose source is
 // not the ray's mean, and neighbouring rays end at heights that differ by
@@ -22,7 +22,9 @@
 // rays' table transmittances (sun-behind 0.00094, high-sun 0.00085: on
 // short rays the table's interpolation swamps that difference); the sky's
 // samples at equal in-scattering per unit opacity (worse in sun-behind's
-// sky); an unshadowed source (default 0.00241).
+// sky); an unshadowed source (default 0.00241); the slant through the
+// layers down to the neighbour's end height carried as homogeneous and
+// only the rest by the source (default 0.00259, high-sun 0.00087).
 
 #import common::types
 #import common::bindings
@@ -51,12 +53,12 @@ fn sample_u(far: FarParams, k: u32) -> f32 {
 }
 
 // This sample's ray as the carry needs it: its ray length's log, its
-// transmittance, whether it ends on a surface, and there the air as a
-// source (carries_by_source only).
+// transmittance, whether it carries by the source (it ends on a surface,
+// seen from inside the atmosphere), and there the air as a source.
 struct CarryTarget {
     log_length: f32,
     transmittance: vec3<f32>,
-    surface: bool,
+    by_source: bool,
     source: AirSource,
 }
 
@@ -84,7 +86,7 @@ fn neighbour_inscatter(at: vec2<u32>, own: CarryTarget) -> vec3<f32> {
     s.inscatter = textureLoad(marched_inscatter, at, 0).rgb;
     s.transmittance = textureLoad(marched_transmittance, at, 0).rgb;
     let log_length = textureLoad(epipolar_coordinates, at, 0).w;
-    if carries_by_source() && own.surface {
+    if carries_by_source() && own.by_source {
         return carry_by_source(s.inscatter, s.transmittance, own.transmittance, own.source.j, own.source.sigma_t,
             exp(own.log_length) - exp(log_length));
     }
@@ -131,8 +133,15 @@ fn interpolate_sample(id: vec3<u32>) {
         // Whether the ray ends on a surface (terrain or the planet's sphere)
         // rather than leaving the atmosphere: unwarp blends like with like.
         surface = select(1.0, 0.0, !seg.hits_ground && coords.z >= 0.9999 * seg.t_end);
-        var own = CarryTarget(coords.w, transmittance, surface > 0.0, AirSource(vec3<f32>(0.0), vec3<f32>(0.0)));
-        if carries_by_source() && own.surface {
+        // From outside the atmosphere (a camera in orbit) neighbouring rays'
+        // lengths in the air differ by where they enter it and by their
+        // slant through all of it, not by a stretch at their ends: the
+        // homogeneous carry stays (sweep seed 1 at 320x180, its three views
+        // from 170 to 310 km up: 0.0036 to 0.0038 with it, 0.0049 to 0.0055
+        // with the source's).
+        let by_source = surface > 0.0 && seg.t_start <= 0.0;
+        var own = CarryTarget(coords.w, transmittance, by_source, AirSource(vec3<f32>(0.0), vec3<f32>(0.0)));
+        if carries_by_source() && own.by_source {
             var counts = tree_counters();
             let visibility = end_visibility(dir, coords.z, slice, &counts);
             own.source = air_source(atmosphere, optical_depth_lut, multiple_scattering_lut,

@@ -305,7 +305,7 @@ mod tests {
             let err = |got: DVec3| ((got - want) / want).abs().max_element();
             let homogeneous = carry_scattering(Scattering { inscatter: l, transmittance: t }, d / 20_000.0).inscatter;
             let by_source = carry_by_source(l, t, t_to, per_extinction(d) * sigma(d), sigma(d), d - 20_000.0);
-            // Measured: 0.0015 against 0.0171 at 18 km, 0.00008 against
+            // Measured: 0.00086 against 0.0171 at 18 km, 0.00011 against
             // 0.00059 at 22 km; the bound takes half.
             assert!(err(by_source) < 0.5 * err(homogeneous), "d {d}: {} vs {}", err(by_source), err(homogeneous));
         }
