@@ -139,7 +139,9 @@ fn interpolate_sample(id: vec3<u32>) {
         // homogeneous carry stays (sweep seed 1 at 320x180, its three views
         // from 170 to 310 km up: 0.0036 to 0.0038 with it, 0.0049 to 0.0055
         // with the source's).
-        let by_source = surface > 0.0 && seg.t_start <= 0.0;
+        // A marched sample takes its own result, with nothing to carry.
+        let marched = source.x == k && source.y == k;
+        let by_source = surface > 0.0 && seg.t_start <= 0.0 && !marched;
         var own = CarryTarget(coords.w, transmittance, by_source, AirSource(vec3<f32>(0.0), vec3<f32>(0.0)));
         if carries_by_source() && own.by_source {
             var counts = tree_counters();
