@@ -259,26 +259,14 @@ fn shared_wgsl_functions_match_their_rust_twins() {
             assert!(close(g.transmittance_to_sun[k], t_sun[k], 2e-3, 2e-5), "t_sun {ctx_msg} vs {t_sun}");
             assert!(close(g.transmittance_to_top[k], t_top[k], 2e-3, 2e-5), "t_top {ctx_msg} vs {t_top}");
         }
-        // The air's source and the carries of far/interpolate.wgsl, from
-        // the tables the GPU built.
+        // The air's source of far/interpolate.wgsl, from the tables the GPU
+        // built (its carry below).
         let dir = DVec3::new(safe_sqrt(1.0 - mu * mu), 0.0, mu);
         let sun = DVec3::new(safe_sqrt(1.0 - mu_s * mu_s), 0.0, mu_s);
         let source = rms::air_source(&atm, &tables, DVec3::new(0.0, 0.0, r), sun, dir, 0.5 * (1.0 + mu));
         let floor = 1e-5 * source.j.max_element();
         for k in 0..3 {
             assert!(close(g.air_source[k], source.j[k], 3e-3, floor), "source {ctx_msg} vs {source:?}");
-        }
-        // Its half ray may flip between ground and sky in f32 at the
-        // horizon, as below.
-        let mu_horizon = -safe_sqrt(1.0 - (atm.bottom_radius_m / r).powi(2));
-        if (mu - mu_horizon).abs() > 1e-3 {
-            let t_half = half_ray_transmittance(&atm, &table, r, mu);
-            let dd = if mu_s > 0.3 { 1000.0 } else { -1000.0 };
-            let carried = rss::carry_by_source(source.j, t_top, t_half, source.j, source.sigma_t, dd);
-            let floor = 1e-5 * carried.max_element().max(source.j.max_element());
-            for k in 0..3 {
-                assert!(close(g.carry_by_source[k], carried[k], 5e-3, floor), "carry {ctx_msg} vs {carried}");
-            }
         }
         let d_top = ra::distance_to_top_atmosphere_boundary(&atm, r, mu);
         assert!(close(g.distance_to_top, d_top, 1e-5, 2.0), "d_top {ctx_msg}");
@@ -299,21 +287,15 @@ fn shared_wgsl_functions_match_their_rust_twins() {
             for k in 0..3 {
                 assert!(close(g.transmittance_half_ray[k], t_half[k], 3e-3, 3e-5), "t_half {ctx_msg} vs {t_half}");
             }
+            // The carry of far/interpolate.wgsl, from there to the half ray.
+            let dd = if mu_s > 0.3 { 1000.0 } else { -1000.0 };
+            let carried = rss::carry_by_source(source.j, t_top, t_half, source.j, source.sigma_t, dd);
+            let floor = 1e-5 * carried.max_element().max(source.j.max_element());
+            for k in 0..3 {
+                assert!(close(g.carry_by_source[k], carried[k], 5e-3, floor), "carry {ctx_msg} vs {carried}");
+            }
         }
     }
-}
-
-/// The transmittance over half the ray's length in the atmosphere, as
-/// probe_functions.wgsl computes it for its carry.
-fn half_ray_transmittance(atm: &Atmosphere, table: &OpticalDepthTable, r: f64, mu: f64) -> DVec3 {
-    let hits = ra::ray_intersects_ground(atm, r, mu);
-    let half = 0.5
-        * if hits {
-            ra::distance_to_bottom_atmosphere_boundary(atm, r, mu)
-        } else {
-            ra::distance_to_top_atmosphere_boundary(atm, r, mu)
-        };
-    ra::get_transmittance_along_ray(atm, table, r, mu, half, hits)
 }
 
 /// The GPU sky integral (single and multiple scattering) against its CPU

@@ -62,8 +62,8 @@ struct CarryTarget {
     source: AirSource,
 }
 
-// true where surface samples carry by the air's source (the header):
-// volsky's far level without a near level in front.
+// true in the pipelines whose surface samples carry by the air's source
+// (the header): volsky's far level without a near level in front.
 fn carries_by_source() -> bool {
     return !FAR_BEHIND_NEAR && !FAR_PER_STEP && !FAR_RECTIFIED;
 }
@@ -86,7 +86,7 @@ fn neighbour_inscatter(at: vec2<u32>, own: CarryTarget) -> vec3<f32> {
     s.inscatter = textureLoad(marched_inscatter, at, 0).rgb;
     s.transmittance = textureLoad(marched_transmittance, at, 0).rgb;
     let log_length = textureLoad(epipolar_coordinates, at, 0).w;
-    if carries_by_source() && own.by_source {
+    if own.by_source {
         return carry_by_source(s.inscatter, s.transmittance, own.transmittance, own.source.j, own.source.sigma_t,
             exp(own.log_length) - exp(log_length));
     }
@@ -141,9 +141,9 @@ fn interpolate_sample(id: vec3<u32>) {
         // with the source's).
         // A marched sample takes its own result, with nothing to carry.
         let marched = source.x == k && source.y == k;
-        let by_source = surface > 0.0 && seg.t_start <= 0.0 && !marched;
+        let by_source = carries_by_source() && surface > 0.0 && seg.t_start <= 0.0 && !marched;
         var own = CarryTarget(coords.w, transmittance, by_source, AirSource(vec3<f32>(0.0), vec3<f32>(0.0)));
-        if carries_by_source() && own.by_source {
+        if own.by_source {
             var counts = tree_counters();
             let visibility = end_visibility(dir, coords.z, slice, &counts);
             own.source = air_source(atmosphere, optical_depth_lut, multiple_scattering_lut,
