@@ -122,6 +122,10 @@ pub const SECTION_POINT_LEAVES: f64 = 1e-3;
 /// Below this transmittance in every channel the march stops (WGSL gets it
 /// from the shader prelude).
 pub const FAR_MIN_TRANSMITTANCE: f64 = 1e-4;
+/// The march reads the multiple-scattering table at the ends and middle of
+/// every this many steps and interpolates it between (WGSL gets it from
+/// the shader prelude).
+pub const FAR_MS_STRIDE: u32 = 4;
 
 // Sample refinement (far/refinement.rs).
 /// The log length that stands for an invalid sample in refinement's tests.
@@ -168,8 +172,10 @@ pub const SKY_VIEW_HORIZON_MARGIN: f64 = 1.0e-3;
 /// (0, 0, r) towards -dir (dir and the sun in the xz plane at mu and mu_s,
 /// the sun's visibility (1 + mu) / 2), 28..31 carry_by_source of that
 /// source from the transmittance to the top to the half ray's over a
-/// stretch of 1 km (taken away for mu_s <= 0.3).
-pub const PROBE_OUTPUTS: usize = 31;
+/// stretch of 1 km (taken away for mu_s <= 0.3), 31..34 the far march's
+/// interpolated multiple-scattering source (quadratic_multiple_scattering
+/// of the per-unit terms 2 km behind, at and ahead of the point, at 0.3).
+pub const PROBE_OUTPUTS: usize = 34;
 
 /// Threads per workgroup of the probe shaders (one input row each).
 pub const PROBE_WORKGROUP_SIZE: u32 = 64;

@@ -268,6 +268,18 @@ fn shared_wgsl_functions_match_their_rust_twins() {
         for k in 0..3 {
             assert!(close(g.air_source[k], source.j[k], 3e-3, floor), "source {ctx_msg} vs {source:?}");
         }
+        // The far march's interpolated multiple scattering (far::march).
+        let per_unit = |p: DVec3| rms::MultipleScatteringPerUnit::at(&atm, &tables, p, sun, dir);
+        let p0 = DVec3::new(0.0, 0.0, r);
+        let ms = rms::MultipleScatteringPerUnit::quadratic(
+            [per_unit(p0 - 2000.0 * dir), per_unit(p0), per_unit(p0 + 2000.0 * dir)],
+            0.3,
+        )
+        .source(&atm, d);
+        let floor = 1e-5 * ms.max_element();
+        for k in 0..3 {
+            assert!(close(g.multiple_scattering_source[k], ms[k], 3e-3, floor), "ms {ctx_msg} vs {ms}");
+        }
         let d_top = ra::distance_to_top_atmosphere_boundary(&atm, r, mu);
         assert!(close(g.distance_to_top, d_top, 1e-5, 2.0), "d_top {ctx_msg}");
         let d_bottom = ra::distance_to_bottom_atmosphere_boundary(&atm, r, mu);
@@ -1317,9 +1329,15 @@ fn table_reads_are_counted_per_lookup() {
     let v = renderer.render(&scene, Method::Volsky, &options).unwrap().stats;
     let s = v.samples.expect("volsky has sample stats");
     assert_eq!(s.sky_view_texels, 0, "the default view has no sky-view table to build");
-    // volsky's interpolation also reads the air's source (16 texels) at
-    // each interpolated sample that ends on a surface.
-    let upper = far_count(scene.quality.far_steps as u64, &s)
+    // volsky's march reads the sun's transmittance (4 texels) at each step
+    // and the multiple-scattering table (12) at the start and at each
+    // FAR_MS_STRIDE steps' middle and end (far::march); engelhardt2010
+    // marches brute force's integrator, 16 texels a step. volsky's
+    // interpolation also reads the air's source (16 texels) at each
+    // interpolated sample that ends on a surface.
+    let steps = scene.quality.far_steps as u64;
+    let strided = 4 * steps + 12 * (2 * steps.div_ceil(volsky::constants::FAR_MS_STRIDE as u64) + 1);
+    let upper = far_count(steps, &s) - (16 * steps - strided) * (s.ray_marched + s.fallback_pixels)
         + 16 * s.interpolated
         + 4 * (s.sky_view_samples + s.sky_view_pixels);
     let lower = 8 * (s.ray_marched + s.interpolated) + 8 * pixels;

@@ -1,11 +1,11 @@
 //! Twin of shaders/common/far_march.wgsl: the far level's growing-step march.
 
-pub use crate::constants::FAR_MIN_TRANSMITTANCE;
+pub use crate::constants::{FAR_MIN_TRANSMITTANCE, FAR_MS_STRIDE};
 use crate::params::Atmosphere;
 use crate::reference::atmosphere::{
     get_extinction, get_layer_densities, mie_phase_function, rayleigh_phase_function, SunTransmittance,
 };
-use crate::reference::multiple_scattering::multiple_scattering_in_scattering;
+use crate::reference::multiple_scattering::MultipleScatteringPerUnit;
 use crate::reference::single_scattering::{segment_integral, sun_in_scattering, Scattering};
 use glam::DVec3;
 
@@ -38,24 +38,37 @@ pub fn integrate_far(
     let nu = dir.dot(sun_direction);
     let (phase_r, phase_m) = (rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu));
     let span = t_end - t_start;
-    for i in 0..steps {
-        let t0 = t_start + far_step_boundary(i, steps, span);
-        let t1 = t_start + far_step_boundary(i + 1, steps, span);
-        let dt = t1 - t0;
-        let p = dir * (0.5 * (t0 + t1));
-        let to_p = p - planet_center;
-        let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
-        let sigma_t = get_extinction(atm, densities);
-        let visibility = light_visibility(dir * t0, dir * t1);
-        let mut j = multiple_scattering_in_scattering(atm, lut, to_p, densities, sun_direction, dir);
-        if visibility > 0.0 {
-            j += sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * visibility;
-        }
-        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
-        let x = -sigma_t * dt;
-        result.transmittance *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
-        if result.transmittance.max_element() < FAR_MIN_TRANSMITTANCE {
-            break;
+    // The multiple-scattering table at each FAR_MS_STRIDE steps' ends and
+    // middle, interpolated along the ray by the parabola through the three;
+    // the densities each step's own.
+    let ms_at = |t: f64| MultipleScatteringPerUnit::at(atm, lut, dir * t - planet_center, sun_direction, dir);
+    let (mut ms_tb, mut ms_b) = (t_start, ms_at(t_start));
+    for stride in (0..steps).step_by(FAR_MS_STRIDE as usize) {
+        let stride_end = (stride + FAR_MS_STRIDE).min(steps);
+        let (ms_ta, ms_a) = (ms_tb, ms_b);
+        ms_tb = t_start + far_step_boundary(stride_end, steps, span);
+        let ms_m = ms_at(0.5 * (ms_ta + ms_tb));
+        ms_b = ms_at(ms_tb);
+        for i in stride..stride_end {
+            let t0 = t_start + far_step_boundary(i, steps, span);
+            let t1 = t_start + far_step_boundary(i + 1, steps, span);
+            let dt = t1 - t0;
+            let p = dir * (0.5 * (t0 + t1));
+            let to_p = p - planet_center;
+            let densities = get_layer_densities(atm, to_p.length() - atm.bottom_radius_m);
+            let sigma_t = get_extinction(atm, densities);
+            let visibility = light_visibility(dir * t0, dir * t1);
+            let w = (0.5 * (t0 + t1) - ms_ta) / (ms_tb - ms_ta).max(1e-3);
+            let mut j = MultipleScatteringPerUnit::quadratic([ms_a, ms_m, ms_b], w).source(atm, densities);
+            if visibility > 0.0 {
+                j += sun_in_scattering(atm, lut, to_p, densities, sun_direction, phase_r, phase_m) * visibility;
+            }
+            result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
+            let x = -sigma_t * dt;
+            result.transmittance *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
+            if result.transmittance.max_element() < FAR_MIN_TRANSMITTANCE {
+                return result;
+            }
         }
     }
     result
@@ -77,6 +90,66 @@ mod tests {
             let expected = span * 2.0 * (i + 1) as f64 / (steps as f64 * (steps + 1) as f64);
             assert!((step(i) - expected).abs() < 1e-9);
         }
+    }
+
+    /// The multiple-scattering table read at each FAR_MS_STRIDE steps' ends
+    /// and middle gives the march's in-scattering that reading it at every
+    /// step's midpoint gives (the march before the stride), on rays
+    /// down from 12 km, along the ground and up, at a low and a high sun.
+    #[test]
+    fn the_strided_multiple_scattering_matches_a_read_at_every_step() {
+        use crate::reference::multiple_scattering::{multiple_scattering_in_scattering, AtmosphereTables};
+        let atm = Atmosphere::default();
+        let tables = AtmosphereTables::build(&atm);
+        let steps = 96;
+        let every_step = |planet_center: DVec3, sun: DVec3, dir: DVec3, t_end: f64| {
+            let (mut l, mut t) = (DVec3::ZERO, DVec3::ONE);
+            let nu = dir.dot(sun);
+            let (pr, pm) = (rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu));
+            let (mut l_ms, mut l_sun) = (DVec3::ZERO, DVec3::ZERO);
+            for i in 0..steps {
+                let t0 = far_step_boundary(i, steps, t_end);
+                let t1 = far_step_boundary(i + 1, steps, t_end);
+                let to_p = dir * (0.5 * (t0 + t1)) - planet_center;
+                let densities = get_layer_densities(&atm, to_p.length() - atm.bottom_radius_m);
+                let sigma_t = get_extinction(&atm, densities);
+                let ms = multiple_scattering_in_scattering(&atm, &tables, to_p, densities, sun, dir);
+                let sun_j = sun_in_scattering(&atm, &tables, to_p, densities, sun, pr, pm);
+                l_ms += t * ms * segment_integral(sigma_t, t1 - t0);
+                l_sun += t * sun_j * segment_integral(sigma_t, t1 - t0);
+                l += t * (ms + sun_j) * segment_integral(sigma_t, t1 - t0);
+                let x = -sigma_t * (t1 - t0);
+                t *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
+            }
+            (l, l_ms / (l_ms + l_sun))
+        };
+        let mut worst = 0.0f64;
+        for sun_elevation_deg in [3.0f64, 60.0] {
+            let e = sun_elevation_deg.to_radians();
+            let sun = DVec3::new(0.3 * e.cos(), 0.954 * e.cos(), e.sin()).normalize();
+            for (height_m, dir, length_m) in [
+                (12_000.0, DVec3::new(0.0, 0.9, -0.42), 28_000.0),
+                (1_500.0, DVec3::new(0.6, 0.8, -0.01), 120_000.0),
+                (300.0, DVec3::new(-0.5, 0.5, 0.7), 60_000.0),
+            ] {
+                let planet_center = DVec3::new(0.0, 0.0, -atm.bottom_radius_m - height_m);
+                let dir = dir.normalize();
+                let lit = |_: DVec3, _: DVec3| 1.0;
+                let strided = integrate_far(&atm, &tables, planet_center, sun, dir, 0.0, length_m, steps, &lit);
+                let (exact, ms_share) = every_step(planet_center, sun, dir, length_m);
+                // Not vacuous: multiple scattering is a visible part of
+                // every one of these rays.
+                assert!(ms_share.min_element() > 0.02, "{ms_share:?}");
+                let rel = ((strided.inscatter - exact) / exact).abs().max_element();
+                worst = worst.max(rel);
+            }
+        }
+        // Measured 1.4e-5 (1.1e-4 with a stride of 16, 3.6e-3 with 48).
+        // Linear interpolation between the stride's ends measured 3.5e-4,
+        // and that was visible: a bias over the whole image that took the
+        // 1080p sun-behind view's mean FLIP from 0.00079 to 0.00127. The
+        // bound is below both.
+        assert!(worst < 5e-5, "worst relative difference {worst}");
     }
 
     /// With enough steps, the growing-step march converges to the same

@@ -49,6 +49,11 @@ pub struct ProbedFunctions {
     /// the transmittance to the top to the half ray's, over a stretch of
     /// 1 km (taken away for mu_s <= 0.3).
     pub carry_by_source: [f32; 3],
+    /// common::multiple_scattering's quadratic_multiple_scattering of the
+    /// per-unit terms 2 km behind, at and 2 km ahead of (0, 0, r) along the
+    /// view, at w = 0.3, as the source at the point's densities
+    /// (multiple_scattering_from_per_unit). units: W m^-2 sr^-1 nm^-1 m^-1
+    pub multiple_scattering_source: [f32; 3],
 }
 
 impl ProbedFunctions {
@@ -70,6 +75,7 @@ impl ProbedFunctions {
             rectified_lit_fraction: g[24],
             air_source: v3(25),
             carry_by_source: v3(28),
+            multiple_scattering_source: v3(31),
         }
     }
 }

@@ -41,6 +41,15 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         sun, dir, 0.5 * (1.0 + mu));
     // A stretch of 1 km, added for mu_s > 0.3 and taken away otherwise.
     let by_source = carry_by_source(source.j, t_top, t_half, source.j, source.sigma_t, select(-1000.0, 1000.0, mu_s > 0.3));
+    // The far march's multiple scattering (common::far_march): the
+    // parabola through the per-unit terms 2 km behind, at and 2 km ahead
+    // of the point along dir, at w = 0.3, with the point's densities.
+    let to_p = vec3<f32>(0.0, 0.0, r);
+    let ms_q = quadratic_multiple_scattering(
+        multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, to_p - 2000.0 * dir, sun, dir),
+        multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, to_p, sun, dir),
+        multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, to_p + 2000.0 * dir, sun, dir), 0.3);
+    let ms_source = multiple_scattering_from_per_unit(atmosphere, ms_q, densities);
     let values = array<f32, PROBE_OUTPUTS>(
         densities.x, densities.y, densities.z,
         rayleigh_phase_function(nu), mie_phase_function(atmosphere.mie_g, nu),
@@ -55,6 +64,7 @@ fn main(@builtin(global_invocation_id) id: vec3<u32>) {
         rectified_lit_fraction(mu, mu_s, nu),
         source.j.x, source.j.y, source.j.z,
         by_source.x, by_source.y, by_source.z,
+        ms_source.x, ms_source.y, ms_source.z,
     );
     for (var k = 0u; k < PROBE_OUTPUTS; k += 1u) {
         outputs[i * PROBE_OUTPUTS + k] = values[k];

@@ -369,6 +369,48 @@ pub fn multiple_scattering_in_scattering(
     ((sigma_r + sigma_m) * ms.isotropic + sigma_r * aniso).max(DVec3::ZERO)
 }
 
+/// Twin of WGSL MultipleScatteringPerUnit: multiple_scattering_in_scattering
+/// per unit scattering coefficient at a point, for one view direction; the
+/// source is max(sigma_s_M mie + sigma_s_R rayleigh, 0). The far march reads
+/// it at each `FAR_MS_STRIDE` steps' ends and middle and interpolates it
+/// between (far::march).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MultipleScatteringPerUnit {
+    /// units: W m^-2 sr^-1 nm^-1 per m^-1
+    pub mie: DVec3,
+    /// units: W m^-2 sr^-1 nm^-1 per m^-1
+    pub rayleigh: DVec3,
+}
+
+impl MultipleScatteringPerUnit {
+    /// Twin of WGSL multiple_scattering_per_unit, at offset to_p from the
+    /// planet centre.
+    pub fn at(atm: &Atmosphere, lut: &dyn SunTransmittance, to_p: DVec3, sun_direction: DVec3, dir: DVec3) -> Self {
+        let r = to_p.length();
+        let (mu_s, z) = (to_p.dot(sun_direction) / r, to_p.dot(dir) / r);
+        let ms = lut.get_multiple_scattering(atm, r, mu_s);
+        let aniso = rayleigh_l2_shape(ms.rayleigh_l2, z, view_towards_sun(dir.dot(sun_direction), z, mu_s));
+        Self { mie: ms.isotropic, rayleigh: ms.isotropic + aniso }
+    }
+
+    /// The parabola through p[0], p[1] and p[2] at w = 0, 1/2 and 1, at w
+    /// (twin of the far march's interpolation in far_march.wgsl).
+    pub fn quadratic(p: [Self; 3], w: f64) -> Self {
+        let q = [2.0 * (w - 0.5) * (w - 1.0), -4.0 * w * (w - 1.0), 2.0 * w * (w - 0.5)];
+        Self {
+            mie: p[0].mie * q[0] + p[1].mie * q[1] + p[2].mie * q[2],
+            rayleigh: p[0].rayleigh * q[0] + p[1].rayleigh * q[1] + p[2].rayleigh * q[2],
+        }
+    }
+
+    /// Twin of WGSL multiple_scattering_from_per_unit: the source per metre
+    /// at layer densities `densities`. units: W m^-2 sr^-1 nm^-1 m^-1
+    pub fn source(self, atm: &Atmosphere, densities: DVec3) -> DVec3 {
+        (rgb(atm.mie_scattering) * densities.y * self.mie + rgb(atm.rayleigh_scattering) * densities.x * self.rayleigh)
+            .max(DVec3::ZERO)
+    }
+}
+
 /// Twin of WGSL AirSource: the air at a point as a source.
 #[derive(Debug, Clone, Copy)]
 pub struct AirSource {

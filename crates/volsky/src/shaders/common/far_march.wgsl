@@ -167,6 +167,28 @@ fn per_step_visibility(p: vec3<f32>, counters: ptr<function, TreeCounters>) -> f
     return v.x;
 }
 
+// Step i of the march's `steps` over the stretch t_start .. t_start + span
+// of the camera ray along dir: its ends, its length, its midpoint p
+// (camera-relative) and to_p (from the planet's centre), and the air's
+// layer densities there.
+struct FarStep {
+    t0: f32,
+    t1: f32,
+    dt: f32,
+    p: vec3<f32>,
+    to_p: vec3<f32>,
+    densities: vec3<f32>,
+}
+
+fn far_step(dir: vec3<f32>, t_start: f32, span: f32, i: u32, steps: u32) -> FarStep {
+    let t0 = t_start + far_step_boundary(i, steps, span);
+    let t1 = t_start + far_step_boundary(i + 1u, steps, span);
+    let p = dir * (0.5 * (t0 + t1));
+    let to_p = p - frame.planet_center;
+    return FarStep(t0, t1, t1 - t0, p, to_p,
+        get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius));
+}
+
 fn integrate_far(
     dir: vec3<f32>,
     t_start: f32,
@@ -198,27 +220,52 @@ fn integrate_far(
     var cache: NodeCache;
     cache.valid = false;
     var c0 = shadow_map_coords(frame, dir * t_start);
-    for (var i = 0u; i < steps; i += 1u) {
-        let t0 = t_start + far_step_boundary(i, steps, span);
-        let t1 = t_start + far_step_boundary(i + 1u, steps, span);
-        let dt = t1 - t0;
-        let p = dir * (0.5 * (t0 + t1));
-        let to_p = p - frame.planet_center;
-        let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
-        let sigma_t = get_extinction(atmosphere, densities);
-        let c1 = shadow_map_coords(frame, dir * t1);
-        let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
-        c0 = c1;
-        var j = multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
+    // The multiple-scattering table (12 of a step's 16 table texels) is
+    // read at the ends and the middle of every FAR_MS_STRIDE steps and
+    // interpolated along the ray by the parabola through the three (ms_a,
+    // ms_m, ms_b): it depends on the height and the sun's zenith angle,
+    // which change smoothly along the ray, and on the view's shape, which
+    // barely changes. The densities stay each step's own. The parabola, not
+    // a line: a line's bias (3.5e-4 of the in-scattering, twin test
+    // far::march) took the 1080p sun-behind view's mean FLIP from 0.00079
+    // to 0.00127. A loop over the strides, not a branch in the step loop,
+    // so that no adapter runs the reads at every step.
+    var ms_tb = t_start;
+    var ms_b = multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, dir * t_start - frame.planet_center,
+        frame.sun_direction, dir);
+    var ms_ta = ms_tb;
+    var ms_a = ms_b;
+    var opaque = false;
+    for (var stride = 0u; stride < steps && !opaque; stride += FAR_MS_STRIDE) {
+        let stride_end = min(stride + FAR_MS_STRIDE, steps);
+        ms_ta = ms_tb;
+        ms_a = ms_b;
+        ms_tb = t_start + far_step_boundary(stride_end, steps, span);
+        let ms_m = multiple_scattering_per_unit(atmosphere, multiple_scattering_lut,
+            dir * (0.5 * (ms_ta + ms_tb)) - frame.planet_center, frame.sun_direction, dir);
+        ms_b = multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, dir * ms_tb - frame.planet_center,
             frame.sun_direction, dir);
-        if visibility > 0.0 {
-            j += sun_in_scattering(atmosphere, optical_depth_lut, to_p, densities, frame.sun_direction,
-                phase_r, phase_m) * visibility;
-        }
-        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
-        result.transmittance *= exp(-sigma_t * dt);
-        if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z)) < FAR_MIN_TRANSMITTANCE {
-            break;
+        let ms_per_m = 1.0 / max(ms_tb - ms_ta, 1e-3);
+        for (var i = stride; i < stride_end; i += 1u) {
+            let st = far_step(dir, t_start, span, i, steps);
+            let sigma_t = get_extinction(atmosphere, st.densities);
+            let c1 = shadow_map_coords(frame, dir * st.t1);
+            let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
+            c0 = c1;
+            let w = (0.5 * (st.t0 + st.t1) - ms_ta) * ms_per_m;
+            let ms = quadratic_multiple_scattering(ms_a, ms_m, ms_b, w);
+            var j = multiple_scattering_from_per_unit(atmosphere, ms, st.densities);
+            if visibility > 0.0 {
+                j += sun_in_scattering(atmosphere, optical_depth_lut, st.to_p, st.densities, frame.sun_direction,
+                    phase_r, phase_m) * visibility;
+            }
+            result.inscatter += result.transmittance * j * segment_integral(sigma_t, st.dt);
+            result.transmittance *= exp(-sigma_t * st.dt);
+            if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z))
+                < FAR_MIN_TRANSMITTANCE {
+                opaque = true;
+                break;
+            }
         }
     }
     return result;
@@ -246,12 +293,13 @@ fn integrate_far_fog(
     cache.valid = false;
     var c0 = shadow_map_coords(frame, dir * t_start);
     for (var i = 0u; i < steps; i += 1u) {
-        let t0 = t_start + far_step_boundary(i, steps, span);
-        let t1 = t_start + far_step_boundary(i + 1u, steps, span);
-        let dt = t1 - t0;
-        let p = dir * (0.5 * (t0 + t1));
-        let to_p = p - frame.planet_center;
-        let densities = get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius);
+        let st = far_step(dir, t_start, span, i, steps);
+        let t0 = st.t0;
+        let t1 = st.t1;
+        let dt = st.dt;
+        let p = st.p;
+        let to_p = st.to_p;
+        let densities = st.densities;
         let c1 = shadow_map_coords(frame, dir * t1);
         var visibility: f32;
         if FAR_PER_STEP {

@@ -130,6 +130,47 @@ fn multiple_scattering_in_scattering(
     return max((sigma_r + sigma_m) * ms.isotropic + sigma_r * rayleigh_l2_shape(ms, z, x), vec3<f32>(0.0));
 }
 
+// multiple_scattering_in_scattering per unit scattering coefficient at a
+// point (offset to_p from the planet centre), for the view along dir: the
+// source is max(sigma_s_M mie + sigma_s_R rayleigh, 0). Both zero, without
+// reading the table, when multiple scattering is off. Twin:
+// reference::multiple_scattering::MultipleScatteringPerUnit::at.
+struct MultipleScatteringPerUnit {
+    // W m^-2 sr^-1 nm^-1 per m^-1
+    mie: vec3<f32>,
+    rayleigh: vec3<f32>,
+}
+
+fn multiple_scattering_per_unit(atm: AtmosphereParams, lut: texture_2d<f32>, to_p: vec3<f32>,
+    sun_direction: vec3<f32>, dir: vec3<f32>) -> MultipleScatteringPerUnit {
+    if atm.multiple_scattering == 0.0 {
+        return MultipleScatteringPerUnit(vec3<f32>(0.0), vec3<f32>(0.0));
+    }
+    let r = length(to_p);
+    let mu_s = dot(to_p, sun_direction) / r;
+    let z = dot(to_p, dir) / r;
+    let x = view_towards_sun(dot(dir, sun_direction), z, mu_s);
+    let ms = get_multiple_scattering(atm, lut, r, mu_s);
+    return MultipleScatteringPerUnit(ms.isotropic, ms.isotropic + rayleigh_l2_shape(ms, z, x));
+}
+
+// The parabola through a, m and b at w = 0, 1/2 and 1, at w. Twin:
+// MultipleScatteringPerUnit::quadratic.
+fn quadratic_multiple_scattering(a: MultipleScatteringPerUnit, m: MultipleScatteringPerUnit,
+    b: MultipleScatteringPerUnit, w: f32) -> MultipleScatteringPerUnit {
+    let q = vec3<f32>(2.0 * (w - 0.5) * (w - 1.0), -4.0 * w * (w - 1.0), 2.0 * w * (w - 0.5));
+    return MultipleScatteringPerUnit(q.x * a.mie + q.y * m.mie + q.z * b.mie,
+        q.x * a.rayleigh + q.y * m.rayleigh + q.z * b.rayleigh);
+}
+
+// The source per metre from per-unit terms and the layer densities. Twin:
+// MultipleScatteringPerUnit::source. W m^-2 sr^-1 nm^-1 per m
+fn multiple_scattering_from_per_unit(atm: AtmosphereParams, u: MultipleScatteringPerUnit,
+    densities: vec3<f32>) -> vec3<f32> {
+    return max(atm.mie_scattering * densities.y * u.mie + atm.rayleigh_scattering * densities.x * u.rayleigh,
+        vec3<f32>(0.0));
+}
+
 // The air at a point as a source: the radiance it scatters towards -dir
 // per metre, the sun's single scattering (sun_in_scattering) times the
 // sun's visibility there plus multiple scattering (unshadowed, as in the
