@@ -189,6 +189,56 @@ fn far_step(dir: vec3<f32>, t_start: f32, span: f32, i: u32, steps: u32) -> FarS
         get_layer_densities(atmosphere, length(to_p) - atmosphere.bottom_radius));
 }
 
+// The far marches' multiple-scattering reads over one stride of steps
+// (integrate_far's comment): the per-unit terms at its start (a), middle
+// (m) and end (b), which lie at distances ta and tb along the ray.
+struct MsStride {
+    ta: f32,
+    tb: f32,
+    a: MultipleScatteringPerUnit,
+    m: MultipleScatteringPerUnit,
+    b: MultipleScatteringPerUnit,
+}
+
+fn ms_per_unit_at(dir: vec3<f32>, t: f32) -> MultipleScatteringPerUnit {
+    return multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, dir * t - frame.planet_center,
+        frame.sun_direction, dir);
+}
+
+// The stride that ends where the march starts: the read at t_start, or
+// none where the strides read their middles alone (read_ends false).
+fn first_ms_stride(dir: vec3<f32>, t_start: f32, read_ends: bool) -> MsStride {
+    var b = MultipleScatteringPerUnit(vec3<f32>(0.0), vec3<f32>(0.0));
+    if read_ends {
+        b = ms_per_unit_at(dir, t_start);
+    }
+    return MsStride(t_start, t_start, b, b, b);
+}
+
+// The stride after `prev`, ending at tb.
+fn next_ms_stride(prev: MsStride, dir: vec3<f32>, tb: f32, read_ends: bool) -> MsStride {
+    let m = ms_per_unit_at(dir, 0.5 * (prev.tb + tb));
+    var b = m;
+    if read_ends {
+        b = ms_per_unit_at(dir, tb);
+    }
+    return MsStride(prev.tb, tb, prev.b, m, b);
+}
+
+// The parabola through the stride's three reads at distance t.
+fn ms_in_stride(s: MsStride, t: f32) -> MultipleScatteringPerUnit {
+    return quadratic_multiple_scattering(s.a, s.m, s.b, (t - s.ta) / max(s.tb - s.ta, 1e-3));
+}
+
+// Adds a step of source j and extinction sigma_t over dt to the march's
+// result; true once the transmittance is ~0 in every channel.
+fn add_far_step(result: ptr<function, Scattering>, j: vec3<f32>, sigma_t: vec3<f32>, dt: f32) -> bool {
+    (*result).inscatter += (*result).transmittance * j * segment_integral(sigma_t, dt);
+    (*result).transmittance *= exp(-sigma_t * dt);
+    let t = (*result).transmittance;
+    return max(t.x, max(t.y, t.z)) < FAR_MIN_TRANSMITTANCE;
+}
+
 fn integrate_far(
     dir: vec3<f32>,
     t_start: f32,
@@ -230,40 +280,25 @@ fn integrate_far(
     // far::march) took the 1080p sun-behind view's mean FLIP from 0.00079
     // to 0.00127. A loop over the strides, not a branch in the step loop,
     // so that no adapter runs the reads at every step.
-    var ms_tb = t_start;
-    var ms_b = multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, dir * t_start - frame.planet_center,
-        frame.sun_direction, dir);
-    var ms_ta = ms_tb;
-    var ms_a = ms_b;
+    var ms = first_ms_stride(dir, t_start, true);
     var opaque = false;
     for (var stride = 0u; stride < steps && !opaque; stride += FAR_MS_STRIDE) {
         let stride_end = min(stride + FAR_MS_STRIDE, steps);
-        ms_ta = ms_tb;
-        ms_a = ms_b;
-        ms_tb = t_start + far_step_boundary(stride_end, steps, span);
-        let ms_m = multiple_scattering_per_unit(atmosphere, multiple_scattering_lut,
-            dir * (0.5 * (ms_ta + ms_tb)) - frame.planet_center, frame.sun_direction, dir);
-        ms_b = multiple_scattering_per_unit(atmosphere, multiple_scattering_lut, dir * ms_tb - frame.planet_center,
-            frame.sun_direction, dir);
-        let ms_per_m = 1.0 / max(ms_tb - ms_ta, 1e-3);
+        ms = next_ms_stride(ms, dir, t_start + far_step_boundary(stride_end, steps, span), true);
         for (var i = stride; i < stride_end; i += 1u) {
             let st = far_step(dir, t_start, span, i, steps);
             let sigma_t = get_extinction(atmosphere, st.densities);
             let c1 = shadow_map_coords(frame, dir * st.t1);
             let visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
             c0 = c1;
-            let w = (0.5 * (st.t0 + st.t1) - ms_ta) * ms_per_m;
-            let ms = quadratic_multiple_scattering(ms_a, ms_m, ms_b, w);
-            var j = multiple_scattering_from_per_unit(atmosphere, ms, st.densities);
+            var j = multiple_scattering_from_per_unit(atmosphere, ms_in_stride(ms, 0.5 * (st.t0 + st.t1)),
+                st.densities);
             if visibility > 0.0 {
                 j += sun_in_scattering(atmosphere, optical_depth_lut, st.to_p, st.densities, frame.sun_direction,
                     phase_r, phase_m) * visibility;
             }
-            result.inscatter += result.transmittance * j * segment_integral(sigma_t, st.dt);
-            result.transmittance *= exp(-sigma_t * st.dt);
-            if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z))
-                < FAR_MIN_TRANSMITTANCE {
-                opaque = true;
+            opaque = add_far_step(&result, j, sigma_t, st.dt);
+            if opaque {
                 break;
             }
         }
@@ -292,33 +327,39 @@ fn integrate_far_fog(
     var cache: NodeCache;
     cache.valid = false;
     var c0 = shadow_map_coords(frame, dir * t_start);
-    for (var i = 0u; i < steps; i += 1u) {
-        let st = far_step(dir, t_start, span, i, steps);
-        let t0 = st.t0;
-        let t1 = st.t1;
-        let dt = st.dt;
-        let p = st.p;
-        let to_p = st.to_p;
-        let densities = st.densities;
-        let c1 = shadow_map_coords(frame, dir * t1);
-        var visibility: f32;
-        if FAR_PER_STEP {
-            visibility = per_step_visibility(p, counters);
-        } else {
-            visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
-        }
-        c0 = c1;
-        let f = far_fog_source(fog, p, densities, nu, visibility);
-        // In the split's blend zone the far level takes its share of the
-        // medium (the near level the rest).
-        let share = split_blend(fog.blend_start, fog.blend_end, 0.5 * (t0 + t1));
-        let sigma_t = share * (get_extinction(atmosphere, densities) + vec3<f32>(f.a));
-        let j = share * (multiple_scattering_in_scattering(atmosphere, multiple_scattering_lut, to_p, densities,
-            frame.sun_direction, dir) + f.rgb);
-        result.inscatter += result.transmittance * j * segment_integral(sigma_t, dt);
-        result.transmittance *= exp(-sigma_t * dt);
-        if max(result.transmittance.x, max(result.transmittance.y, result.transmittance.z)) < FAR_MIN_TRANSMITTANCE {
-            break;
+    // The multiple-scattering table as in integrate_far: read at the ends
+    // and middle of every FAR_MS_STRIDE steps, interpolated by the
+    // parabola. engelhardt2010 (FAR_PER_STEP), which tests the shadow map
+    // at every step as brute force does, reads it at every step's middle as
+    // brute force does.
+    let stride_steps = select(FAR_MS_STRIDE, 1u, FAR_PER_STEP);
+    var ms = first_ms_stride(dir, t_start, !FAR_PER_STEP);
+    var opaque = false;
+    for (var stride = 0u; stride < steps && !opaque; stride += stride_steps) {
+        let stride_end = min(stride + stride_steps, steps);
+        ms = next_ms_stride(ms, dir, t_start + far_step_boundary(stride_end, steps, span), !FAR_PER_STEP);
+        for (var i = stride; i < stride_end; i += 1u) {
+            let st = far_step(dir, t_start, span, i, steps);
+            let c1 = shadow_map_coords(frame, dir * st.t1);
+            var visibility: f32;
+            var ms_step = ms.m;
+            if FAR_PER_STEP {
+                visibility = per_step_visibility(st.p, counters);
+            } else {
+                visibility = tree_lit_fraction(tree, minmax_tree, c0.xyz, c1.xyz, &cache, counters);
+                ms_step = ms_in_stride(ms, 0.5 * (st.t0 + st.t1));
+            }
+            c0 = c1;
+            let f = far_fog_source(fog, st.p, st.densities, nu, visibility);
+            // In the split's blend zone the far level takes its share of the
+            // medium (the near level the rest).
+            let share = split_blend(fog.blend_start, fog.blend_end, 0.5 * (st.t0 + st.t1));
+            let sigma_t = share * (get_extinction(atmosphere, st.densities) + vec3<f32>(f.a));
+            let j = share * (multiple_scattering_from_per_unit(atmosphere, ms_step, st.densities) + f.rgb);
+            opaque = add_far_step(&result, j, sigma_t, st.dt);
+            if opaque {
+                break;
+            }
         }
     }
     return result;
