@@ -272,8 +272,8 @@ fn integrate_far(
     var c0 = shadow_map_coords(frame, dir * t_start);
     // The multiple-scattering table (12 of a step's 16 table texels) is
     // read at the ends and the middle of every FAR_MS_STRIDE steps and
-    // interpolated along the ray by the parabola through the three (ms_a,
-    // ms_m, ms_b): it depends on the height and the sun's zenith angle,
+    // interpolated along the ray by the parabola through the three
+    // (MsStride): it depends on the height and the sun's zenith angle,
     // which change smoothly along the ray, and on the view's shape, which
     // barely changes. The densities stay each step's own. The parabola, not
     // a line: a line's bias (3.5e-4 of the in-scattering, twin test
