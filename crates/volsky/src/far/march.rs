@@ -103,7 +103,7 @@ mod tests {
         let tables = AtmosphereTables::build(&atm);
         let steps = 96;
         let every_step = |planet_center: DVec3, sun: DVec3, dir: DVec3, t_end: f64| {
-            let (mut l, mut t) = (DVec3::ZERO, DVec3::ONE);
+            let mut t = DVec3::ONE;
             let nu = dir.dot(sun);
             let (pr, pm) = (rayleigh_phase_function(nu), mie_phase_function(atm.mie_g, nu));
             let (mut l_ms, mut l_sun) = (DVec3::ZERO, DVec3::ZERO);
@@ -117,11 +117,10 @@ mod tests {
                 let sun_j = sun_in_scattering(&atm, &tables, to_p, densities, sun, pr, pm);
                 l_ms += t * ms * segment_integral(sigma_t, t1 - t0);
                 l_sun += t * sun_j * segment_integral(sigma_t, t1 - t0);
-                l += t * (ms + sun_j) * segment_integral(sigma_t, t1 - t0);
                 let x = -sigma_t * (t1 - t0);
                 t *= DVec3::new(x.x.exp(), x.y.exp(), x.z.exp());
             }
-            (l, l_ms / (l_ms + l_sun))
+            (l_ms + l_sun, l_ms / (l_ms + l_sun))
         };
         let mut worst = 0.0f64;
         for sun_elevation_deg in [3.0f64, 60.0] {

@@ -361,12 +361,7 @@ pub fn multiple_scattering_in_scattering(
     sun_direction: DVec3,
     dir: DVec3,
 ) -> DVec3 {
-    let r = to_p.length();
-    let (mu_s, z) = (to_p.dot(sun_direction) / r, to_p.dot(dir) / r);
-    let ms = lut.get_multiple_scattering(atm, r, mu_s);
-    let (sigma_r, sigma_m) = (rgb(atm.rayleigh_scattering) * densities.x, rgb(atm.mie_scattering) * densities.y);
-    let aniso = rayleigh_l2_shape(ms.rayleigh_l2, z, view_towards_sun(dir.dot(sun_direction), z, mu_s));
-    ((sigma_r + sigma_m) * ms.isotropic + sigma_r * aniso).max(DVec3::ZERO)
+    MultipleScatteringPerUnit::at(atm, lut, to_p, sun_direction, dir).source(atm, densities)
 }
 
 /// Twin of WGSL MultipleScatteringPerUnit: multiple_scattering_in_scattering

@@ -117,17 +117,8 @@ fn multiple_scattering_in_scattering(
     sun_direction: vec3<f32>,
     dir: vec3<f32>,
 ) -> vec3<f32> {
-    if atm.multiple_scattering == 0.0 {
-        return vec3<f32>(0.0);
-    }
-    let r = length(to_p);
-    let mu_s = dot(to_p, sun_direction) / r;
-    let z = dot(to_p, dir) / r;
-    let x = view_towards_sun(dot(dir, sun_direction), z, mu_s);
-    let ms = get_multiple_scattering(atm, lut, r, mu_s);
-    let sigma_r = atm.rayleigh_scattering * densities.x;
-    let sigma_m = atm.mie_scattering * densities.y;
-    return max((sigma_r + sigma_m) * ms.isotropic + sigma_r * rayleigh_l2_shape(ms, z, x), vec3<f32>(0.0));
+    return multiple_scattering_from_per_unit(atm, multiple_scattering_per_unit(atm, lut, to_p, sun_direction, dir),
+        densities);
 }
 
 // multiple_scattering_in_scattering per unit scattering coefficient at a
