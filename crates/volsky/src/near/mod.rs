@@ -73,7 +73,7 @@ impl NearSetup {
             enabled: scene.has_media(),
             froxels,
             cluster_froxels,
-            clusters: (froxels + cluster_froxels - UVec3::ONE) / cluster_froxels,
+            clusters: UVec3::from(q.light_clusters(frame.width, frame.height)),
             light_capacity: (scene.lights.len() as u32).max(1),
             jitter: frame_jitter(frame_index),
             split: q.split_m,

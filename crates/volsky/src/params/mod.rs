@@ -282,7 +282,7 @@ impl Default for Quality {
             halo_froxels: crate::constants::HALO_FROXELS,
             spot_shadow_map_size: 512,
             froxels: [0, 0, 64],
-            light_cluster_froxels: [8, 8, 4],
+            light_cluster_froxels: [8, 8, 2],
             subsample: crate::constants::ALI_SUBSAMPLE,
         }
     }
@@ -512,6 +512,19 @@ impl Quality {
         [auto(self.froxels[0], 160.0, width, 1920.0), auto(self.froxels[1], 90.0, height, 1080.0), self.froxels[2]]
     }
 
+    /// The near level's light clusters for an output size: the froxel grid
+    /// in blocks of `light_cluster_froxels` (each at most the grid), the
+    /// last block of each axis cut short.
+    pub fn light_clusters(&self, width: u32, height: u32) -> [u32; 3] {
+        let froxels = self.froxel_grid(width, height);
+        let mut c = [0; 3];
+        for a in 0..3 {
+            let block = self.light_cluster_froxels[a].min(froxels[a]);
+            c[a] = froxels[a].div_ceil(block);
+        }
+        c
+    }
+
     /// (slices, samples per slice) for a screen: the fields, or where 0, 1024
     /// and 256 at 1920x1080 scaled with the screen diagonal.
     pub fn epipolar_resolution(&self, width: u32, height: u32) -> (u32, u32) {
@@ -707,9 +720,39 @@ impl Scene {
                 &format!("at least output.auto_exposure_min_ev100 ({})", o.auto_exposure_min_ev100),
             ));
         }
+        // Each light cluster has a slot for every light (near::Lists): the
+        // list buffer has to fit in one storage binding.
+        if !self.lights.is_empty() {
+            let c = q.light_clusters(o.width, o.height);
+            let bytes = c.iter().map(|&n| n as u64).product::<u64>() * self.lights.len() as u64 * 4;
+            if bytes > MAX_LIGHT_LIST_BYTES {
+                return Err(err(
+                    "quality.light_cluster_froxels",
+                    format!(
+                        "{:?} ({} x {} x {} clusters at {}x{} with {} lights: {} MiB of light lists)",
+                        q.light_cluster_froxels,
+                        c[0],
+                        c[1],
+                        c[2],
+                        o.width,
+                        o.height,
+                        self.lights.len(),
+                        bytes >> 20
+                    ),
+                    &format!(
+                        "clusters of more froxels (or fewer lights), so that clusters x lights x 4 bytes is at most {} MiB",
+                        MAX_LIGHT_LIST_BYTES >> 20
+                    ),
+                ));
+            }
+        }
         Ok(())
     }
 }
+
+/// The most bytes of light lists a frame holds: WebGPU's default largest
+/// storage binding (128 MiB), which every adapter grants.
+pub const MAX_LIGHT_LIST_BYTES: u64 = 128 << 20;
 
 #[cfg(test)]
 mod tests {
@@ -856,6 +899,28 @@ mod tests {
             let msg = e.to_string();
             assert!(msg.contains("allowed"), "{msg}");
         }
+    }
+
+    /// A light cluster grid whose lists would not fit in a storage binding
+    /// is refused, naming the field, the clusters and the lights; the
+    /// default grid takes the most lights at 4K.
+    #[test]
+    fn light_lists_that_would_not_fit_are_refused() {
+        let mut s = Scene::default_scene();
+        let light =
+            media::Light { position_m: [0.0, 0.0, 2000.0], intensity_cd: Some(1000.0), ..media::Light::default() };
+        s.lights = vec![light; media::MAX_LIGHTS];
+        (s.output.width, s.output.height) = (3840, 2160);
+        s.validate().unwrap();
+        assert_eq!(s.quality.light_clusters(1920, 1080), [20, 12, 32]);
+        s.quality.light_cluster_froxels = [2, 2, 1];
+        let e = s.validate().unwrap_err();
+        assert_eq!(e.field, "quality.light_cluster_froxels", "{e}");
+        let msg = e.to_string();
+        assert!(
+            msg.contains("160 x 90 x 64 clusters at 3840x2160 with 1024 lights") && msg.contains("128 MiB"),
+            "{msg}"
+        );
     }
 
     /// Auto epipolar resolution: 1024 x 256 at 1080p, scaled with the diagonal.
