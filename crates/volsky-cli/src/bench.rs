@@ -355,7 +355,10 @@ fn print_bench(r: &volsky::bench::BenchReport) {
                 "| {} | {:.4} | {steps} | {flip} | {} | {} | {} | {} |",
                 s.scene,
                 e.target_flip_mean,
-                f(e.volumetric_speedup, "x"),
+                match (e.volumetric_speedup, e.volumetric_speedup_lower_bound) {
+                    (None, Some(b)) => format!("> {b:.2}x"),
+                    (v, _) => f(v, "x"),
+                },
                 f(e.frame_speedup, "x"),
                 f(e.fetch_ratio, "x"),
                 f(e.frame_speedup_ceiling, "x")

@@ -6,6 +6,10 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use volsky::bench::paper::{PaperReport, PAPER_COLUMNS};
+
+/// The paper's own figures (Tan et al. 2020), beside the goals.
+const PAPER_EQUAL_QUALITY_SPEEDUP: f64 = 18.4;
+const PAPER_COST_RATIO: f64 = 2.05;
 use volsky::Error;
 
 /// The chart files, in the order report.md shows them.
@@ -86,6 +90,19 @@ pub fn markdown(r: &PaperReport) -> String {
          engelhardt2010 and chen2011 draw them with volsky's near level up to the split and their own \
          far level behind it (with the fog); ali2016 marches brute force's media at its low resolution.\n"
     );
+    let _ = writeln!(s, "## Goals\n");
+    let _ = writeln!(
+        s,
+        "The evaluation's goals, checked against this report's numbers (the paper measured {}x brute force at equal \
+         quality and a cost ratio of {} from 1080p to 4K).\n",
+        PAPER_EQUAL_QUALITY_SPEEDUP, PAPER_COST_RATIO
+    );
+    let _ = writeln!(s, "| goal | verdict | measured |");
+    let _ = writeln!(s, "|---|---|---|");
+    for g in &r.goals {
+        let _ = writeln!(s, "| {} | {} | {} |", g.goal, g.verdict.name(), g.measured);
+    }
+    let _ = writeln!(s);
     let _ = writeln!(s, "## Table 1: time per stage (ms), first scene\n");
     let _ = writeln!(
         s,
@@ -166,6 +183,11 @@ pub fn markdown(r: &PaperReport) -> String {
         }
     }
     let _ = writeln!(s, "\n## Fig. 12: equal quality (each method's cheapest step count at volsky's FLIP)\n");
+    let _ = writeln!(
+        s,
+        "Where a method did not reach volsky's FLIP (\"> N\" steps), its volumetric speed-up is \"> x\": its time at \
+         the most steps tried, timed beside volsky, over volsky's; equal quality takes more steps.\n"
+    );
     let eq = &r.equal_quality;
     let _ = writeln!(
         s,
@@ -184,7 +206,10 @@ pub fn markdown(r: &PaperReport) -> String {
                 scene.scene,
                 e.target_flip_mean,
                 e.method,
-                opt(e.volumetric_speedup, 2),
+                match (e.volumetric_speedup, e.volumetric_speedup_lower_bound) {
+                    (None, Some(b)) => format!("> {b:.2}"),
+                    (v, _) => opt(v, 2),
+                },
                 opt(e.frame_speedup, 2),
                 opt(e.fetch_ratio, 1)
             );

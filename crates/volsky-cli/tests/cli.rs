@@ -610,7 +610,9 @@ fn bench_report_writes_tables_and_charts() {
         assert!(image.width() >= 400 && image.height() >= 300, "{chart}");
     }
     let md = std::fs::read_to_string(dir.join("report.md")).unwrap();
-    for title in ["Table 1", "Table 2", "Table 3", "Fig. 11", "Fig. 12", "table bytes/pixel", "Table bytes: texels"] {
+    for title in
+        ["## Goals", "Table 1", "Table 2", "Table 3", "Fig. 11", "Fig. 12", "table bytes/pixel", "Table bytes: texels"]
+    {
         assert!(md.contains(title), "report.md lacks {title}");
     }
     let v: serde_json::Value =
@@ -650,6 +652,16 @@ fn bench_report_writes_tables_and_charts() {
     assert!(t3[0]["budget_ms"].as_f64().unwrap() > 0.0);
     assert!(!v["tables_built_once"].as_array().unwrap().is_empty(), "{v}");
     assert_eq!(v["equal_quality"]["scenes"].as_array().unwrap().len(), 1);
+    // The three goals, each with a verdict; at 64x36 the cost ratio's
+    // sizes are not the goal's, so it cannot be decided.
+    let goals = v["goals"].as_array().unwrap();
+    assert_eq!(goals.len(), 3, "{goals:?}");
+    for g in goals {
+        assert!(["met", "missed", "not_decided"].contains(&g["verdict"].as_str().unwrap()), "{g}");
+        assert!(!g["measured"].as_str().unwrap().is_empty(), "{g}");
+    }
+    assert_eq!(goals[2]["verdict"], "not_decided", "{}", goals[2]);
+    assert!(md.contains("not the goal's sizes"), "{md}");
 }
 
 /// The camera is placed by its height above the ground, and refused under

@@ -96,6 +96,11 @@ pub struct EqualQuality {
     pub frame_speedup: Option<f64>,
     /// The method's volumetric passes over volsky's.
     pub volumetric_speedup: Option<f64>,
+    /// Where no count tried reached volsky's FLIP: the method's volumetric
+    /// passes at the most steps tried, timed beside volsky, over volsky's.
+    /// Reaching volsky's FLIP takes more steps, and more steps cost more,
+    /// so its volumetric speed-up at equal quality is above this.
+    pub volumetric_speedup_lower_bound: Option<f64>,
     pub wall_speedup: Option<f64>,
     /// The method's shadow-map texels over volsky's.
     pub fetch_ratio: Option<f64>,
@@ -328,12 +333,18 @@ pub fn run_with(
         }
 
         let mut configs: Vec<(Scene, Method)> = config.methods.iter().map(|&m| (scene.clone(), m)).collect();
-        // Where each search's chosen configuration is timed (an index into configs).
+        // Where each search's chosen configuration is timed (an index into
+        // configs), or for a search that reached no count, its most steps
+        // tried (the lower bound of its speed-up).
         let mut chosen_config = Vec::new();
-        for (method, _, chosen) in &searches {
-            chosen_config.push(chosen.as_ref().map(|(steps, _, _)| {
+        for (method, tried, chosen) in &searches {
+            let steps = match chosen {
+                Some((steps, _, _)) => Some(*steps),
+                None => tried.last().map(|t| t.0),
+            };
+            chosen_config.push(steps.map(|steps| {
                 let mut s = scene.clone();
-                s.quality.steps = *steps;
+                s.quality.steps = steps;
                 configs.push((s, *method));
                 configs.len() - 1
             }));
@@ -364,6 +375,10 @@ pub fn run_with(
             .zip(chosen_config)
             .map(|((method, tried, chosen), at)| {
                 let volsky = &methods[volsky_index.expect("searched needs volsky")];
+                let lower_bound = match (&chosen, at) {
+                    (None, Some(i)) => timings[i].volumetric_ms.zip(volsky.timing.volumetric_ms).map(|(b, v)| b / v),
+                    _ => None,
+                };
                 let chosen = chosen.zip(at).map(|((steps, flip, work), i)| {
                     // Its own quality frame's counts: the timed frames repeat them.
                     result(method, steps, flip, work, None, &timings[i])
@@ -378,6 +393,7 @@ pub fn run_with(
                     tried,
                     frame_speedup: ratio(&|m| Some(m.timing.total_ms)),
                     volumetric_speedup: ratio(&|m| m.timing.volumetric_ms),
+                    volumetric_speedup_lower_bound: lower_bound,
                     wall_speedup: ratio(&|m| Some(m.timing.wall_ms)),
                     fetch_ratio: ratio(&|m| Some(m.work.shadow_map_fetches as f64)),
                     volsky_shared_ms: shared,

@@ -135,6 +135,167 @@ pub struct PaperReport {
     pub table2_cost_ratio: Vec<(&'static str, f64)>,
     pub table3: Vec<BudgetScene>,
     pub equal_quality: BenchReport,
+    /// The evaluation's goals, checked against the numbers above.
+    pub goals: Vec<GoalCheck>,
+}
+
+/// At equal quality, the geometric mean over the scenes of brute force's
+/// volumetric time over volsky's that the evaluation aims for. The paper
+/// measured 18.4.
+pub const GOAL_EQUAL_QUALITY_SPEEDUP: f64 = 25.0;
+/// The most volsky's frame may cost at 3840x2160 over 1920x1080. The
+/// paper measured 2.05.
+pub const GOAL_COST_RATIO: f64 = 1.6;
+/// The sizes of GOAL_COST_RATIO.
+pub const GOAL_COST_RATIO_SIZES: ((u32, u32), (u32, u32)) = ((1920, 1080), (3840, 2160));
+
+/// A goal's verdict: `NotDecided` where the report's numbers cannot settle
+/// it (a method that never reached volsky's FLIP within the step counts
+/// tried, Table 2 at other sizes than the goal's, or a method not run).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Verdict {
+    Met,
+    Missed,
+    NotDecided,
+}
+
+impl Verdict {
+    pub fn name(self) -> &'static str {
+        match self {
+            Verdict::Met => "met",
+            Verdict::Missed => "missed",
+            Verdict::NotDecided => "not decided",
+        }
+    }
+}
+
+/// One goal, its verdict, and what was measured: where a goal is missed,
+/// by how much.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct GoalCheck {
+    pub goal: String,
+    pub verdict: Verdict,
+    pub measured: String,
+}
+
+/// One method's Table 2 span: its first size, its last, and the last
+/// size's frame time over the first's.
+pub type SizeRatio = ((u32, u32), (u32, u32), f64);
+
+/// Checks the evaluation's three goals against a report's numbers: volsky
+/// ahead of every other method at equal quality on every scene (volumetric
+/// passes), brute force's geometric-mean volumetric speed-up at least
+/// GOAL_EQUAL_QUALITY_SPEEDUP, and volsky's Table 2 cost ratio at most
+/// GOAL_COST_RATIO from 1080p to 4K. `table2` gives volsky's (first size,
+/// last size, ratio) where Table 2 ran it.
+pub fn check_goals(equal_quality: &BenchReport, table2: Option<SizeRatio>) -> Vec<GoalCheck> {
+    let mut goals = Vec::new();
+
+    // Ahead of every method, on every scene.
+    // `bounded`: pairs where the method did not reach volsky's FLIP and was
+    // already slower at the most steps tried, so that volsky is ahead.
+    let (mut behind, mut unreached, mut bounded, mut ahead) = (Vec::new(), Vec::new(), Vec::new(), 0usize);
+    for scene in &equal_quality.scenes {
+        for e in &scene.equal_quality {
+            match (&e.chosen, e.volumetric_speedup) {
+                (Some(_), Some(x)) if x > 1.0 => ahead += 1,
+                (Some(_), Some(x)) => behind.push(format!("{} on {}: {x:.2}x", e.method, scene.scene)),
+                (Some(_), None) => unreached.push(format!("{} on {} (no volumetric timing)", e.method, scene.scene)),
+                (None, _) => {
+                    let most = e.tried.last().map(|t| t.0).unwrap_or(0);
+                    match e.volumetric_speedup_lower_bound {
+                        // Slower than volsky already at its most steps,
+                        // and still short of volsky's FLIP there.
+                        Some(x) if x > 1.0 => {
+                            bounded.push(format!("{} on {} (over {x:.2}x at {most} steps)", e.method, scene.scene))
+                        }
+                        Some(x) => unreached.push(format!(
+                            "{} on {} (not within {most} steps, where it took {x:.2}x volsky's time)",
+                            e.method, scene.scene
+                        )),
+                        None => unreached.push(format!("{} on {} (not within {most} steps)", e.method, scene.scene)),
+                    }
+                }
+            }
+        }
+    }
+    let verdict = if !behind.is_empty() {
+        Verdict::Missed
+    } else if !unreached.is_empty() || ahead + bounded.len() == 0 {
+        Verdict::NotDecided
+    } else {
+        Verdict::Met
+    };
+    let mut measured = format!("ahead in {} scene-method pairs", ahead + bounded.len());
+    if !bounded.is_empty() {
+        measured += &format!(
+            "; of these, short of volsky's FLIP at the most steps tried and already slower there: {}",
+            bounded.join(", ")
+        );
+    }
+    if !behind.is_empty() {
+        measured += &format!("; behind (the method's volumetric time over volsky's): {}", behind.join(", "));
+    }
+    if !unreached.is_empty() {
+        measured += &format!("; volsky's FLIP not reached: {}", unreached.join(", "));
+    }
+    goals.push(GoalCheck {
+        goal: "volsky ahead of every method at equal quality on every scene (volumetric passes)".into(),
+        verdict,
+        measured,
+    });
+
+    // Brute force's geometric mean.
+    let goal = format!(
+        "geometric mean at equal quality at least {GOAL_EQUAL_QUALITY_SPEEDUP}x brute force (volumetric passes)"
+    );
+    let brute = equal_quality.equal_quality_means.iter().find(|m| m.method == "brute");
+    goals.push(match brute.and_then(|m| m.volumetric_speedup.map(|x| (m, x))) {
+        Some((m, x)) => {
+            let mut measured = if x >= GOAL_EQUAL_QUALITY_SPEEDUP {
+                format!("{x:.2}x")
+            } else {
+                format!("{x:.2}x, short by a factor {:.2}", GOAL_EQUAL_QUALITY_SPEEDUP / x)
+            };
+            if !m.scenes_without_equal_quality.is_empty() {
+                measured += &format!(
+                    " (over the scenes where brute force reached volsky's FLIP; not: {})",
+                    m.scenes_without_equal_quality.join(", ")
+                );
+            }
+            let verdict = if x >= GOAL_EQUAL_QUALITY_SPEEDUP { Verdict::Met } else { Verdict::Missed };
+            GoalCheck { goal, verdict, measured }
+        }
+        None => GoalCheck {
+            goal,
+            verdict: Verdict::NotDecided,
+            measured: "brute force did not reach volsky's FLIP on any scene, or was not run".into(),
+        },
+    });
+
+    // The cost from 1080p to 4K.
+    let goal = format!("volsky's frame cost from 1920x1080 to 3840x2160 at most {GOAL_COST_RATIO}x");
+    goals.push(match table2 {
+        Some((first, last, ratio)) => {
+            let at_goal_sizes = (first, last) == GOAL_COST_RATIO_SIZES;
+            let verdict = match (at_goal_sizes, ratio <= GOAL_COST_RATIO) {
+                (false, _) => Verdict::NotDecided,
+                (true, true) => Verdict::Met,
+                (true, false) => Verdict::Missed,
+            };
+            let mut measured = format!("{ratio:.2}x from {}x{} to {}x{}", first.0, first.1, last.0, last.1);
+            if verdict == Verdict::Missed {
+                measured += &format!(", over by a factor {:.2}", ratio / GOAL_COST_RATIO);
+            }
+            if !at_goal_sizes {
+                measured += " (not the goal's sizes)";
+            }
+            GoalCheck { goal, verdict, measured }
+        }
+        None => GoalCheck { goal, verdict: Verdict::NotDecided, measured: "volsky not in Table 2".into() },
+    });
+    goals
 }
 
 fn stage_row(method: Method, timing: &Timing, work: WorkCounts, pixels: f64) -> StageRow {
@@ -303,6 +464,14 @@ pub fn run(
     let equal_quality = super::run_with(renderer, &config.scenes, &config.bench, Some(&references), |line| log(line))?;
     step();
     let timing = if renderer.context().timestamps { "gpu_timestamps" } else { "cpu_wall_clock" };
+    let volsky_table2 = {
+        let rows: Vec<&ResolutionRow> = table2.iter().filter(|r| r.method == Method::Volsky.name()).collect();
+        match (rows.first(), rows.last()) {
+            (Some(a), Some(b)) => Some(((a.width, a.height), (b.width, b.height), b.frame_ms / a.frame_ms)),
+            _ => None,
+        }
+    };
+    let goals = check_goals(&equal_quality, volsky_table2);
     Ok(PaperReport {
         version: env!("CARGO_PKG_VERSION"),
         adapter: renderer.context().adapter_name(),
@@ -317,6 +486,7 @@ pub fn run(
         table2_cost_ratio,
         table3,
         equal_quality,
+        goals,
     })
 }
 
@@ -329,6 +499,109 @@ pub fn units(config: &PaperConfig) -> u64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::bench::{EqualQuality, EqualQualityMeans, MethodResult, SceneBench};
+
+    /// An equal-quality search of `method` on a scene: reached with the
+    /// volumetric speed-up, or (None) not reached within 256 steps.
+    fn search(method: &'static str, speedup: Option<f64>) -> EqualQuality {
+        search_bounded(method, speedup, None)
+    }
+
+    fn search_bounded(method: &'static str, speedup: Option<f64>, lower_bound: Option<f64>) -> EqualQuality {
+        let chosen = speedup.map(|_| MethodResult {
+            method,
+            steps: 128,
+            flip: Flip { mean: 0.002, p99: 0.02 },
+            timing: Timing {
+                total_ms: 10.0,
+                total_ms_range: (9.0, 11.0),
+                volumetric_ms: Some(8.0),
+                passes: Vec::new(),
+                wall_ms: 12.0,
+            },
+            work: WorkCounts::default(),
+            rays_per_pixel: 1.0,
+            fetches_per_pixel: 1.0,
+            table_bytes_per_pixel: 1.0,
+            samples: None,
+        });
+        EqualQuality {
+            method,
+            target_flip_mean: 0.002,
+            tried: vec![(128, 0.0019), (256, 0.0015)],
+            chosen,
+            frame_speedup: speedup,
+            volumetric_speedup: speedup,
+            volumetric_speedup_lower_bound: lower_bound,
+            wall_speedup: speedup,
+            fetch_ratio: speedup,
+            volsky_shared_ms: None,
+            frame_speedup_ceiling: None,
+        }
+    }
+
+    fn report(scenes: Vec<(&str, Vec<EqualQuality>)>, brute_mean: Option<f64>) -> BenchReport {
+        BenchReport {
+            version: "test",
+            adapter: "test".into(),
+            timing: "gpu_timestamps",
+            width: 1920,
+            height: 1080,
+            frames: 1,
+            reference_steps: 512,
+            scenes: scenes
+                .into_iter()
+                .map(|(name, eq)| SceneBench { scene: name.into(), methods: Vec::new(), equal_quality: eq })
+                .collect(),
+            equal_quality_means: vec![EqualQualityMeans {
+                method: "brute",
+                volumetric_speedup: brute_mean,
+                frame_speedup: brute_mean,
+                fetch_ratio: brute_mean,
+                scenes_without_equal_quality: Vec::new(),
+            }],
+        }
+    }
+
+    const GOAL_SIZES: ((u32, u32), (u32, u32)) = GOAL_COST_RATIO_SIZES;
+
+    #[test]
+    fn goals_are_met_missed_or_left_undecided_by_the_numbers() {
+        let verdicts = |g: &[GoalCheck]| g.iter().map(|g| g.verdict).collect::<Vec<_>>();
+        use Verdict::*;
+        // Every goal met.
+        let r = report(vec![("a", vec![search("brute", Some(30.0)), search("chen2011", Some(1.5))])], Some(30.0));
+        let g = check_goals(&r, Some((GOAL_SIZES.0, GOAL_SIZES.1, 1.4)));
+        assert_eq!(verdicts(&g), [Met, Met, Met], "{g:?}");
+        // Missed, each with by how much.
+        let r = report(vec![("a", vec![search("brute", Some(9.0)), search("chen2011", Some(0.8))])], Some(9.0));
+        let g = check_goals(&r, Some((GOAL_SIZES.0, GOAL_SIZES.1, 2.4)));
+        assert_eq!(verdicts(&g), [Missed, Missed, Missed], "{g:?}");
+        assert!(g[0].measured.contains("chen2011 on a: 0.80x"), "{}", g[0].measured);
+        assert!(g[1].measured.contains("9.00x, short by a factor 2.78"), "{}", g[1].measured);
+        assert!(g[2].measured.contains("2.40x") && g[2].measured.contains("factor 1.50"), "{}", g[2].measured);
+        // Not decided: a method that never reached volsky's FLIP, Table 2
+        // at other sizes, brute force without a mean.
+        let r = report(vec![("a", vec![search("brute", Some(30.0)), search("ali2016", None)])], None);
+        let g = check_goals(&r, Some(((640, 360), (1280, 720), 1.2)));
+        assert_eq!(verdicts(&g), [NotDecided, NotDecided, NotDecided], "{g:?}");
+        assert!(g[0].measured.contains("ali2016 on a (not within 256 steps)"), "{}", g[0].measured);
+        assert!(g[2].measured.contains("not the goal's sizes"), "{}", g[2].measured);
+        // Not reached but already slower at its most steps: volsky is
+        // ahead; not reached and faster there: not decided.
+        let r =
+            report(vec![("a", vec![search("brute", Some(30.0)), search_bounded("ali2016", None, Some(1.3))])], None);
+        let g = check_goals(&r, None);
+        assert_eq!(g[0].verdict, Met, "{g:?}");
+        assert!(g[0].measured.contains("ali2016 on a (over 1.30x at 256 steps)"), "{}", g[0].measured);
+        let r = report(vec![("a", vec![search_bounded("ali2016", None, Some(0.7))])], None);
+        let g = check_goals(&r, None);
+        assert_eq!(g[0].verdict, NotDecided, "{g:?}");
+        assert!(g[0].measured.contains("where it took 0.70x volsky's time"), "{}", g[0].measured);
+        // One method behind outweighs one not reached.
+        let r = report(vec![("a", vec![search("brute", Some(0.9))]), ("b", vec![search("brute", None)])], Some(0.9));
+        assert_eq!(check_goals(&r, None)[0].verdict, Missed);
+    }
 
     #[test]
     fn passes_map_to_the_papers_columns() {
