@@ -195,13 +195,14 @@ pub fn check_goals(equal_quality: &BenchReport, table2: Option<SizeRatio>) -> Ve
     // Ahead of every method, on every scene.
     // `bounded`: pairs where the method did not reach volsky's FLIP and was
     // already slower at the most steps tried, so that volsky is ahead.
-    let (mut behind, mut unreached, mut bounded, mut ahead) = (Vec::new(), Vec::new(), Vec::new(), 0usize);
+    let (mut behind, mut unreached, mut bounded, mut untimed, mut ahead) =
+        (Vec::new(), Vec::new(), Vec::new(), Vec::new(), 0usize);
     for scene in &equal_quality.scenes {
         for e in &scene.equal_quality {
             match (&e.chosen, e.volumetric_speedup) {
                 (Some(_), Some(x)) if x > 1.0 => ahead += 1,
                 (Some(_), Some(x)) => behind.push(format!("{} on {}: {x:.2}x", e.method, scene.scene)),
-                (Some(_), None) => unreached.push(format!("{} on {} (no volumetric timing)", e.method, scene.scene)),
+                (Some(_), None) => untimed.push(format!("{} on {}", e.method, scene.scene)),
                 (None, _) => {
                     let most = e.tried.last().map(|t| t.0).unwrap_or(0);
                     match e.volumetric_speedup_lower_bound {
@@ -222,7 +223,7 @@ pub fn check_goals(equal_quality: &BenchReport, table2: Option<SizeRatio>) -> Ve
     }
     let verdict = if !behind.is_empty() {
         Verdict::Missed
-    } else if !unreached.is_empty() || ahead + bounded.len() == 0 {
+    } else if !unreached.is_empty() || !untimed.is_empty() || ahead + bounded.len() == 0 {
         Verdict::NotDecided
     } else {
         Verdict::Met
@@ -239,6 +240,9 @@ pub fn check_goals(equal_quality: &BenchReport, table2: Option<SizeRatio>) -> Ve
     }
     if !unreached.is_empty() {
         measured += &format!("; volsky's FLIP not reached: {}", unreached.join(", "));
+    }
+    if !untimed.is_empty() {
+        measured += &format!("; reached, without a volumetric timing (no GPU timestamps): {}", untimed.join(", "));
     }
     goals.push(GoalCheck {
         goal: "volsky ahead of every method at equal quality on every scene (volumetric passes)".into(),
@@ -598,6 +602,12 @@ mod tests {
         let g = check_goals(&r, None);
         assert_eq!(g[0].verdict, NotDecided, "{g:?}");
         assert!(g[0].measured.contains("where it took 0.70x volsky's time"), "{}", g[0].measured);
+        // Reached, but on an adapter without timestamps: not decided.
+        let mut untimed = search("chen2011", Some(2.0));
+        untimed.volumetric_speedup = None;
+        let g = check_goals(&report(vec![("a", vec![untimed])], None), None);
+        assert_eq!(g[0].verdict, NotDecided, "{g:?}");
+        assert!(g[0].measured.contains("without a volumetric timing (no GPU timestamps): chen2011 on a"), "{g:?}");
         // One method behind outweighs one not reached.
         let r = report(vec![("a", vec![search("brute", Some(0.9))]), ("b", vec![search("brute", None)])], Some(0.9));
         assert_eq!(check_goals(&r, None)[0].verdict, Missed);
