@@ -6,11 +6,11 @@ use plotters::prelude::*;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 use volsky::bench::paper::{PaperReport, PAPER_COLUMNS};
+use volsky::Error;
 
 /// The paper's own figures (Tan et al. 2020), beside the goals.
 const PAPER_EQUAL_QUALITY_SPEEDUP: f64 = 18.4;
 const PAPER_COST_RATIO: f64 = 2.05;
-use volsky::Error;
 
 /// The chart files, in the order report.md shows them.
 pub const CHARTS: &[&str] = &["stages.png", "flip_vs_time.png", "resolution.png"];

@@ -302,6 +302,13 @@ pub fn check_goals(equal_quality: &BenchReport, table2: Option<SizeRatio>) -> Ve
     goals
 }
 
+/// A method's span of Table 2 (SizeRatio); None where it has no rows.
+fn table2_span(table2: &[ResolutionRow], method: Method) -> Option<SizeRatio> {
+    let rows: Vec<&ResolutionRow> = table2.iter().filter(|r| r.method == method.name()).collect();
+    let (first, last) = (rows.first()?, rows.last()?);
+    Some(((first.width, first.height), (last.width, last.height), last.frame_ms / first.frame_ms))
+}
+
 fn stage_row(method: Method, timing: &Timing, work: WorkCounts, pixels: f64) -> StageRow {
     let stages: Vec<(&'static str, f64)> = PAPER_COLUMNS
         .iter()
@@ -390,15 +397,8 @@ pub fn run(
         }
         step();
     }
-    let table2_cost_ratio = config
-        .bench
-        .methods
-        .iter()
-        .filter_map(|m| {
-            let rows: Vec<&ResolutionRow> = table2.iter().filter(|r| r.method == m.name()).collect();
-            Some((m.name(), rows.last()?.frame_ms / rows.first()?.frame_ms))
-        })
-        .collect();
+    let table2_cost_ratio =
+        config.bench.methods.iter().filter_map(|m| Some((m.name(), table2_span(&table2, *m)?.2))).collect();
 
     // Table 3 and Fig. 11, per scene; Fig. 12 scores against the same
     // references.
@@ -468,14 +468,7 @@ pub fn run(
     let equal_quality = super::run_with(renderer, &config.scenes, &config.bench, Some(&references), |line| log(line))?;
     step();
     let timing = if renderer.context().timestamps { "gpu_timestamps" } else { "cpu_wall_clock" };
-    let volsky_table2 = {
-        let rows: Vec<&ResolutionRow> = table2.iter().filter(|r| r.method == Method::Volsky.name()).collect();
-        match (rows.first(), rows.last()) {
-            (Some(a), Some(b)) => Some(((a.width, a.height), (b.width, b.height), b.frame_ms / a.frame_ms)),
-            _ => None,
-        }
-    };
-    let goals = check_goals(&equal_quality, volsky_table2);
+    let goals = check_goals(&equal_quality, table2_span(&table2, Method::Volsky));
     Ok(PaperReport {
         version: env!("CARGO_PKG_VERSION"),
         adapter: renderer.context().adapter_name(),

@@ -68,7 +68,7 @@ impl NearSetup {
     pub fn new(scene: &Scene, frame: &FrameSetup, frame_index: u32) -> Self {
         let q = &scene.quality;
         let froxels = UVec3::from(q.froxel_grid(frame.width, frame.height));
-        let cluster_froxels = UVec3::from(q.light_cluster_froxels).min(froxels);
+        let cluster_froxels = UVec3::from(q.light_cluster_block(frame.width, frame.height));
         Self {
             enabled: scene.has_media(),
             froxels,

@@ -512,17 +512,19 @@ impl Quality {
         [auto(self.froxels[0], 160.0, width, 1920.0), auto(self.froxels[1], 90.0, height, 1080.0), self.froxels[2]]
     }
 
-    /// The near level's light clusters for an output size: the froxel grid
-    /// in blocks of `light_cluster_froxels` (each at most the grid), the
-    /// last block of each axis cut short.
-    pub fn light_clusters(&self, width: u32, height: u32) -> [u32; 3] {
+    /// Froxels per light cluster for an output size: `light_cluster_froxels`,
+    /// each at most the froxel grid.
+    pub fn light_cluster_block(&self, width: u32, height: u32) -> [u32; 3] {
         let froxels = self.froxel_grid(width, height);
-        let mut c = [0; 3];
-        for a in 0..3 {
-            let block = self.light_cluster_froxels[a].min(froxels[a]);
-            c[a] = froxels[a].div_ceil(block);
-        }
-        c
+        std::array::from_fn(|a| self.light_cluster_froxels[a].min(froxels[a]))
+    }
+
+    /// The near level's light clusters for an output size: the froxel grid
+    /// in blocks of light_cluster_block, the last block of each axis cut
+    /// short.
+    pub fn light_clusters(&self, width: u32, height: u32) -> [u32; 3] {
+        let (froxels, block) = (self.froxel_grid(width, height), self.light_cluster_block(width, height));
+        std::array::from_fn(|a| froxels[a].div_ceil(block[a]))
     }
 
     /// (slices, samples per slice) for a screen: the fields, or where 0, 1024
